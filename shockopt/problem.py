@@ -1,0 +1,457 @@
+"""Problem files: one YAML file declares one whole design problem.
+
+``load_problem(path)`` validates a file and returns a :class:`Problem` whose
+values are all SI; ``reference_problem()`` is the built-in reference problem of
+model.md (every default below is its value).  Any bad input raises
+:class:`ProblemError`, whose text names the file, the key path and what is
+allowed.
+"""
+
+from __future__ import annotations
+
+import csv
+import math
+from pathlib import Path
+from typing import Annotated, Any, Literal
+
+import numpy as np
+import yaml
+from pydantic import (
+    BaseModel,
+    BeforeValidator,
+    ConfigDict,
+    Field,
+    ValidationError,
+    ValidationInfo,
+    field_validator,
+    model_validator,
+)
+
+from . import targets
+from .model import NP, PARAM_NAMES
+from .units import to_si
+
+
+class ProblemError(ValueError):
+    """Bad input: ``str(err)`` is the one message shown to the user."""
+
+
+def Q(unit: str, **limits):
+    """A float field given in SI or as a quantity string convertible to ``unit``."""
+    return Annotated[float, BeforeValidator(lambda v: to_si(v, unit)), Field(**limits)]
+
+
+class _Strict(BaseModel):
+    model_config = ConfigDict(extra="forbid", frozen=True)
+
+
+# --------------------------------------------------------------------------- model
+class ModelSpec(_Strict):
+    """Physical parameters; defaults are the reference values of model.md."""
+
+    impact_velocity: Q("m/s", gt=0) = 15.0  # V0, paper 5.1
+    recoil_mass: Q("kg", gt=0) = 2500.0  # m_C, assumption
+    moving_mass: Q("kg", gt=0) = 500.0  # m_v, assumption (split of 6900 kg)
+    fixed_mass: Q("kg", gt=0) = 6400.0  # m_f, assumption
+    pad_stiffness: Q("N/m", gt=0) = 5e8  # k_p, assumption
+    pad_damping: Q("N*s/m", ge=0) = 2e4  # c_p, assumption
+    consistency: Any = 0.55  # K [Pa s^n] (the paper's eta), paper 5.5
+    flow_index: Q("", gt=0, le=2) = 0.9  # n, paper 5.5
+    land_length: Q("m", gt=0) = 0.1  # L, paper 5.5
+    cylinder_radius: Q("m", gt=0) = 0.218  # R_c, paper 2.2 (436 mm bore)
+    rod_radius: Q("m", gt=0) = 0.155  # r_rod, assumption (310 mm moving block)
+    gap_radius: Q("m", gt=0) = 0.155  # R_p, assumption
+    damping_law: Literal["paper", "annular"] = "paper"  # paper: eq. (45) as printed
+    recuperator_force: Q("N", ge=0) = 5e4  # eq. (5)
+    recuperator_length: Q("m", gt=0) = 2.15  # eq. (5)
+    recuperator_exponent: Q("", ge=0) = 1.3  # eq. (5)
+    brake_coefficient: Q("N*s/m", ge=0) = 1580.0  # eq. (8)
+    friction: Q("N", ge=0) = 10500.0  # eq. (9), firing angle 0
+    recoil_length: Q("m", gt=0) = 1.0  # admissible recoil travel, assumption
+    speed_smoothing: Q("m/s", gt=0, le=0.1) = 1e-3  # v_eps of the smooth V^n
+
+    @field_validator("consistency", mode="before")
+    @classmethod
+    def _consistency_number(cls, v):
+        if isinstance(v, bool) or not isinstance(v, int | float | str):
+            raise ValueError(f"expected a number (Pa*s^n) or a quantity string, got {v!r}")
+        return v
+
+    @model_validator(mode="after")
+    def _physical(self):
+        n = self.flow_index
+        try:
+            K = to_si(self.consistency, f"Pa*s**{n:g}")
+        except ValueError as e:
+            raise ValueError(f"consistency: {e} (flow_index n = {n:g})") from None
+        if K <= 0:
+            raise ValueError(f"consistency: must be > 0 Pa*s^n, got {K:g}")
+        object.__setattr__(self, "consistency", K)
+        if self.rod_radius >= self.cylinder_radius:
+            raise ValueError(
+                f"rod_radius: must be smaller than cylinder_radius "
+                f"({self.cylinder_radius:g} m), got {self.rod_radius:g} m"
+            )
+        if self.recoil_length >= self.recuperator_length:
+            raise ValueError(
+                f"recoil_length: must be smaller than recuperator_length "
+                f"({self.recuperator_length:g} m), got {self.recoil_length:g} m"
+            )
+        return self
+
+    def param_vector(self, **override) -> np.ndarray:
+        """Parameters in :data:`shockopt.model.PARAM_NAMES` order (SI)."""
+        v = {
+            "m_C": self.recoil_mass,
+            "m_v": self.moving_mass,
+            "m_f": self.fixed_mass,
+            "k_p": self.pad_stiffness,
+            "c_p": self.pad_damping,
+            "K": self.consistency,
+            "n": self.flow_index,
+            "L": self.land_length,
+            "R_c": self.cylinder_radius,
+            "r_rod": self.rod_radius,
+            "R_p": self.gap_radius,
+            "F_rec": self.recuperator_force,
+            "l_rec": self.recuperator_length,
+            "g_rec": self.recuperator_exponent,
+            "c_brk": self.brake_coefficient,
+            "F_fr": self.friction,
+            "v_eps": self.speed_smoothing,
+        }
+        v.update(override)
+        out = np.array([v[k] for k in PARAM_NAMES], dtype=float)
+        assert out.size == NP
+        return out
+
+    @property
+    def shock_mass(self) -> float:
+        return self.moving_mass + self.fixed_mass
+
+
+# -------------------------------------------------------------------------- tables
+def read_table(path: Path, columns: tuple[str, str], increasing: str) -> np.ndarray:
+    """Read a 2-column CSV with a header; check it is numeric, finite, increasing."""
+    if not path.is_file():
+        raise ValueError(f"file {str(path)!r} does not exist")
+    with path.open(newline="") as fh:
+        rows = [r for r in csv.reader(fh) if r and any(c.strip() for c in r)]
+    if not rows:
+        raise ValueError(f"file {str(path)!r} is empty; expected columns {', '.join(columns)}")
+    header = [c.strip() for c in rows[0]]
+    if header != list(columns):
+        raise ValueError(
+            f"file {str(path)!r} has columns {header}; expected exactly {list(columns)}"
+        )
+    if len(rows) < 3:
+        raise ValueError(f"file {str(path)!r} needs at least 2 data rows")
+    data = np.empty((len(rows) - 1, 2))
+    for i, r in enumerate(rows[1:], start=2):
+        try:
+            vals = [float(c) for c in r]
+        except ValueError:
+            raise ValueError(f"file {str(path)!r} line {i}: non-numeric value in {r}") from None
+        if len(vals) != 2 or not all(math.isfinite(v) for v in vals):
+            raise ValueError(f"file {str(path)!r} line {i}: expected 2 finite numbers, got {r}")
+        data[i - 2] = vals
+    if np.any(np.diff(data[:, 0]) <= 0):
+        raise ValueError(f"file {str(path)!r}: {columns[0]} must be strictly increasing")
+    if data[0, 0] < 0:
+        raise ValueError(f"file {str(path)!r}: {columns[0]} must start at >= 0")
+    if increasing == "gap" and np.any(data[:, 1] <= 0):
+        raise ValueError(f"file {str(path)!r}: gap_m must be > 0")
+    return data
+
+
+def _table(info: ValidationInfo, name: str, columns, kind):
+    base = (info.context or {}).get("base_dir", Path("."))
+    return read_table((Path(base) / name).resolve(), columns, kind)
+
+
+# -------------------------------------------------------------------------- target
+class BreechTarget(_Strict):
+    kind: Literal["breech"]
+    peak: Q("N", gt=0) = 9.5e6
+    rise_time: Q("s", gt=0) = 1.5e-3
+    decay_time: Q("s", gt=0) = 2.2e-3
+    duration: Q("s", gt=0) = 10e-3
+
+    @model_validator(mode="after")
+    def _order(self):
+        if self.rise_time >= self.duration:
+            raise ValueError(f"rise_time must be < duration ({self.duration:g} s)")
+        return self
+
+    def curve(self):
+        return targets.breech(self.peak, self.rise_time, self.decay_time, self.duration)
+
+
+class HalfSineTarget(_Strict):
+    kind: Literal["half_sine"]
+    peak: Q("N", gt=0)
+    duration: Q("s", gt=0)
+
+    def curve(self):
+        return targets.half_sine(self.peak, self.duration)
+
+
+class SawtoothTarget(_Strict):
+    kind: Literal["terminal_peak_sawtooth"]
+    peak: Q("N", gt=0)
+    rise_time: Q("s", gt=0)
+    fall_time: Q("s", gt=0)
+
+    def curve(self):
+        return targets.terminal_peak_sawtooth(self.peak, self.rise_time, self.fall_time)
+
+
+class TrapezoidTarget(_Strict):
+    kind: Literal["trapezoid"]
+    peak: Q("N", gt=0)
+    rise_time: Q("s", gt=0)
+    hold_time: Q("s", ge=0)
+    fall_time: Q("s", gt=0)
+
+    def curve(self):
+        return targets.trapezoid(self.peak, self.rise_time, self.hold_time, self.fall_time)
+
+
+class CsvTarget(_Strict):
+    kind: Literal["csv"]
+    file: str
+    data: Any = None  # filled on load: (time_s, force_N) rows
+
+    @model_validator(mode="after")
+    def _load(self, info: ValidationInfo):
+        try:
+            data = _table(info, self.file, ("time_s", "force_N"), "force")
+        except ValueError as e:
+            raise ValueError(f"file: {e}") from None
+        if np.any(data[:, 1] < 0) or data[:, 1].max() <= 0:
+            raise ValueError("file: force_N must be >= 0 with a positive peak")
+        object.__setattr__(self, "data", data)
+        return self
+
+    def curve(self):
+        return targets.tabulated(self.data[:, 0], self.data[:, 1])
+
+
+TargetSpec = Annotated[
+    BreechTarget | HalfSineTarget | SawtoothTarget | TrapezoidTarget | CsvTarget,
+    Field(discriminator="kind"),
+]
+TARGET_KINDS = ("breech", "half_sine", "terminal_peak_sawtooth", "trapezoid", "csv")
+
+
+# ----------------------------------------------------------------------------- gap
+class GapSpec(_Strict):
+    """Exactly one of: a constant gap, a schedule h(t), a core-shaft profile h(s)."""
+
+    constant: Q("m", gt=0) | None = None
+    schedule: str | None = None  # CSV: time_s, gap_m
+    profile: str | None = None  # CSV: stroke_m, gap_m
+    table: Any = None  # filled on load
+
+    @model_validator(mode="before")
+    @classmethod
+    def _scalar(cls, v):
+        return {"constant": v} if not isinstance(v, dict) else v
+
+    @model_validator(mode="after")
+    def _one(self, info: ValidationInfo):
+        given = [k for k in ("constant", "schedule", "profile") if getattr(self, k) is not None]
+        if len(given) != 1:
+            raise ValueError(
+                "give exactly one of constant (e.g. '1.5 mm'), schedule (CSV time_s, gap_m) "
+                f"or profile (CSV stroke_m, gap_m); got {given or 'none'}"
+            )
+        if self.schedule is not None:
+            tab = _wrap(given[0], lambda: _table(info, self.schedule, ("time_s", "gap_m"), "gap"))
+            object.__setattr__(self, "table", tab)
+        if self.profile is not None:
+            tab = _wrap(
+                given[0], lambda: _table(info, self.profile, ("stroke_m", "gap_m"), "gap")
+            )
+            object.__setattr__(self, "table", tab)
+        return self
+
+    @property
+    def mode(self) -> str:
+        return next(k for k in ("constant", "schedule", "profile") if getattr(self, k) is not None)
+
+
+def _wrap(key, fn):
+    try:
+        return fn()
+    except ValueError as e:
+        raise ValueError(f"{key}: {e}") from None
+
+
+# -------------------------------------------------------------------------- design
+FREE_PARAMETERS = {
+    "impact_velocity": "m/s",
+    "moving_mass": "kg",  # the shock mass m_v + m_f stays fixed
+    "pad_stiffness": "N/m",
+    "pad_damping": "N*s/m",
+    "land_length": "m",
+}
+
+
+class Bounds(_Strict):
+    min: float
+    max: float
+
+
+class DesignSpec(_Strict):
+    """What the design must satisfy (bounds and constraints) and what it may change."""
+
+    gap_min: Q("m", gt=0) = 0.2e-3
+    gap_max: Q("m", gt=0) = 12e-3
+    gap_rate_limit: Q("m/s", gt=0) = 5.0  # |dh/dt|; 5 m/s = 5 mm/ms
+    stroke_limit: Q("m", gt=0) = 0.1  # 120 mm fixed block - 80 mm moving block... assumed
+    pressure_limit: Q("Pa", gt=0) = 250e6  # chamber pressure limit, assumption
+    final_cannon_velocity: Q("m/s") | None = None  # optional terminal constraint
+    objective: Literal["muzzle_force", "damper_force"] = "muzzle_force"
+    regularization: Q("", ge=0) = 1e-4  # weight of the gap-variation term
+    end_time: Literal["target", "free"] = "target"
+    end_time_bounds: tuple[Q("s", gt=0), Q("s", gt=0)] | None = None
+    free: dict[str, Any] = Field(default_factory=dict)
+
+    @field_validator("free", mode="before")
+    @classmethod
+    def _free(cls, v):
+        if not isinstance(v, dict):
+            raise ValueError("must be a mapping parameter: {min: ..., max: ...}")
+        out = {}
+        for name, b in v.items():
+            if name not in FREE_PARAMETERS:
+                raise ValueError(
+                    f"{name}: cannot be freed; allowed: {', '.join(FREE_PARAMETERS)}"
+                )
+            if not isinstance(b, dict) or set(b) != {"min", "max"}:
+                raise ValueError(f"{name}: expected {{min: ..., max: ...}}, got {b!r}")
+            unit = FREE_PARAMETERS[name]
+            lo, hi = (_wrap(f"{name}.{k}", lambda k=k: to_si(b[k], unit)) for k in ("min", "max"))
+            if not 0 <= lo < hi:
+                raise ValueError(f"{name}: need 0 <= min < max, got {lo:g} .. {hi:g} {unit}")
+            out[name] = Bounds(min=lo, max=hi)
+        return out
+
+    @model_validator(mode="after")
+    def _order(self):
+        if self.gap_min >= self.gap_max:
+            raise ValueError(
+                f"gap_min ({self.gap_min:g} m) must be smaller than gap_max ({self.gap_max:g} m)"
+            )
+        if self.end_time == "free" and self.end_time_bounds is None:
+            raise ValueError("end_time_bounds: required when end_time is 'free'")
+        return self
+
+
+class SolverSpec(_Strict):
+    """How the optimal-control problem is transcribed and solved."""
+
+    scheme: Literal["radau", "legendre"] = "radau"
+    degree: int = Field(3, ge=1, le=9)
+    intervals: int = Field(100, ge=10, le=5000)
+    max_iter: int = Field(500, ge=1)
+    tol: float = Field(1e-8, gt=0)
+    initial_guess: Literal["simulation", "reverse"] = "simulation"
+    initial_gap: Q("m", gt=0) | None = None  # constant start; default: match the duration
+    ipopt: dict[str, int | float | str] = Field(default_factory=dict)
+
+
+class SimulationSpec(_Strict):
+    """Forward simulation: CVODES tolerances and event settings."""
+
+    rtol: float = Field(1e-8, gt=0, lt=1e-2)
+    atol: float = Field(1e-10, gt=0)
+    output_step: Q("s", gt=0) = 1e-5
+    max_time: Q("s", gt=0) = 0.1
+    end_speed: Q("m/s", gt=0) = 0.1  # the event ends when V falls back below this
+
+
+class Problem(_Strict):
+    name: str = "reference"
+    description: str = ""
+    model: ModelSpec = ModelSpec()
+    target: TargetSpec = BreechTarget(kind="breech")
+    gap: GapSpec | None = None
+    design: DesignSpec = DesignSpec()
+    solver: SolverSpec = SolverSpec()
+    simulation: SimulationSpec = SimulationSpec()
+    source: str = "<built-in reference problem>"
+
+    @property
+    def curve(self) -> targets.TargetCurve:
+        return self.target.curve()
+
+    def with_model(self, **changes) -> Problem:
+        """A copy with some model values replaced (SI), re-validated."""
+        model = ModelSpec(**{**self.model.model_dump(), **changes})
+        return self.model_copy(update={"model": model})
+
+
+# --------------------------------------------------------------------------- load
+def reference_problem() -> Problem:
+    """The reference problem of model.md (all defaults)."""
+    return Problem()
+
+
+def load_problem(path: str | Path) -> Problem:
+    path = Path(path)
+    label = str(path)
+    if not path.is_file():
+        raise ProblemError(f"{label}: file not found")
+    try:
+        raw = yaml.safe_load(path.read_text())
+    except yaml.YAMLError as e:
+        mark = getattr(e, "problem_mark", None)
+        where = f" (line {mark.line + 1}, column {mark.column + 1})" if mark else ""
+        raise ProblemError(f"{label}: not valid YAML{where}: {getattr(e, 'problem', e)}") from None
+    if not isinstance(raw, dict):
+        raise ProblemError(f"{label}: expected a mapping of keys (name, model, target, ...)")
+    raw.setdefault("name", path.stem)
+    raw["source"] = label
+    return validate(raw, label, path.parent)
+
+
+def validate(raw: dict, label: str, base_dir: Path) -> Problem:
+    try:
+        return Problem.model_validate(raw, context={"base_dir": base_dir})
+    except ValidationError as e:
+        raise ProblemError(format_error(label, e)) from None
+
+
+def format_error(label: str, err: ValidationError) -> str:
+    """One message: file, key path, what is wrong and what is allowed."""
+    first = err.errors()[0]
+    loc = [str(p) for p in first["loc"]]
+    if len(loc) >= 2 and loc[0] == "target" and loc[1] in TARGET_KINDS:
+        del loc[1]  # pydantic adds the union tag to the path
+    msg = first["msg"].removeprefix("Value error, ")
+    if first["type"] == "extra_forbidden":
+        msg = f"unknown key; allowed here: {', '.join(_allowed(loc[:-1]))}"
+    elif first["type"] == "union_tag_invalid" or first["type"] == "union_tag_not_found":
+        msg = f"kind must be one of {', '.join(TARGET_KINDS)}"
+    elif "input" in first and first["type"] not in ("missing",):
+        msg = f"{msg} (got {first['input']!r})"
+    if ": " in msg and msg.split(": ")[0].replace(".", "").isidentifier():
+        head, msg = msg.split(": ", 1)  # a model validator names its own key
+        loc.append(head)
+    extra = len(err.errors()) - 1
+    more = f" (and {extra} more problem{'s' * (extra > 1)})" if extra else ""
+    return f"{label}: {'.'.join(loc) or '(top level)'}: {msg}{more}"
+
+
+def _allowed(loc: list[str]) -> list[str]:
+    cls: type[BaseModel] = Problem
+    for part in loc:
+        field = cls.model_fields.get(part)
+        ann = getattr(field, "annotation", None)
+        if isinstance(ann, type) and issubclass(ann, BaseModel):
+            cls = ann
+        else:
+            return ["see the README"]
+    return [k for k in cls.model_fields if k not in ("source", "data", "table")]

@@ -1,0 +1,292 @@
+"""Forward simulation of the shock event with CVODES (variable step, BDF).
+
+``simulate(problem, gap)`` integrates the model of :mod:`shockopt.model` with a
+constant gap, a schedule h(t) or a core-shaft profile h(s) and returns a
+:class:`Simulation`: time histories on a fine output grid, the end-of-event
+and pad-separation events, and a summary with the momentum and energy balance.
+
+Events (located between output samples by linear interpolation):
+``closing_speed_zero``  V = v3 - v2 falls back below ``simulation.end_speed``;
+``pad_separation``      the pad unloads while the blocks move as one (V never
+                        rose above ``end_speed``): the pulse is over;
+``stroke_limit``        the stroke reaches ``design.stroke_limit``: the design
+                        bottoms out;
+``time_limit``          none of these before ``simulation.max_time``.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from functools import lru_cache
+
+import casadi as ca
+import numpy as np
+
+from .model import NP, model_function
+from .problem import GapSpec, Problem
+
+CHUNK_SAMPLES = 600  # output samples per CVODES call (6 ms at the default step)
+
+
+class SimulationError(RuntimeError):
+    """The event could not be integrated (exit code 3)."""
+
+
+@dataclass(frozen=True)
+class Gap:
+    """The throttle gap as the simulator sees it: 'constant', 'schedule' or 'profile'."""
+
+    mode: str
+    value: float | None = None  # constant [m]
+    table: np.ndarray | None = None  # (time_s or stroke_m, gap_m) rows
+
+    @classmethod
+    def constant(cls, h: float) -> Gap:
+        return cls("constant", value=float(h))
+
+    @classmethod
+    def schedule(cls, t, h) -> Gap:
+        return cls("schedule", table=np.column_stack([t, h]).astype(float))
+
+    @classmethod
+    def profile(cls, s, h) -> Gap:
+        return cls("profile", table=np.column_stack([s, h]).astype(float))
+
+    @classmethod
+    def from_spec(cls, spec: GapSpec) -> Gap:
+        if spec.mode == "constant":
+            return cls.constant(spec.constant)
+        return cls(spec.mode, table=np.asarray(spec.table, dtype=float))
+
+    def key(self):
+        return (self.mode, None if self.table is None else self.table.tobytes())
+
+    def describe(self) -> str:
+        if self.mode == "constant":
+            return f"constant gap {self.value * 1e3:.4g} mm"
+        lo, hi = self.table[:, 1].min() * 1e3, self.table[:, 1].max() * 1e3
+        return f"{self.mode} h({'t' if self.mode == 'schedule' else 's'}), {lo:.3g}-{hi:.3g} mm"
+
+
+@dataclass
+class Simulation:
+    """Time histories (SI, one row per output time) and the event summary."""
+
+    t: np.ndarray
+    x: np.ndarray  # (N, 6): x1, v1, x2, v2, x3, v3
+    h: np.ndarray
+    F_n: np.ndarray
+    F_DM: np.ndarray
+    dp: np.ndarray
+    F_res: np.ndarray
+    summary: dict = field(default_factory=dict)
+
+    @property
+    def stroke(self):
+        return self.x[:, 4] - self.x[:, 2]
+
+    @property
+    def closing_speed(self):
+        return self.x[:, 5] - self.x[:, 3]
+
+    def columns(self) -> dict[str, np.ndarray]:
+        """The trajectories.csv columns (SI, unit in each name)."""
+        cols = {
+            "time_s": self.t,
+            "muzzle_force_N": self.F_n,
+            "damper_force_N": self.F_DM,
+            "pressure_Pa": self.dp,
+            "stroke_m": self.stroke,
+            "closing_speed_m_s": self.closing_speed,
+            "gap_m": self.h,
+            "recoil_resistance_N": self.F_res,
+        }
+        for i, name in enumerate(("x1_m", "v1_m_s", "x2_m", "v2_m_s", "x3_m", "v3_m_s")):
+            cols[name] = self.x[:, i]
+        return cols
+
+
+def _gap_expression(gap_mode: str, table, x, tau, hp):
+    """h as a CasADi expression of the state (profile), time (schedule) or a parameter."""
+    if gap_mode == "constant":
+        return hp
+    grid, vals = table[:, 0], table[:, 1]
+    arg = tau if gap_mode == "schedule" else x[4] - x[2]
+    arg = ca.fmin(ca.fmax(arg, grid[0]), grid[-1])  # hold the end values
+    interp = ca.interpolant("h_of", "linear", [grid.tolist()], vals.tolist())
+    return interp(arg)
+
+
+@lru_cache(maxsize=32)
+def _integrator(law: str, gap_key, samples: int, dt: float, rtol: float, atol: float, tab):
+    """CVODES integrator over one chunk, with outputs at ``samples`` times."""
+    gap_mode = gap_key[0]
+    table = None if tab is None else np.frombuffer(tab).reshape(-1, 2)
+    x = ca.SX.sym("x", 6)
+    tau = ca.SX.sym("t")
+    p = ca.SX.sym("p", NP)
+    hp = ca.SX.sym("hp")
+    h = _gap_expression(gap_mode, table, x, tau, hp)
+    f = model_function(law, False)
+    xdot, F_n, F_DM, _, F_res, V = f(x, h, p)
+    quad = ca.vertcat(
+        F_DM * V,  # damper work
+        F_n * (x[3] - x[1]),  # work absorbed by the pad (stored + lost)
+        F_res * x[1],  # recoil work
+        F_res,  # impulse of the recoil resistance
+        F_n,  # impulse on the muzzle
+    )
+    dae = {"x": ca.vertcat(x, tau), "p": ca.vertcat(p, hp), "ode": ca.vertcat(xdot, 1), "quad": quad}
+    grid = (dt * np.arange(1, samples + 1)).tolist()
+    opts = {
+        "abstol": atol,
+        "reltol": rtol,
+        "max_num_steps": 200000,
+        "quad_err_con": True,
+        "print_stats": False,
+        "show_eval_warnings": False,
+    }
+    return ca.integrator("shock_sim", "cvodes", dae, 0.0, grid, opts)
+
+
+@lru_cache(maxsize=32)
+def _output_function(law: str, gap_key, tab, n: int):
+    table = None if tab is None else np.frombuffer(tab).reshape(-1, 2)
+    x = ca.SX.sym("x", 6)
+    tau = ca.SX.sym("t")
+    p = ca.SX.sym("p", NP)
+    hp = ca.SX.sym("hp")
+    h = _gap_expression(gap_key[0], table, x, tau, hp)
+    _, F_n, F_DM, dp, F_res, _ = model_function(law, False)(x, h, p)
+    fun = ca.Function("outputs", [x, tau, p, hp], [ca.vertcat(h, F_n, F_DM, dp, F_res)])
+    return fun.map(n)
+
+
+def _outputs(law, gap, tab, X, p, hp):
+    """Forces and gap at every sample, through a map padded to whole chunks."""
+    n = len(X)
+    size = -(-n // CHUNK_SAMPLES) * CHUNK_SAMPLES
+    Xp = np.vstack([X, np.repeat(X[-1:], size - n, axis=0)])
+    out = _output_function(law, gap.key()[:1], tab, size)(Xp[:, :6].T, Xp[:, 6], p, hp)
+    return np.asarray(out)[:, :n]
+
+
+def initial_state(problem_or_model) -> np.ndarray:
+    model = getattr(problem_or_model, "model", problem_or_model)
+    V0 = model.impact_velocity
+    return np.array([0.0, 0.0, 0.0, V0, 0.0, V0])
+
+
+def simulate(problem: Problem, gap: Gap, params: np.ndarray | None = None) -> Simulation:
+    """Integrate the event until it ends (see module docstring)."""
+    sim_opts, design = problem.simulation, problem.design
+    p = problem.model.param_vector() if params is None else np.asarray(params, dtype=float)
+    law = problem.model.damping_law
+    dt = sim_opts.output_step
+    tab = None if gap.table is None else np.ascontiguousarray(gap.table).tobytes()
+    F = _integrator(law, gap.key()[:1], CHUNK_SAMPLES, dt, sim_opts.rtol, sim_opts.atol, tab)
+    pv = np.append(p, gap.value if gap.mode == "constant" else 0.0)
+    x0 = np.append(initial_state(problem), 0.0)
+    xs, qs = [x0[None, :]], [np.zeros((1, 5))]
+    q_acc = np.zeros(5)
+    end_speed = sim_opts.end_speed
+    while True:
+        try:
+            res = F(x0=x0, p=pv)
+        except RuntimeError as e:
+            raise SimulationError(f"CVODES failed at t = {x0[6] * 1e3:.4g} ms: {e}") from None
+        xc = np.asarray(res["xf"]).T
+        qc = np.asarray(res["qf"]).T + q_acc
+        if not np.all(np.isfinite(xc)):
+            raise SimulationError(f"the integration diverged after t = {x0[6] * 1e3:.4g} ms")
+        xs.append(xc)
+        qs.append(qc)
+        X = np.vstack(xs)
+        end = _find_end(X, end_speed, design.stroke_limit)
+        if end is not None or X[-1, 6] >= sim_opts.max_time:
+            break
+        x0, q_acc = xc[-1], qc[-1]
+    Q = np.vstack(qs)
+    if end is None:
+        k = int(np.searchsorted(X[:, 6], sim_opts.max_time))
+        end = (min(k, len(X) - 1), 1.0, "time_limit")
+    k, frac, ended_by = end
+    # Keep samples 0..k-1 and the interpolated end point between k-1 and k.
+    X_end = X[k - 1] + frac * (X[k] - X[k - 1])
+    Q_end = Q[k - 1] + frac * (Q[k] - Q[k - 1])
+    X = np.vstack([X[:k], X_end])
+    Q = np.vstack([Q[:k], Q_end])
+    out = _outputs(law, gap, tab, X, p, pv[-1])
+    sim = Simulation(
+        t=X[:, 6], x=X[:, :6], h=out[0], F_n=out[1], F_DM=out[2], dp=out[3], F_res=out[4]
+    )
+    sim.summary = _summary(sim, Q, p, ended_by, problem)
+    return sim
+
+
+def _find_end(X, end_speed, stroke_limit):
+    """(k, frac, reason) of the first terminating event, or None."""
+    V = X[:, 5] - X[:, 3]
+    s = X[:, 4] - X[:, 2]
+    d = X[:, 2] - X[:, 0]
+    candidates = []
+    above = np.flatnonzero(V > end_speed)
+    if above.size:
+        later = np.flatnonzero(V[above[0] :] <= end_speed)
+        if later.size:
+            k = above[0] + later[0]
+            candidates.append((k, _frac(V[k - 1] - end_speed, V[k] - end_speed), "closing_speed_zero"))
+    sep = np.flatnonzero(d[1:] <= 0)
+    if sep.size and (not above.size or above[0] > sep[0] + 1):
+        k = sep[0] + 1
+        candidates.append((k, _frac(d[k - 1], d[k]), "pad_separation"))
+    hit = np.flatnonzero(s >= stroke_limit)
+    if hit.size:
+        k = hit[0]
+        candidates.append((k, _frac(s[k - 1] - stroke_limit, s[k] - stroke_limit), "stroke_limit"))
+    if not candidates:
+        return None
+    return min(candidates, key=lambda c: c[0] - 1 + c[1])
+
+
+def _frac(a, b):
+    """Fraction along [a, b] where a linear interpolant crosses zero."""
+    return float(np.clip(a / (a - b), 0.0, 1.0)) if a != b else 1.0
+
+
+def _summary(sim: Simulation, Q, p, ended_by, problem) -> dict:
+    m_C, m_v, m_f = p[0], p[1], p[2]
+    V0 = problem.model.impact_velocity
+    W_dm, W_pad, W_res, I_res, I_n = Q[-1]
+    v_end = sim.x[-1, [1, 3, 5]]
+    P0 = (m_v + m_f) * V0
+    P_end = m_C * v_end[0] + m_v * v_end[1] + m_f * v_end[2]
+    KE0 = 0.5 * (m_v + m_f) * V0**2
+    KE_end = 0.5 * (m_C * v_end[0] ** 2 + m_v * v_end[1] ** 2 + m_f * v_end[2] ** 2)
+    d = sim.x[:, 2] - sim.x[:, 0]
+    sep = np.flatnonzero(d[1:] <= 0)
+    i_pk = int(np.argmax(sim.F_n))
+    return {
+        "ended_by": ended_by,
+        "bottomed_out": ended_by == "stroke_limit",
+        "peak_force_N": float(sim.F_n[i_pk]),
+        "time_to_peak_s": float(sim.t[i_pk]),
+        "duration_s": float(sim.t[-1]),
+        "impulse_Ns": float(I_n),
+        "max_stroke_m": float(sim.stroke.max()),
+        "max_pressure_Pa": float(sim.dp.max()),
+        "max_damper_force_N": float(sim.F_DM.max()),
+        "max_recoil_m": float(sim.x[:, 0].max()),
+        "min_gap_m": float(sim.h.min()),
+        "pad_separation_s": float(sim.t[sep[0] + 1]) if sep.size else None,
+        "final_cannon_velocity_m_s": float(v_end[0]),
+        "final_moving_block_velocity_m_s": float(v_end[1]),
+        "final_fixed_block_velocity_m_s": float(v_end[2]),
+        "recoil_impulse_Ns": float(I_res),
+        "kinetic_energy_lost_J": float(KE0 - KE_end),
+        "damper_work_J": float(W_dm),
+        "pad_work_J": float(W_pad),
+        "recoil_work_J": float(W_res),
+        "momentum_residual": float((P_end + I_res - P0) / P0),
+        "energy_residual": float((KE0 - KE_end - W_dm - W_pad - W_res) / KE0),
+    }
