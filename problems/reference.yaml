@@ -39,7 +39,7 @@ design:
   stroke_limit: 100 mm              # 120 mm fixed block, 80 mm moving block (assumed limit)
   pressure_limit: 250 MPa           # assumption
   objective: muzzle_force
-  regularization: 1e-4
+  regularization: 1e-6
 solver:
   scheme: radau
   degree: 3

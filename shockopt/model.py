@@ -73,9 +73,13 @@ def damping_coefficient(h, p: dict, law: str):
     b = h / 2
     if law == "paper":
         # eq. (45), as published (leading factor 2 pi, see model.md).
-        den = 2 * n * (
-            (2 * n + 2) / (2 * n + 1) * R_p * b ** (1 / n + 2)
-            + b ** (1 / n + 3) * (11 * n**2 + 12 * n + 3) / ((2 * n + 1) * (3 * n + 1))
+        den = (
+            2
+            * n
+            * (
+                (2 * n + 2) / (2 * n + 1) * R_p * b ** (1 / n + 2)
+                + b ** (1 / n + 3) * (11 * n**2 + 12 * n + 3) / ((2 * n + 1) * (3 * n + 1))
+            )
         )
         return 2 * ca.pi * K * L * A * (A * (n + 1)) ** n / den**n
     if law == "annular":
@@ -192,10 +196,15 @@ def coefficient_function(law: str) -> ca.Function:
     return ca.Function(f"C_{law}", [h, p], [damping_coefficient(h, unpack(p), law)])
 
 
+@cache
+def _coefficient_map(law: str, size: int) -> ca.Function:
+    return coefficient_function(law).map(size)
+
+
 def coefficient(h, p_vec, law: str) -> np.ndarray:
     """C(h) [N (s/m)^n] for an array of gaps h [m]."""
     h = np.atleast_1d(np.asarray(h, dtype=float))
-    f = coefficient_function(law).map(h.size)
+    f = _coefficient_map(law, h.size)
     return np.asarray(f(h[None, :], np.repeat(np.asarray(p_vec)[:, None], h.size, 1))).ravel()
 
 

@@ -270,9 +270,7 @@ class GapSpec(_Strict):
             tab = _wrap(given[0], lambda: _table(info, self.schedule, ("time_s", "gap_m"), "gap"))
             object.__setattr__(self, "table", tab)
         if self.profile is not None:
-            tab = _wrap(
-                given[0], lambda: _table(info, self.profile, ("stroke_m", "gap_m"), "gap")
-            )
+            tab = _wrap(given[0], lambda: _table(info, self.profile, ("stroke_m", "gap_m"), "gap"))
             object.__setattr__(self, "table", tab)
         return self
 
@@ -312,8 +310,9 @@ class DesignSpec(_Strict):
     stroke_limit: Q("m", gt=0) = 0.1  # 120 mm fixed block - 80 mm moving block... assumed
     pressure_limit: Q("Pa", gt=0) = 250e6  # chamber pressure limit, assumption
     final_cannon_velocity: Q("m/s") | None = None  # optional terminal constraint
+    impulse_tolerance: Q("", gt=0, le=1) = 0.1  # attainability: target vs momentum impulse
     objective: Literal["muzzle_force", "damper_force"] = "muzzle_force"
-    regularization: Q("", ge=0) = 1e-4  # weight of the gap-variation term
+    regularization: Q("", ge=0) = 1e-6  # weight of the gap-variation term (ocp.py)
     end_time: Literal["target", "free"] = "target"
     end_time_bounds: tuple[Q("s", gt=0), Q("s", gt=0)] | None = None
     free: dict[str, Any] = Field(default_factory=dict)
@@ -326,13 +325,14 @@ class DesignSpec(_Strict):
         out = {}
         for name, b in v.items():
             if name not in FREE_PARAMETERS:
-                raise ValueError(
-                    f"{name}: cannot be freed; allowed: {', '.join(FREE_PARAMETERS)}"
-                )
+                raise ValueError(f"{name}: cannot be freed; allowed: {', '.join(FREE_PARAMETERS)}")
             if not isinstance(b, dict) or set(b) != {"min", "max"}:
                 raise ValueError(f"{name}: expected {{min: ..., max: ...}}, got {b!r}")
             unit = FREE_PARAMETERS[name]
-            lo, hi = (_wrap(f"{name}.{k}", lambda k=k: to_si(b[k], unit)) for k in ("min", "max"))
+            lo, hi = (
+                _wrap(f"{name}.{k}", lambda k=k, b=b, unit=unit: to_si(b[k], unit))
+                for k in ("min", "max")
+            )
             if not 0 <= lo < hi:
                 raise ValueError(f"{name}: need 0 <= min < max, got {lo:g} .. {hi:g} {unit}")
             out[name] = Bounds(min=lo, max=hi)
@@ -358,6 +358,9 @@ class SolverSpec(_Strict):
     max_iter: int = Field(500, ge=1)
     tol: float = Field(1e-8, gt=0)
     initial_guess: Literal["simulation", "reverse"] = "simulation"
+    # mesh continuation: solve first on coarse_fraction * intervals, then refine
+    continuation: bool = True
+    coarse_fraction: float = Field(0.4, gt=0, lt=1)
     initial_gap: Q("m", gt=0) | None = None  # constant start; default: match the duration
     ipopt: dict[str, int | float | str] = Field(default_factory=dict)
 

@@ -68,3 +68,239 @@ def describe_problem(problem: Problem) -> str:
         f"IPOPT max_iter {s.max_iter}, tol {s.tol:g}, initial guess {s.initial_guess}"
     )
     return "\n".join(lines)
+
+
+# ------------------------------------------------------------------- reports
+def _metrics_rows(cols: list[tuple[str, dict | None]]) -> str:
+    rows = [
+        ("nrmse [% of target peak]", "nrmse", 100.0, ".2f"),
+        ("peak force [MN]", "peak_force_N", 1e-6, ".3f"),
+        ("peak error [%]", "peak_error", 100.0, "+.2f"),
+        ("time to peak [ms]", "time_to_peak_s", 1e3, ".3f"),
+        ("time-to-peak error [ms]", "time_to_peak_error_s", 1e3, "+.3f"),
+        ("impulse [kN s]", "impulse_Ns", 1e-3, ".3f"),
+        ("impulse error [%]", "impulse_error", 100.0, "+.2f"),
+        ("duration [ms]", "duration_s", 1e3, ".3f"),
+        ("duration error [ms]", "duration_error_s", 1e3, "+.3f"),
+        ("max stroke [mm]", "max_stroke_m", 1e3, ".2f"),
+        ("min gap [mm]", "min_gap_m", 1e3, ".3f"),
+    ]
+    head = "| metric | " + " | ".join(c for c, _ in cols) + " |"
+    sep = "|---|" + "---:|" * len(cols)
+    lines = [head, sep]
+    for label, key, f, fmt in rows:
+        vals = ["n/a" if m is None else format(m[key] * f, fmt) for _, m in cols]
+        lines.append(f"| {label} | " + " | ".join(vals) + " |")
+    return "\n".join(lines)
+
+
+def machining_table(problem, s, h, step: float = 1e-3) -> str:
+    """Core-shaft diameter along the land, every ``step`` of stroke [m]."""
+    import numpy as np
+
+    from .outputs import shaft_diameter
+
+    pos = np.unique(np.append(np.arange(0.0, s[-1], step), s[-1]))
+    gap = np.interp(pos, s, h)
+    dia = shaft_diameter(problem, gap)
+    lines = [
+        "| axial position from land entry [mm] | gap [mm] | shaft diameter [mm] |",
+        "|---:|---:|---:|",
+    ]
+    for a, g, d in zip(pos, gap, dia, strict=True):
+        lines.append(f"| {a * 1e3:.1f} | {g * 1e3:.4f} | {d * 1e3:.4f} |")
+    return "\n".join(lines)
+
+
+def mismatch_analysis(problem, t, F) -> str:
+    """Where the squared force error sits in time, and the largest error."""
+    import numpy as np
+
+    from .metrics import on_target_grid
+
+    c = problem.curve
+    tg, Fg = on_target_grid(c, t, F)
+    e = Fg - c.force(tg)
+    tp = c.time_to_peak
+    edges = [0.0, tp, min(c.duration, 3 * tp), c.duration]
+    names = ["rise (before the target's peak)", "around and after the peak", "decay tail"]
+    total = float(np.sum(e**2)) or 1.0
+    lines = []
+    for name, a, b in zip(names, edges[:-1], edges[1:], strict=True):
+        m = (tg >= a) & (tg < b) if b < c.duration else (tg >= a)
+        share = float(np.sum(e[m] ** 2)) / total
+        mean = float(np.mean(e[m])) if m.any() else 0.0
+        sign = "over" if mean > 0 else "under"
+        lines.append(
+            f"- {name}, {a * 1e3:.2f}-{b * 1e3:.2f} ms: {share * 100:.0f} % of the squared "
+            f"error, on average {abs(mean) * 1e-6:.3f} MN {sign} the target"
+        )
+    i = int(np.argmax(np.abs(e)))
+    lines.append(
+        f"- largest error {e[i] * 1e-6:+.3f} MN at {tg[i] * 1e3:.3f} ms "
+        f"(target {c.force(tg[i]) * 1e-6:.3f} MN)"
+    )
+    return "\n".join(lines)
+
+
+def active_constraints(problem, res) -> str:
+    import numpy as np
+
+    d = problem.design
+    s = res.x[:, 4] - res.x[:, 2]
+    items = [
+        ("gap at its minimum", np.mean(res.h <= d.gap_min * 1.001)),
+        ("gap at its maximum", np.mean(res.h >= d.gap_max * 0.999)),
+        ("gap rate at its limit", np.mean(np.abs(res.u) >= 0.999 * d.gap_rate_limit)),
+        ("stroke at its limit", np.mean(s >= 0.999 * d.stroke_limit)),
+        ("pressure at its limit", np.mean(res.dp >= 0.999 * d.pressure_limit)),
+        ("pad force at zero (about to lift off)", np.mean(res.F_n <= 1e-4 * problem.curve.peak)),
+    ]
+    lines = [f"- {name}: {frac * 100:.1f} % of the grid" for name, frac in items if frac > 0]
+    for name, b in d.free.items():
+        v = res.params[name]
+        where = (
+            "at its lower bound"
+            if v <= b.min * 1.001 + 1e-12
+            else ("at its upper bound" if v >= b.max * 0.999 else "inside its bounds")
+        )
+        lines.append(f"- free parameter {name} = {v:.6g} (SI): {where} [{b.min:g}, {b.max:g}]")
+    return "\n".join(lines) or "- none"
+
+
+def rise_limit_note(problem, params) -> str:
+    m, c = problem.model, problem.curve
+    k = params.get("pad_stiffness", m.pad_stiffness)
+    V0 = params.get("impact_velocity", m.impact_velocity)
+    return (
+        f"The pad limits the rise: its force grows at most at about k_p V0 = "
+        f"{k * V0 * 1e-9:.2f} MN/ms, the target's steepest rise is "
+        f"{c.max_slope * 1e-9:.2f} MN/ms. A stiffer pad rises faster but makes the moving "
+        "block's own impact overshoot the early part of the target; the damper can only add "
+        "force."
+    )
+
+
+def design_report(problem, summary, res, ver, rd, rev) -> str:
+    m = problem.model
+    pred, verf = summary["predicted"], summary["verified"]
+    rev_m = None if rev is None else rev.metrics
+    free = (
+        "".join(f"- {k} = {v:.6g} (SI)\n" for k, v in summary["free_parameters"].items())
+        or "- none (h(t) alone)\n"
+    )
+    checks = "\n".join(
+        f"- {c['name']}: {'ok' if c['ok'] else 'FAILS'}: {c['detail']}"
+        for c in summary["attainability"]
+    )
+    stages = "\n".join(
+        f"- {s['stage']}: {s['return_status']}, {s['iterations']} iterations, "
+        f"{s['solve_time_s']:.2f} s, fit nrmse {s['fit_nrmse'] * 100:.2f} %"
+        for s in summary["stages"]
+    )
+    return f"""# Design report: {problem.name}
+
+Status: **{summary["status"]}**. Problem file: `{problem.source}`.
+
+## Problem
+
+```
+{describe_problem(problem)}
+```
+
+## Assumptions
+
+- Damping law: **{m.damping_law}** ({
+        "eq. (45) as printed in the paper"
+        if m.damping_law == "paper"
+        else "the annular law consistent with the velocity profile (35)"
+    }); the two differ by a factor
+  of about 2 in force (model.md), so a gap designed with one law is not valid for the other.
+- Smooth V^n: V (V^2 + v_eps^2)^((n-1)/2), v_eps = {m.speed_smoothing:g} m/s, in the optimizer
+  and the simulator alike.
+- In the optimizer the pad stays in contact (its force is constrained >= 0) and the cannon's
+  start from rest is smoothed over 1 mm/s; the verification simulates the unilateral pad and
+  the exact stick/slip of the recoil resistance, eqs. (5), (8), (9).
+- The event ends when the closing speed V = v3 - v2 falls back below
+  {problem.simulation.end_speed:g} m/s (with the recoil resistance acting, the blocks keep
+  creeping together at a few cm/s afterwards).
+- Shaft diameter = 2 (R_p - h): the orifice (moving-block bore) has radius R_p =
+  {m.gap_radius * 1e3:g} mm.
+
+## Attainability
+
+{checks}
+
+## Solver
+
+- Direct collocation, {problem.solver.scheme} degree {problem.solver.degree},
+  {problem.solver.intervals} intervals over {problem.curve.duration * 1e3:g} ms; IPOPT (MUMPS),
+  exact Hessian.
+- Initial guess: {summary["initial_guess"]}.
+{stages}
+- Total: {summary["iterations"]} iterations, {summary["solve_time_s"]:.2f} s,
+  largest constraint violation {summary["max_constraint_violation"]:.2g} (scaled).
+
+Free parameters:
+{free}
+## Match with the target
+
+{
+        _metrics_rows(
+            [
+                ("optimal, predicted", pred),
+                ("optimal, verified", verf),
+                ("reverse method, verified", rev_m),
+            ]
+        )
+    }
+
+Predicted vs verified (RMS difference / target peak):
+{summary["predicted_vs_verified_nrmse"] * 100:.3f} %.
+
+Where the remaining mismatch sits (verified):
+{mismatch_analysis(problem, ver.sim.t, ver.sim.F_n)}
+
+Active constraints and bounds at the optimum:
+{active_constraints(problem, res)}
+
+{rise_limit_note(problem, summary["free_parameters"])}
+
+![muzzle force](force.png)
+
+![gap](gap.png)
+
+![states](states.png)
+
+## Core shaft: machining table
+
+Gap and shaft diameter along the land, from the land entry (stroke 0). The force goes as
+h^-(2n+1): a gap error of 0.01 mm at {verf["min_gap_m"] * 1e3:.3f} mm changes the force by
+about {(2 * m.flow_index + 1) * 0.01 / (verf["min_gap_m"] * 1e3) * 100:.1f} %.
+The full profile is in `profile.csv`.
+
+{machining_table(problem, *ver.profile)}
+"""
+
+
+def reverse_report(problem, rd, ver) -> str:
+    notes = "\n".join(f"- {n}" for n in rd.notes) or "- none"
+    return f"""# Reverse method (paper Sec. 4): {problem.name}
+
+Mass split from the target impulse and momentum, eqs. (47)-(49): moving block
+{rd.moving_mass:.1f} kg, fixed block {rd.fixed_mass:.1f} kg (recoil impulse
+{rd.recoil_impulse * 1e-3:.3f} kN s).
+
+Where the idealization breaks:
+{notes}
+
+## Verified by the full model (pad, recoil resistance), profile h(s)
+
+{_metrics_rows([("reverse method, verified", ver.metrics)])}
+
+![muzzle force](force.png)
+
+## Core shaft
+
+{machining_table(problem, *ver.profile)}
+"""

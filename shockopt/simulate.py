@@ -136,7 +136,12 @@ def _integrator(law: str, gap_key, samples: int, dt: float, rtol: float, atol: f
         F_res,  # impulse of the recoil resistance
         F_n,  # impulse on the muzzle
     )
-    dae = {"x": ca.vertcat(x, tau), "p": ca.vertcat(p, hp), "ode": ca.vertcat(xdot, 1), "quad": quad}
+    dae = {
+        "x": ca.vertcat(x, tau),
+        "p": ca.vertcat(p, hp),
+        "ode": ca.vertcat(xdot, 1),
+        "quad": quad,
+    }
     grid = (dt * np.arange(1, samples + 1)).tolist()
     opts = {
         "abstol": atol,
@@ -235,7 +240,9 @@ def _find_end(X, end_speed, stroke_limit):
         later = np.flatnonzero(V[above[0] :] <= end_speed)
         if later.size:
             k = above[0] + later[0]
-            candidates.append((k, _frac(V[k - 1] - end_speed, V[k] - end_speed), "closing_speed_zero"))
+            candidates.append(
+                (k, _frac(V[k - 1] - end_speed, V[k] - end_speed), "closing_speed_zero")
+            )
     sep = np.flatnonzero(d[1:] <= 0)
     if sep.size and (not above.size or above[0] > sep[0] + 1):
         k = sep[0] + 1

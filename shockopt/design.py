@@ -1,0 +1,262 @@
+"""``shockopt design``: optimal control (default) or the paper's reverse method.
+
+Optimal design, step by step:
+1. attainability checks (:mod:`shockopt.attainability`); exit 3 if one fails;
+2. initial guess: a forward simulation with the constant gap whose event lasts
+   as long as the target (or ``solver.initial_gap``), or the reverse method's
+   schedule (``solver.initial_guess: reverse``);
+3. IPOPT on the collocation NLP (:mod:`shockopt.ocp`); with free static
+   parameters, first with them fixed at the problem's values, then free;
+4. verification: h(t) -> h(s) through the optimized stroke s(t), then the full
+   model is simulated with h(s) by CVODES (:mod:`shockopt.simulate`);
+5. the reverse method on the same problem, verified the same way, as baseline.
+A failed or unattainable design is written to ``<out>-failed`` with its
+diagnosis, never over an earlier result, and the command exits with 3.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from .attainability import check_target
+from .metrics import match_metrics, rms_difference
+from .ocp import OcpResult, Transcription, resample_guess
+from .problem import Problem
+from .reverse import ReverseDesign, reverse_design, strictly_increasing
+from .simulate import Gap, Simulation, SimulationError, simulate
+
+EXIT_OK, EXIT_FAILED = 0, 3
+
+
+class DesignFailure(RuntimeError):
+    pass
+
+
+@dataclass
+class Verified:
+    sim: Simulation
+    profile: tuple[np.ndarray, np.ndarray]
+    metrics: dict
+
+
+def model_changes(problem: Problem, params: dict) -> dict:
+    """Model-field changes (SI) for the free parameters' values."""
+    changes = {}
+    for name, v in params.items():
+        changes[name] = v
+        if name == "moving_mass":
+            changes["fixed_mass"] = problem.model.shock_mass - v
+    return changes
+
+
+def duration_matched_gap(problem: Problem) -> float:
+    """The constant gap whose simulated event lasts as long as the target."""
+    d, D = problem.design, problem.curve.duration
+    lo, hi = np.log(d.gap_min), np.log(d.gap_max)
+    for _ in range(14):
+        mid = 0.5 * (lo + hi)
+        try:
+            s = simulate(problem, Gap.constant(np.exp(mid))).summary
+        except SimulationError:
+            hi = mid
+            continue
+        too_long = s["ended_by"] in ("stroke_limit", "time_limit") or s["duration_s"] > D
+        lo, hi = (lo, mid) if too_long else (mid, hi)
+    return float(np.exp(0.5 * (lo + hi)))
+
+
+def initial_guess(problem: Problem, tr: Transcription):
+    s = problem.solver
+    if s.initial_guess == "reverse":
+        rd = reverse_design(problem)
+        sim = simulate(problem, Gap.schedule(rd.t, rd.h))
+        how = "forward simulation of the reverse method's schedule h(t)"
+    else:
+        h0 = s.initial_gap or duration_matched_gap(problem)
+        sim = simulate(problem, Gap.constant(h0))
+        how = f"forward simulation with a constant gap of {h0 * 1e3:.4g} mm"
+        if s.initial_gap is None:
+            how += " (the event then lasts as long as the target)"
+    params = {k: getattr(problem.model, k) for k in problem.design.free}
+    return resample_guess(tr, sim.t, sim.x, sim.h, params), how
+
+
+def solve_optimal(problem: Problem, verbose: bool = False) -> tuple[OcpResult, dict]:
+    """Solve, in stages when static parameters are free.  Returns (result, info)."""
+    info = {"stages": []}
+    free = problem.design.free
+    staged = problem
+    if free:
+        # Stage 1: the static parameters fixed at their values, clipped into bounds.
+        start = {
+            k: float(np.clip(getattr(problem.model, k), b.min, b.max)) for k, b in free.items()
+        }
+        staged = problem.with_model(**model_changes(problem, start))
+        staged = staged.model_copy(update={"design": staged.design.model_copy(update={"free": {}})})
+    holder = {}
+
+    def first_guess(tr):
+        guess, holder["how"] = initial_guess(staged, tr)
+        return guess
+
+    res = solve_on_mesh(staged, first_guess, info, "gap only" if free else "gap", verbose)
+    info["initial_guess"] = holder["how"]
+    if free and res.status == "converged":
+        prev = res
+        res = solve_on_mesh(
+            problem.with_model(**model_changes(problem, start)),
+            lambda tr: resample_guess(tr, prev.t, prev.x, prev.h, start),
+            info,
+            "gap and static parameters",
+            verbose,
+        )
+    res.solve_time_s = sum(s["solve_time_s"] for s in info["stages"])
+    res.iterations = sum(s["iterations"] for s in info["stages"])
+    return res, info
+
+
+def solve_on_mesh(problem: Problem, guess_fn, info, name, verbose=False) -> OcpResult:
+    """Solve on the problem's mesh, first on a coarser one (mesh continuation)."""
+    s = problem.solver
+    coarse_n = max(10, round(s.coarse_fraction * s.intervals))
+    if s.continuation and coarse_n < s.intervals:
+        coarse = problem.model_copy(update={"solver": s.model_copy(update={"intervals": coarse_n})})
+        trc = Transcription(coarse)
+        rc = trc.solve(guess_fn(trc), verbose=verbose)
+        info["stages"].append(_stage(f"{name}, coarse mesh ({coarse_n} intervals)", rc))
+        if rc.status == "converged":
+            tr = Transcription(problem)
+            guess = resample_guess(tr, rc.t, rc.x, rc.h, rc.params)
+            res = tr.solve(guess, verbose=verbose, warm=True)
+            info["stages"].append(_stage(f"{name}, {s.intervals} intervals", res))
+            return res
+    tr = Transcription(problem)
+    res = tr.solve(guess_fn(tr), verbose=verbose)
+    info["stages"].append(_stage(f"{name}, {s.intervals} intervals", res))
+    return res
+
+
+def _stage(name, r: OcpResult) -> dict:
+    return {
+        "stage": name,
+        "status": r.status,
+        "return_status": r.return_status,
+        "iterations": r.iterations,
+        "solve_time_s": r.solve_time_s,
+        "fit_nrmse": r.fit_nrmse,
+    }
+
+
+def verify(problem: Problem, res: OcpResult) -> Verified:
+    """Simulate the full model with the core-shaft profile h(s) (not h(t))."""
+    s = res.x[:, 4] - res.x[:, 2]
+    prof = strictly_increasing(s, res.h)
+    pv = problem.with_model(**model_changes(problem, res.params))
+    sim = simulate(pv, Gap.profile(*prof))
+    return Verified(sim, prof, _sim_metrics(problem, sim))
+
+
+def _sim_metrics(problem, sim: Simulation) -> dict:
+    m = match_metrics(problem.curve, sim.t, sim.F_n, sim.t[-1], sim.stroke.max(), sim.h.min())
+    m["ended_by"] = sim.summary["ended_by"]
+    return m
+
+
+def verify_reverse(problem: Problem, rd: ReverseDesign) -> Verified:
+    pv = problem.with_model(moving_mass=rd.moving_mass, fixed_mass=rd.fixed_mass)
+    prof = rd.profile()
+    sim = simulate(pv, Gap.profile(*prof))
+    return Verified(sim, prof, _sim_metrics(problem, sim))
+
+
+def run_design(problem: Problem, method: str = "optimal", out=None, quiet=False) -> int:
+    from . import outputs
+
+    sub = "design" if method == "optimal" else "reverse"
+    out = Path(out) if out else Path("results") / problem.name / sub
+    if method == "reverse":
+        t0 = time.perf_counter()
+        rd = reverse_design(problem)
+        ver = _verify_or_fail(problem, lambda: verify_reverse(problem, rd), out)
+        outputs.write_reverse(out, problem, rd, ver, time.perf_counter() - t0)
+        _print_metrics("reverse method", ver.metrics, out)
+        for note in rd.notes:
+            print(f"note: {note}")
+        return EXIT_OK
+
+    checks = check_target(problem)
+    bad = [c for c in checks if not c.ok]
+    if bad:
+        msg = "; ".join(f"{c.name}: {c.detail}. To change: {c.fix}" for c in bad)
+        failed = outputs.write_failure(out, problem, "unattainable", {"checks": checks}, msg)
+        print(f"unattainable: {problem.source}: {msg}\nwrote {failed}/", flush=True)
+        return EXIT_FAILED
+    if not quiet:
+        print(
+            f"{problem.name}: solving the collocation NLP "
+            f"({problem.solver.intervals} intervals, degree {problem.solver.degree})...",
+            flush=True,
+        )
+    res, info = solve_optimal(problem, verbose=False)
+    if res.status != "converged":
+        diag = _diagnosis(res)
+        failed = outputs.write_failure(
+            out, problem, "failed", {"checks": checks, "ocp": res, "info": info}, diag
+        )
+        print(f"failed: {problem.source}: {diag}\nwrote {failed}/", flush=True)
+        return EXIT_FAILED
+    ver = _verify_or_fail(problem, lambda: verify(problem, res), out)
+    rd = reverse_design(problem)
+    try:
+        rev = verify_reverse(problem, rd)
+    except SimulationError:
+        rev = None
+    outputs.write_design(out, problem, res, info, ver, rd, rev, checks)
+    print(
+        f"{problem.name}: converged in {res.iterations} IPOPT iterations, "
+        f"{res.solve_time_s:.2f} s; predicted nrmse {res.fit_nrmse * 100:.2f} %"
+    )
+    _print_metrics("verified (h(s) simulated)", ver.metrics, out)
+    if rev is not None:
+        print(f"reverse method, verified: nrmse {rev.metrics['nrmse'] * 100:.2f} %")
+    return EXIT_OK
+
+
+def predicted_metrics(problem: Problem, res: OcpResult) -> dict:
+    s = res.x[:, 4] - res.x[:, 2]
+    return match_metrics(problem.curve, res.t, res.F_n, res.t[-1], s.max(), res.h.min())
+
+
+def predicted_vs_verified(problem, res: OcpResult, ver: Verified) -> float:
+    return rms_difference(problem.curve, (res.t, res.F_n), (ver.sim.t, ver.sim.F_n))
+
+
+def _verify_or_fail(problem, fn, out):
+    try:
+        return fn()
+    except SimulationError as e:
+        from .cli import Failure
+
+        raise Failure(f"{problem.source}: the verification could not be simulated: {e}") from None
+
+
+def _diagnosis(res: OcpResult) -> str:
+    worst = ", ".join(f"{n} by {v:.3g}" for n, v in res.violations[:4]) or "none"
+    return (
+        f"IPOPT did not converge: {res.return_status} after {res.iterations} iterations "
+        f"({res.solve_time_s:.2f} s); largest constraint violations (scaled): {worst}"
+    )
+
+
+def _print_metrics(label, m, out):
+    print(
+        f"{label}: nrmse {m['nrmse'] * 100:.2f} %, peak error {m['peak_error'] * 100:+.2f} %, "
+        f"time to peak error {m['time_to_peak_error_s'] * 1e3:+.3f} ms, impulse error "
+        f"{m['impulse_error'] * 100:+.2f} %, max stroke {m['max_stroke_m'] * 1e3:.2f} mm, "
+        f"ended by {m['ended_by']}"
+    )
+    print(f"wrote {out}/")

@@ -1,0 +1,204 @@
+"""Result folders of ``shockopt design`` (optimal and reverse) and their failures."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+
+from .plots import MM, MN, MPA, MS, force_plot, panels_plot
+from .results import atomic_dir, write_csv, write_json
+from .reverse import strictly_increasing
+
+
+def failed_dir(out: Path) -> Path:
+    return Path(str(out) + "-failed")
+
+
+def write_failure(out: Path, problem, status: str, parts: dict, message: str) -> Path:
+    """A failed/unattainable run: summary.json + report.md in <out>-failed, nothing else."""
+    target = failed_dir(out)
+    summary = {"status": status, "problem": problem.name, "message": message}
+    if "checks" in parts:
+        summary["attainability"] = [c.__dict__ for c in parts["checks"]]
+    res = parts.get("ocp")
+    if res is not None:
+        summary.update(
+            {
+                "return_status": res.return_status,
+                "iterations": res.iterations,
+                "solve_time_s": res.solve_time_s,
+                "constraint_violations": {n: v for n, v in res.violations},
+                "stages": parts["info"]["stages"],
+            }
+        )
+    with atomic_dir(target) as tmp:
+        write_json(tmp / "summary.json", summary)
+        (tmp / "report.md").write_text(
+            f"# {problem.name}: design {status.upper()}\n\n{message}\n\n"
+            "No core-shaft profile was produced: this is not a design.\n"
+        )
+    return target
+
+
+def gap_columns(t, h):
+    t, h = strictly_increasing(t, h, min_step=1e-12)
+    return {"time_s": t, "gap_m": h}
+
+
+def profile_columns(problem, s, h):
+    return {"stroke_m": s, "gap_m": h, "shaft_diameter_m": shaft_diameter(problem, h)}
+
+
+def shaft_diameter(problem, h):
+    """Core-shaft diameter [m]: the orifice (moving-block bore, radius R_p) less the gap."""
+    return 2.0 * (problem.model.gap_radius - np.asarray(h))
+
+
+def write_reverse(out: Path, problem, rd, ver, elapsed: float) -> None:
+    from .report import reverse_report
+
+    with atomic_dir(out) as tmp:
+        write_csv(tmp / "schedule.csv", gap_columns(rd.t, rd.h))
+        write_csv(tmp / "profile.csv", profile_columns(problem, *ver.profile))
+        write_csv(tmp / "trajectories.csv", ver.sim.columns())
+        write_json(
+            tmp / "summary.json",
+            {
+                "method": "reverse",
+                "problem": problem.name,
+                "damping_law": problem.model.damping_law,
+                "run_time_s": elapsed,
+                "moving_mass_kg": rd.moving_mass,
+                "fixed_mass_kg": rd.fixed_mass,
+                "recoil_impulse_Ns": rd.recoil_impulse,
+                "notes": rd.notes,
+                "verified": ver.metrics,
+            },
+        )
+        force_plot(
+            tmp / "force.png",
+            problem.curve,
+            [("reverse method, verified (h(s) simulated)", ver.sim.t, ver.sim.F_n)],
+            f"{problem.name}: reverse method (m_v = {rd.moving_mass:.0f} kg)",
+        )
+        (tmp / "report.md").write_text(reverse_report(problem, rd, ver))
+
+
+def write_design(out: Path, problem, res, info, ver, rd, rev, checks) -> None:
+    from .design import predicted_metrics, predicted_vs_verified
+    from .report import design_report
+
+    pred = predicted_metrics(problem, res)
+    summary = {
+        "status": "converged",
+        "problem": problem.name,
+        "method": "optimal control (direct collocation, IPOPT)",
+        "solve_time_s": res.solve_time_s,
+        "iterations": res.iterations,
+        "return_status": res.return_status,
+        "damping_law": problem.model.damping_law,
+        "objective": problem.design.objective,
+        "mesh": {
+            "scheme": problem.solver.scheme,
+            "degree": problem.solver.degree,
+            "intervals": problem.solver.intervals,
+        },
+        "initial_guess": info["initial_guess"],
+        "stages": info["stages"],
+        "free_parameters": res.params,
+        "predicted": pred,
+        "verified": ver.metrics,
+        "predicted_vs_verified_nrmse": predicted_vs_verified(problem, res, ver),
+        "reverse_method": None
+        if rev is None
+        else {
+            "moving_mass_kg": rd.moving_mass,
+            "verified": rev.metrics,
+            "notes": rd.notes,
+        },
+        "attainability": [c.__dict__ for c in checks],
+        "max_constraint_violation": res.violations[0][1] if res.violations else 0.0,
+    }
+    with atomic_dir(out) as tmp:
+        write_json(tmp / "summary.json", summary)
+        write_csv(tmp / "schedule.csv", gap_columns(res.t, res.h))
+        write_csv(tmp / "profile.csv", profile_columns(problem, *ver.profile))
+        write_csv(tmp / "trajectories.csv", ver.sim.columns())
+        _design_plots(tmp, problem, res, ver, rev)
+        (tmp / "report.md").write_text(design_report(problem, summary, res, ver, rd, rev))
+
+
+def _design_plots(tmp: Path, problem, res, ver, rev) -> None:
+    sim = ver.sim
+    lines = [
+        ("optimal, predicted (collocation)", res.t, res.F_n),
+        ("optimal, verified (h(s) simulated)", sim.t, sim.F_n),
+    ]
+    if rev is not None:
+        lines.append(("reverse method, verified", rev.sim.t, rev.sim.F_n))
+    force_plot(tmp / "force.png", problem.curve, lines, f"{problem.name}: muzzle force")
+    s_pred = res.x[:, 4] - res.x[:, 2]
+    panels_plot(
+        tmp / "gap.png",
+        [
+            {
+                "xlabel": "Time [ms]",
+                "ylabel": "Gap h [mm]",
+                "lines": [
+                    ("optimal h(t)", res.t * MS, res.h * MM, "-"),
+                    ("h(s(t)) in the verification", sim.t * MS, sim.h * MM, ":"),
+                ],
+            },
+            {
+                "xlabel": "Stroke s [mm]",
+                "ylabel": "Gap h [mm]",
+                "lines": [
+                    ("core-shaft profile h(s)", ver.profile[0] * MM, ver.profile[1] * MM, "-")
+                ],
+                "legend": True,
+            },
+        ],
+        f"{problem.name}: throttle gap",
+    )
+    v_lines = []
+    for i, body in ((1, "cannon v1"), (3, "moving block v2"), (5, "fixed block v3")):
+        v_lines.append((f"{body}, verified", sim.t * MS, sim.x[:, i], "-"))
+        v_lines.append((f"{body}, predicted", res.t * MS, res.x[:, i], "--"))
+    panels_plot(
+        tmp / "states.png",
+        [
+            {"xlabel": "Time [ms]", "ylabel": "Velocity [m/s]", "lines": v_lines},
+            {
+                "xlabel": "Time [ms]",
+                "ylabel": "Stroke s [mm]",
+                "lines": [
+                    ("verified", sim.t * MS, sim.stroke * MM, "-"),
+                    ("predicted", res.t * MS, s_pred * MM, "--"),
+                ],
+            },
+            {
+                "xlabel": "Time [ms]",
+                "ylabel": "Chamber pressure [MPa]",
+                "lines": [
+                    ("verified", sim.t * MS, sim.dp * MPA, "-"),
+                    ("predicted", res.t * MS, res.dp * MPA, "--"),
+                    (
+                        "limit",
+                        np.array([0, sim.t[-1] * MS]),
+                        np.full(2, problem.design.pressure_limit * MPA),
+                        "r:",
+                    ),
+                ],
+            },
+            {
+                "xlabel": "Time [ms]",
+                "ylabel": "Damper force F_DM [MN]",
+                "lines": [
+                    ("verified", sim.t * MS, sim.F_DM * MN, "-"),
+                    ("predicted", res.t * MS, res.F_DM * MN, "--"),
+                ],
+            },
+        ],
+        f"{problem.name}: velocities, stroke, pressure",
+    )

@@ -1,0 +1,150 @@
+"""The paper's reverse method (Sec. 4, eqs. 47-49): the gap from the target curve.
+
+1. Momentum (47)-(49) with the recoil impulse R: the fixed block loses the
+   target impulse I, m_f (V0 - V_t) = I, and the cannon with the moving block
+   gains it less R, so m_f = (m_C + M) I / (m_C V0 + R) for the shock mass M.
+2. Idealized motion: the damper force equals the target, F_DM(t) = F(t); the
+   pad is rigid, so the cannon and the moving block move as one body:
+   (m_C + m_v) v' = F - F_r(x1, v),  m_f v3' = -F                (47), (48)
+3. Invert F = C(h) V^n pointwise for h(t) (within the gap bounds), and map it
+   through the stroke s(t) = integral of V to the core-shaft profile h(s).
+
+``reverse_design(problem)`` returns the schedule, the profile, the mass split
+and the notes where the idealization breaks; the caller verifies the profile
+with the full model (:func:`shockopt.simulate.simulate`).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from functools import lru_cache
+
+import casadi as ca
+import numpy as np
+
+from .model import NP, gap_for_coefficient, recoil_resistance, speed_power, unpack
+from .problem import Problem
+
+SAMPLES = 4001
+
+
+@dataclass
+class ReverseDesign:
+    t: np.ndarray
+    h: np.ndarray  # gap schedule h(t) [m]
+    V: np.ndarray  # idealized closing speed [m/s]
+    stroke: np.ndarray  # idealized stroke s(t) [m]
+    moving_mass: float
+    fixed_mass: float
+    recoil_impulse: float
+    notes: list[str] = field(default_factory=list)
+
+    def profile(self) -> tuple[np.ndarray, np.ndarray]:
+        """(stroke, gap) strictly increasing in stroke."""
+        return strictly_increasing(self.stroke, self.h)
+
+
+def strictly_increasing(s, h, min_step: float = 1e-9):
+    """Keep the points where s has advanced by at least ``min_step`` [m]."""
+    keep = [0]
+    for i in range(1, len(s)):
+        if s[i] - s[keep[-1]] >= min_step:
+            keep.append(i)
+    keep = np.asarray(keep)
+    return np.asarray(s)[keep], np.asarray(h)[keep]
+
+
+@lru_cache(maxsize=4)
+def _resistance_map(size: int) -> ca.Function:
+    x1, v1 = ca.SX.sym("x1"), ca.SX.sym("v1")
+    p = ca.SX.sym("p", NP)
+    f = ca.Function("F_r", [x1, v1, p], [recoil_resistance(x1, v1, unpack(p))])
+    return f.map(size)
+
+
+def mass_split(problem: Problem, recoil_impulse: float) -> tuple[float, float]:
+    """(m_v, m_f) from the target impulse and momentum, eqs. (47)-(49)."""
+    m = problem.model
+    impulse = problem.curve.impulse
+    momentum = m.recoil_mass * m.impact_velocity + recoil_impulse
+    m_f = (m.recoil_mass + m.shock_mass) * impulse / momentum
+    return m.shock_mass - m_f, m_f
+
+
+def reverse_design(problem: Problem, min_moving_mass: float = 10.0) -> ReverseDesign:
+    m, d, curve = problem.model, problem.design, problem.curve
+    t = np.linspace(0.0, curve.duration, SAMPLES)
+    F = curve.force(t)
+    notes = []
+    R = 0.0
+    Fr = np.zeros_like(t)
+    for _ in range(8):  # fixed point: the recoil resistance depends on the motion
+        m_v, m_f = mass_split(problem, R)
+        ok_split = min_moving_mass <= m_v < m.shock_mass
+        if not ok_split:
+            m_v = float(np.clip(m_v, min_moving_mass, m.shock_mass - min_moving_mass))
+            m_f = m.shock_mass - m_v
+        p = m.param_vector(m_v=m_v, m_f=m_f)
+        v3, v1, x1 = _idealized_motion(t, F, Fr, p, m.impact_velocity)
+        Fr = np.asarray(_resistance_map(t.size)(x1[None, :], v1[None, :], p)).ravel()
+        R_new = float(np.trapezoid(Fr, t))
+        converged = abs(R_new - R) < 1e-9 * curve.impulse
+        R = R_new
+        if converged:
+            break
+    impulse = curve.impulse
+    V_t = m.shock_mass * m.impact_velocity / (m.recoil_mass + m.shock_mass)
+    if not ok_split:
+        notes.append(
+            f"impulse inconsistent with momentum: the target impulse {impulse * 1e-3:.4g} kN s "
+            "needs "
+            f"m_f = {mass_split(problem, R)[1]:.1f} kg of a shock mass of {m.shock_mass:.1f} kg; "
+            f"the split was clamped to m_v = {m_v:.1f} kg, m_f = {m_f:.1f} kg"
+        )
+    V = v3 - v1
+    n, v_eps = p[6], p[-1]
+    with np.errstate(divide="ignore", invalid="ignore"):
+        C = F / np.asarray(speed_power(ca.DM(np.maximum(V, 0.0)), n, v_eps)).ravel()
+    C = np.where(np.isfinite(C), C, np.inf)
+    h = gap_for_coefficient(np.minimum(C, 1e300), p, m.damping_law, d.gap_min, d.gap_max)
+    for bound, mask in (("gap_min", h <= d.gap_min * 1.0001), ("gap_max", h >= d.gap_max * 0.9999)):
+        if mask.any():
+            ts = t[mask]
+            notes.append(
+                f"gap bound hit: {bound} = {getattr(d, bound) * 1e3:g} mm on "
+                f"{mask.mean() * 100:.1f} % of the event (t = {ts.min() * 1e3:.3f}-"
+                f"{ts.max() * 1e3:.3f} ms)"
+            )
+    if V[-1] < -1e-3 or V[-1] > 0.05 * m.impact_velocity:
+        notes.append(
+            f"the idealized closing speed ends at {V[-1]:.3f} m/s instead of 0 "
+            f"(common velocity V_t = {V_t:.3f} m/s)"
+        )
+    stroke = _cumtrapz(V, t)
+    rise = curve.peak / (m.pad_stiffness * m.impact_velocity)
+    if rise > 0.5 * curve.time_to_peak:
+        notes.append(
+            f"the pad delays the rise: at full closing speed it needs {rise * 1e3:.3f} ms to "
+            f"reach the peak, the target peaks at {curve.time_to_peak * 1e3:.3f} ms; the "
+            "idealization (rigid pad) ignores this"
+        )
+    return ReverseDesign(t, h, V, stroke, m_v, m_f, R, notes)
+
+
+def _idealized_motion(t, F, Fr, p, V0):
+    """Integrate (47)-(48) in differential form on the grid t (trapezoidal rule).
+
+    ``Fr`` is the recoil resistance along the previous iterate of the motion.
+    """
+    par = unpack(p)
+    m_C, m_v, m_f = par["m_C"], par["m_v"], par["m_f"]
+    v3 = V0 - _cumtrapz(F, t) / m_f
+    # cannon + moving block: at the first instant the rigid pad shares the
+    # moving block's momentum with the cannon, then F less F_r drives them.
+    v1 = m_v * V0 / (m_C + m_v) + _cumtrapz(F - Fr, t) / (m_C + m_v)
+    x1 = _cumtrapz(v1, t)
+    return v3, v1, x1
+
+
+def _cumtrapz(y, t):
+    return np.concatenate([[0.0], np.cumsum(0.5 * (y[1:] + y[:-1]) * np.diff(t))])
