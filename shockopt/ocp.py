@@ -150,10 +150,13 @@ class Transcription:
                 )
             )
         x_end = ca.mtimes(Z, ca.DM(self.D))
+        # h = exp(ln h) is monotone inside an interval: |dh/dt| peaks at an end, so the
+        # rate limit is also imposed at the interval's start (its end is a Radau point)
+        rate_start = ca.exp(Xk[6]) * H_SCALE * LN_RATE * U / (self.T * rate)
         interval = ca.Function(
             "interval",
             [Xk, Xc, U, P, Ft],
-            [ca.vertcat(*eqs), x_end, fit, reg, ca.horzcat(*paths)],
+            [ca.vertcat(*eqs), x_end, fit, reg, ca.horzcat(*paths), rate_start],
         )
         imap = interval.map(N)
 
@@ -164,7 +167,7 @@ class Transcription:
         XN = ca.MX.sym("XN", 7)
         Pm = ca.MX.sym("P", nf)
         Ft_all = ca.MX.sym("Ft", deg, N)
-        eqs, x_end, fit, reg, path = imap(Xk_all, Xc_all, U_all, Pm, Ft_all)
+        eqs, x_end, fit, reg, path, rate0 = imap(Xk_all, Xc_all, U_all, Pm, Ft_all)
         cont = ca.horzcat(Xk_all[:, 1:], XN) - x_end
         Psx = ca.SX.sym("Ps", nf)
         p_sx, V0_sx = self._params(Psx)
@@ -172,15 +175,17 @@ class Transcription:
         pfun = ca.Function("params", [Psx], [p_sx])
         g_init = Xk_all[:6, 0] - init_fun(Pm)
         V_end = (XN[5] - XN[3]) * SCALE_X[5] / pr.model.impact_velocity
-        g_list = [ca.vec(eqs), ca.vec(cont), g_init, V_end, ca.vec(path)]
+        g_list = [ca.vec(eqs), ca.vec(cont), g_init, V_end, ca.vec(path), ca.vec(rate0)]
         names = [("collocation", eqs.numel()), ("continuity", cont.numel()), ("initial state", 6)]
-        names += [("final closing speed", 1), ("path", path.numel())]
+        names += [("final closing speed", 1), ("path", path.numel()), ("gap_rate", N)]
         lbg = [np.zeros(eqs.numel() + cont.numel() + 7)]
         ubg = [np.zeros(eqs.numel() + cont.numel() + 7)]
         lo_p = np.array([-np.inf, 0.0, 0.0, -np.inf, 0.0, -1.0])
         hi_p = np.array([1.0, np.inf, np.inf, 1.0, 1.0, 1.0])
         lbg.append(np.tile(lo_p, deg * N))
         ubg.append(np.tile(hi_p, deg * N))
+        lbg.append(-np.ones(N))
+        ubg.append(np.ones(N))
         # final-point path constraints (the last Radau point is the end, but not for Legendre)
         if des.final_cannon_velocity is not None:
             g_list.append(XN[1] * SCALE_X[1] - des.final_cannon_velocity)
@@ -274,16 +279,18 @@ class Transcription:
         Xc = w[n1 : n1 + n2].reshape(7, deg * N, order="F")
         U = w[n1 + n2 : n1 + n2 + n3]
         XN = w[n1 + n2 + n3 : n1 + n2 + n3 + n4]
-        P = w[n1 + n2 + n3 + n4 :]
+        P = np.clip(w[n1 + n2 + n3 + n4 :], 0.0, 1.0)  # IPOPT may relax bounds by ~1e-8
         cols = []
         for k in range(N):
             cols.append(Xk[:, k : k + 1])
             cols.append(Xc[:, k * deg : (k + 1) * deg])
         cols.append(XN[:, None])
         X = np.concatenate(cols, axis=1).T  # (grid, 7)
+        t = self.grid_tau * self.T
+        unique = np.concatenate([[True], np.diff(t) > 0])  # Radau: last point = next start
+        t, X = t[unique], X[unique]
         x = X[:, :6] * SCALE_X
         h = np.exp(X[:, 6]) * H_SCALE
-        t = self.grid_tau * self.T
         params = {}
         for i, name in enumerate(self.free):
             b = self.problem.design.free[name]
@@ -303,7 +310,7 @@ class Transcription:
             t=t,
             x=x,
             h=h,
-            u=h[1 + np.arange(N) * (deg + 1)] * LN_RATE * U / self.T,
+            u=np.interp((np.arange(N) + 0.5) * self.T / N, t, h) * LN_RATE * U / self.T,
             F_n=np.asarray(F_n).ravel(),
             F_DM=np.asarray(F_DM).ravel(),
             dp=np.asarray(dp).ravel(),

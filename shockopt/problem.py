@@ -180,7 +180,7 @@ class BreechTarget(_Strict):
     @model_validator(mode="after")
     def _order(self):
         if self.rise_time >= self.duration:
-            raise ValueError(f"rise_time must be < duration ({self.duration:g} s)")
+            raise ValueError(f"rise_time: must be smaller than duration ({self.duration:g} s)")
         return self
 
     def curve(self):
@@ -342,7 +342,8 @@ class DesignSpec(_Strict):
     def _order(self):
         if self.gap_min >= self.gap_max:
             raise ValueError(
-                f"gap_min ({self.gap_min:g} m) must be smaller than gap_max ({self.gap_max:g} m)"
+                f"gap_min: must be smaller than gap_max ({self.gap_max:g} m), "
+                f"got {self.gap_min:g} m"
             )
         if self.end_time == "free" and self.end_time_bounds is None:
             raise ValueError("end_time_bounds: required when end_time is 'free'")
@@ -436,9 +437,10 @@ def format_error(label: str, err: ValidationError) -> str:
     msg = first["msg"].removeprefix("Value error, ")
     if first["type"] == "extra_forbidden":
         msg = f"unknown key; allowed here: {', '.join(_allowed(loc[:-1]))}"
-    elif first["type"] == "union_tag_invalid" or first["type"] == "union_tag_not_found":
-        msg = f"kind must be one of {', '.join(TARGET_KINDS)}"
-    elif "input" in first and first["type"] not in ("missing",):
+    elif first["type"] in ("union_tag_invalid", "union_tag_not_found"):
+        loc.append("kind")
+        msg = f"must be one of {', '.join(TARGET_KINDS)} (got {first['input'].get('kind')!r})"
+    elif "input" in first and first["type"] != "missing" and not isinstance(first["input"], dict):
         msg = f"{msg} (got {first['input']!r})"
     if ": " in msg and msg.split(": ")[0].replace(".", "").isidentifier():
         head, msg = msg.split(": ", 1)  # a model validator names its own key

@@ -148,3 +148,36 @@ def _idealized_motion(t, F, Fr, p, V0):
 
 def _cumtrapz(y, t):
     return np.concatenate([[0.0], np.cumsum(0.5 * (y[1:] + y[:-1]) * np.diff(t))])
+
+
+def simulate_idealized(problem: Problem, t, h, m_v: float, m_f: float):
+    """Forward-simulate the idealized motion (rigid pad) with a gap schedule h(t).
+
+    (m_C + m_v) v' = F_DM - F_r(x1, v), m_f v3' = -F_DM, F_DM = C(h) (v3 - v)^n: the
+    model the reverse method inverts, used to check it.  Returns (t, F_DM, V).
+    """
+    from .model import damper_force
+
+    m = problem.model
+    p_num = m.param_vector(m_v=m_v, m_f=m_f)
+    x = ca.SX.sym("x", 3)  # x1, v (cannon + moving block), v3
+    tau = ca.SX.sym("tau")
+    par = unpack(ca.DM(p_num))
+    h_of = ca.interpolant("h_of", "linear", [list(map(float, t))], list(map(float, h)))
+    F = damper_force(h_of(ca.fmin(ca.fmax(tau, t[0]), t[-1])), x[2] - x[1], par, m.damping_law)
+    F_r = recoil_resistance(x[0], x[1], par)
+    ode = ca.vertcat(x[1], (F - F_r) / (par["m_C"] + par["m_v"]), -F / par["m_f"], 1)
+    grid = np.asarray(t, dtype=float)
+    sim = ca.integrator(
+        "ideal",
+        "cvodes",
+        {"x": ca.vertcat(x, tau), "ode": ode},
+        0.0,
+        grid[1:].tolist(),
+        {"abstol": 1e-10, "reltol": 1e-10},
+    )
+    V0 = m.impact_velocity
+    x0 = [0.0, m_v * V0 / (m.recoil_mass + m_v), V0, 0.0]
+    X = np.column_stack([x0, np.asarray(sim(x0=x0)["xf"])]).T
+    fF = ca.Function("F", [x, tau], [F]).map(len(grid))
+    return grid, np.asarray(fF(X[:, :3].T, X[:, 3])).ravel(), X[:, 2] - X[:, 1]

@@ -1,0 +1,25 @@
+"""Shared fixtures: the reference problem and an in-process CLI runner."""
+
+from __future__ import annotations
+
+import pytest
+
+from shockopt.cli import main
+from shockopt.problem import reference_problem
+
+
+@pytest.fixture(scope="session")
+def ref():
+    return reference_problem()
+
+
+@pytest.fixture
+def run_cli(capsys):
+    """Run ``shockopt ARGS`` in-process; return (exit code, stdout, stderr)."""
+
+    def run(*args):
+        code = main([str(a) for a in args])
+        out = capsys.readouterr()
+        return code, out.out, out.err
+
+    return run

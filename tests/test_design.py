@@ -1,0 +1,224 @@
+"""Optimal-control design: acceptance on the reference problem, constraints, failures."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from shockopt.design import solve_optimal, verify
+from shockopt.ocp import Transcription, resample_guess
+from shockopt.problem import load_problem, validate
+from shockopt.simulate import Gap, simulate
+
+ROOT = Path(__file__).parent.parent
+
+
+def variant(problem, *, design=None, solver=None, model=None):
+    upd = {}
+    if design:
+        upd["design"] = problem.design.model_copy(update=design)
+    if solver:
+        upd["solver"] = problem.solver.model_copy(update=solver)
+    out = problem.model_copy(update=upd)
+    return out.with_model(**model) if model else out
+
+
+@pytest.fixture(scope="module")
+def reference_design(tmp_path_factory):
+    from shockopt.cli import main
+
+    out = tmp_path_factory.mktemp("design") / "design"
+    assert main(["design", "--out", str(out), "--quiet"]) == 0
+    return out, json.loads((out / "summary.json").read_text())
+
+
+def test_reference_design_meets_acceptance(reference_design):
+    out, s = reference_design
+    assert s["status"] == "converged" and s["damping_law"] == "paper"
+    assert s["verified"]["nrmse"] <= 0.05
+    assert s["verified"]["nrmse"] < s["reverse_method"]["verified"]["nrmse"]
+    assert s["predicted_vs_verified_nrmse"] <= 0.01
+    assert s["verified"]["ended_by"] == "closing_speed_zero"
+    for name in (
+        "profile.csv",
+        "schedule.csv",
+        "trajectories.csv",
+        "report.md",
+        "force.png",
+        "gap.png",
+        "states.png",
+    ):
+        assert (out / name).stat().st_size > 0, name
+    header = (out / "profile.csv").read_text().splitlines()[0]
+    assert header == "stroke_m,gap_m,shaft_diameter_m"
+    report = (out / "report.md").read_text()
+    assert "machining table" in report and "shaft diameter [mm]" in report
+
+
+def test_profile_is_machinable_and_inside_the_bounds(ref, reference_design):
+    out, _ = reference_design
+    data = np.loadtxt(out / "profile.csv", delimiter=",", skiprows=1)
+    s, h = data[:, 0], data[:, 1]
+    assert np.all(np.diff(s) > 0) and s[-1] <= ref.design.stroke_limit
+    assert h.min() >= ref.design.gap_min * (1 - 1e-9) and h.max() <= ref.design.gap_max
+
+
+def test_same_optimum_from_every_constant_start(ref):
+    """Constant starts of 0.5-5 mm reach the same verified nrmse within 0.2 points."""
+    results = []
+    for h0 in (0.5e-3, 1e-3, 2e-3, 3e-3, 5e-3):
+        res, _ = solve_optimal(variant(ref, solver={"initial_gap": h0}))
+        assert res.status == "converged", (h0, res.return_status)
+        results.append(verify(ref, res).metrics["nrmse"])
+    assert max(results) - min(results) <= 0.002, results
+
+
+def test_deterministic(ref):
+    small = variant(ref, solver={"intervals": 30, "continuation": False})
+    a, _ = solve_optimal(small)
+    b, _ = solve_optimal(small)
+    assert np.array_equal(a.h, b.h) and a.iterations == b.iterations
+
+
+def test_known_gap_schedule_is_recovered(ref, tmp_path):
+    """A target simulated with a known h(t) is matched to verified nrmse <= 1 %."""
+    t = np.linspace(0, 0.012, 25)
+    h = 1e-3 * (1.2 + 0.3 * np.sin(2 * np.pi * t / 0.012) + 0.4 * t / 0.012)
+    sim = simulate(ref, Gap.schedule(t, h))
+    rows = "\n".join(f"{a:.10g},{b:.10g}" for a, b in zip(sim.t, sim.F_n, strict=True))
+    (tmp_path / "target.csv").write_text("time_s,force_N\n" + rows + "\n")
+    problem = validate({"target": {"kind": "csv", "file": "target.csv"}}, "known", tmp_path)
+    res, _ = solve_optimal(problem)
+    assert res.status == "converged"
+    assert verify(problem, res).metrics["nrmse"] <= 0.01
+
+
+def _solve_small(problem):
+    small = variant(problem, solver={"intervals": 40, "continuation": False})
+    tr = Transcription(small)
+    sim = simulate(small, Gap.constant(1.2e-3))
+    res = tr.solve(resample_guess(tr, sim.t, sim.x, sim.h))
+    assert res.status == "converged", res.return_status
+    return res
+
+
+CONSTRAINTS = [
+    ("stroke", {"stroke_limit": 0.035}, lambda r, p: (r.x[:, 4] - r.x[:, 2]).max() / 0.035),
+    ("pressure", {"pressure_limit": 100e6}, lambda r, p: r.dp.max() / 100e6),
+    ("gap_min", {"gap_min": 0.6e-3}, lambda r, p: 0.6e-3 / r.h.min()),
+    ("gap_max", {"gap_max": 1.6e-3}, lambda r, p: r.h.max() / 1.6e-3),
+    ("gap_rate", {"gap_rate_limit": 1.0}, lambda r, p: np.abs(np.diff(r.h) / np.diff(r.t)).max()),
+    ("final_cannon_velocity", {"final_cannon_velocity": 10.8}, lambda r, p: r.x[-1, 1] / 10.8),
+]
+
+
+@pytest.mark.parametrize("name,change,ratio", CONSTRAINTS, ids=[c[0] for c in CONSTRAINTS])
+def test_constraint_is_active_and_holds(ref, name, change, ratio):
+    free = _solve_small(ref)
+    res = _solve_small(variant(ref, design=change))
+    value = ratio(res, ref)
+    if name == "gap_rate":
+        assert value <= 1.0 * (1 + 1e-6) and value >= 0.99
+        assert np.abs(np.diff(free.h) / np.diff(free.t)).max() > 1.0  # binding
+    elif name == "final_cannon_velocity":
+        assert value == pytest.approx(1.0, abs=1e-8)
+        assert abs(free.x[-1, 1] - 10.8) > 0.05  # binding
+    else:
+        assert value <= 1.0 + 1e-6 and value >= 0.999
+        assert ratio(free, ref) > 1.0  # the unconstrained optimum violates it
+    assert res.fit_nrmse >= free.fit_nrmse - 1e-9  # a binding constraint costs
+
+
+def test_always_active_path_constraints_hold(ref):
+    """V >= 0 with V(T) = 0, F_n >= 0, cannon velocity >= 0 and recoil travel bounded."""
+    res = _solve_small(ref)
+    V = res.x[:, 5] - res.x[:, 3]
+    assert V.min() >= -1e-9 and abs(V[-1]) < 1e-9
+    assert res.F_n.min() >= -1e-9 * ref.curve.peak
+    assert res.x[:, 1].min() >= -1e-12
+    assert res.x[:, 0].max() <= ref.model.recoil_length
+
+
+def test_recoil_length_constraint_active(ref):
+    res = _solve_small(variant(ref, model={"recoil_length": 0.06}))
+    assert res.x[:, 0].max() == pytest.approx(0.06, rel=1e-6)
+
+
+@pytest.mark.parametrize(
+    "target,check,numbers",
+    [
+        ({"kind": "breech", "peak": "19 MN"}, "impulse", "kN s"),
+        ({"kind": "breech", "rise_time": "0.3 ms"}, "rise", "MN by the target's peak time"),
+    ],
+)
+def test_unattainable_target_exits_3_with_numbers(tmp_path, run_cli, target, check, numbers):
+    import yaml
+
+    f = tmp_path / "hard.yaml"
+    f.write_text(yaml.safe_dump({"target": target}))
+    out = tmp_path / "design"
+    code, stdout, _ = run_cli("design", f, "--out", out)
+    assert code == 3
+    assert f"unattainable: {f}" in stdout and f"{check}:" in stdout and numbers in stdout
+    assert "To change:" in stdout
+    summary = json.loads((tmp_path / "design-failed" / "summary.json").read_text())
+    assert summary["status"] == "unattainable" and not out.exists()
+
+
+def test_impulse_message_shows_both_impulses(tmp_path, run_cli):
+    import yaml
+
+    f = tmp_path / "hard.yaml"
+    f.write_text(
+        yaml.safe_dump({"target": {"kind": "half_sine", "peak": "8 MN", "duration": "8 ms"}})
+    )
+    code, stdout, _ = run_cli("design", f, "--out", tmp_path / "d")
+    assert code == 3
+    assert (
+        "target impulse 40.74 kN s" in stdout and "the simulator gives about 27.88 kN s" in stdout
+    )
+
+
+def test_cut_short_solve_fails_and_looks_like_no_success(tmp_path, run_cli):
+    import yaml
+
+    out = tmp_path / "design"
+    out.mkdir()
+    (out / "summary.json").write_text('{"status": "converged", "earlier": true}')
+    f = tmp_path / "short.yaml"
+    f.write_text(yaml.safe_dump({"solver": {"max_iter": 3}}))
+    code, stdout, _ = run_cli("design", f, "--out", out)
+    assert code == 3
+    assert "IPOPT did not converge" in stdout and "iterations" in stdout
+    assert "largest constraint violations" in stdout
+    failed = tmp_path / "design-failed"
+    s = json.loads((failed / "summary.json").read_text())
+    assert s["status"] == "failed" and all(st["iterations"] <= 3 for st in s["stages"])
+    assert s["constraint_violations"]  # by name, with amounts
+    assert not (failed / "profile.csv").exists() and not (failed / "schedule.csv").exists()
+    assert json.loads((out / "summary.json").read_text())["earlier"] is True  # untouched
+
+
+@pytest.fixture(scope="module")
+def codesign(tmp_path_factory):
+    from shockopt.cli import main
+
+    out = tmp_path_factory.mktemp("codesign") / "design"
+    assert main(["design", str(ROOT / "problems/codesign.yaml"), "--out", str(out), "--quiet"]) == 0
+    return json.loads((out / "summary.json").read_text())
+
+
+def test_codesign_beats_gap_alone(codesign, reference_design):
+    _, ref_s = reference_design
+    s = codesign
+    assert s["status"] == "converged"
+    assert s["verified"]["nrmse"] <= 0.035
+    assert s["verified"]["nrmse"] < ref_s["verified"]["nrmse"]
+    assert s["predicted_vs_verified_nrmse"] <= 0.01
+    problem = load_problem(ROOT / "problems/codesign.yaml")
+    for name, value in s["free_parameters"].items():
+        b = problem.design.free[name]
+        assert b.min - 1e-9 * b.max <= value <= b.max * (1 + 1e-9)

@@ -1,0 +1,133 @@
+"""Forward simulation: conservation laws, a hand-checkable limit, events, outputs."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from shockopt.problem import load_problem
+from shockopt.simulate import Gap, simulate
+
+PROBLEMS = sorted(Path(__file__).parent.parent.glob("problems/*.yaml"))
+NO_RECOIL = {"recuperator_force": 0.0, "friction": 0.0, "brake_coefficient": 0.0}
+
+
+def test_momentum_conserved_without_recoil_resistance(ref):
+    pr = ref.with_model(**NO_RECOIL)
+    sim = simulate(pr, Gap.constant(1.2e-3))
+    m = pr.model
+    P = m.recoil_mass * sim.x[:, 1] + m.moving_mass * sim.x[:, 3] + m.fixed_mass * sim.x[:, 5]
+    P0 = m.shock_mass * m.impact_velocity
+    assert np.max(np.abs(P - P0)) / P0 < 1e-6
+    assert abs(sim.summary["momentum_residual"]) < 1e-6
+
+
+@pytest.mark.parametrize("h_mm", [0.8, 1.2, 1.6])
+def test_energy_balance(ref, h_mm):
+    """Kinetic energy lost = damper work + pad work (stored + lost) + recoil work."""
+    s = simulate(ref, Gap.constant(h_mm * 1e-3)).summary
+    parts = s["damper_work_J"] + s["pad_work_J"] + s["recoil_work_J"]
+    assert parts == pytest.approx(s["kinetic_energy_lost_J"], rel=1e-4)
+    assert s["damper_work_J"] > 0.5 * s["kinetic_energy_lost_J"]  # the damper does the work
+    # momentum with recoil: what is missing went into the recoil resistance's impulse
+    assert abs(s["momentum_residual"]) < 1e-6
+
+
+def test_tiny_gap_blocks_move_as_one_mass_on_the_pad(ref):
+    """Damper locked: two masses on a spring, F = V0 sqrt(k mu) sin(w t) until lift-off."""
+    pr = ref.with_model(pad_damping=0.0, **NO_RECOIL)
+    m = pr.model
+    sim = simulate(pr, Gap.constant(0.01e-3))
+    mu = m.recoil_mass * m.shock_mass / (m.recoil_mass + m.shock_mass)
+    w = np.sqrt(m.pad_stiffness / mu)
+    s = sim.summary
+    assert s["ended_by"] == "pad_separation"
+    assert s["peak_force_N"] == pytest.approx(
+        m.impact_velocity * np.sqrt(m.pad_stiffness * mu), rel=2e-3
+    )
+    assert s["duration_s"] == pytest.approx(np.pi / w, rel=2e-3)
+    assert s["impulse_Ns"] == pytest.approx(2 * mu * m.impact_velocity, rel=2e-3)
+    t = sim.t[sim.t < 0.95 * np.pi / w]
+    analytic = m.impact_velocity * np.sqrt(m.pad_stiffness * mu) * np.sin(w * t)
+    assert np.max(np.abs(sim.F_n[: len(t)] - analytic)) < 5e-3 * analytic.max()
+
+
+def test_smaller_gap_gives_higher_peak_and_shorter_event(ref):
+    a = simulate(ref, Gap.constant(1.0e-3)).summary
+    b = simulate(ref, Gap.constant(1.3e-3)).summary
+    assert a["peak_force_N"] > b["peak_force_N"]
+    assert a["duration_s"] < b["duration_s"]
+
+
+def test_wide_gap_bottoms_out(ref):
+    s = simulate(ref, Gap.constant(4e-3)).summary
+    assert s["ended_by"] == "stroke_limit" and s["bottomed_out"]
+    assert s["max_stroke_m"] == pytest.approx(ref.design.stroke_limit, rel=1e-3)
+
+
+def test_profile_and_schedule_equal_constant_gap_when_flat(ref):
+    base = simulate(ref, Gap.constant(1.2e-3))
+    for gap in (Gap.profile([0, 0.2], [1.2e-3] * 2), Gap.schedule([0, 0.05], [1.2e-3] * 2)):
+        other = simulate(ref, gap)
+        assert other.summary["peak_force_N"] == pytest.approx(
+            base.summary["peak_force_N"], rel=1e-6
+        )
+        assert other.summary["duration_s"] == pytest.approx(base.summary["duration_s"], rel=1e-6)
+
+
+def test_cannon_never_moves_backward(ref):
+    sim = simulate(ref, Gap.constant(1.2e-3))
+    assert sim.x[:, 1].min() >= -1e-9
+
+
+@pytest.mark.parametrize("path", PROBLEMS, ids=[p.stem for p in PROBLEMS])
+def test_every_problem_file_loads_and_simulates(path, run_cli, tmp_path):
+    pr = load_problem(path)
+    args = ["simulate", path, "--out", tmp_path / "sim"]
+    if pr.gap is None:
+        args += ["--gap", "1.2 mm"]
+    code, out, err = run_cli(*args)
+    assert code == 0, err
+    summary = json.loads((tmp_path / "sim" / "summary.json").read_text())
+    for key in ("peak_force_N", "time_to_peak_s", "duration_s", "impulse_Ns", "max_stroke_m"):
+        assert np.isfinite(summary[key])
+    assert summary["ended_by"] in ("closing_speed_zero", "pad_separation", "stroke_limit")
+    header = (tmp_path / "sim" / "trajectories.csv").read_text().splitlines()[0].split(",")
+    for col in (
+        "time_s",
+        "muzzle_force_N",
+        "damper_force_N",
+        "pressure_Pa",
+        "stroke_m",
+        "closing_speed_m_s",
+        "x1_m",
+        "v1_m_s",
+        "x2_m",
+        "v2_m_s",
+        "x3_m",
+        "v3_m_s",
+    ):
+        assert col in header
+    assert (tmp_path / "sim" / "force.png").stat().st_size > 10_000
+
+
+def test_results_replace_whole_folders(run_cli, tmp_path):
+    out = tmp_path / "sim"
+    out.mkdir()
+    (out / "stale.txt").write_text("from an older run")
+    code, _, _ = run_cli("simulate", "problems/reference.yaml", "--gap", "1.2mm", "--out", out)
+    assert code == 0
+    assert not (out / "stale.txt").exists() and (out / "summary.json").exists()
+    assert [p.name for p in tmp_path.iterdir()] == ["sim"]  # no temporary folder left
+
+
+def test_bad_input_keeps_the_earlier_result(run_cli, tmp_path):
+    out = tmp_path / "sim"
+    assert run_cli("simulate", "problems/reference.yaml", "--gap", "1.2mm", "--out", out)[0] == 0
+    before = (out / "summary.json").read_text()
+    code, _, err = run_cli("simulate", "problems/reference.yaml", "--gap=-1mm", "--out", out)
+    assert code == 2 and "--gap" in err
+    assert (out / "summary.json").read_text() == before
