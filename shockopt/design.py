@@ -130,7 +130,7 @@ def solve_on_mesh(problem: Problem, guess_fn, info, name, verbose=False) -> OcpR
         info["stages"].append(_stage(f"{name}, coarse mesh ({coarse_n} intervals)", rc))
         if rc.status == "converged":
             tr = Transcription(problem)
-            guess = resample_guess(tr, rc.t, rc.x, rc.h, rc.params)
+            guess = refine_guess(problem, tr, rc)
             res = tr.solve(guess, verbose=verbose, warm=True)
             info["stages"].append(_stage(f"{name}, {s.intervals} intervals", res))
             return res
@@ -138,6 +138,18 @@ def solve_on_mesh(problem: Problem, guess_fn, info, name, verbose=False) -> OcpR
     res = tr.solve(guess_fn(tr), verbose=verbose)
     info["stages"].append(_stage(f"{name}, {s.intervals} intervals", res))
     return res
+
+
+def refine_guess(problem: Problem, tr: Transcription, rc: OcpResult):
+    """The coarse solution on the fine mesh: its gap schedule, states re-simulated."""
+    pv = problem.with_model(**model_changes(problem, rc.params))
+    try:
+        sim = simulate(pv, Gap.schedule(*strictly_increasing(rc.t, rc.h, 1e-12)))
+    except SimulationError:
+        return resample_guess(tr, rc.t, rc.x, rc.h, rc.params)
+    g = resample_guess(tr, sim.t, sim.x, sim.h, rc.params)
+    g.h = np.interp(g.t, rc.t, rc.h)
+    return g
 
 
 def _stage(name, r: OcpResult) -> dict:

@@ -371,7 +371,7 @@ class SimulationSpec(_Strict):
 
     rtol: float = Field(1e-8, gt=0, lt=1e-2)
     atol: float = Field(1e-10, gt=0)
-    output_step: Q("s", gt=0) = 1e-5
+    output_step: Q("s", gt=0) = 2e-5
     max_time: Q("s", gt=0) = 0.1
     end_speed: Q("m/s", gt=0) = 0.1  # the event ends when V falls back below this
 

@@ -25,7 +25,7 @@ import numpy as np
 from .model import NP, model_function
 from .problem import GapSpec, Problem
 
-CHUNK_SAMPLES = 600  # output samples per CVODES call (6 ms at the default step)
+CHUNK_SAMPLES = 600  # output samples per CVODES call (12 ms at the default step)
 
 
 class SimulationError(RuntimeError):

@@ -1,0 +1,226 @@
+"""Parameter studies at constant gap (paper Sec. 5, Figs. 7-11).
+
+A study file names a base problem and the parameters to vary::
+
+    name: gap_width
+    base: ../reference.yaml      # relative to the study file
+    gap: 1.2 mm                  # the constant gap of every point (unless varied)
+    vary:
+      gap: [0.8 mm, 1.0 mm, 1.2 mm, 1.4 mm, 1.6 mm]
+
+``vary`` keys: ``gap``, ``shock_mass`` (the moving/fixed split keeps its ratio)
+or any ``model:`` key; several keys vary together, point by point.  Every
+point is simulated (in parallel with ``--jobs``); a point that fails, bottoms
+out or does not end is recorded as such and the sweep goes on.
+"""
+
+from __future__ import annotations
+
+import os
+import sys
+from concurrent.futures import ProcessPoolExecutor
+from pathlib import Path
+from typing import Any
+
+import yaml
+from pydantic import Field, ValidationError, field_validator
+
+from .plots import MN, MS
+from .problem import ModelSpec, Problem, ProblemError, _Strict, format_error, load_problem
+from .results import atomic_dir, write_json
+from .simulate import Gap, SimulationError, simulate
+from .units import to_si
+
+ROW_KEYS = ("peak_force_N", "time_to_peak_s", "duration_s", "impulse_Ns", "max_stroke_m")
+UNITS = {"gap": "mm", "shock_mass": "kg", "land_length": "mm", "impact_velocity": "m/s"}
+
+
+class StudySpec(_Strict):
+    name: str
+    description: str = ""
+    base: str
+    gap: Any = None
+    vary: dict[str, list[Any]] = Field(min_length=1)
+
+    @field_validator("vary")
+    @classmethod
+    def _keys(cls, v):
+        allowed = {"gap", "shock_mass", *ModelSpec.model_fields}
+        lengths = set()
+        for key, values in v.items():
+            if key not in allowed:
+                raise ValueError(f"{key}: cannot be varied; allowed: gap, shock_mass, model keys")
+            if len(values) < 1:
+                raise ValueError(f"{key}: give at least one value")
+            lengths.add(len(values))
+        if len(lengths) > 1:
+            raise ValueError("all varied parameters need the same number of values")
+        return v
+
+
+def load_study(path: str | Path) -> tuple[StudySpec, Problem]:
+    path = Path(path)
+    if not path.is_file():
+        raise ProblemError(f"{path}: file not found")
+    try:
+        raw = yaml.safe_load(path.read_text())
+    except yaml.YAMLError as e:
+        raise ProblemError(f"{path}: not valid YAML: {e}") from None
+    if not isinstance(raw, dict):
+        raise ProblemError(f"{path}: expected a mapping with name, base, vary")
+    raw.setdefault("name", path.stem)
+    try:
+        study = StudySpec.model_validate(raw)
+    except ValidationError as e:
+        raise ProblemError(format_error(str(path), e)) from None
+    base = load_problem((path.parent / study.base).resolve())
+    return study, base
+
+
+def points(study: StudySpec, base: Problem, label: str) -> list[dict]:
+    """One dict per point: its values, the problem and the gap (SI)."""
+    n = len(next(iter(study.vary.values())))
+    out = []
+    for i in range(n):
+        values = {k: v[i] for k, v in study.vary.items()}
+        model = base.model.model_dump()
+        gap = study.gap
+        try:
+            for key, value in values.items():
+                if key == "gap":
+                    gap = value
+                elif key == "shock_mass":
+                    M = to_si(value, "kg")
+                    ratio = base.model.moving_mass / base.model.shock_mass
+                    model["moving_mass"], model["fixed_mass"] = ratio * M, (1 - ratio) * M
+                else:
+                    model[key] = value
+            if gap is None:
+                raise ValueError("no gap: set 'gap:' or vary it")
+            h = to_si(gap, "m")
+            if h <= 0:
+                raise ValueError(f"must be > 0, got {gap!r}")
+            problem = base.model_copy(update={"model": ModelSpec(**model)})
+        except (ValueError, ValidationError) as e:
+            msg = format_error(label, e) if isinstance(e, ValidationError) else f"{label}: {e}"
+            raise ProblemError(f"{msg} (point {i + 1}: {values})") from None
+        si = {}
+        for key in values:
+            if key == "gap":
+                si[key] = h
+            elif key == "shock_mass":
+                si[key] = problem.model.shock_mass
+            else:
+                si[key] = getattr(problem.model, key)
+        out.append({"values": values, "si": si, "problem": problem, "gap": h})
+    return out
+
+
+def _run_point(point: dict) -> dict:
+    row = {"ended_by": "failed", "error": None}
+    try:
+        sim = simulate(point["problem"], Gap.constant(point["gap"]))
+    except SimulationError as e:
+        row["error"] = str(e)
+        return {"row": row, "t": None, "F": None}
+    row.update({k: sim.summary[k] for k in ROW_KEYS})
+    row["ended_by"] = sim.summary["ended_by"]
+    return {"row": row, "t": sim.t, "F": sim.F_n}
+
+
+def _label(values: dict) -> str:
+    parts = []
+    for key, v in values.items():
+        unit = UNITS.get(key)
+        if isinstance(v, int | float) and unit == "mm":
+            v = f"{v * 1e3:g} mm"
+        parts.append(f"{key} = {v}")
+    return ", ".join(parts)
+
+
+def run_sweep(path, out=None, jobs: int = 1) -> int:
+    study, base = load_study(path)
+    pts = points(study, base, str(path))
+    out = Path(out) if out else Path("results") / "studies" / study.name
+    results = []
+    show = sys.stderr.isatty()
+    if jobs > 1:
+        with ProcessPoolExecutor(max_workers=min(jobs, os.cpu_count() or 1)) as ex:
+            for i, r in enumerate(ex.map(_run_point, pts)):
+                results.append(r)
+                _progress(show, i + 1, len(pts))
+    else:
+        for i, p in enumerate(pts):
+            results.append(_run_point(p))
+            _progress(show, i + 1, len(pts))
+    ok_reasons = ("closing_speed_zero", "pad_separation")
+    rows, failed = [], 0
+    for p, r in zip(pts, results, strict=True):
+        key = next(iter(p["si"]))
+        row = {"parameter": key, "value": p["si"][key], "label": _label(p["values"])}
+        row.update({f"{k}_si": v for k, v in p["si"].items()} if len(p["si"]) > 1 else {})
+        row.update(r["row"])
+        row["failed"] = row["ended_by"] not in ok_reasons
+        failed += row["failed"]
+        rows.append(row)
+    with atomic_dir(out) as tmp:
+        _write_rows(tmp / "points.csv", rows)
+        write_json(
+            tmp / "summary.json",
+            {
+                "study": study.name,
+                "description": study.description,
+                "base": str(base.source),
+                "points": len(rows),
+                "failed": failed,
+                "rows": rows,
+            },
+        )
+        _plot(tmp / "force.png", study, base, pts, results, rows)
+    print(f"{study.name}: {len(rows)} points, {failed} failed or bottomed out; wrote {out}/")
+    for row in rows:
+        if row["failed"]:
+            print(f"  {row['label']}: {row['ended_by']} {row['error'] or ''}".rstrip())
+    return 0
+
+
+def _progress(show, i, n):
+    if show:
+        bar = "#" * int(30 * i / n)
+        print(f"\r[{bar:<30}] {i}/{n}", end="" if i < n else "\n", file=sys.stderr, flush=True)
+
+
+def _write_rows(path, rows):
+    """points.csv: parameter, value (SI), the metrics (SI), ended_by, label."""
+    import csv
+
+    with open(path, "w", newline="") as fh:
+        w = csv.writer(fh)
+        w.writerow(["parameter", "value", *ROW_KEYS, "ended_by", "label"])
+        for r in rows:
+            w.writerow(
+                [r["parameter"], f"{r['value']:.9g}"]
+                + [("" if r.get(k) is None else f"{r[k]:.9g}") for k in ROW_KEYS]
+                + [r["ended_by"], r["label"]]
+            )
+
+
+def _plot(path, study, base, pts, results, rows):
+    from .plots import plt
+
+    fig, ax = plt.subplots(figsize=(7, 4.2))
+    colors = plt.cm.viridis([i / max(1, len(pts) - 1) for i in range(len(pts))])
+    for c, r, row in zip(colors, results, rows, strict=True):
+        label = row["label"] + ("" if not row["failed"] else f" ({row['ended_by']})")
+        if r["t"] is not None:
+            ax.plot(r["t"] * MS, r["F"] * MN, color=c, lw=1.4, label=label)
+        else:
+            ax.plot([], [], color=c, label=label)
+    ax.set_xlabel("Time [ms]")
+    ax.set_ylabel("Muzzle force F_n [MN]")
+    ax.set_title(f"{study.name}: {study.description or 'parameter study'}", fontsize=10)
+    ax.grid(alpha=0.3)
+    ax.legend(fontsize=8)
+    fig.tight_layout()
+    fig.savefig(path, dpi=120)
+    plt.close(fig)
