@@ -5,8 +5,11 @@ Optimal design, step by step:
 2. initial guess: a forward simulation with the constant gap whose event lasts
    as long as the target (or ``solver.initial_gap``), or the reverse method's
    schedule (``solver.initial_guess: reverse``);
-3. IPOPT on the collocation NLP (:mod:`shockopt.ocp`); with free static
-   parameters, first with them fixed at the problem's values, then free;
+3. IPOPT on the collocation NLP (:mod:`shockopt.ocp`), first on a coarse mesh
+   (``solver.coarse_fraction`` of the intervals), then on the full mesh from
+   the coarse gap schedule re-simulated (a dynamically consistent start); with
+   free static parameters, first with them fixed at the problem's values
+   (clipped into their bounds), then free;
 4. verification: h(t) -> h(s) through the optimized stroke s(t), then the full
    model is simulated with h(s) by CVODES (:mod:`shockopt.simulate`);
 5. the reverse method on the same problem, verified the same way, as baseline.
@@ -131,7 +134,7 @@ def solve_on_mesh(problem: Problem, guess_fn, info, name, verbose=False) -> OcpR
         if rc.status == "converged":
             tr = Transcription(problem)
             guess = refine_guess(problem, tr, rc)
-            res = tr.solve(guess, verbose=verbose, warm=True)
+            res = tr.solve(guess, verbose=verbose)
             info["stages"].append(_stage(f"{name}, {s.intervals} intervals", res))
             return res
     tr = Transcription(problem)
@@ -149,6 +152,10 @@ def refine_guess(problem: Problem, tr: Transcription, rc: OcpResult):
         return resample_guess(tr, rc.t, rc.x, rc.h, rc.params)
     g = resample_guess(tr, sim.t, sim.x, sim.h, rc.params)
     g.h = np.interp(g.t, rc.t, rc.h)
+    # after the simulated event ended (V < end_speed) keep the coarse solution's states
+    late = g.t > sim.t[-1]
+    for i in range(6):
+        g.x[late, i] = np.interp(g.t[late], rc.t, rc.x[:, i])
     return g
 
 

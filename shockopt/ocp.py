@@ -1,26 +1,32 @@
 """Optimal control of the throttle gap: direct collocation in CasADi, IPOPT.
 
-The whole event t in [0, T] is one mesh of ``solver.intervals`` intervals with
-Lagrange collocation of ``solver.degree`` (Radau or Legendre points).  The
-dynamics are :func:`shockopt.model.model_function` with ``contact=True``: the
-pad law is linear and the transcription constrains the pad force to be >= 0,
-so wherever the NLP is feasible it is the unilateral pad of the simulator.
+The whole event t in [0, T] (T = the target's duration) is one mesh of
+``solver.intervals`` intervals with Lagrange collocation of ``solver.degree``
+(Radau or Legendre points).  The dynamics are
+:func:`shockopt.model.model_function` with ``contact=True``: the pad law is
+linear and the transcription constrains the pad force to be >= 0, so wherever
+the NLP is feasible it is the unilateral pad of the simulator.
 
 Decision variables (all scaled to order one):
-  states x1, v1, x2, v2, x3, v3 and the gap h (a state: h' = u), at the mesh
-  and the collocation points; the gap rate u (piecewise constant, |u| <= the
-  rate limit); the free static parameters, mapped to [0, 1] in their bounds.
+  states x1, v1, x2, v2, x3, v3 and ln(h / 1 mm), at the mesh and the
+  collocation points (the force goes as h^-(2n+1): ln h makes it near-linear);
+  the control U, piecewise constant: d ln h / d tau = LN_RATE U, so h(t) is
+  continuous and the machined profile h(s) has no steps.
 
 Objective  J = nrmse^2 + w * integral_0^1 (d ln h / d tau)^2 d tau  where
   nrmse^2 = integral_0^T (F - F_target)^2 dt / (T F_peak^2), F the muzzle force
-  F_n (or the damper force F_DM: objective 'damper_force'), tau = t / T, and w
-  = ``design.regularization`` (default 1e-5: a few per mille of J at the
+  F_n (or the damper force F_DM: objective 'damper_force'), tau = t / T, and
+  w = ``design.regularization`` (default 1e-6, under 0.1 % of J at the
   optimum; it only decides the gap where it does not change the force, for
   example while the closing speed is still ~0).
 
-Constraints: x(0) = rest/impact state; stroke <= stroke limit; closing speed
+Constraints: x(0) = the impact state; stroke <= stroke limit; closing speed
 V >= 0 and V(T) = 0; F_n >= 0; chamber pressure <= limit; 0 <= recoil travel
-<= recoil length, cannon velocity >= 0; optional final cannon velocity.
+<= recoil length, cannon velocity >= 0; |dh/dt| <= rate limit (at every
+collocation point and interval start: inside an interval h is monotone);
+gap bounds; optional final cannon velocity; free static parameters within
+their bounds.  IPOPT (MUMPS, AMD ordering, adaptive barrier) with the exact
+Hessian that CasADi derives.
 """
 
 from __future__ import annotations
@@ -230,9 +236,11 @@ class Transcription:
         N, deg = self.N, self.deg
         X = np.column_stack([guess.x / SCALE_X, np.log(guess.h / H_SCALE)])  # (grid, 7)
         idx = np.arange(N * (deg + 1)).reshape(N, deg + 1)
+        # ln h is linear inside an interval (d ln h/d tau = LN_RATE U): make the guess so
+        lnh = X[np.append(idx[:, 0], N * (deg + 1)), 6]
+        X[idx, 6] = lnh[:-1, None] + self.tau[None, :] * np.diff(lnh)[:, None]
         Xk = X[idx[:, 0]].T
         Xc = np.concatenate([X[idx[k, 1:]].T for k in range(N)], axis=1)
-        lnh = X[np.append(idx[:, 0], N * (deg + 1)), 6]
         U = np.diff(lnh) * N / LN_RATE
         P = []
         for name in self.free:
@@ -240,7 +248,7 @@ class Transcription:
             P.append((guess.params[name] - b.min) / (b.max - b.min))
         return np.concatenate([Xk.ravel(order="F"), Xc.ravel(order="F"), U, X[-1], P])
 
-    def solve(self, guess: Guess, verbose: bool = False, warm: bool = False) -> OcpResult:
+    def solve(self, guess: Guess, verbose: bool = False) -> OcpResult:
         s = self.problem.solver
         opts = {
             # MX graph of mapped SX interval functions: building the expanded
@@ -256,13 +264,10 @@ class Transcription:
             "ipopt.mu_strategy": "adaptive",
             "ipopt.mumps_pivot_order": 0,  # AMD: half the time per iteration of the default here
         }
-        if warm:  # the guess is a solution on a coarser mesh: start near the central path
-            opts.update({"ipopt.mu_init": 1e-5, "ipopt.bound_push": 1e-8, "ipopt.bound_frac": 1e-8})
         opts.update({f"ipopt.{k}": v for k, v in s.ipopt.items()})
-        key = (warm, verbose)
-        if key not in self._solvers:
-            self._solvers[key] = ca.nlpsol("shock_ocp", "ipopt", self.nlp, opts)
-        solver = self._solvers[key]
+        if verbose not in self._solvers:  # built once per transcription, reused by every start
+            self._solvers[verbose] = ca.nlpsol("shock_ocp", "ipopt", self.nlp, opts)
+        solver = self._solvers[verbose]
         w0 = self.pack(guess)
         t0 = time.perf_counter()
         sol = solver(x0=w0, p=self.Ft, lbx=self.lbx, ubx=self.ubx, lbg=self.lbg, ubg=self.ubg)
