@@ -112,7 +112,7 @@ def solve_optimal(problem: Problem, verbose: bool = False) -> tuple[OcpResult, d
         prev = res
         res = solve_on_mesh(
             problem.with_model(**model_changes(problem, start)),
-            lambda tr: resample_guess(tr, prev.t, prev.x, prev.h, start),
+            lambda tr: resample_guess(tr, prev.t, prev.x, prev.h, start, T=prev.t[-1]),
             info,
             "gap and static parameters",
             verbose,
@@ -123,7 +123,12 @@ def solve_optimal(problem: Problem, verbose: bool = False) -> tuple[OcpResult, d
 
 
 def solve_on_mesh(problem: Problem, guess_fn, info, name, verbose=False) -> OcpResult:
-    """Solve on the problem's mesh, first on a coarser one (mesh continuation)."""
+    """Solve on the problem's mesh, first on a coarser one (mesh continuation).
+
+    The coarse level has ``solver.coarse_fraction`` of the intervals; the full mesh
+    starts from its gap schedule, re-simulated.  If the coarse level fails, the full
+    mesh is solved from the first guess.
+    """
     s = problem.solver
     coarse_n = max(10, round(s.coarse_fraction * s.intervals))
     if s.continuation and coarse_n < s.intervals:
@@ -133,8 +138,7 @@ def solve_on_mesh(problem: Problem, guess_fn, info, name, verbose=False) -> OcpR
         info["stages"].append(_stage(f"{name}, coarse mesh ({coarse_n} intervals)", rc))
         if rc.status == "converged":
             tr = Transcription(problem)
-            guess = refine_guess(problem, tr, rc)
-            res = tr.solve(guess, verbose=verbose)
+            res = tr.solve(refine_guess(problem, tr, rc), verbose=verbose)
             info["stages"].append(_stage(f"{name}, {s.intervals} intervals", res))
             return res
     tr = Transcription(problem)
@@ -149,8 +153,8 @@ def refine_guess(problem: Problem, tr: Transcription, rc: OcpResult):
     try:
         sim = simulate(pv, Gap.schedule(*strictly_increasing(rc.t, rc.h, 1e-12)))
     except SimulationError:
-        return resample_guess(tr, rc.t, rc.x, rc.h, rc.params)
-    g = resample_guess(tr, sim.t, sim.x, sim.h, rc.params)
+        return resample_guess(tr, rc.t, rc.x, rc.h, rc.params, T=rc.t[-1])
+    g = resample_guess(tr, sim.t, sim.x, sim.h, rc.params, T=rc.t[-1])
     g.h = np.interp(g.t, rc.t, rc.h)
     # after the simulated event ended (V < end_speed) keep the coarse solution's states
     late = g.t > sim.t[-1]

@@ -85,7 +85,10 @@ class Transcription:
         s, d = problem.solver, problem.design
         self.N, self.deg = s.intervals, s.degree
         self.free = list(d.free)
-        self.T = problem.curve.duration
+        D = problem.curve.duration
+        self.free_T = d.end_time == "free"
+        self.T_bounds = tuple(d.end_time_bounds) if self.free_T else (D, D)
+        self.T = float(np.clip(D, *self.T_bounds))  # the end time of the guesses
         tau = ca.collocation_points(self.deg, s.scheme)
         self.tau = np.array([0.0, *tau])
         self.C, self.D, self.B = _collocation_matrices(self.tau)
@@ -132,6 +135,7 @@ class Transcription:
         U = ca.SX.sym("U")
         P = ca.SX.sym("P", nf)
         Ft = ca.SX.sym("Ft", deg)  # target at the collocation points [N]
+        T = ca.SX.sym("T")  # end time [s]
         p, _ = self._params(P)
         dtau = 1.0 / N
         Z = ca.horzcat(Xk, Xc)
@@ -141,7 +145,7 @@ class Transcription:
             xj = Xc[:6, j - 1] * SCALE_X
             hj = ca.exp(Xc[6, j - 1]) * H_SCALE
             xdot, F_n, F_DM, dp, _, V = f(xj, hj, p)
-            eqs.append(xp - ca.vertcat(xdot * self.T / SCALE_X, LN_RATE * U))
+            eqs.append(xp - ca.vertcat(xdot * T / SCALE_X, LN_RATE * U))
             F = F_n if des.objective == "muzzle_force" else F_DM
             fit += self.B[j] * dtau * ((F - Ft[j - 1]) / F_ref) ** 2
             reg += self.B[j] * dtau * (LN_RATE * U) ** 2  # (d ln h / d tau)^2
@@ -152,16 +156,16 @@ class Transcription:
                     F_n / F_ref,
                     dp / des.pressure_limit,
                     xj[0] / pr.model.recoil_length,
-                    hj * LN_RATE * U / (self.T * rate),  # dh/dt / rate limit
+                    hj * LN_RATE * U / (T * rate),  # dh/dt / rate limit
                 )
             )
         x_end = ca.mtimes(Z, ca.DM(self.D))
         # h = exp(ln h) is monotone inside an interval: |dh/dt| peaks at an end, so the
         # rate limit is also imposed at the interval's start (its end is a Radau point)
-        rate_start = ca.exp(Xk[6]) * H_SCALE * LN_RATE * U / (self.T * rate)
+        rate_start = ca.exp(Xk[6]) * H_SCALE * LN_RATE * U / (T * rate)
         interval = ca.Function(
             "interval",
-            [Xk, Xc, U, P, Ft],
+            [Xk, Xc, U, P, Ft, T],
             [ca.vertcat(*eqs), x_end, fit, reg, ca.horzcat(*paths), rate_start],
         )
         imap = interval.map(N)
@@ -172,8 +176,26 @@ class Transcription:
         U_all = ca.MX.sym("U", 1, N)
         XN = ca.MX.sym("XN", 7)
         Pm = ca.MX.sym("P", nf)
-        Ft_all = ca.MX.sym("Ft", deg, N)
-        eqs, x_end, fit, reg, path, rate0 = imap(Xk_all, Xc_all, U_all, Pm, Ft_all)
+        t_unit = (np.arange(N)[None, :] + self.tau[1:, None]) / N  # (deg, N), t / T
+        D = curve.duration
+        if self.free_T:
+            Ts = ca.MX.sym("Ts")  # end time mapped to [0, 1] in its bounds
+            Tm = self.T_bounds[0] + (self.T_bounds[1] - self.T_bounds[0]) * Ts
+            F_of_t, G_of_t = _target_interpolants(curve, self.T_bounds[1])
+            Ft_all = ca.reshape(F_of_t.map(deg * N)(ca.vec(ca.DM(t_unit)).T * Tm), deg, N)
+            p_sym = ca.MX.sym("p", 0)
+            self.Ft = np.zeros(0)
+        else:
+            Ts = ca.MX.sym("Ts", 0)
+            Tm = ca.MX(D)
+            p_sym = Ft_all = ca.MX.sym("Ft", deg, N)
+            self.Ft = curve.force(t_unit * D).ravel(order="F")
+        eqs, x_end, fit, reg, path, rate0 = imap(Xk_all, Xc_all, U_all, Pm, Ft_all, Tm)
+        # nrmse^2 over the target's duration D: the event's [0, T], and the target's
+        # own tail after T when the event ends earlier (the muzzle force is then 0)
+        fit_total = ca.sum2(fit) * Tm / D
+        if self.free_T:
+            fit_total += (G_of_t(D) - G_of_t(ca.fmin(Tm, D))) / (D * F_ref**2)
         cont = ca.horzcat(Xk_all[:, 1:], XN) - x_end
         Psx = ca.SX.sym("Ps", nf)
         p_sx, V0_sx = self._params(Psx)
@@ -203,14 +225,14 @@ class Transcription:
         lbg.append([-np.inf])
         ubg.append([1.0])
 
-        w = ca.vertcat(ca.vec(Xk_all), ca.vec(Xc_all), ca.vec(U_all), XN, Pm)
-        J = ca.sum2(fit) / 1.0 + des.regularization * ca.sum2(reg)
-        self.nlp = {"x": w, "p": ca.vec(Ft_all), "f": J, "g": ca.vertcat(*g_list)}
-        self.fit_fun = ca.Function("fit", [w, ca.vec(Ft_all)], [ca.sum2(fit)])
+        w = ca.vertcat(ca.vec(Xk_all), ca.vec(Xc_all), ca.vec(U_all), XN, Pm, Ts)
+        J = fit_total + des.regularization * ca.sum2(reg)
+        self.nlp = {"x": w, "p": ca.vec(p_sym), "f": J, "g": ca.vertcat(*g_list)}
+        self.fit_fun = ca.Function("fit", [w, ca.vec(p_sym)], [fit_total])
         self.pfun = pfun
         self.lbg, self.ubg = np.concatenate(lbg), np.concatenate(ubg)
         self.g_names = names
-        self.sizes = (7 * N, 7 * deg * N, N, 7, nf)
+        self.sizes = (7 * N, 7 * deg * N, N, 7, nf, int(self.free_T))
         # bounds on w
         lbx, ubx = [], []
         xlo = np.array([-np.inf] * 6 + [np.log(des.gap_min / H_SCALE)])
@@ -223,13 +245,9 @@ class Transcription:
         ubx.append(np.full(N, np.inf))
         lbx.append(xlo)
         ubx.append(xhi)
-        lbx.append(np.zeros(nf))
-        ubx.append(np.ones(nf))
+        lbx.append(np.zeros(nf + self.free_T))
+        ubx.append(np.ones(nf + self.free_T))
         self.lbx, self.ubx = np.concatenate(lbx), np.concatenate(ubx)
-        # target at the collocation points (fixed end time)
-        t_coll = (np.arange(N)[:, None] + self.tau[None, 1:]) / N * self.T
-        self.Ft = curve.force(t_coll.T).ravel(order="F")
-        self.t_coll = t_coll
 
     # ------------------------------------------------------------------ solve
     def pack(self, guess: Guess) -> np.ndarray:
@@ -246,6 +264,9 @@ class Transcription:
         for name in self.free:
             b = self.problem.design.free[name]
             P.append((guess.params[name] - b.min) / (b.max - b.min))
+        if self.free_T:
+            lo, hi = self.T_bounds
+            P.append((guess.t[-1] - lo) / (hi - lo))
         return np.concatenate([Xk.ravel(order="F"), Xc.ravel(order="F"), U, X[-1], P])
 
     def solve(self, guess: Guess, verbose: bool = False) -> OcpResult:
@@ -279,19 +300,23 @@ class Transcription:
         N, deg = self.N, self.deg
         w = np.asarray(sol["x"]).ravel()
         g = np.asarray(sol["g"]).ravel()
-        n1, n2, n3, n4, nf = self.sizes
+        n1, n2, n3, n4, nf, nT = self.sizes
         Xk = w[:n1].reshape(7, N, order="F")
         Xc = w[n1 : n1 + n2].reshape(7, deg * N, order="F")
         U = w[n1 + n2 : n1 + n2 + n3]
         XN = w[n1 + n2 + n3 : n1 + n2 + n3 + n4]
-        P = np.clip(w[n1 + n2 + n3 + n4 :], 0.0, 1.0)  # IPOPT may relax bounds by ~1e-8
+        # IPOPT may relax the bounds by ~1e-8
+        P = np.clip(w[n1 + n2 + n3 + n4 : n1 + n2 + n3 + n4 + nf], 0.0, 1.0)
+        T_opt = self.T_bounds[0]
+        if nT:
+            T_opt += (self.T_bounds[1] - self.T_bounds[0]) * float(np.clip(w[-1], 0.0, 1.0))
         cols = []
         for k in range(N):
             cols.append(Xk[:, k : k + 1])
             cols.append(Xc[:, k * deg : (k + 1) * deg])
         cols.append(XN[:, None])
         X = np.concatenate(cols, axis=1).T  # (grid, 7)
-        t = self.grid_tau * self.T
+        t = self.grid_tau * T_opt
         unique = np.concatenate([[True], np.diff(t) > 0])  # Radau: last point = next start
         t, X = t[unique], X[unique]
         x = X[:, :6] * SCALE_X
@@ -315,14 +340,14 @@ class Transcription:
             t=t,
             x=x,
             h=h,
-            u=np.interp((np.arange(N) + 0.5) * self.T / N, t, h) * LN_RATE * U / self.T,
+            u=np.interp((np.arange(N) + 0.5) * T_opt / N, t, h) * LN_RATE * U / T_opt,
             F_n=np.asarray(F_n).ravel(),
             F_DM=np.asarray(F_DM).ravel(),
             dp=np.asarray(dp).ravel(),
             params=params,
             param_vector=pvec,
             violations=viol,
-            mesh_t=np.arange(N + 1) / N * self.T,
+            mesh_t=np.arange(N + 1) / N * T_opt,
         )
 
     def _violations(self, w, g):
@@ -345,6 +370,17 @@ class Transcription:
         return sorted(out, key=lambda nv: -nv[1])
 
 
+def _target_interpolants(curve, t_max):
+    """F_target(t) and G(t) = integral_0^t F_target^2 as linear CasADi interpolants."""
+    t = np.union1d(curve.fine_grid(4000), [max(t_max, curve.duration) * 1.01])
+    F = curve.force(t)
+    G = np.concatenate([[0.0], np.cumsum(0.5 * (F[1:] ** 2 + F[:-1] ** 2) * np.diff(t))])
+    return (
+        ca.interpolant("F_target", "linear", [t.tolist()], F.tolist()),
+        ca.interpolant("G_target", "linear", [t.tolist()], G.tolist()),
+    )
+
+
 def _collocation_matrices(tau):
     """Derivative (C), continuity (D) and quadrature (B) coefficients."""
     d = len(tau) - 1
@@ -364,12 +400,14 @@ def _collocation_matrices(tau):
     return C, D, B
 
 
-def resample_guess(tr: Transcription, t, x, h, params=None) -> Guess:
-    """Put a trajectory (t, x(t), h(t)) on the transcription's grid.
+def resample_guess(tr: Transcription, t, x, h, params=None, T=None) -> Guess:
+    """Put a trajectory (t, x(t), h(t)) on the transcription's grid over [0, T].
 
-    After the trajectory's end the bodies keep their final velocities.
+    T defaults to the transcription's initial end time; after the trajectory's
+    end the bodies keep their final velocities.
     """
-    tg = tr.grid_tau * tr.T
+    T = tr.T if T is None else float(np.clip(T, *tr.T_bounds))
+    tg = tr.grid_tau * T
     t = np.asarray(t)
     xg = np.column_stack([np.interp(tg, t, x[:, i]) for i in range(6)])
     late = tg > t[-1]

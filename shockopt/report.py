@@ -95,12 +95,14 @@ def _metrics_rows(cols: list[tuple[str, dict | None]]) -> str:
 
 
 def machining_table(problem, s, h, step: float = 1e-3) -> str:
-    """Core-shaft diameter along the land, every ``step`` of stroke [m]."""
+    """Core-shaft diameter along the land: every ``step`` of stroke [m], and at the
+    profile's local extrema (where the diameter turns) so no dip falls between rows."""
     import numpy as np
 
     from .outputs import shaft_diameter
 
-    pos = np.unique(np.append(np.arange(0.0, s[-1], step), s[-1]))
+    turns = np.flatnonzero(np.diff(np.sign(np.diff(h))) != 0) + 1
+    pos = np.unique(np.concatenate([np.arange(0.0, s[-1], step), s[turns], [s[-1]]]))
     gap = np.interp(pos, s, h)
     dia = shaft_diameter(problem, gap)
     lines = [

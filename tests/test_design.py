@@ -222,3 +222,20 @@ def test_codesign_beats_gap_alone(codesign, reference_design):
     for name, value in s["free_parameters"].items():
         b = problem.design.free[name]
         assert b.min - 1e-9 * b.max <= value <= b.max * (1 + 1e-9)
+
+
+def test_free_end_time_stays_in_bounds_and_improves_on_the_fixed_one(ref):
+    fixed = _solve_small(ref)
+    problem = variant(
+        ref,
+        design={"end_time": "free", "end_time_bounds": (8e-3, 12e-3)},
+        solver={"intervals": 40, "continuation": False},
+    )
+    tr = Transcription(problem)
+    # start from the fixed-end-time optimum, a feasible point of the free problem
+    free = tr.solve(resample_guess(tr, fixed.t, fixed.x, fixed.h, T=fixed.t[-1]))
+    assert free.status == "converged"
+    assert 8e-3 <= free.t[-1] <= 12e-3 and free.t[-1] != pytest.approx(10e-3)
+    V = free.x[:, 5] - free.x[:, 3]
+    assert abs(V[-1]) < 1e-9  # the event ends at the free end time
+    assert free.fit_nrmse < fixed.fit_nrmse
