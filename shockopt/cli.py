@@ -8,7 +8,6 @@ design failed / the target is unattainable.
 from __future__ import annotations
 
 import argparse
-import json
 import sys
 from pathlib import Path
 
@@ -26,15 +25,18 @@ def _load(path: str | None):
 
 
 def _gap_from_args(args, problem):
-    from .problem import GapSpec, ProblemError, validate  # noqa: F401
+    """The gap of ``simulate``: from --gap/--schedule/--profile, else the file's."""
+    from pydantic import ValidationError
+
+    from .problem import GapSpec, ProblemError, format_error
     from .simulate import Gap
 
     given = [k for k in ("gap", "schedule", "profile") if getattr(args, k) is not None]
     if len(given) > 1:
-        raise _input_error(f"give only one of --gap, --schedule, --profile (got {given})")
+        raise ProblemError(f"give only one of --gap, --schedule, --profile (got {given})")
     if not given:
         if problem.gap is None:
-            raise _input_error(
+            raise ProblemError(
                 f"{problem.source}: gap: no gap given; add 'gap:' to the file "
                 "or pass --gap 1.5mm, --schedule FILE or --profile FILE"
             )
@@ -43,17 +45,9 @@ def _gap_from_args(args, problem):
     raw = {"constant": args.gap} if key == "gap" else {key: str(Path(getattr(args, key)).resolve())}
     try:
         spec = GapSpec.model_validate(raw, context={"base_dir": Path(".")})
-    except Exception as e:  # pydantic.ValidationError
-        from .problem import format_error
-
-        raise _input_error(format_error(f"--{key}", e).replace(f"--{key}: ", f"--{key} ")) from None
+    except ValidationError as e:
+        raise ProblemError(format_error(f"--{key}", e)) from None
     return Gap.from_spec(spec)
-
-
-def _input_error(msg):
-    from .problem import ProblemError
-
-    return ProblemError(msg)
 
 
 def cmd_check(args) -> int:
@@ -165,10 +159,6 @@ def main(argv=None) -> int:
         print("interrupted; no result was written", file=sys.stderr)
         return 130
     return code
-
-
-def _json(obj) -> str:
-    return json.dumps(obj, indent=2)
 
 
 if __name__ == "__main__":

@@ -74,7 +74,6 @@ class OcpResult:
     params: dict  # free parameters at the solution (SI)
     param_vector: np.ndarray
     violations: list  # [(name, amount)] largest first, scaled units
-    mesh_t: np.ndarray
 
 
 class Transcription:
@@ -347,7 +346,6 @@ class Transcription:
             params=params,
             param_vector=pvec,
             violations=viol,
-            mesh_t=np.arange(N + 1) / N * T_opt,
         )
 
     def _violations(self, w, g):

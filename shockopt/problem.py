@@ -241,7 +241,14 @@ TargetSpec = Annotated[
     BreechTarget | HalfSineTarget | SawtoothTarget | TrapezoidTarget | CsvTarget,
     Field(discriminator="kind"),
 ]
-TARGET_KINDS = ("breech", "half_sine", "terminal_peak_sawtooth", "trapezoid", "csv")
+TARGET_CLASSES = {
+    "breech": BreechTarget,
+    "half_sine": HalfSineTarget,
+    "terminal_peak_sawtooth": SawtoothTarget,
+    "trapezoid": TrapezoidTarget,
+    "csv": CsvTarget,
+}
+TARGET_KINDS = tuple(TARGET_CLASSES)
 
 
 # ----------------------------------------------------------------------------- gap
@@ -432,11 +439,12 @@ def format_error(label: str, err: ValidationError) -> str:
     """One message: file, key path, what is wrong and what is allowed."""
     first = err.errors()[0]
     loc = [str(p) for p in first["loc"]]
+    kind = None
     if len(loc) >= 2 and loc[0] == "target" and loc[1] in TARGET_KINDS:
-        del loc[1]  # pydantic adds the union tag to the path
+        kind = loc.pop(1)  # pydantic adds the union tag to the path
     msg = first["msg"].removeprefix("Value error, ")
     if first["type"] == "extra_forbidden":
-        msg = f"unknown key; allowed here: {', '.join(_allowed(loc[:-1]))}"
+        msg = f"unknown key; allowed here: {', '.join(_allowed(loc[:-1], kind))}"
     elif first["type"] in ("union_tag_invalid", "union_tag_not_found"):
         loc.append("kind")
         msg = f"must be one of {', '.join(TARGET_KINDS)} (got {first['input'].get('kind')!r})"
@@ -450,8 +458,11 @@ def format_error(label: str, err: ValidationError) -> str:
     return f"{label}: {'.'.join(loc) or '(top level)'}: {msg}{more}"
 
 
-def _allowed(loc: list[str]) -> list[str]:
+def _allowed(loc: list[str], kind: str | None = None) -> list[str]:
     cls: type[BaseModel] = Problem
+    if loc == ["target"] and kind is not None:
+        cls = TARGET_CLASSES[kind]
+        loc = []
     for part in loc:
         field = cls.model_fields.get(part)
         ann = getattr(field, "annotation", None)

@@ -176,9 +176,9 @@ def _outputs(law, gap, tab, X, p, hp):
     return np.asarray(out)[:, :n]
 
 
-def initial_state(problem_or_model) -> np.ndarray:
-    model = getattr(problem_or_model, "model", problem_or_model)
-    V0 = model.impact_velocity
+def initial_state(problem: Problem) -> np.ndarray:
+    """At impact: the cannon at rest, both blocks at V0, the pad just touching."""
+    V0 = problem.model.impact_velocity
     return np.array([0.0, 0.0, 0.0, V0, 0.0, V0])
 
 

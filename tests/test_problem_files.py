@@ -63,6 +63,7 @@ BAD = [
     ({"model": {"consistency": "0.55 Pa*s"}}, "model.consistency", "not a quantity"),
     ({"model": {"land_length": float("nan")}}, "model.land_length", "finite"),
     ({"target": {"kind": "square"}}, "target.kind", "breech, half_sine"),
+    ({"target": {"kind": "breech", "peek": 1}}, "target.peek", "allowed here: kind, peak, rise"),
     ({"target": {"kind": "half_sine", "peak": 1e6}}, "target.duration", "Field required"),
     ({"gap": {"constant": "1 mm", "profile": "x.csv"}}, "gap", "exactly one of"),
     ({"solver": {"degree": 0}}, "solver.degree", "greater than or equal to 1"),
