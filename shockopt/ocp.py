@@ -209,11 +209,15 @@ class Transcription:
         ubg = [np.zeros(eqs.numel() + cont.numel() + 7)]
         lo_p = np.array([-np.inf, 0.0, 0.0, -np.inf, 0.0, -1.0])
         hi_p = np.array([1.0, np.inf, np.inf, 1.0, 1.0, 1.0])
-        lbg.append(np.tile(lo_p, deg * N))
+        lo_path = np.tile(lo_p, deg * N)
+        if self.problem.solver.scheme == "radau":
+            # the last Radau point is t = T, where V(T) = 0 holds as an equality: a
+            # second, inequality constraint on the same V would violate LICQ
+            lo_path[(deg * N - 1) * len(PATH_NAMES) + 1] = -np.inf
+        lbg.append(lo_path)
         ubg.append(np.tile(hi_p, deg * N))
         lbg.append(-np.ones(N))
         ubg.append(np.ones(N))
-        # final-point path constraints (the last Radau point is the end, but not for Legendre)
         if des.final_cannon_velocity is not None:
             g_list.append(XN[1] * SCALE_X[1] - des.final_cannon_velocity)
             names.append(("final cannon velocity", 1))
