@@ -161,26 +161,49 @@ def active_constraints(problem, res) -> str:
     lines = [f"- {name}: {frac * 100:.1f} % of the grid" for name, frac in items if frac > 0]
     for name, b in d.free.items():
         v = res.params[name]
-        where = (
-            "at its lower bound"
-            if v <= b.min * 1.001 + 1e-12
-            else ("at its upper bound" if v >= b.max * 0.999 else "inside its bounds")
-        )
+        tol = 1e-3 * (b.max - b.min)
+        where = "inside its bounds"
+        if v <= b.min + tol:
+            where = "at its lower bound"
+        elif v >= b.max - tol:
+            where = "at its upper bound"
         lines.append(f"- free parameter {name} = {v:.6g} (SI): {where} [{b.min:g}, {b.max:g}]")
     return "\n".join(lines) or "- none"
 
 
-def rise_limit_note(problem, params) -> str:
+def rise_limit_note(problem, params, t, F) -> str:
+    """Which physics limits the match: the pad's rise, read off the verified force."""
+    import numpy as np
+
+    from .metrics import on_target_grid
+
     m, c = problem.model, problem.curve
     k = params.get("pad_stiffness", m.pad_stiffness)
     V0 = params.get("impact_velocity", m.impact_velocity)
-    return (
-        f"The pad limits the rise: its force grows at most at about k_p V0 = "
-        f"{k * V0 * 1e-9:.2f} MN/ms, the target's steepest rise is "
-        f"{c.max_slope * 1e-9:.2f} MN/ms. A stiffer pad rises faster but makes the moving "
-        "block's own impact overshoot the early part of the target; the damper can only add "
-        "force."
-    )
+    m_v = params.get("moving_mass", m.moving_mass)
+    tg, Fg = on_target_grid(c, t, F)
+    early = tg < 0.5 * c.time_to_peak
+    over = float(np.mean(Fg[early] - c.force(tg[early])))
+    lines = [
+        f"What limits the match: the pad. Its force starts rising at impact at about "
+        f"k_p V0 = {k * V0 * 1e-9:.2f} MN/ms (plus the step c_p V0), while the target's "
+        f"haversine starts flat and is steepest, {c.max_slope * 1e-9:.2f} MN/ms, only at "
+        f"{c.time_to_peak * 500:.2f} ms."
+    ]
+    if over > 0:
+        lines.append(
+            f"Over the first {c.time_to_peak * 500:.2f} ms the muzzle force runs on average "
+            f"{over * 1e-6:.3f} MN above the target: the moving block ({m_v:.0f} kg) drives "
+            "the pad by its own momentum and the damper can only add force, not take it away; "
+            "a lighter moving block or a softer pad lowers this, but then the pad cannot "
+            "follow the steep part and the peak is under-shot."
+        )
+    else:
+        lines.append(
+            f"Over the first {c.time_to_peak * 500:.2f} ms the muzzle force runs on average "
+            f"{-over * 1e-6:.3f} MN below the target: the pad is too soft to follow the rise."
+        )
+    return " ".join(lines)
 
 
 def design_report(problem, summary, res, ver, rd, rev) -> str:
@@ -266,7 +289,7 @@ Where the remaining mismatch sits (verified):
 Active constraints and bounds at the optimum:
 {active_constraints(problem, res)}
 
-{rise_limit_note(problem, summary["free_parameters"])}
+{rise_limit_note(problem, summary["free_parameters"], ver.sim.t, ver.sim.F_n)}
 
 ![muzzle force](force.png)
 
