@@ -239,3 +239,16 @@ def test_free_end_time_stays_in_bounds_and_improves_on_the_fixed_one(ref):
     V = free.x[:, 5] - free.x[:, 3]
     assert abs(V[-1]) < 1e-9  # the event ends at the free end time
     assert free.fit_nrmse < fixed.fit_nrmse
+
+
+def test_annular_law_design_needs_gaps_2_to_the_1_over_2n_plus_1_narrower(ref):
+    """The annular law gives half the force at a gap: the same force needs the gap
+    narrower by 2^(1/(2n+1)) (model.md), C ~ h^-(2n+1)."""
+    paper = _solve_small(ref)
+    annular = _solve_small(ref.with_model(damping_law="annular"))
+    assert annular.fit_nrmse == pytest.approx(paper.fit_nrmse, abs=2e-3)
+    n = ref.model.flow_index
+    V = paper.x[:, 5] - paper.x[:, 3]
+    where = V > 1.0  # where the gap sets the force
+    ratio = paper.h[where] / np.interp(paper.t[where], annular.t, annular.h)
+    assert np.median(ratio) == pytest.approx(2 ** (1 / (2 * n + 1)), rel=0.02)
