@@ -410,8 +410,8 @@ def reference_problem() -> Problem:
     return Problem()
 
 
-def load_problem(path: str | Path) -> Problem:
-    path = Path(path)
+def read_yaml_mapping(path: Path, keys: str) -> dict:
+    """The YAML file as a dict; ProblemError (file, line) if it is missing or not one."""
     label = str(path)
     if not path.is_file():
         raise ProblemError(f"{label}: file not found")
@@ -422,8 +422,15 @@ def load_problem(path: str | Path) -> Problem:
         where = f" (line {mark.line + 1}, column {mark.column + 1})" if mark else ""
         raise ProblemError(f"{label}: not valid YAML{where}: {getattr(e, 'problem', e)}") from None
     if not isinstance(raw, dict):
-        raise ProblemError(f"{label}: expected a mapping of keys (name, model, target, ...)")
+        raise ProblemError(f"{label}: expected a mapping of keys ({keys})")
     raw.setdefault("name", path.stem)
+    return raw
+
+
+def load_problem(path: str | Path) -> Problem:
+    path = Path(path)
+    label = str(path)
+    raw = read_yaml_mapping(path, "name, model, target, ...")
     raw["source"] = label
     return validate(raw, label, path.parent)
 

@@ -22,11 +22,18 @@ from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
 from typing import Any
 
-import yaml
 from pydantic import Field, ValidationError, field_validator
 
 from .plots import MN, MS
-from .problem import ModelSpec, Problem, ProblemError, _Strict, format_error, load_problem
+from .problem import (
+    ModelSpec,
+    Problem,
+    ProblemError,
+    _Strict,
+    format_error,
+    load_problem,
+    read_yaml_mapping,
+)
 from .results import atomic_dir, write_json
 from .simulate import Gap, SimulationError, simulate
 from .units import to_si
@@ -60,15 +67,7 @@ class StudySpec(_Strict):
 
 def load_study(path: str | Path) -> tuple[StudySpec, Problem]:
     path = Path(path)
-    if not path.is_file():
-        raise ProblemError(f"{path}: file not found")
-    try:
-        raw = yaml.safe_load(path.read_text())
-    except yaml.YAMLError as e:
-        raise ProblemError(f"{path}: not valid YAML: {e}") from None
-    if not isinstance(raw, dict):
-        raise ProblemError(f"{path}: expected a mapping with name, base, vary")
-    raw.setdefault("name", path.stem)
+    raw = read_yaml_mapping(path, "name, base, gap, vary")
     try:
         study = StudySpec.model_validate(raw)
     except ValidationError as e:
