@@ -252,3 +252,14 @@ def test_annular_law_design_needs_gaps_2_to_the_1_over_2n_plus_1_narrower(ref):
     where = V > 1.0  # where the gap sets the force
     ratio = paper.h[where] / np.interp(paper.t[where], annular.t, annular.h)
     assert np.median(ratio) == pytest.approx(2 ** (1 / (2 * n + 1)), rel=0.02)
+
+
+@pytest.mark.slow
+def test_codesign_converges_from_every_constant_start():
+    problem = load_problem(ROOT / "problems/codesign.yaml")
+    results = []
+    for h0 in (0.5e-3, 1e-3, 2e-3, 3e-3):
+        res, _ = solve_optimal(variant(problem, solver={"initial_gap": h0}))
+        assert res.status == "converged", (h0, res.return_status)
+        results.append(verify(problem, res).metrics["nrmse"])
+    assert max(results) <= 0.035 and max(results) - min(results) <= 0.002, results
