@@ -76,6 +76,13 @@ def test_same_optimum_from_every_constant_start(ref):
     assert max(results) - min(results) <= 0.002, results
 
 
+def test_reverse_method_start_reaches_the_same_optimum(ref):
+    res, info = solve_optimal(variant(ref, solver={"initial_guess": "reverse"}))
+    assert res.status == "converged" and "reverse method" in info["initial_guess"]
+    default, _ = solve_optimal(ref)
+    assert abs(verify(ref, res).metrics["nrmse"] - verify(ref, default).metrics["nrmse"]) <= 0.002
+
+
 def test_deterministic(ref):
     small = variant(ref, solver={"intervals": 30, "continuation": False})
     a, _ = solve_optimal(small)
