@@ -7,8 +7,14 @@ from pathlib import Path
 import numpy as np
 
 from .plots import MM, MN, MPA, MS, force_plot, panels_plot
+from .problem import FREE_PARAMETERS
 from .results import atomic_dir, write_csv, write_json
 from .reverse import strictly_increasing
+
+
+def free_key(name: str) -> str:
+    """summary.json key of a free parameter: its name and SI unit, e.g. pad_stiffness_N_m."""
+    return f"{name}_{FREE_PARAMETERS[name].replace('*', '_').replace('/', '_')}"
 
 
 def failed_dir(out: Path) -> Path:
@@ -106,7 +112,7 @@ def write_design(out: Path, problem, res, info, ver, rd, rev, checks) -> None:
         },
         "initial_guess": info["initial_guess"],
         "stages": info["stages"],
-        "free_parameters": res.params,
+        "free_parameters": {free_key(k): v for k, v in res.params.items()},
         "predicted": pred,
         "verified": ver.metrics,
         "predicted_vs_verified_nrmse": predicted_vs_verified(problem, res, ver),

@@ -26,6 +26,21 @@ MODEL_ROWS = [
     ("recoil_length", "admissible recoil travel", "mm", 1e3),
     ("speed_smoothing", "smoothing speed of V^n", "m/s", 1.0),
 ]
+# display unit and factor (SI -> unit) of each parameter that can be freed
+FREE_DISPLAY = {
+    "impact_velocity": ("m/s", 1.0),
+    "moving_mass": ("kg", 1.0),
+    "pad_stiffness": ("MN/m", 1e-6),
+    "pad_damping": ("kN s/m", 1e-3),
+    "land_length": ("mm", 1e3),
+}
+
+
+def free_value(name: str, value: float) -> str:
+    unit, f = FREE_DISPLAY[name]
+    return f"{value * f:.6g} {unit}"
+
+
 DESIGN_ROWS = [
     ("gap_min", "gap min", "mm", 1e3),
     ("gap_max", "gap max", "mm", 1e3),
@@ -61,7 +76,7 @@ def describe_problem(problem: Problem) -> str:
     if d.free:
         lines.append("free parameters:")
         for name, b in d.free.items():
-            lines.append(f"  {name:<34} {b.min:.6g} .. {b.max:.6g} (SI)")
+            lines.append(f"  {name:<34} {free_value(name, b.min)} .. {free_value(name, b.max)}")
     s = problem.solver
     lines.append(
         f"solver: {s.scheme} degree {s.degree}, {s.intervals} intervals, "
@@ -167,7 +182,10 @@ def active_constraints(problem, res) -> str:
             where = "at its lower bound"
         elif v >= b.max - tol:
             where = "at its upper bound"
-        lines.append(f"- free parameter {name} = {v:.6g} (SI): {where} [{b.min:g}, {b.max:g}]")
+        lines.append(
+            f"- free parameter {name} = {free_value(name, v)}: {where} "
+            f"[{free_value(name, b.min)}, {free_value(name, b.max)}]"
+        )
     return "\n".join(lines) or "- none"
 
 
@@ -211,7 +229,7 @@ def design_report(problem, summary, res, ver, rd, rev) -> str:
     pred, verf = summary["predicted"], summary["verified"]
     rev_m = None if rev is None else rev.metrics
     free = (
-        "".join(f"- {k} = {v:.6g} (SI)\n" for k, v in summary["free_parameters"].items())
+        "".join(f"- {k} = {free_value(k, v)}\n" for k, v in res.params.items())
         or "- none (h(t) alone)\n"
     )
     checks = "\n".join(
@@ -289,7 +307,7 @@ Where the remaining mismatch sits (verified):
 Active constraints and bounds at the optimum:
 {active_constraints(problem, res)}
 
-{rise_limit_note(problem, summary["free_parameters"], ver.sim.t, ver.sim.F_n)}
+{rise_limit_note(problem, res.params, ver.sim.t, ver.sim.F_n)}
 
 ![muzzle force](force.png)
 

@@ -226,7 +226,11 @@ def test_codesign_beats_gap_alone(codesign, reference_design):
     assert s["verified"]["nrmse"] < ref_s["verified"]["nrmse"]
     assert s["predicted_vs_verified_nrmse"] <= 0.01
     problem = load_problem(ROOT / "problems/codesign.yaml")
-    for name, value in s["free_parameters"].items():
+    from shockopt.outputs import free_key
+
+    assert set(s["free_parameters"]) == {"pad_stiffness_N_m", "pad_damping_N_s_m", "moving_mass_kg"}
+    for name in problem.design.free:
+        value = s["free_parameters"][free_key(name)]
         b = problem.design.free[name]
         assert b.min - 1e-9 * b.max <= value <= b.max * (1 + 1e-9)
 
