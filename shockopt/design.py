@@ -35,10 +35,6 @@ from .simulate import Gap, Simulation, SimulationError, simulate
 EXIT_OK, EXIT_FAILED = 0, 3
 
 
-class DesignFailure(RuntimeError):
-    pass
-
-
 @dataclass
 class Verified:
     sim: Simulation
