@@ -22,6 +22,7 @@ from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
 from typing import Any
 
+import numpy as np
 from pydantic import Field, ValidationError, field_validator
 
 from .plots import MN, MS
@@ -208,6 +209,9 @@ def _plot(path, study, base, pts, results, rows):
     from .plots import plt
 
     fig, ax = plt.subplots(figsize=(7, 4.2))
+    c = base.curve  # the base problem's target, for reference
+    t = np.linspace(0.0, c.duration, 1000)
+    ax.plot(t * MS, c.force(t) * MN, "k--", lw=1.2, label=f"target of {base.name} (dashed)")
     colors = plt.cm.viridis([i / max(1, len(pts) - 1) for i in range(len(pts))])
     for c, r, row in zip(colors, results, rows, strict=True):
         label = row["label"] + ("" if not row["failed"] else f" ({row['ended_by']})")
