@@ -58,9 +58,6 @@ class Gap:
             return cls.constant(spec.constant)
         return cls(spec.mode, table=np.asarray(spec.table, dtype=float))
 
-    def key(self):
-        return (self.mode, None if self.table is None else self.table.tobytes())
-
     def describe(self) -> str:
         if self.mode == "constant":
             return f"constant gap {self.value * 1e3:.4g} mm"
@@ -118,17 +115,29 @@ def _gap_expression(gap_mode: str, table, x, tau, hp):
 
 
 @lru_cache(maxsize=32)
-def _integrator(law: str, gap_key, samples: int, dt: float, rtol: float, atol: float, tab):
-    """CVODES integrator over one chunk, with outputs at ``samples`` times."""
-    gap_mode = gap_key[0]
+def _event_function(law: str, gap_mode: str, tab) -> ca.Function:
+    """The model with its gap: (x, t, p, h_param) -> (xdot, h, F_n, F_DM, dp, F_res, V).
+
+    ``tab`` is the gap table as bytes (schedule or profile), None for a constant gap.
+    """
     table = None if tab is None else np.frombuffer(tab).reshape(-1, 2)
     x = ca.SX.sym("x", 6)
     tau = ca.SX.sym("t")
     p = ca.SX.sym("p", NP)
     hp = ca.SX.sym("hp")
     h = _gap_expression(gap_mode, table, x, tau, hp)
-    f = model_function(law, False)
-    xdot, F_n, F_DM, _, F_res, V = f(x, h, p)
+    xdot, F_n, F_DM, dp, F_res, V = model_function(law, False)(x, h, p)
+    return ca.Function("event", [x, tau, p, hp], [xdot, h, F_n, F_DM, dp, F_res, V])
+
+
+@lru_cache(maxsize=32)
+def _integrator(law: str, gap_mode: str, samples: int, dt: float, rtol: float, atol: float, tab):
+    """CVODES integrator over one chunk, with outputs at ``samples`` times."""
+    x = ca.SX.sym("x", 6)
+    tau = ca.SX.sym("t")
+    p = ca.SX.sym("p", NP)
+    hp = ca.SX.sym("hp")
+    xdot, _, F_n, F_DM, _, F_res, V = _event_function(law, gap_mode, tab)(x, tau, p, hp)
     quad = ca.vertcat(
         F_DM * V,  # damper work
         F_n * (x[3] - x[1]),  # work absorbed by the pad (stored + lost)
@@ -155,14 +164,13 @@ def _integrator(law: str, gap_key, samples: int, dt: float, rtol: float, atol: f
 
 
 @lru_cache(maxsize=32)
-def _output_function(law: str, gap_key, tab, n: int):
-    table = None if tab is None else np.frombuffer(tab).reshape(-1, 2)
+def _output_function(law: str, gap_mode: str, tab, n: int) -> ca.Function:
+    """Gap and forces at n samples: (x[6, n], t[n], p, h_param) -> 5 x n."""
     x = ca.SX.sym("x", 6)
     tau = ca.SX.sym("t")
     p = ca.SX.sym("p", NP)
     hp = ca.SX.sym("hp")
-    h = _gap_expression(gap_key[0], table, x, tau, hp)
-    _, F_n, F_DM, dp, F_res, _ = model_function(law, False)(x, h, p)
+    _, h, F_n, F_DM, dp, F_res, _ = _event_function(law, gap_mode, tab)(x, tau, p, hp)
     fun = ca.Function("outputs", [x, tau, p, hp], [ca.vertcat(h, F_n, F_DM, dp, F_res)])
     return fun.map(n)
 
@@ -172,7 +180,7 @@ def _outputs(law, gap, tab, X, p, hp):
     n = len(X)
     size = -(-n // CHUNK_SAMPLES) * CHUNK_SAMPLES
     Xp = np.vstack([X, np.repeat(X[-1:], size - n, axis=0)])
-    out = _output_function(law, gap.key()[:1], tab, size)(Xp[:, :6].T, Xp[:, 6], p, hp)
+    out = _output_function(law, gap.mode, tab, size)(Xp[:, :6].T, Xp[:, 6], p, hp)
     return np.asarray(out)[:, :n]
 
 
@@ -189,7 +197,7 @@ def simulate(problem: Problem, gap: Gap, params: np.ndarray | None = None) -> Si
     law = problem.model.damping_law
     dt = sim_opts.output_step
     tab = None if gap.table is None else np.ascontiguousarray(gap.table).tobytes()
-    F = _integrator(law, gap.key()[:1], CHUNK_SAMPLES, dt, sim_opts.rtol, sim_opts.atol, tab)
+    F = _integrator(law, gap.mode, CHUNK_SAMPLES, dt, sim_opts.rtol, sim_opts.atol, tab)
     pv = np.append(p, gap.value if gap.mode == "constant" else 0.0)
     x0 = np.append(initial_state(problem), 0.0)
     xs, qs = [x0[None, :]], [np.zeros((1, 5))]
