@@ -172,10 +172,19 @@ def _stage(name, r: OcpResult) -> dict:
 
 def verify(problem: Problem, res: OcpResult) -> Verified:
     """Simulate the full model with the core-shaft profile h(s) (not h(t))."""
-    s = res.x[:, 4] - res.x[:, 2]
-    prof = strictly_increasing(s, res.h)
-    pv = problem.with_model(**model_changes(problem, res.params))
-    sim = simulate(pv, Gap.profile(*prof))
+    prof = strictly_increasing(res.x[:, 4] - res.x[:, 2], res.h)
+    return _verify_profile(problem, model_changes(problem, res.params), prof)
+
+
+def verify_reverse(problem: Problem, rd: ReverseDesign) -> Verified:
+    changes = {"moving_mass": rd.moving_mass, "fixed_mass": rd.fixed_mass}
+    return _verify_profile(problem, changes, rd.profile())
+
+
+def _verify_profile(problem: Problem, changes: dict, prof) -> Verified:
+    """Simulate ``problem`` with the model ``changes`` and the profile h(s); metrics
+    against the problem's target."""
+    sim = simulate(problem.with_model(**changes), Gap.profile(*prof))
     return Verified(sim, prof, _sim_metrics(problem, sim))
 
 
@@ -183,13 +192,6 @@ def _sim_metrics(problem, sim: Simulation) -> dict:
     m = match_metrics(problem.curve, sim.t, sim.F_n, sim.t[-1], sim.stroke.max(), sim.h.min())
     m["ended_by"] = sim.summary["ended_by"]
     return m
-
-
-def verify_reverse(problem: Problem, rd: ReverseDesign) -> Verified:
-    pv = problem.with_model(moving_mass=rd.moving_mass, fixed_mass=rd.fixed_mass)
-    prof = rd.profile()
-    sim = simulate(pv, Gap.profile(*prof))
-    return Verified(sim, prof, _sim_metrics(problem, sim))
 
 
 def run_design(problem: Problem, method: str = "optimal", out=None, quiet=False) -> int:

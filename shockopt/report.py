@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import numpy as np
+
 from .problem import Problem
 
 # (key, label, unit, factor SI -> unit)
@@ -112,8 +114,6 @@ def _metrics_rows(cols: list[tuple[str, dict | None]]) -> str:
 def machining_table(problem, s, h, step: float = 1e-3) -> str:
     """Core-shaft diameter along the land: every ``step`` of stroke [m], and at the
     profile's local extrema (where the diameter turns) so no dip falls between rows."""
-    import numpy as np
-
     from .outputs import shaft_diameter
 
     turns = np.flatnonzero(np.diff(np.sign(np.diff(h))) != 0) + 1
@@ -131,8 +131,6 @@ def machining_table(problem, s, h, step: float = 1e-3) -> str:
 
 def mismatch_analysis(problem, t, F) -> str:
     """Where the squared force error sits in time, and the largest error."""
-    import numpy as np
-
     from .metrics import on_target_grid
 
     c = problem.curve
@@ -161,8 +159,6 @@ def mismatch_analysis(problem, t, F) -> str:
 
 
 def active_constraints(problem, res) -> str:
-    import numpy as np
-
     d = problem.design
     s = res.x[:, 4] - res.x[:, 2]
     items = [
@@ -191,8 +187,6 @@ def active_constraints(problem, res) -> str:
 
 def rise_limit_note(problem, params, t, F) -> str:
     """Which physics limits the match: the pad's rise, read off the verified force."""
-    import numpy as np
-
     from .metrics import on_target_grid
 
     m, c = problem.model, problem.curve
