@@ -38,7 +38,7 @@ PARAM_NAMES = (
     "L",  # core-shaft land (throttle) length [m]
     "R_c",  # cylinder radius [m]
     "r_rod",  # rod radius [m]
-    "R_p",  # radius at the throttle gap [m]
+    "R_p",  # fixed orifice bore radius; the annulus is r in [R_p - h, R_p] [m]
     "F_rec",  # recuperator force at x1 = 0, eq. (5) [N]
     "l_rec",  # recuperator length, eq. (5) [m]
     "g_rec",  # recuperator exponent, eq. (5) [-]
@@ -66,6 +66,26 @@ def annulus_area(p: dict):
     return p["R_c"] ** 2 - p["r_rod"] ** 2
 
 
+def shaft_radius(h, R_p):
+    """Core-shaft radius [m] where the gap is h: the fixed orifice bore R_p less h.
+
+    The one geometry of the throttle (model.md, decided 2026-12-13): the bore of
+    radius R_p (``gap_radius``) is fixed, the shaft passing through it has radius
+    R_p - h(s), the annulus is r in [R_p - h, R_p].
+    """
+    return R_p - h
+
+
+def shaft_diameter(h, R_p):
+    """Machined core-shaft diameter [m]: 2 (R_p - h)."""
+    return 2 * shaft_radius(h, R_p)
+
+
+def mean_gap_radius(h, R_p):
+    """Mean radius of the annulus, R_m = R_p - h/2 [m]."""
+    return R_p - h / 2
+
+
 def damping_coefficient(h, p: dict, law: str):
     """Damping coefficient C(h) [N (s/m)^n] of F_DM = C V^n (eq. 46)."""
     K, n, L, R_p = p["K"], p["n"], p["L"], p["R_p"]
@@ -83,9 +103,10 @@ def damping_coefficient(h, p: dict, law: str):
         )
         return 2 * ca.pi * K * L * A * (A * (n + 1)) ** n / den**n
     if law == "annular":
-        # Profile (35) integrated over r in [R_p, R_p + h] with Q = pi A V (42):
-        # F = pi A K L [A V (2n+1) / (4 n R_m b^(2+1/n))]^n, R_m = R_p + b.
-        R_m = R_p + b
+        # Profile (35) integrated over the annulus r in [R_p - h, R_p] between the
+        # core shaft and the fixed bore, with Q = pi A V (42):
+        # F = pi A K L [A V (2n+1) / (4 n R_m b^(2+1/n))]^n, R_m = R_p - b.
+        R_m = mean_gap_radius(h, R_p)
         return ca.pi * A * K * L * (A * (2 * n + 1) / (4 * n * R_m * b ** (2 + 1 / n))) ** n
     raise ValueError(f"damping law must be one of {DAMPING_LAWS}, got {law!r}")
 

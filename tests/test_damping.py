@@ -10,14 +10,18 @@ from shockopt.model import coefficient, unpack, velocity_profile
 
 
 def quadrature_force(p_vec, h, V):
-    """F_DM from profile (35) integrated over the annulus r in [R_p, R_p + h] (eqs. 39-42)."""
+    """F_DM from profile (35) integrated over the annulus r in [R_p - h, R_p] (eqs. 39-42).
+
+    The radius is written out here from the geometry of model.md: the shaft surface at
+    R_p - h, the fixed bore at R_p, z measured from the mid-plane of the gap.
+    """
     p = unpack(p_vec)
     K, n, L, R_p = p["K"], p["n"], p["L"], p["R_p"]
     A = p["R_c"] ** 2 - p["r_rod"] ** 2
     b = h / 2
 
     def flow(dp):
-        f = lambda z: velocity_profile(z, h, dp, K, L, n) * 2 * np.pi * (R_p + b + z)  # noqa: E731
+        f = lambda z: velocity_profile(z, h, dp, K, L, n) * 2 * np.pi * (R_p - b + z)  # noqa: E731
         q1, _ = integrate.quad(f, -b, 0.0, epsabs=0, epsrel=1e-13, limit=200)
         q2, _ = integrate.quad(f, 0.0, b, epsabs=0, epsrel=1e-13, limit=200)
         return q1 + q2
@@ -41,17 +45,19 @@ def test_annular_law_newtonian_limit_is_thin_annulus_formula(ref):
     p = unpack(p_vec)
     A = p["R_c"] ** 2 - p["r_rod"] ** 2
     for h in (0.3e-3, 1e-3, 4e-3):
-        R_m = p["R_p"] + h / 2
+        R_m = p["R_p"] - h / 2
         classic = 6 * np.pi * p["K"] * p["L"] * A**2 / (R_m * h**3)  # 6 pi mu L A^2 V / (R_m h^3)
         assert coefficient(h, p_vec, "annular")[0] == pytest.approx(classic, rel=1e-12)
 
 
 def test_paper_eq45_gives_about_twice_the_consistent_force(ref):
-    """Documented fact (model.md): eq. (45) is 1.98-2.00 x the consistent law for 0.5-5 mm."""
+    """Documented fact (model.md): with the annulus inside the bore, eq. (45) gives
+    1.93-1.99 x the consistent law at n = 0.9 for 0.5-5 mm (measured 1.926-1.992)."""
     p = ref.model.param_vector()
     h = np.linspace(0.5e-3, 5e-3, 19)
     ratio = coefficient(h, p, "paper") / coefficient(h, p, "annular")
-    assert np.all((ratio > 1.98) & (ratio < 2.0))
+    assert np.all((ratio > 1.925) & (ratio < 1.993))
+    assert ratio[0] > 1.99 and ratio[-1] < 1.93  # the range is really this wide
     # and the ratio falls with h: the O(h/R_p) terms differ
     assert np.all(np.diff(ratio) < 0)
 
