@@ -2,11 +2,12 @@
 
     python benchmarks/regenerate_results.py
 
-Runs, through the command line exactly as a user would:
-  shockopt design                                   -> results/reference/design/
-  shockopt design problems/reference.yaml --method reverse -> results/reference/reverse/
-  shockopt design problems/codesign.yaml            -> results/codesign/design/
-  shockopt sweep problems/studies/<study>.yaml      -> results/studies/<study>/
+Runs, through the command line exactly as a user would (user runs without
+``--out`` go to ``shockopt-runs/``; only this script writes the tracked ``results/``):
+  shockopt design --out results/reference/design
+  shockopt design problems/reference.yaml --method reverse --out results/reference/reverse
+  shockopt design problems/codesign.yaml --out results/codesign/design
+  shockopt sweep problems/studies/<study>.yaml --out results/studies/<study>
 """
 
 from __future__ import annotations
@@ -30,8 +31,16 @@ if __name__ == "__main__":
     import os
 
     os.chdir(ROOT)
-    run("design", "--quiet")
-    run("design", "problems/reference.yaml", "--method", "reverse")
-    run("design", "problems/codesign.yaml", "--quiet")
+    run("design", "--quiet", "--out", "results/reference/design")
+    run(
+        "design",
+        "problems/reference.yaml",
+        "--method",
+        "reverse",
+        "--out",
+        "results/reference/reverse",
+    )
+    run("design", "problems/codesign.yaml", "--quiet", "--out", "results/codesign/design")
     for study in sorted((ROOT / "problems" / "studies").glob("*.yaml")):
-        run("sweep", str(study.relative_to(ROOT)), "--jobs", "2")
+        out = f"results/studies/{study.stem}"
+        run("sweep", str(study.relative_to(ROOT)), "--jobs", "2", "--out", out)

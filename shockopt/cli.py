@@ -1,8 +1,10 @@
 """Command line: ``shockopt check | simulate | design | sweep``.
 
-Exit codes: 0 ok, 2 bad input (one message naming the file, the key path and
-what is allowed; no traceback), 3 the event could not be simulated or the
-design failed / the target is unattainable.
+Exit codes: 0 ok; 2 bad input (one message naming the file, the key path and
+what is allowed; no traceback); 3 the event could not be simulated, the target
+is unattainable or the design failed; 4 the verified run breaks a design limit
+(accept it with ``--allow-limit-violations``); 130 interrupted (Ctrl-C), 143
+terminated: the earlier result is then unchanged (:mod:`shockopt.supervise`).
 """
 
 from __future__ import annotations
@@ -11,11 +13,9 @@ import argparse
 import sys
 from pathlib import Path
 
-EXIT_OK, EXIT_INPUT, EXIT_FAILED = 0, 2, 3
+from .errors import Failure
 
-
-class Failure(RuntimeError):
-    """A run that could not produce a result (exit 3); the message says why."""
+EXIT_OK, EXIT_INPUT, EXIT_FAILED, EXIT_LIMITS = 0, 2, 3, 4
 
 
 def _load(path: str | None):
@@ -30,6 +30,7 @@ def _gap_from_args(args, problem):
 
     from .problem import GapSpec, ProblemError, format_error
     from .simulate import Gap
+    from .units import NUMBER
 
     given = [k for k in ("gap", "schedule", "profile") if getattr(args, k) is not None]
     if len(given) > 1:
@@ -42,19 +43,55 @@ def _gap_from_args(args, problem):
             )
         return Gap.from_spec(problem.gap)
     key = given[0]
-    raw = {"constant": args.gap} if key == "gap" else {key: str(Path(getattr(args, key)).resolve())}
+    if key == "gap":
+        import re
+
+        if re.fullmatch(rf"\s*{NUMBER}\s*", args.gap):
+            raise ProblemError(
+                f"--gap: {args.gap!r} has no unit; give a length with its unit, e.g. 1.5mm"
+            )
+        raw = {"constant": args.gap}
+    else:
+        raw = {key: str(Path(getattr(args, key)).resolve())}
     try:
         spec = GapSpec.model_validate(raw, context={"base_dir": Path(".")})
+        spec.check_geometry(problem.model.gap_radius)
     except ValidationError as e:
         raise ProblemError(format_error(f"--{key}", e)) from None
+    except ValueError as e:
+        raise ProblemError(f"--{key}: {str(e).split(': ', 1)[-1]}") from None
     return Gap.from_spec(spec)
 
 
+def _out(args, default: Path) -> Path:
+    from .results import DestinationError, check_destination
+
+    out = Path(args.out) if args.out else default
+    try:
+        check_destination(out)
+        check_destination(Path(str(out) + "-failed"))
+    except DestinationError as e:
+        from .problem import ProblemError
+
+        raise ProblemError(str(e)) from None
+    return out
+
+
 def cmd_check(args) -> int:
+    from .attainability import check_target
     from .report import describe_problem
 
     problem = _load(args.problem)
     print(describe_problem(problem))
+    checks = check_target(problem)
+    print("attainability (before any solve):")
+    for c in checks:
+        print(f"  {c.name}: {'ok' if c.ok else 'FAILS'}: {c.detail}")
+        if not c.ok:
+            print(f"    to change: {c.fix}")
+    if not all(c.ok for c in checks):
+        print(f"unattainable: {problem.source}: see the failed checks above", file=sys.stderr)
+        return EXIT_FAILED
     return EXIT_OK
 
 
@@ -65,48 +102,94 @@ def cmd_simulate(args) -> int:
 
     problem = _load(args.problem)
     gap = _gap_from_args(args, problem)
-    out = Path(args.out) if args.out else Path("results") / problem.name / "simulation"
+    out = _out(args, Path("shockopt-runs") / problem.name / "simulation")
     try:
         sim = simulate(problem, gap)
     except SimulationError as e:
         raise Failure(f"{problem.source}: the event could not be simulated: {e}") from None
+    s = sim.summary
     with atomic_dir(out) as tmp:
-        summary = {"problem": problem.name, "gap": gap.describe(), **sim.summary}
-        write_json(tmp / "summary.json", summary)
+        write_json(tmp / "summary.json", {"problem": problem.name, "gap": gap.describe(), **s})
         write_csv(tmp / "trajectories.csv", sim.columns())
         force_plot(
             tmp / "force.png",
             problem.curve,
             [(f"simulation ({gap.describe()})", sim.t, sim.F_n)],
-            f"{problem.name}: muzzle force, ended by {sim.summary['ended_by']}",
+            f"{problem.name}: muzzle force ({ENDINGS[s['ended_by']]})",
         )
-    s = sim.summary
     print(
         f"{problem.name}: {gap.describe()}: peak {s['peak_force_N'] * 1e-6:.3f} MN at "
-        f"{s['time_to_peak_s'] * 1e3:.3f} ms, duration {s['duration_s'] * 1e3:.3f} ms, "
-        f"impulse {s['impulse_Ns'] * 1e-3:.3f} kN s, max stroke {s['max_stroke_m'] * 1e3:.2f} mm, "
-        f"ended by {s['ended_by']}"
+        f"{s['time_to_peak_s'] * 1e3:.3f} ms, pulse {s['duration_s'] * 1e3:.3f} ms "
+        f"(>= {s['pulse_threshold'] * 100:g} % of peak), impulse {s['impulse_Ns'] * 1e-3:.3f} "
+        f"kN s, max stroke {s['max_stroke_m'] * 1e3:.2f} mm; event ended at "
+        f"{s['end_time_s'] * 1e3:.3f} ms: {ENDINGS[s['ended_by']]}"
     )
     if s["ended_by"] == "stroke_limit":
         print(
-            f"warning: the design bottoms out: the stroke reached the limit "
-            f"{problem.design.stroke_limit * 1e3:g} mm at {s['duration_s'] * 1e3:.3f} ms"
+            f"warning: this gap bottoms out: the stroke reached the limit "
+            f"{problem.design.stroke_limit * 1e3:g} mm at {s['end_time_s'] * 1e3:.3f} ms"
         )
     print(f"wrote {out}/")
+    return _limits_exit(s["limit_violations"], args.allow_limit_violations)
+
+
+ENDINGS = {
+    "pad_separation": "the pad separated after the pulse",
+    "muzzle_unloaded": "the muzzle was unloaded (only creep left)",
+    "stroke_limit": "the stroke limit was reached",
+    "time_limit": "still loaded at the time limit",
+}
+
+
+def _limits_exit(broken: list[str], allowed: bool) -> int:
+    for line in broken:
+        print(f"limit broken{' (allowed)' if allowed else ''}: {line}", file=sys.stderr)
+    if broken and not allowed:
+        print(
+            "the run breaks a limit: exit 4 (accept with --allow-limit-violations)", file=sys.stderr
+        )
+        return EXIT_LIMITS
     return EXIT_OK
 
 
 def cmd_design(args) -> int:
-    from .design import run_design
+    from .design import default_out, run_design
 
     problem = _load(args.problem)
-    return run_design(problem, method=args.method, out=args.out, quiet=args.quiet)
+    out = _out(args, default_out(problem, args.method))
+    return run_design(
+        problem,
+        method=args.method,
+        out=out,
+        quiet=args.quiet,
+        allow_violations=args.allow_limit_violations,
+    )
 
 
 def cmd_sweep(args) -> int:
-    from .sweep import run_sweep
+    from .sweep import load_study, run_sweep
 
-    return run_sweep(args.study, out=args.out, jobs=args.jobs)
+    study, base = load_study(args.study)
+    out = _out(args, Path("shockopt-runs") / "studies" / study.name)
+    return run_sweep(study, base, args.study, out=out, jobs=args.jobs)
+
+
+def _positive_int(text: str) -> int:
+    try:
+        v = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a whole number >= 1, got {text!r}") from None
+    if v < 1:
+        raise argparse.ArgumentTypeError(f"expected a whole number >= 1, got {v}")
+    return v
+
+
+def _allow(p):
+    p.add_argument(
+        "--allow-limit-violations",
+        action="store_true",
+        help="accept a verified run that breaks a design limit (flagged, exit 0)",
+    )
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -116,48 +199,108 @@ def build_parser() -> argparse.ArgumentParser:
     )
     sub = ap.add_subparsers(dest="command", required=True)
 
-    p = sub.add_parser("check", help="validate a problem file and print it with units")
+    p = sub.add_parser("check", help="validate a problem file, print it, check attainability")
     p.add_argument("problem", help="problem YAML file")
     p.set_defaults(func=cmd_check)
 
     p = sub.add_parser("simulate", help="forward-simulate the shock event for a given gap")
     p.add_argument("problem", help="problem YAML file")
-    p.add_argument("--gap", help="constant gap, e.g. 1.5mm (SI number = metres)")
+    p.add_argument("--gap", help="constant gap with its unit, e.g. 1.5mm")
     p.add_argument("--schedule", help="CSV with columns time_s, gap_m")
-    p.add_argument("--profile", help="CSV with columns stroke_m, gap_m")
-    p.add_argument("--out", help="output folder (default results/<problem>/simulation)")
+    p.add_argument("--profile", help="CSV with columns stroke_m, gap_m [, shaft_diameter_m]")
+    p.add_argument("--out", help="output folder (default shockopt-runs/<problem>/simulation)")
+    _allow(p)
     p.set_defaults(func=cmd_simulate)
 
     p = sub.add_parser("design", help="design the gap: optimal control (default) or reverse")
     p.add_argument("problem", nargs="?", help="problem YAML file (default: the reference)")
     p.add_argument("--method", choices=("optimal", "reverse"), default="optimal")
-    p.add_argument("--out", help="output folder (default results/<problem>/<design|reverse>)")
+    p.add_argument("--out", help="output folder (default shockopt-runs/<problem>/<design|reverse>)")
     p.add_argument("--quiet", action="store_true", help="no solver progress")
+    _allow(p)
     p.set_defaults(func=cmd_design)
 
     p = sub.add_parser("sweep", help="run a parameter study at constant gap")
     p.add_argument("study", help="study YAML file")
-    p.add_argument("--out", help="output folder (default results/studies/<study>)")
-    p.add_argument("--jobs", type=int, default=1, help="parallel processes (default 1)")
+    p.add_argument("--out", help="output folder (default shockopt-runs/studies/<study>)")
+    p.add_argument("--jobs", type=_positive_int, default=1, help="parallel processes (default 1)")
     p.set_defaults(func=cmd_sweep)
     return ap
 
 
-def main(argv=None) -> int:
+def run(argv) -> int:
+    """The command in this process (tests, notebooks); exceptions mapped to exit codes."""
     from .problem import ProblemError
+    from .results import DestinationError
 
     args = build_parser().parse_args(argv)
     try:
-        code = args.func(args)
-    except ProblemError as e:
+        return args.func(args)
+    except (ProblemError, DestinationError) as e:
         print(f"error: {e}", file=sys.stderr)
         return EXIT_INPUT
     except Failure as e:
         print(f"failed: {e}", file=sys.stderr)
         return EXIT_FAILED
+    except OSError as e:  # a disk that fills up or a folder removed under us
+        print(f"failed: cannot write the result: {e}", file=sys.stderr)
+        return EXIT_FAILED
     except KeyboardInterrupt:
-        print("interrupted; no result was written", file=sys.stderr)
+        print("interrupted; the earlier result, if any, is unchanged", file=sys.stderr)
         return 130
+
+
+class _TolerantStream:
+    """stdout that a closed pipe (``shockopt design | head -1``) cannot break: the
+    run goes on and writes its result; further output is dropped."""
+
+    def __init__(self, stream):
+        self._s = stream
+        self._dead = False
+
+    def write(self, text):
+        if not self._dead:
+            try:
+                return self._s.write(text)
+            except BrokenPipeError:
+                self._bury()
+        return len(text)
+
+    def flush(self):
+        if not self._dead:
+            try:
+                self._s.flush()
+            except BrokenPipeError:
+                self._bury()
+
+    def _bury(self):
+        """Point fd 1 at /dev/null, so the interpreter's final flush cannot fail."""
+        import os
+
+        self._dead = True
+        devnull = os.open(os.devnull, os.O_WRONLY)
+        os.dup2(devnull, self._s.fileno())
+        os.close(devnull)
+
+    def __getattr__(self, name):
+        return getattr(self._s, name)
+
+
+def main(argv=None) -> int:
+    """The ``shockopt`` command: supervised (Ctrl-C stops it at once, exit 130).
+
+    With ``argv`` given (tests), the command runs in this process.
+    """
+    if argv is not None:
+        return run(argv)
+    from .supervise import run_supervised
+
+    sys.stdout = _TolerantStream(sys.stdout)
+    code = run_supervised(lambda: run(sys.argv[1:]))
+    try:
+        sys.stdout.flush()
+    finally:
+        sys.stdout = sys.stdout._s
     return code
 
 

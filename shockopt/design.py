@@ -26,19 +26,21 @@ from pathlib import Path
 import numpy as np
 
 from .attainability import check_target
+from .errors import Failure
 from .metrics import match_metrics, rms_difference
 from .ocp import OcpResult, Transcription, resample_guess
-from .problem import Problem
-from .reverse import ReverseDesign, reverse_design, strictly_increasing
+from .problem import Problem, free_key
+from .reverse import ReverseDesign, reverse_design
+from .shaft import Profile, machined_profile, strictly_increasing
 from .simulate import Gap, Simulation, SimulationError, simulate
 
-EXIT_OK, EXIT_FAILED = 0, 3
+EXIT_OK, EXIT_FAILED, EXIT_LIMITS = 0, 3, 4
 
 
 @dataclass
 class Verified:
     sim: Simulation
-    profile: tuple[np.ndarray, np.ndarray]
+    profile: Profile
     metrics: dict
 
 
@@ -53,7 +55,8 @@ def model_changes(problem: Problem, params: dict) -> dict:
 
 
 def duration_matched_gap(problem: Problem) -> float:
-    """The constant gap whose simulated event lasts as long as the target."""
+    """The constant gap whose damper stroke (until the closing speed is back to ~0)
+    lasts as long as the target."""
     d, D = problem.design, problem.curve.duration
     lo, hi = np.log(d.gap_min), np.log(d.gap_max)
     for _ in range(14):
@@ -63,7 +66,8 @@ def duration_matched_gap(problem: Problem) -> float:
         except SimulationError:
             hi = mid
             continue
-        too_long = s["ended_by"] in ("stroke_limit", "time_limit") or s["duration_s"] > D
+        end = s["closing_speed_zero_s"]
+        too_long = s["ended_by"] in ("stroke_limit", "time_limit") or end is None or end > D
         lo, hi = (lo, mid) if too_long else (mid, hi)
     return float(np.exp(0.5 * (lo + hi)))
 
@@ -171,34 +175,44 @@ def _stage(name, r: OcpResult) -> dict:
 
 
 def verify(problem: Problem, res: OcpResult) -> Verified:
-    """Simulate the full model with the core-shaft profile h(s) (not h(t))."""
-    prof = strictly_increasing(res.x[:, 4] - res.x[:, 2], res.h)
-    return _verify_profile(problem, model_changes(problem, res.params), prof)
+    """Simulate the full model with the machined core-shaft profile h(s) (not h(t))."""
+    prof = machined_profile(res.x[:, 4] - res.x[:, 2], res.h, problem.design.stroke_limit)
+    return verify_profile(problem, model_changes(problem, res.params), prof)
 
 
 def verify_reverse(problem: Problem, rd: ReverseDesign) -> Verified:
     changes = {"moving_mass": rd.moving_mass, "fixed_mass": rd.fixed_mass}
-    return _verify_profile(problem, changes, rd.profile())
+    prof = machined_profile(rd.stroke, rd.h, problem.design.stroke_limit)
+    return verify_profile(problem, changes, prof)
 
 
-def _verify_profile(problem: Problem, changes: dict, prof) -> Verified:
-    """Simulate ``problem`` with the model ``changes`` and the profile h(s); metrics
-    against the problem's target."""
-    sim = simulate(problem.with_model(**changes), Gap.profile(*prof))
-    return Verified(sim, prof, _sim_metrics(problem, sim))
+def verify_profile(problem: Problem, changes: dict, prof: Profile) -> Verified:
+    """Simulate ``problem`` with the model ``changes`` and the profile h(s), the whole
+    pulse until the muzzle is unloaded; metrics against the problem's target."""
+    sim = simulate(problem.with_model(**changes), Gap.profile(*prof.as_table()))
+    return Verified(sim, prof, simulation_metrics(problem, sim))
 
 
-def _sim_metrics(problem, sim: Simulation) -> dict:
-    m = match_metrics(problem.curve, sim.t, sim.F_n, sim.t[-1], sim.stroke.max(), sim.h.min())
+def simulation_metrics(problem, sim: Simulation) -> dict:
+    """Match metrics of a simulated run, with how it ended and its limit violations."""
+    m = match_metrics(
+        problem.curve,
+        sim.t,
+        sim.F_n,
+        problem.simulation.pulse_threshold,
+        sim.stroke.max(),
+        sim.h.min(),
+    )
     m["ended_by"] = sim.summary["ended_by"]
     return m
 
 
-def run_design(problem: Problem, method: str = "optimal", out=None, quiet=False) -> int:
+def run_design(
+    problem: Problem, method: str = "optimal", out=None, quiet=False, allow_violations=False
+) -> int:
     from . import outputs
 
-    sub = "design" if method == "optimal" else "reverse"
-    out = Path(out) if out else Path("results") / problem.name / sub
+    out = Path(out) if out else default_out(problem, method)
     if method == "reverse":
         t0 = time.perf_counter()
         rd = reverse_design(problem)
@@ -236,32 +250,103 @@ def run_design(problem: Problem, method: str = "optimal", out=None, quiet=False)
         rev = verify_reverse(problem, rd)
     except SimulationError:
         rev = None
-    outputs.write_design(out, problem, res, info, ver, rd, rev, checks)
+    summary = design_summary(problem, res, info, ver, rd, rev, checks)
+    broken = summary["limit_violations"]
+    if broken and not allow_violations:
+        summary["status"] = "limit_violated"
+        target = outputs.failed_dir(out)
+        outputs.write_design(target, problem, summary, res, ver, rd, rev)
+        print(
+            f"failed: {problem.source}: the verified run breaks a limit: {'; '.join(broken)} "
+            f"(allow with --allow-limit-violations)\nwrote {target}/",
+            flush=True,
+        )
+        return EXIT_LIMITS
+    outputs.write_design(out, problem, summary, res, ver, rd, rev)
     print(
         f"{problem.name}: converged in {res.iterations} IPOPT iterations, "
         f"{res.solve_time_s:.2f} s; predicted nrmse {res.fit_nrmse * 100:.2f} %"
     )
     _print_metrics("verified (h(s) simulated)", ver.metrics, out)
+    for line in broken:
+        print(f"warning: limit broken (allowed): {line}")
     if rev is not None:
         print(f"reverse method, verified: nrmse {rev.metrics['nrmse'] * 100:.2f} %")
     return EXIT_OK
 
 
+def default_out(problem: Problem, method: str) -> Path:
+    """User runs go to ``shockopt-runs/<problem>/<design|reverse>`` in the working
+    folder; only ``benchmarks/regenerate_results.py`` writes the tracked ``results/``."""
+    return Path("shockopt-runs") / problem.name / ("design" if method == "optimal" else "reverse")
+
+
+def design_summary(problem, res, info, ver, rd, rev, checks) -> dict:
+    """summary.json of a converged design (the writers only write it)."""
+    limits = ver.sim.summary["limits"]
+    return {
+        "status": "converged",
+        "problem": problem.name,
+        "method": "optimal control (direct collocation, IPOPT)",
+        "solve_time_s": res.solve_time_s,
+        "iterations": res.iterations,
+        "return_status": res.return_status,
+        "damping_law": problem.model.damping_law,
+        "objective": problem.design.objective,
+        "mesh": {
+            "scheme": problem.solver.scheme,
+            "degree": problem.solver.degree,
+            "intervals": problem.solver.intervals,
+        },
+        "initial_guess": info["initial_guess"],
+        "stages": info["stages"],
+        "free_parameters": {free_key(k): v for k, v in res.params.items()},
+        "predicted": predicted_metrics(problem, res),
+        "verified": ver.metrics,
+        "predicted_vs_verified_nrmse": predicted_vs_verified(problem, res, ver),
+        "verified_event": {
+            k: ver.sim.summary[k]
+            for k in (
+                "ended_by",
+                "end_time_s",
+                "closing_speed_zero_s",
+                "pad_separation_s",
+                "final_muzzle_force_N",
+            )
+        },
+        "limits": limits,
+        "limit_violations": ver.sim.summary["limit_violations"],
+        "profile_reached_stroke_m": ver.profile.reached_m,
+        "reverse_method": None
+        if rev is None
+        else {
+            "moving_mass_kg": rd.moving_mass,
+            "verified": rev.metrics,
+            "notes": rd.notes,
+        },
+        "attainability": [c.__dict__ for c in checks],
+        "max_constraint_violation": res.violations[0][1] if res.violations else 0.0,
+    }
+
+
 def predicted_metrics(problem: Problem, res: OcpResult) -> dict:
     s = res.x[:, 4] - res.x[:, 2]
-    return match_metrics(problem.curve, res.t, res.F_n, res.t[-1], s.max(), res.h.min())
+    thr = problem.simulation.pulse_threshold
+    return match_metrics(problem.curve, res.t, res.F_n, thr, s.max(), res.h.min())
 
 
 def predicted_vs_verified(problem, res: OcpResult, ver: Verified) -> float:
-    return rms_difference(problem.curve, (res.t, res.F_n), (ver.sim.t, ver.sim.F_n))
+    """RMS difference over the predicted span [0, T]: the collocation knows nothing after
+    its end time (the verified tail after T is in the verified nrmse)."""
+    return rms_difference(
+        problem.curve, (res.t, res.F_n), (ver.sim.t, ver.sim.F_n), span=float(res.t[-1])
+    )
 
 
 def _verify_or_fail(problem, fn, out):
     try:
         return fn()
     except SimulationError as e:
-        from .cli import Failure
-
         raise Failure(f"{problem.source}: the verification could not be simulated: {e}") from None
 
 

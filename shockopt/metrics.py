@@ -1,41 +1,78 @@
-"""How well a muzzle-force history matches the target (the `verified` metrics)."""
+"""How well a muzzle-force history matches the target (the `verified` metrics).
+
+Every metric compares the force with the target over the union of both time
+spans, [0, max(target duration, end of the force history)]: the target is zero
+after its duration, the force is zero after its history ends.  The normalised
+RMS error is
+
+    nrmse = sqrt( integral (F - F_target)^2 dt / T_target ) / F_target,peak,
+
+so an error after the target's end adds to it instead of being cut off, and
+a longer history does not dilute it.  The integral is the trapezoidal rule on
+the union of a uniform grid, the history's own samples and the target's knots.
+"""
 
 from __future__ import annotations
 
 import numpy as np
 
-from .targets import TargetCurve
+from .targets import TargetCurve, pulse_window
 
-GRID = 4001  # uniform samples over the target's duration
+GRID = 4001  # uniform samples over the compared span (besides the curves' own points)
 
 
-def on_target_grid(curve: TargetCurve, t, F) -> tuple[np.ndarray, np.ndarray]:
-    """F(t) resampled on a uniform grid over [0, duration]; zero after the event ends."""
-    tg = np.linspace(0.0, curve.duration, GRID)
-    Fg = np.interp(tg, t, F, right=0.0)
-    return tg, Fg
+def compare_grid(curve: TargetCurve, *times) -> np.ndarray:
+    """The union grid over [0, max(target duration, every history's end)]."""
+    span = max([curve.duration] + [float(np.asarray(t)[-1]) for t in times])
+    parts = [np.linspace(0.0, span, GRID), curve.knots_t, *[np.asarray(t, float) for t in times]]
+    return np.unique(np.concatenate(parts))
+
+
+def _on(tg, t, F):
+    """F(t) on the grid tg; zero after its history ends."""
+    return np.interp(tg, t, F, right=0.0)
+
+
+def on_compare_grid(curve: TargetCurve, t, F):
+    """(tg, weights, F on tg, F - target on tg): the trapezoidal weights integrate
+    over the union span, so shares of the squared error can be read off."""
+    tg = compare_grid(curve, t)
+    w = np.zeros_like(tg)
+    dt = np.diff(tg)
+    w[:-1] += dt / 2
+    w[1:] += dt / 2
+    Fg = _on(tg, t, F)
+    return tg, w, Fg, Fg - curve.force(tg)
 
 
 def nrmse(curve: TargetCurve, t, F) -> float:
-    """RMS of F - target over the target's duration, divided by the target's peak."""
-    tg, Fg = on_target_grid(curve, t, F)
-    return float(np.sqrt(np.mean((Fg - curve.force(tg)) ** 2)) / curve.peak)
+    """RMS of F - target over the union span, per target duration, / target peak."""
+    tg = compare_grid(curve, t)
+    e = _on(tg, t, F) - curve.force(tg)
+    return float(np.sqrt(np.trapezoid(e**2, tg) / curve.duration) / curve.peak)
 
 
-def rms_difference(curve: TargetCurve, a: tuple, b: tuple) -> float:
-    """RMS of two force histories' difference over the target's duration / target peak."""
-    _, Fa = on_target_grid(curve, *a)
-    _, Fb = on_target_grid(curve, *b)
-    return float(np.sqrt(np.mean((Fa - Fb) ** 2)) / curve.peak)
+def rms_difference(curve: TargetCurve, a: tuple, b: tuple, span: float | None = None) -> float:
+    """RMS difference of two force histories (t, F), normalised as :func:`nrmse`.
+
+    ``span``: compare on [0, span] only (for a prediction that ends there).
+    """
+    tg = compare_grid(curve, a[0], b[0])
+    if span is not None:
+        tg = tg[tg <= span]
+    e = _on(tg, *a) - _on(tg, *b)
+    return float(np.sqrt(np.trapezoid(e**2, tg) / curve.duration) / curve.peak)
 
 
-def match_metrics(curve: TargetCurve, t, F, duration, max_stroke, min_gap) -> dict:
+def match_metrics(curve: TargetCurve, t, F, threshold: float, max_stroke, min_gap) -> dict:
     """The metrics written under `predicted` and `verified` in summary.json."""
-    t = np.asarray(t)
-    F = np.asarray(F)
+    t = np.asarray(t, dtype=float)
+    F = np.asarray(F, dtype=float)
     i = int(np.argmax(F))
-    tg = np.linspace(0.0, t[-1], 20001)
-    impulse = float(np.trapezoid(np.interp(tg, t, F), tg))
+    tg = compare_grid(curve, t)
+    impulse = float(np.trapezoid(_on(tg, t, F), tg))
+    start, end = pulse_window(t, F, threshold)
+    t_start, t_end = curve.pulse_window(threshold)
     return {
         "nrmse": nrmse(curve, t, F),
         "peak_force_N": float(F[i]),
@@ -44,8 +81,11 @@ def match_metrics(curve: TargetCurve, t, F, duration, max_stroke, min_gap) -> di
         "time_to_peak_error_s": float(t[i] - curve.time_to_peak),
         "impulse_Ns": impulse,
         "impulse_error": float(impulse / curve.impulse - 1.0),
-        "duration_s": float(duration),
-        "duration_error_s": float(duration - curve.duration),
+        "duration_s": end - start,
+        "duration_error_s": (end - start) - (t_end - t_start),
+        "pulse_start_s": start,
+        "pulse_end_s": end,
+        "end_time_s": float(t[-1]),
         "max_stroke_m": float(max_stroke),
         "min_gap_m": float(min_gap),
     }

@@ -7,14 +7,8 @@ from pathlib import Path
 import numpy as np
 
 from .plots import MM, MN, MPA, MS, force_plot, panels_plot
-from .problem import FREE_PARAMETERS
 from .results import atomic_dir, write_csv, write_json
-from .reverse import strictly_increasing
-
-
-def free_key(name: str) -> str:
-    """summary.json key of a free parameter: its name and SI unit, e.g. pad_stiffness_N_m."""
-    return f"{name}_{FREE_PARAMETERS[name].replace('*', '_').replace('/', '_')}"
+from .shaft import strictly_increasing
 
 
 def failed_dir(out: Path) -> Path:
@@ -52,21 +46,12 @@ def gap_columns(t, h):
     return {"time_s": t, "gap_m": h}
 
 
-def profile_columns(problem, s, h):
-    return {"stroke_m": s, "gap_m": h, "shaft_diameter_m": shaft_diameter(problem, h)}
-
-
-def shaft_diameter(problem, h):
-    """Core-shaft diameter [m]: the orifice (moving-block bore, radius R_p) less the gap."""
-    return 2.0 * (problem.model.gap_radius - np.asarray(h))
-
-
 def write_reverse(out: Path, problem, rd, ver, elapsed: float) -> None:
     from .report import reverse_report
 
     with atomic_dir(out) as tmp:
         write_csv(tmp / "schedule.csv", gap_columns(rd.t, rd.h))
-        write_csv(tmp / "profile.csv", profile_columns(problem, *ver.profile))
+        write_csv(tmp / "profile.csv", ver.profile.columns(problem.model.gap_radius))
         write_csv(tmp / "trajectories.csv", ver.sim.columns())
         write_json(
             tmp / "summary.json",
@@ -80,6 +65,9 @@ def write_reverse(out: Path, problem, rd, ver, elapsed: float) -> None:
                 "recoil_impulse_Ns": rd.recoil_impulse,
                 "notes": rd.notes,
                 "verified": ver.metrics,
+                "limits": ver.sim.summary["limits"],
+                "limit_violations": ver.sim.summary["limit_violations"],
+                "profile_reached_stroke_m": ver.profile.reached_m,
             },
         )
         force_plot(
@@ -91,45 +79,14 @@ def write_reverse(out: Path, problem, rd, ver, elapsed: float) -> None:
         (tmp / "report.md").write_text(reverse_report(problem, rd, ver))
 
 
-def write_design(out: Path, problem, res, info, ver, rd, rev, checks) -> None:
-    from .design import predicted_metrics, predicted_vs_verified
+def write_design(out: Path, problem, summary: dict, res, ver, rd, rev) -> None:
+    """The design folder (or ``<out>-failed`` for a verified run that breaks a limit)."""
     from .report import design_report
 
-    pred = predicted_metrics(problem, res)
-    summary = {
-        "status": "converged",
-        "problem": problem.name,
-        "method": "optimal control (direct collocation, IPOPT)",
-        "solve_time_s": res.solve_time_s,
-        "iterations": res.iterations,
-        "return_status": res.return_status,
-        "damping_law": problem.model.damping_law,
-        "objective": problem.design.objective,
-        "mesh": {
-            "scheme": problem.solver.scheme,
-            "degree": problem.solver.degree,
-            "intervals": problem.solver.intervals,
-        },
-        "initial_guess": info["initial_guess"],
-        "stages": info["stages"],
-        "free_parameters": {free_key(k): v for k, v in res.params.items()},
-        "predicted": pred,
-        "verified": ver.metrics,
-        "predicted_vs_verified_nrmse": predicted_vs_verified(problem, res, ver),
-        "reverse_method": None
-        if rev is None
-        else {
-            "moving_mass_kg": rd.moving_mass,
-            "verified": rev.metrics,
-            "notes": rd.notes,
-        },
-        "attainability": [c.__dict__ for c in checks],
-        "max_constraint_violation": res.violations[0][1] if res.violations else 0.0,
-    }
     with atomic_dir(out) as tmp:
         write_json(tmp / "summary.json", summary)
         write_csv(tmp / "schedule.csv", gap_columns(res.t, res.h))
-        write_csv(tmp / "profile.csv", profile_columns(problem, *ver.profile))
+        write_csv(tmp / "profile.csv", ver.profile.columns(problem.model.gap_radius))
         write_csv(tmp / "trajectories.csv", ver.sim.columns())
         _design_plots(tmp, problem, res, ver, rev)
         (tmp / "report.md").write_text(design_report(problem, summary, res, ver, rd, rev))
@@ -160,7 +117,12 @@ def _design_plots(tmp: Path, problem, res, ver, rev) -> None:
                 "xlabel": "Stroke s [mm]",
                 "ylabel": "Gap h [mm]",
                 "lines": [
-                    ("core-shaft profile h(s)", ver.profile[0] * MM, ver.profile[1] * MM, "-")
+                    (
+                        "core-shaft profile h(s)",
+                        ver.profile.stroke_m * MM,
+                        ver.profile.gap_m * MM,
+                        "-",
+                    )
                 ],
                 "legend": True,
             },

@@ -9,18 +9,16 @@ allowed.
 
 from __future__ import annotations
 
-import csv
-import math
 from pathlib import Path
 from typing import Annotated, Any, Literal
 
 import numpy as np
-import yaml
 from pydantic import (
     BaseModel,
     BeforeValidator,
     ConfigDict,
     Field,
+    Strict,
     ValidationError,
     ValidationInfo,
     field_validator,
@@ -29,6 +27,9 @@ from pydantic import (
 
 from . import targets
 from .model import NP, PARAM_NAMES
+from .textfiles import InputFileError
+from .textfiles import read_table as read_csv
+from .textfiles import read_yaml_mapping as _read_yaml
 from .units import to_si
 
 
@@ -43,6 +44,30 @@ def Q(unit: str, **limits):
 
 class _Strict(BaseModel):
     model_config = ConfigDict(extra="forbid", frozen=True)
+
+
+def _plain_number(v):
+    """A real number for a unitless solver setting: no booleans, no strings."""
+    if isinstance(v, bool) or not isinstance(v, int | float):
+        raise ValueError(f"expected a number, got {_short(v)}")
+    try:
+        out = float(v)
+    except OverflowError:
+        raise ValueError("number too large") from None
+    if not np.isfinite(out):
+        raise ValueError(f"must be finite, got {_short(v)}")
+    return out
+
+
+def _short(v, width: int = 60) -> str:
+    """repr(v), cut to ``width`` characters (error messages stay one short line)."""
+    r = repr(v)
+    return r if len(r) <= width else r[: width - 3] + "..."
+
+
+Int = Annotated[int, Strict()]  # YAML's true/false are not 1/0
+Bool = Annotated[bool, Strict()]  # and 1/0 or "yes" are not true/false
+Real = Annotated[float, BeforeValidator(_plain_number)]
 
 
 # --------------------------------------------------------------------------- model
@@ -74,7 +99,7 @@ class ModelSpec(_Strict):
     @classmethod
     def _consistency_number(cls, v):
         if isinstance(v, bool) or not isinstance(v, int | float | str):
-            raise ValueError(f"expected a number (Pa*s^n) or a quantity string, got {v!r}")
+            raise ValueError(f"expected a number (Pa*s^n) or a quantity string, got {_short(v)}")
         return v
 
     @model_validator(mode="after")
@@ -131,42 +156,35 @@ class ModelSpec(_Strict):
 
 
 # -------------------------------------------------------------------------- tables
-def read_table(path: Path, columns: tuple[str, str], increasing: str) -> np.ndarray:
-    """Read a 2-column CSV with a header; check it is numeric, finite, increasing."""
-    if not path.is_file():
-        raise ValueError(f"file {str(path)!r} does not exist")
-    with path.open(newline="") as fh:
-        rows = [r for r in csv.reader(fh) if r and any(c.strip() for c in r)]
-    if not rows:
-        raise ValueError(f"file {str(path)!r} is empty; expected columns {', '.join(columns)}")
-    header = [c.strip() for c in rows[0]]
-    if header != list(columns):
-        raise ValueError(
-            f"file {str(path)!r} has columns {header}; expected exactly {list(columns)}"
-        )
-    if len(rows) < 3:
-        raise ValueError(f"file {str(path)!r} needs at least 2 data rows")
-    data = np.empty((len(rows) - 1, 2))
-    for i, r in enumerate(rows[1:], start=2):
-        try:
-            vals = [float(c) for c in r]
-        except ValueError:
-            raise ValueError(f"file {str(path)!r} line {i}: non-numeric value in {r}") from None
-        if len(vals) != 2 or not all(math.isfinite(v) for v in vals):
-            raise ValueError(f"file {str(path)!r} line {i}: expected 2 finite numbers, got {r}")
-        data[i - 2] = vals
-    if np.any(np.diff(data[:, 0]) <= 0):
-        raise ValueError(f"file {str(path)!r}: {columns[0]} must be strictly increasing")
-    if data[0, 0] < 0:
-        raise ValueError(f"file {str(path)!r}: {columns[0]} must start at >= 0")
-    if increasing == "gap" and np.any(data[:, 1] <= 0):
-        raise ValueError(f"file {str(path)!r}: gap_m must be > 0")
-    return data
+def read_table(path: Path, columns: tuple[str, str], kind: str, optional=()) -> tuple:
+    """A 2-column CSV (header, finite numbers), first column strictly increasing from >= 0.
+
+    ``kind`` 'gap': gaps > 0; a profile's stroke starts at 0 (the land entry).
+    Returns (data, optional columns).
+    """
+    label = str(path)
+    try:
+        data, extra = read_csv(path, columns, optional)
+    except InputFileError as e:
+        raise ValueError(str(e)) from None
+    x = data[:, 0]
+    if np.any(np.diff(x) <= 0):
+        i = int(np.flatnonzero(np.diff(x) <= 0)[0])
+        raise ValueError(f"{label}: {columns[0]} must be strictly increasing (data row {i + 2})")
+    if x[0] < 0:
+        raise ValueError(f"{label}: {columns[0]} must start at >= 0, got {x[0]:g}")
+    if columns[0] == "stroke_m":
+        if x[0] > 1e-9:
+            raise ValueError(f"{label}: stroke_m must start at 0 (the land entry), got {x[0]:g} m")
+        data[0, 0] = 0.0
+    if kind == "gap" and np.any(data[:, 1] <= 0):
+        raise ValueError(f"{label}: gap_m must be > 0")
+    return data, extra
 
 
-def _table(info: ValidationInfo, name: str, columns, kind):
+def _table(info: ValidationInfo, name: str, columns, kind, optional=()):
     base = (info.context or {}).get("base_dir", Path("."))
-    return read_table((Path(base) / name).resolve(), columns, kind)
+    return read_table((Path(base) / name).resolve(), columns, kind, optional)
 
 
 # -------------------------------------------------------------------------- target
@@ -225,7 +243,7 @@ class CsvTarget(_Strict):
     @model_validator(mode="after")
     def _load(self, info: ValidationInfo):
         try:
-            data = _table(info, self.file, ("time_s", "force_N"), "force")
+            data, _ = _table(info, self.file, ("time_s", "force_N"), "force")
         except ValueError as e:
             raise ValueError(f"file: {e}") from None
         if np.any(data[:, 1] < 0) or data[:, 1].max() <= 0:
@@ -257,8 +275,9 @@ class GapSpec(_Strict):
 
     constant: Q("m", gt=0) | None = None
     schedule: str | None = None  # CSV: time_s, gap_m
-    profile: str | None = None  # CSV: stroke_m, gap_m
+    profile: str | None = None  # CSV: stroke_m, gap_m (and shaft_diameter_m, checked)
     table: Any = None  # filled on load
+    diameter: Any = None  # the profile's shaft_diameter_m column, when given
 
     @model_validator(mode="before")
     @classmethod
@@ -274,12 +293,42 @@ class GapSpec(_Strict):
                 f"or profile (CSV stroke_m, gap_m); got {given or 'none'}"
             )
         if self.schedule is not None:
-            tab = _wrap(given[0], lambda: _table(info, self.schedule, ("time_s", "gap_m"), "gap"))
+            tab, _ = _wrap(
+                given[0], lambda: _table(info, self.schedule, ("time_s", "gap_m"), "gap")
+            )
             object.__setattr__(self, "table", tab)
         if self.profile is not None:
-            tab = _wrap(given[0], lambda: _table(info, self.profile, ("stroke_m", "gap_m"), "gap"))
+            tab, extra = _wrap(
+                given[0],
+                lambda: _table(
+                    info, self.profile, ("stroke_m", "gap_m"), "gap", ("shaft_diameter_m",)
+                ),
+            )
             object.__setattr__(self, "table", tab)
+            object.__setattr__(self, "diameter", extra.get("shaft_diameter_m"))
         return self
+
+    def check_geometry(self, gap_radius: float) -> None:
+        """Every gap fits the bore (h < R_p, shaft diameter > 0); a diameter column
+        agrees with 2 (R_p - h) to 1 um.  ValueError naming the key otherwise."""
+        from .model import shaft_diameter
+
+        key = self.mode
+        h = np.array([self.constant]) if key == "constant" else self.table[:, 1]
+        if np.any(h >= gap_radius):
+            raise ValueError(
+                f"{key}: a gap of {h.max() * 1e3:g} mm does not fit the orifice bore "
+                f"(gap_radius {gap_radius * 1e3:g} mm): the gap must be smaller than it"
+            )
+        if self.diameter is not None:
+            err = np.abs(self.diameter - shaft_diameter(h, gap_radius))
+            if err.max() > 1e-6:
+                i = int(np.argmax(err))
+                raise ValueError(
+                    f"{key}: shaft_diameter_m {self.diameter[i]:.9g} m (data row {i + 2}) "
+                    f"disagrees with 2 (gap_radius - gap_m) = "
+                    f"{shaft_diameter(h[i], gap_radius):.9g} m of this problem's model"
+                )
 
     @property
     def mode(self) -> str:
@@ -303,6 +352,20 @@ FREE_PARAMETERS = {
 }
 
 
+def free_changes(model: ModelSpec, params: dict) -> dict:
+    """Model-field changes (SI) for values of free parameters: the one place where
+    freeing the moving mass keeps the shock mass m_v + m_f fixed."""
+    changes = dict(params)
+    if "moving_mass" in params:
+        changes["fixed_mass"] = model.shock_mass - params["moving_mass"]
+    return changes
+
+
+def free_key(name: str) -> str:
+    """summary.json key of a free parameter: its name and SI unit, e.g. pad_stiffness_N_m."""
+    return f"{name}_{FREE_PARAMETERS[name].replace('*', '_').replace('/', '_')}"
+
+
 class Bounds(_Strict):
     min: float
     max: float
@@ -318,6 +381,8 @@ class DesignSpec(_Strict):
     pressure_limit: Q("Pa", gt=0) = 250e6  # chamber pressure limit, assumption
     final_cannon_velocity: Q("m/s") | None = None  # optional terminal constraint
     impulse_tolerance: Q("", gt=0, le=1) = 0.1  # attainability: target vs momentum impulse
+    # a verified run may exceed a limit by this fraction of it (solver and mesh tolerance)
+    limit_tolerance: Q("", ge=0, le=0.1) = 1e-3
     objective: Literal["muzzle_force", "damper_force"] = "muzzle_force"
     regularization: Q("", ge=0) = 1e-6  # weight of the gap-variation term (ocp.py)
     end_time: Literal["target", "free"] = "target"
@@ -334,14 +399,14 @@ class DesignSpec(_Strict):
             if name not in FREE_PARAMETERS:
                 raise ValueError(f"{name}: cannot be freed; allowed: {', '.join(FREE_PARAMETERS)}")
             if not isinstance(b, dict) or set(b) != {"min", "max"}:
-                raise ValueError(f"{name}: expected {{min: ..., max: ...}}, got {b!r}")
+                raise ValueError(f"{name}: expected {{min: ..., max: ...}}, got {_short(b)}")
             unit = FREE_PARAMETERS[name]
             lo, hi = (
                 _wrap(f"{name}.{k}", lambda k=k, b=b, unit=unit: to_si(b[k], unit))
                 for k in ("min", "max")
             )
-            if not 0 <= lo < hi:
-                raise ValueError(f"{name}: need 0 <= min < max, got {lo:g} .. {hi:g} {unit}")
+            if not lo < hi:
+                raise ValueError(f"{name}: need min < max, got {lo:g} .. {hi:g} {unit}")
             out[name] = Bounds(min=lo, max=hi)
         return out
 
@@ -354,6 +419,13 @@ class DesignSpec(_Strict):
             )
         if self.end_time == "free" and self.end_time_bounds is None:
             raise ValueError("end_time_bounds: required when end_time is 'free'")
+        if self.end_time_bounds is not None:
+            lo, hi = self.end_time_bounds
+            if not lo < hi:
+                raise ValueError(
+                    f"end_time_bounds: need [shortest, longest] with shortest < longest, "
+                    f"got [{lo * 1e3:g} ms, {hi * 1e3:g} ms]"
+                )
         return self
 
 
@@ -361,30 +433,60 @@ class SolverSpec(_Strict):
     """How the optimal-control problem is transcribed and solved."""
 
     scheme: Literal["radau", "legendre"] = "radau"
-    degree: int = Field(3, ge=1, le=9)
-    intervals: int = Field(100, ge=10, le=5000)
-    max_iter: int = Field(500, ge=1)
-    tol: float = Field(1e-8, gt=0)
+    degree: Int = Field(3, ge=1, le=9)
+    intervals: Int = Field(100, ge=10, le=5000)
+    max_iter: Int = Field(500, ge=1, le=100000)
+    tol: Real = Field(1e-8, gt=0, lt=1)
     initial_guess: Literal["simulation", "reverse"] = "simulation"
     # mesh continuation: solve first on coarse_fraction * intervals, then refine
-    continuation: bool = True
-    coarse_fraction: float = Field(0.4, gt=0, lt=1)
+    continuation: Bool = True
+    coarse_fraction: Real = Field(0.4, gt=0, lt=1)
     initial_gap: Q("m", gt=0) | None = None  # constant start; default: match the duration
-    ipopt: dict[str, int | float | str] = Field(default_factory=dict)
+    # any IPOPT option; checked against IPOPT itself when the file is read
+    ipopt: dict[str, Int | Real | str] = Field(default_factory=dict)
+
+    @field_validator("ipopt", mode="before")
+    @classmethod
+    def _ipopt_values(cls, v):
+        if isinstance(v, dict):
+            for k, x in v.items():
+                if not isinstance(k, str):
+                    raise ValueError(f"option names are text, got {_short(k)}")
+                if isinstance(x, bool):
+                    raise ValueError(f"{k}: IPOPT takes 'yes'/'no' strings, not {x!r}")
+        return v
+
+    @field_validator("ipopt")
+    @classmethod
+    def _ipopt_known(cls, v):
+        from .ipopt_options import check_ipopt_options
+
+        check_ipopt_options(v)
+        return v
 
 
 class SimulationSpec(_Strict):
     """Forward simulation: CVODES tolerances and event settings."""
 
-    rtol: float = Field(1e-8, gt=0, lt=1e-2)
-    atol: float = Field(1e-10, gt=0)
-    output_step: Q("s", gt=0) = 2e-5
-    max_time: Q("s", gt=0) = 0.1
-    end_speed: Q("m/s", gt=0) = 0.1  # the event ends when V falls back below this
+    rtol: Real = Field(1e-8, ge=1e-14, lt=1e-2)
+    atol: Real = Field(1e-10, ge=1e-16, le=1e-2)
+    # CVODES steps as it needs; these are only the samples written (and searched for events)
+    output_step: Q("s", ge=1e-6, le=1e-3) = 2e-5
+    max_time: Q("s", gt=0, le=1.0) = 0.1
+    # the event ends after the target's duration, once the muzzle force is below
+    # unload_fraction of the target's peak while the closing speed is <= end_speed
+    end_speed: Q("m/s", gt=0) = 0.1
+    unload_fraction: Q("", gt=0, lt=0.5) = 0.01
+    # the pulse duration: first to last time the force is >= pulse_threshold x its peak
+    pulse_threshold: Q("", gt=0, lt=1) = 0.1
+
+
+NAME_PATTERN = r"^[A-Za-z0-9][A-Za-z0-9_.-]{0,63}$"
 
 
 class Problem(_Strict):
-    name: str = "reference"
+    # the name becomes a folder name: no path separators, no '..'
+    name: Annotated[str, Field(pattern=NAME_PATTERN)] = "reference"
     description: str = ""
     model: ModelSpec = ModelSpec()
     target: TargetSpec = BreechTarget(kind="breech")
@@ -393,6 +495,41 @@ class Problem(_Strict):
     solver: SolverSpec = SolverSpec()
     simulation: SimulationSpec = SimulationSpec()
     source: str = "<built-in reference problem>"
+
+    @model_validator(mode="after")
+    def _consistent(self):
+        m, d = self.model, self.design
+        if ".." in self.name:
+            raise ValueError("name: must not contain '..' (it names the output folder)")
+        if d.gap_max >= m.gap_radius:
+            raise ValueError(
+                f"design.gap_max: {d.gap_max * 1e3:g} mm does not fit the orifice bore "
+                f"(model.gap_radius {m.gap_radius * 1e3:g} mm); it must be smaller"
+            )
+        if self.gap is not None:
+            try:
+                self.gap.check_geometry(m.gap_radius)
+            except ValueError as e:
+                raise ValueError(f"gap.{e}") from None
+        for name, b in d.free.items():
+            for end in ("min", "max"):
+                value = getattr(b, end)
+                try:
+                    ModelSpec(**{**m.model_dump(), **free_changes(m, {name: value})})
+                except ValidationError as e:
+                    why = e.errors()[0]["msg"].removeprefix("Value error, ")
+                    where = ".".join(str(x) for x in e.errors()[0]["loc"])
+                    raise ValueError(
+                        f"design.free.{name}.{end}: {value:g} {FREE_PARAMETERS[name]} is not a "
+                        f"valid model value ({where or 'model'}: {why})"
+                    ) from None
+        steps = self.simulation.max_time / self.simulation.output_step
+        if steps > 1e6:
+            raise ValueError(
+                f"simulation.output_step: {steps:.3g} samples up to max_time; at most 1e6 "
+                "(raise output_step or lower max_time)"
+            )
+        return self
 
     @property
     def curve(self) -> targets.TargetCurve:
@@ -411,18 +548,11 @@ def reference_problem() -> Problem:
 
 
 def read_yaml_mapping(path: Path, keys: str) -> dict:
-    """The YAML file as a dict; ProblemError (file, line) if it is missing or not one."""
-    label = str(path)
-    if not path.is_file():
-        raise ProblemError(f"{label}: file not found")
+    """The YAML file as a dict; ProblemError (file, line) if it cannot be one."""
     try:
-        raw = yaml.safe_load(path.read_text())
-    except yaml.YAMLError as e:
-        mark = getattr(e, "problem_mark", None)
-        where = f" (line {mark.line + 1}, column {mark.column + 1})" if mark else ""
-        raise ProblemError(f"{label}: not valid YAML{where}: {getattr(e, 'problem', e)}") from None
-    if not isinstance(raw, dict):
-        raise ProblemError(f"{label}: expected a mapping of keys ({keys})")
+        raw = _read_yaml(path, keys)
+    except InputFileError as e:
+        raise ProblemError(str(e)) from None
     raw.setdefault("name", path.stem)
     return raw
 
@@ -454,14 +584,17 @@ def format_error(label: str, err: ValidationError) -> str:
         msg = f"unknown key; allowed here: {', '.join(_allowed(loc[:-1], kind))}"
     elif first["type"] in ("union_tag_invalid", "union_tag_not_found"):
         loc.append("kind")
-        msg = f"must be one of {', '.join(TARGET_KINDS)} (got {first['input'].get('kind')!r})"
+        given = first["input"].get("kind") if isinstance(first["input"], dict) else None
+        msg = f"must be one of {', '.join(TARGET_KINDS)} (got {_short(given)})"
     elif "input" in first and first["type"] != "missing" and not isinstance(first["input"], dict):
-        msg = f"{msg} (got {first['input']!r})"
+        msg = f"{msg} (got {_short(first['input'])})"
     if ": " in msg and msg.split(": ")[0].replace(".", "").isidentifier():
         head, msg = msg.split(": ", 1)  # a model validator names its own key
         loc.append(head)
     extra = len(err.errors()) - 1
     more = f" (and {extra} more problem{'s' * (extra > 1)})" if extra else ""
+    if len(msg) > 400:  # one readable line, whatever the input
+        msg = msg[:397] + "..."
     return f"{label}: {'.'.join(loc) or '(top level)'}: {msg}{more}"
 
 
@@ -477,4 +610,4 @@ def _allowed(loc: list[str], kind: str | None = None) -> list[str]:
             cls = ann
         else:
             return ["see the README"]
-    return [k for k in cls.model_fields if k not in ("source", "data", "table")]
+    return [k for k in cls.model_fields if k not in ("source", "data", "table", "diameter")]

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from .model import shaft_diameter
 from .problem import Problem
 
 # (key, label, unit, factor SI -> unit)
@@ -111,15 +112,16 @@ def _metrics_rows(cols: list[tuple[str, dict | None]]) -> str:
     return "\n".join(lines)
 
 
-def machining_table(problem, s, h, step: float = 1e-3) -> str:
+def machining_table(problem, prof, step: float = 1e-3) -> str:
     """Core-shaft diameter along the land: every ``step`` of stroke [m], and at the
     profile's local extrema (where the diameter turns) so no dip falls between rows."""
-    from .outputs import shaft_diameter
-
+    s, h = prof.stroke_m, prof.gap_m
     turns = np.flatnonzero(np.diff(np.sign(np.diff(h))) != 0) + 1
-    pos = np.unique(np.concatenate([np.arange(0.0, s[-1], step), s[turns], [s[-1]]]))
+    pos = np.unique(
+        np.concatenate([np.arange(0.0, s[-1], step), s[turns], [prof.reached_m, s[-1]]])
+    )
     gap = np.interp(pos, s, h)
-    dia = shaft_diameter(problem, gap)
+    dia = shaft_diameter(gap, problem.model.gap_radius)
     lines = [
         "| axial position from land entry [mm] | gap [mm] | shaft diameter [mm] |",
         "|---:|---:|---:|",
@@ -129,22 +131,54 @@ def machining_table(problem, s, h, step: float = 1e-3) -> str:
     return "\n".join(lines)
 
 
+def completion_note(problem, prof) -> str:
+    """Which part of the shaft the nominal event exercises, and the rule for the rest."""
+    lim = problem.design.stroke_limit
+    if prof.reached_m >= lim * (1 - 1e-9):
+        return "The nominal event uses the whole stroke."
+    return (
+        f"The nominal event strokes to {prof.reached_m * 1e3:.2f} mm. From there to the stroke "
+        f"limit {lim * 1e3:g} mm the shaft continues at the gap reached, "
+        f"{prof.gap_m[-1] * 1e3:.4f} mm (a cylindrical land): the completion rule of shockopt; "
+        "that part is not exercised by the nominal event and its fit is not verified."
+    )
+
+
+def limits_table(limits: dict) -> str:
+    """Every limit on the verified run: value, limit, margin [%], ok."""
+    from .limits import LIMIT_LABELS
+
+    lines = [
+        "| limit (verified run) | value | limit | margin [%] | holds |",
+        "|---|---:|---:|---:|---|",
+    ]
+    for name, r in limits.items():
+        label, unit, f = LIMIT_LABELS[name]
+        lim = "-" if r["limit"] is None else f"{r['limit'] * f:.4g} {unit}"
+        margin = "-" if r["margin"] is None else f"{r['margin'] * 100:+.2f}"
+        ok = "yes" if r["ok"] else "**NO**"
+        lines.append(f"| {label} | {r['value'] * f:.4g} {unit} | {lim} | {margin} | {ok} |")
+    return "\n".join(lines)
+
+
 def mismatch_analysis(problem, t, F) -> str:
     """Where the squared force error sits in time, and the largest error."""
-    from .metrics import on_target_grid
+    from .metrics import on_compare_grid
 
     c = problem.curve
-    tg, Fg = on_target_grid(c, t, F)
-    e = Fg - c.force(tg)
+    tg, w, _, e = on_compare_grid(c, t, F)
     tp = c.time_to_peak
     edges = [0.0, tp, min(c.duration, 3 * tp), c.duration]
     names = ["rise (before the target's peak)", "around and after the peak", "decay tail"]
-    total = float(np.sum(e**2)) or 1.0
+    if tg[-1] > c.duration:
+        edges.append(float(tg[-1]))
+        names.append("after the target's end")
+    total = float(np.sum(w * e**2)) or 1.0
     lines = []
     for name, a, b in zip(names, edges[:-1], edges[1:], strict=True):
-        m = (tg >= a) & (tg < b) if b < c.duration else (tg >= a)
-        share = float(np.sum(e[m] ** 2)) / total
-        mean = float(np.mean(e[m])) if m.any() else 0.0
+        m = (tg >= a) & (tg < b) if b < edges[-1] else (tg >= a)
+        share = float(np.sum(w[m] * e[m] ** 2)) / total
+        mean = float(np.sum(w[m] * e[m]) / np.sum(w[m])) if w[m].sum() > 0 else 0.0
         sign = "over" if mean > 0 else "under"
         lines.append(
             f"- {name}, {a * 1e3:.2f}-{b * 1e3:.2f} ms: {share * 100:.0f} % of the squared "
@@ -187,15 +221,15 @@ def active_constraints(problem, res) -> str:
 
 def rise_limit_note(problem, params, t, F) -> str:
     """Which physics limits the match: the pad's rise, read off the verified force."""
-    from .metrics import on_target_grid
+    from .metrics import on_compare_grid
 
     m, c = problem.model, problem.curve
     k = params.get("pad_stiffness", m.pad_stiffness)
     V0 = params.get("impact_velocity", m.impact_velocity)
     m_v = params.get("moving_mass", m.moving_mass)
-    tg, Fg = on_target_grid(c, t, F)
+    tg, w, _, e = on_compare_grid(c, t, F)
     early = tg < 0.5 * c.time_to_peak
-    over = float(np.mean(Fg[early] - c.force(tg[early])))
+    over = float(np.sum(w[early] * e[early]) / np.sum(w[early]))
     lines = [
         f"What limits the match: the pad. Its force starts rising at impact at about "
         f"k_p V0 = {k * V0 * 1e-9:.2f} MN/ms (plus the step c_p V0), while the target's "
@@ -258,11 +292,17 @@ Status: **{summary["status"]}**. Problem file: `{problem.source}`.
 - In the optimizer the pad stays in contact (its force is constrained >= 0) and the cannon's
   start from rest is smoothed over 1 mm/s; the verification simulates the unilateral pad and
   the exact stick/slip of the recoil resistance, eqs. (5), (8), (9).
-- The event ends when the closing speed V = v3 - v2 falls back below
-  {problem.simulation.end_speed:g} m/s (with the recoil resistance acting, the blocks keep
-  creeping together at a few cm/s afterwards).
-- Shaft diameter = 2 (R_p - h): the orifice (moving-block bore) has radius R_p =
-  {m.gap_radius * 1e3:g} mm.
+- The verified event runs through the target's {problem.curve.duration * 1e3:g} ms and on
+  until the muzzle is unloaded: the pad has separated, or its force is below
+  {problem.simulation.unload_fraction * 100:g} % of the target's peak while the blocks no longer
+  close (V <= {problem.simulation.end_speed:g} m/s; afterwards they only creep under the recoil
+  resistance). The verified run ended by **{summary["verified_event"]["ended_by"]}** at
+  {summary["verified_event"]["end_time_s"] * 1e3:.3f} ms. Every match metric compares force and
+  target over both spans; the pulse duration is read from the first to the last time the force
+  is at or above {problem.simulation.pulse_threshold * 100:g} % of its own peak.
+- Geometry: the orifice bore in the moving block is fixed, radius R_p =
+  {m.gap_radius * 1e3:g} mm; the core shaft passing through it has diameter 2 (R_p - h), the
+  annular gap is r in [R_p - h, R_p].
 
 ## Attainability
 
@@ -303,6 +343,12 @@ Active constraints and bounds at the optimum:
 
 {rise_limit_note(problem, res.params, ver.sim.t, ver.sim.F_n)}
 
+## Limits on the verified run
+
+{limits_table(summary["limits"])}
+
+{_violations_text(summary)}
+
 ![muzzle force](force.png)
 
 ![gap](gap.png)
@@ -314,10 +360,22 @@ Active constraints and bounds at the optimum:
 Gap and shaft diameter along the land, from the land entry (stroke 0). The force goes as
 h^-(2n+1): a gap error of 0.01 mm at {verf["min_gap_m"] * 1e3:.3f} mm changes the force by
 about {(2 * m.flow_index + 1) * 0.01 / (verf["min_gap_m"] * 1e3) * 100:.1f} %.
-The full profile is in `profile.csv`.
+The full profile is in `profile.csv`. {completion_note(problem, ver.profile)}
 
-{machining_table(problem, *ver.profile)}
+{machining_table(problem, ver.profile)}
 """
+
+
+def _violations_text(summary) -> str:
+    broken = summary["limit_violations"]
+    if not broken:
+        return "Every limit holds on the verified run."
+    head = (
+        "**The verified run breaks these limits; this design is NOT accepted:**"
+        if summary["status"] == "limit_violated"
+        else "**The verified run breaks these limits (allowed by the user):**"
+    )
+    return head + "\n" + "\n".join(f"- {b}" for b in broken)
 
 
 def reverse_report(problem, rd, ver) -> str:
@@ -337,7 +395,13 @@ Where the idealization breaks:
 
 ![muzzle force](force.png)
 
+## Limits on the verified run
+
+{limits_table(ver.sim.summary["limits"])}
+
 ## Core shaft
 
-{machining_table(problem, *ver.profile)}
+{completion_note(problem, ver.profile)}
+
+{machining_table(problem, ver.profile)}
 """

@@ -39,20 +39,6 @@ class ReverseDesign:
     recoil_impulse: float
     notes: list[str] = field(default_factory=list)
 
-    def profile(self) -> tuple[np.ndarray, np.ndarray]:
-        """(stroke, gap) strictly increasing in stroke."""
-        return strictly_increasing(self.stroke, self.h)
-
-
-def strictly_increasing(s, h, min_step: float = 1e-9):
-    """Keep the points where s has advanced by at least ``min_step`` [m]."""
-    keep = [0]
-    for i in range(1, len(s)):
-        if s[i] - s[keep[-1]] >= min_step:
-            keep.append(i)
-    keep = np.asarray(keep)
-    return np.asarray(s)[keep], np.asarray(h)[keep]
-
 
 @lru_cache(maxsize=4)
 def _resistance_map(size: int) -> ca.Function:

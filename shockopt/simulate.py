@@ -2,16 +2,25 @@
 
 ``simulate(problem, gap)`` integrates the model of :mod:`shockopt.model` with a
 constant gap, a schedule h(t) or a core-shaft profile h(s) and returns a
-:class:`Simulation`: time histories on a fine output grid, the end-of-event
-and pad-separation events, and a summary with the momentum and energy balance.
+:class:`Simulation`: time histories on a fine output grid, the end of the
+event, the pulse as a test engineer reads it, the momentum and energy balance,
+and every design limit checked on the run (:mod:`shockopt.limits`).
 
-Events (located between output samples by linear interpolation):
-``closing_speed_zero``  V = v3 - v2 falls back below ``simulation.end_speed``;
-``pad_separation``      the pad unloads while the blocks move as one (V never
-                        rose above ``end_speed``): the pulse is over;
-``stroke_limit``        the stroke reaches ``design.stroke_limit``: the design
-                        bottoms out;
-``time_limit``          none of these before ``simulation.max_time``.
+The event runs through the target's whole duration and on until the muzzle is
+unloaded (:class:`EndRule`); ``ended_by`` says how it ended:
+``pad_separation``   the pad has lost contact after the pulse;
+``muzzle_unloaded``  the pad force has fallen below ``simulation.unload_fraction``
+                     of the target's peak and the blocks no longer close: only
+                     the slow creep under the recoil resistance is left;
+``stroke_limit``     the stroke reached ``design.stroke_limit``: this gap
+                     bottoms out (the event is cut there);
+``time_limit``       still loaded at ``simulation.max_time``.
+The closing speed returning to ~0 (the end of the damper's stroke, paper Sec. 3)
+is reported as ``closing_speed_zero_s`` but does not end the event.
+
+The pulse duration is read the way test engineers read a shock pulse: from the
+first to the last time the force is at or above ``simulation.pulse_threshold``
+(default 10 %) of its own peak (:func:`shockopt.metrics.pulse_window`).
 """
 
 from __future__ import annotations
@@ -22,6 +31,8 @@ from functools import lru_cache
 import casadi as ca
 import numpy as np
 
+from .limits import check_limits, violations
+from .metrics import pulse_window
 from .model import NP, model_function
 from .problem import GapSpec, Problem
 
@@ -191,18 +202,20 @@ def initial_state(problem: Problem) -> np.ndarray:
 
 
 def simulate(problem: Problem, gap: Gap, params: np.ndarray | None = None) -> Simulation:
-    """Integrate the event until it ends (see module docstring)."""
+    """Integrate the event until the muzzle is unloaded (see module docstring)."""
     sim_opts, design = problem.simulation, problem.design
     p = problem.model.param_vector() if params is None else np.asarray(params, dtype=float)
     law = problem.model.damping_law
     dt = sim_opts.output_step
     tab = None if gap.table is None else np.ascontiguousarray(gap.table).tobytes()
     F = _integrator(law, gap.mode, CHUNK_SAMPLES, dt, sim_opts.rtol, sim_opts.atol, tab)
-    pv = np.append(p, gap.value if gap.mode == "constant" else 0.0)
+    hp = gap.value if gap.mode == "constant" else 0.0
+    pv = np.append(p, hp)
     x0 = np.append(initial_state(problem), 0.0)
     xs, qs = [x0[None, :]], [np.zeros((1, 5))]
+    outs = [_outputs(law, gap, tab, x0[None, :], p, hp)]
     q_acc = np.zeros(5)
-    end_speed = sim_opts.end_speed
+    rule = EndRule.of(problem)
     while True:
         try:
             res = F(x0=x0, p=pv)
@@ -214,54 +227,82 @@ def simulate(problem: Problem, gap: Gap, params: np.ndarray | None = None) -> Si
             raise SimulationError(f"the integration diverged after t = {x0[6] * 1e3:.4g} ms")
         xs.append(xc)
         qs.append(qc)
-        X = np.vstack(xs)
-        end = _find_end(X, end_speed, design.stroke_limit)
+        outs.append(_outputs(law, gap, tab, xc, p, hp))
+        X, Y = np.vstack(xs), np.hstack(outs)
+        end = rule.find(X, Y[1])
         if end is not None or X[-1, 6] >= sim_opts.max_time:
             break
         x0, q_acc = xc[-1], qc[-1]
     Q = np.vstack(qs)
     if end is None:
-        k = int(np.searchsorted(X[:, 6], sim_opts.max_time))
-        end = (min(k, len(X) - 1), 1.0, "time_limit")
-    k, frac, ended_by = end
-    # Keep samples 0..k-1 and the interpolated end point between k-1 and k.
-    X_end = X[k - 1] + frac * (X[k] - X[k - 1])
-    Q_end = Q[k - 1] + frac * (Q[k] - Q[k - 1])
-    X = np.vstack([X[:k], X_end])
-    Q = np.vstack([Q[:k], Q_end])
-    out = _outputs(law, gap, tab, X, p, pv[-1])
-    sim = Simulation(
-        t=X[:, 6], x=X[:, :6], h=out[0], F_n=out[1], F_DM=out[2], dp=out[3], F_res=out[4]
-    )
-    sim.summary = _summary(sim, Q, p, ended_by, problem)
+        end = (min(int(np.searchsorted(X[:, 6], sim_opts.max_time)), len(X) - 1), "time_limit")
+    k, ended_by = end
+    X, Q, Y = X[: k + 1], Q[: k + 1], Y[:, : k + 1]
+    if ended_by == "stroke_limit" and k > 0:  # cut at the crossing, between samples
+        s = X[:, 4] - X[:, 2]
+        f = _frac(s[k - 1] - design.stroke_limit, s[k] - design.stroke_limit)
+        X[k] = X[k - 1] + f * (X[k] - X[k - 1])
+        Q[k] = Q[k - 1] + f * (Q[k] - Q[k - 1])
+        Y[:, k] = _outputs(law, gap, tab, X[k : k + 1], p, hp)[:, 0]
+    sim = Simulation(t=X[:, 6], x=X[:, :6], h=Y[0], F_n=Y[1], F_DM=Y[2], dp=Y[3], F_res=Y[4])
+    sim.summary = _summary(sim, Q, p, ended_by, problem, rule)
+    sim.summary["limits"] = check_limits(problem, sim, gap, p)
+    sim.summary["limit_violations"] = violations(sim.summary["limits"])
     return sim
 
 
-def _find_end(X, end_speed, stroke_limit):
-    """(k, frac, reason) of the first terminating event, or None."""
-    V = X[:, 5] - X[:, 3]
-    s = X[:, 4] - X[:, 2]
-    d = X[:, 2] - X[:, 0]
-    candidates = []
-    above = np.flatnonzero(V > end_speed)
-    if above.size:
-        later = np.flatnonzero(V[above[0] :] <= end_speed)
-        if later.size:
-            k = above[0] + later[0]
-            candidates.append(
-                (k, _frac(V[k - 1] - end_speed, V[k] - end_speed), "closing_speed_zero")
-            )
-    sep = np.flatnonzero(d[1:] <= 0)
-    if sep.size and (not above.size or above[0] > sep[0] + 1):
-        k = sep[0] + 1
-        candidates.append((k, _frac(d[k - 1], d[k]), "pad_separation"))
-    hit = np.flatnonzero(s >= stroke_limit)
-    if hit.size:
-        k = hit[0]
-        candidates.append((k, _frac(s[k - 1] - stroke_limit, s[k] - stroke_limit), "stroke_limit"))
-    if not candidates:
+@dataclass(frozen=True)
+class EndRule:
+    """When the event is over (model.md; ``simulation:`` keys of the problem file).
+
+    Not before the target's duration has passed; then at the first sample where the
+    muzzle force is below ``unload_fraction`` of the target's peak while the blocks no
+    longer close (V <= ``end_speed``, so the damper cannot load the pad again).  The
+    creep that follows (the recoil resistance decelerates the whole train, the pad
+    keeps a small load) is not part of the shock.  Bottoming out (stroke limit) ends
+    it at once.
+    """
+
+    not_before: float  # [s]
+    unload_force: float  # [N]
+    end_speed: float  # [m/s]
+    stroke_limit: float  # [m]
+
+    @classmethod
+    def of(cls, problem: Problem) -> EndRule:
+        curve, so = problem.curve, problem.simulation
+        return cls(
+            curve.duration,
+            so.unload_fraction * curve.peak,
+            so.end_speed,
+            problem.design.stroke_limit,
+        )
+
+    def find(self, X, F_n):
+        """(k, reason) of the last sample of the event, or None while it goes on."""
+        s = X[:, 4] - X[:, 2]
+        hit = np.flatnonzero(s >= self.stroke_limit)
+        V = X[:, 5] - X[:, 3]
+        done = (X[:, 6] >= self.not_before) & (F_n <= self.unload_force) & (V <= self.end_speed)
+        over = np.flatnonzero(done)
+        if hit.size and (not over.size or hit[0] <= over[0]):
+            return int(hit[0]), "stroke_limit"
+        if over.size:
+            k = int(over[0])
+            return k, "pad_separation" if X[k, 2] - X[k, 0] <= 0 else "muzzle_unloaded"
         return None
-    return min(candidates, key=lambda c: c[0] - 1 + c[1])
+
+
+def first_crossing_down(t, y, level):
+    """First time y falls back to <= level after it has been above it; None if never."""
+    above = np.flatnonzero(y > level)
+    if not above.size:
+        return None
+    later = np.flatnonzero(y[above[0] :] <= level)
+    if not later.size:
+        return None
+    k = above[0] + later[0]
+    return float(t[k - 1] + (t[k] - t[k - 1]) * _frac(y[k - 1] - level, y[k] - level))
 
 
 def _frac(a, b):
@@ -269,7 +310,7 @@ def _frac(a, b):
     return float(np.clip(a / (a - b), 0.0, 1.0)) if a != b else 1.0
 
 
-def _summary(sim: Simulation, Q, p, ended_by, problem) -> dict:
+def _summary(sim: Simulation, Q, p, ended_by, problem, rule: EndRule) -> dict:
     m_C, m_v, m_f = p[0], p[1], p[2]
     V0 = problem.model.impact_velocity
     W_dm, W_pad, W_res, I_res, I_n = Q[-1]
@@ -279,21 +320,28 @@ def _summary(sim: Simulation, Q, p, ended_by, problem) -> dict:
     KE0 = 0.5 * (m_v + m_f) * V0**2
     KE_end = 0.5 * (m_C * v_end[0] ** 2 + m_v * v_end[1] ** 2 + m_f * v_end[2] ** 2)
     d = sim.x[:, 2] - sim.x[:, 0]
-    sep = np.flatnonzero(d[1:] <= 0)
+    thr = problem.simulation.pulse_threshold
+    start, end = pulse_window(sim.t, sim.F_n, thr)
     i_pk = int(np.argmax(sim.F_n))
     return {
         "ended_by": ended_by,
+        "end_time_s": float(sim.t[-1]),
         "bottomed_out": ended_by == "stroke_limit",
         "peak_force_N": float(sim.F_n[i_pk]),
         "time_to_peak_s": float(sim.t[i_pk]),
-        "duration_s": float(sim.t[-1]),
+        "duration_s": end - start,
+        "pulse_start_s": start,
+        "pulse_end_s": end,
+        "pulse_threshold": thr,
         "impulse_Ns": float(I_n),
         "max_stroke_m": float(sim.stroke.max()),
         "max_pressure_Pa": float(sim.dp.max()),
         "max_damper_force_N": float(sim.F_DM.max()),
         "max_recoil_m": float(sim.x[:, 0].max()),
         "min_gap_m": float(sim.h.min()),
-        "pad_separation_s": float(sim.t[sep[0] + 1]) if sep.size else None,
+        "closing_speed_zero_s": first_crossing_down(sim.t, sim.closing_speed, rule.end_speed),
+        "pad_separation_s": first_crossing_down(sim.t, d, 0.0),
+        "final_muzzle_force_N": float(sim.F_n[-1]),
         "final_cannon_velocity_m_s": float(v_end[0]),
         "final_moving_block_velocity_m_s": float(v_end[1]),
         "final_fixed_block_velocity_m_s": float(v_end[2]),

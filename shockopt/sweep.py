@@ -39,7 +39,17 @@ from .results import atomic_dir, write_json
 from .simulate import Gap, SimulationError, simulate
 from .units import to_si
 
-ROW_KEYS = ("peak_force_N", "time_to_peak_s", "duration_s", "impulse_Ns", "max_stroke_m")
+#: duration_s is the pulse at simulation.pulse_threshold of the peak; closing_speed_zero_s
+#: is the paper's end of the shock wave (Sec. 3): the closing speed back to ~0
+ROW_KEYS = (
+    "peak_force_N",
+    "time_to_peak_s",
+    "duration_s",
+    "closing_speed_zero_s",
+    "end_time_s",
+    "impulse_Ns",
+    "max_stroke_m",
+)
 UNITS = {"gap": "mm", "shock_mass": "kg", "land_length": "mm", "impact_velocity": "m/s"}
 
 
@@ -138,10 +148,9 @@ def _label(values: dict) -> str:
     return ", ".join(parts)
 
 
-def run_sweep(path, out=None, jobs: int = 1) -> int:
-    study, base = load_study(path)
+def run_sweep(study: StudySpec, base: Problem, path, out: Path, jobs: int = 1) -> int:
+    """Simulate every point of a loaded study (:func:`load_study`) and write ``out``."""
     pts = points(study, base, str(path))
-    out = Path(out) if out else Path("results") / "studies" / study.name
     results = []
     show = sys.stderr.isatty()
     if jobs > 1:
@@ -153,7 +162,7 @@ def run_sweep(path, out=None, jobs: int = 1) -> int:
         for i, p in enumerate(pts):
             results.append(_run_point(p))
             _progress(show, i + 1, len(pts))
-    ok_reasons = ("closing_speed_zero", "pad_separation")
+    ok_reasons = ("muzzle_unloaded", "pad_separation")
     rows, failed = [], 0
     for p, r in zip(pts, results, strict=True):
         key = next(iter(p["si"]))

@@ -13,55 +13,93 @@ from dataclasses import dataclass
 import numpy as np
 
 
+def pulse_window(t, F, threshold: float) -> tuple[float, float]:
+    """(start, end) [s]: first and last time F >= threshold * max(F), interpolated.
+
+    The pulse duration a test engineer reads off a shock record (for example at
+    10 % of the peak, as the classical-pulse tolerances of MIL-STD-810 do).
+    """
+    t = np.asarray(t, dtype=float)
+    F = np.asarray(F, dtype=float)
+    level = threshold * float(F.max())
+    above = np.flatnonzero(F >= level)
+    i, j = int(above[0]), int(above[-1])
+    start = t[i] if i == 0 else _cross(t[i - 1], t[i], F[i - 1] - level, F[i] - level)
+    end = t[j] if j == len(t) - 1 else _cross(t[j], t[j + 1], F[j] - level, F[j + 1] - level)
+    return float(start), float(end)
+
+
+def _cross(ta, tb, a, b):
+    return ta + (tb - ta) * (a / (a - b) if a != b else 0.0)
+
+
 @dataclass(frozen=True)
 class TargetCurve:
-    """A target force curve: ``force(t)`` is zero outside [0, duration]."""
+    """A target force curve: ``force(t)`` is zero outside [0, duration].
+
+    ``samples`` (tabulated targets): the (t, F) table itself; the curve is its linear
+    interpolant, so peak, impulse and slope come from the table exactly and fast.
+    """
 
     kind: str
     duration: float  # [s]
     knots_t: np.ndarray  # breakpoints used to integrate and plot accurately [s]
     _f: object  # callable on arrays, valid on [0, duration]
+    samples: tuple[np.ndarray, np.ndarray] | None = None
 
     def force(self, t) -> np.ndarray:
         t = np.asarray(t, dtype=float)
         inside = (t >= 0) & (t <= self.duration)
         return np.where(inside, self._f(np.clip(t, 0, self.duration)), 0.0)
 
+    def _points(self) -> tuple[np.ndarray, np.ndarray]:
+        if self.samples is not None:
+            return self.samples
+        t = self.fine_grid()
+        return t, self.force(t)
+
     @property
     def peak(self) -> float:
-        t = self.fine_grid()
-        return float(np.max(self.force(t)))
+        return float(np.max(self._points()[1]))
 
     @property
     def time_to_peak(self) -> float:
-        t = self.fine_grid()
-        return float(t[np.argmax(self.force(t))])
+        t, F = self._points()
+        return float(t[np.argmax(F)])
+
+    def pulse_window(self, threshold: float) -> tuple[float, float]:
+        """The target's pulse (start, end) at ``threshold`` of its peak [s]."""
+        return pulse_window(*self._points(), threshold)
 
     @property
     def impulse(self) -> float:
-        """Integral of F over [0, duration] [N s] (composite Gauss-Legendre)."""
+        """Integral of F over [0, duration] [N s]: exact for a table (trapezoids),
+        composite 20-point Gauss-Legendre between the knots otherwise."""
+        if self.samples is not None:
+            return float(np.trapezoid(self.samples[1], self.samples[0]))
         x, w = np.polynomial.legendre.leggauss(20)
-        total = 0.0
         edges = self.fine_grid(400)
-        for a, b in zip(edges[:-1], edges[1:], strict=True):
-            t = 0.5 * (b - a) * x + 0.5 * (a + b)
-            total += 0.5 * (b - a) * float(np.dot(w, self.force(t)))
-        return total
+        a, b = edges[:-1, None], edges[1:, None]
+        t = 0.5 * (b - a) * x[None, :] + 0.5 * (a + b)
+        return float(np.sum(0.5 * (b - a)[:, 0] * (self.force(t) @ w)))
 
     @property
     def max_slope(self) -> float:
-        """Steepest rise dF/dt [N/s] (finite differences on a fine grid)."""
-        t = self.fine_grid(8000)
-        return float(np.max(np.diff(self.force(t)) / np.diff(t)))
+        """Steepest rise dF/dt [N/s] (between table rows, or on a fine grid)."""
+        t, F = self.samples if self.samples is not None else self._grid(8000)
+        return float(np.max(np.diff(F) / np.diff(t)))
+
+    def _grid(self, points):
+        t = self.fine_grid(points)
+        return t, self.force(t)
 
     def fine_grid(self, points: int = 4000) -> np.ndarray:
-        """About ``points`` times, spread over the pieces between the knots."""
-        per_piece = max(4, points // (len(self.knots_t) - 1))
-        pieces = [
-            np.linspace(a, b, per_piece + 1)[:-1]
-            for a, b in zip(self.knots_t[:-1], self.knots_t[1:], strict=True)
-        ]
-        return np.concatenate([*pieces, [self.duration]])
+        """About ``points`` times (at least 4 per piece) between the knots."""
+        k = self.knots_t
+        per_piece = max(4, points // (len(k) - 1))
+        frac = np.arange(per_piece) / per_piece
+        inner = k[:-1, None] + (k[1:] - k[:-1])[:, None] * frac[None, :]
+        return np.append(inner.ravel(), self.duration)
 
 
 def breech(peak: float, rise_time: float, decay_time: float, duration: float) -> TargetCurve:
@@ -104,7 +142,11 @@ def trapezoid(peak: float, rise_time: float, hold_time: float, fall_time: float)
 def tabulated(time_s: np.ndarray, force_N: np.ndarray) -> TargetCurve:
     t0 = np.asarray(time_s, dtype=float)
     f0 = np.asarray(force_N, dtype=float)
-    return TargetCurve("csv", float(t0[-1]), t0.copy(), lambda t: np.interp(t, t0, f0))
+    if t0[0] > 0:  # the interpolant holds the first value back to t = 0
+        t0, f0 = np.insert(t0, 0, 0.0), np.insert(f0, 0, f0[0])
+    return TargetCurve(
+        "csv", float(t0[-1]), t0.copy(), lambda t: np.interp(t, t0, f0), samples=(t0, f0)
+    )
 
 
 def _knots(duration, *inner):

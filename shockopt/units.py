@@ -9,6 +9,7 @@ engineering units with :data:`ENGINEERING`.
 from __future__ import annotations
 
 import math
+import re
 from functools import cache
 
 #: Display units of the reports: SI value * factor = value in the unit.
@@ -30,38 +31,65 @@ def _registry():
     return pint.UnitRegistry()
 
 
+NUMBER = r"[+-]?(?:\d+(?:\.\d*)?|\.\d+)(?:[eE][+-]?\d+)?"
+_QUANTITY = re.compile(rf"^\s*({NUMBER})\s*(.*?)\s*$")
+#: what a unit expression may contain: names, *, /, ^ or ** with a number, spaces, ( )
+_UNIT = re.compile(
+    r"^[A-Za-z_µ°Ω%][A-Za-z0-9_µ°Ω%]*(?:\s*(?:[*/]|\*\*|\^)?\s*[A-Za-z0-9_µ°Ω%.()+-]+)*$"
+)
+
+
+def short(value, width: int = 40) -> str:
+    """repr(value) cut to ``width`` characters, for one-line messages."""
+    r = repr(value)
+    return r if len(r) <= width else r[: width - 3] + "..."
+
+
 def to_si(value, unit: str) -> float:
     """Convert a number (already SI) or a quantity string to a float in ``unit``.
 
-    Raises ValueError with a message that says what is allowed.
+    A string is one number followed by a unit expression (``"1.5 mm"``,
+    ``"0.55 Pa*s^0.9"``); anything else ("1.2.3 mm", "mm 3", "1.5 mm)") is
+    rejected, never guessed.  Raises ValueError with a message that says what is
+    allowed.
     """
     if isinstance(value, bool):
         raise ValueError(f"expected a number or a quantity in {unit}, got {value!r}")
     if isinstance(value, int | float):
-        out = float(value)
-    elif isinstance(value, str):
         try:
             out = float(value)
-        except ValueError:
-            out = _parse(value, unit)
+        except OverflowError:
+            raise ValueError(f"number too large (in {unit})") from None
+    elif isinstance(value, str):
+        out = _parse(value, unit)
     else:
-        raise ValueError(f"expected a number or a quantity in {unit}, got {value!r}")
+        raise ValueError(f"expected a number or a quantity in {unit}, got {short(value)}")
     if not math.isfinite(out):
-        raise ValueError(f"must be a finite number (in {unit}), got {value!r}")
+        raise ValueError(f"must be a finite number (in {unit}), got {short(value)}")
     return out
 
 
 def _parse(text: str, unit: str) -> float:
-    import pint
-
+    m = _QUANTITY.match(text)
+    bad = f"cannot read {short(text)} as a quantity in {unit} (write e.g. '1.5 mm')"
+    if m is None:
+        raise ValueError(bad)
+    number, units = m.groups()
+    if not units:
+        return float(number)
+    if len(units) > 60 or not _UNIT.match(units) or units.count("(") != units.count(")"):
+        raise ValueError(bad)
     ureg = _registry()
-    try:
-        q = ureg.Quantity(text)
-    except (pint.errors.PintError, ValueError, TypeError, AttributeError, SyntaxError):
-        raise ValueError(f"cannot read {text!r} as a quantity in {unit}") from None
-    try:
+    try:  # pint's parser can fail in many ways (TokenError, AssertionError, ...)
+        parsed = ureg.parse_units(units)
+        q = float(number) * parsed
         return float(q.to(unit).magnitude)
-    except pint.errors.DimensionalityError:
-        raise ValueError(
-            f"{text!r} is not a quantity in {unit} (its dimension is {q.dimensionality})"
-        ) from None
+    except Exception as e:  # noqa: BLE001 - every parser failure is the same bad input
+        import pint
+
+        if isinstance(e, pint.errors.DimensionalityError):
+            raise ValueError(
+                f"{short(text)} is not a quantity in {unit} "
+                f"(its dimension is {(1 * parsed).dimensionality})"
+            ) from None
+        raise ValueError(bad) from None

@@ -41,7 +41,11 @@ def test_reference_design_meets_acceptance(reference_design):
     assert s["verified"]["nrmse"] <= 0.05
     assert s["verified"]["nrmse"] < s["reverse_method"]["verified"]["nrmse"]
     assert s["predicted_vs_verified_nrmse"] <= 0.01
-    assert s["verified"]["ended_by"] == "closing_speed_zero"
+    # the whole pulse was verified: it ran past the target's end until the muzzle unloaded
+    assert s["verified"]["ended_by"] in ("muzzle_unloaded", "pad_separation")
+    assert s["verified_event"]["end_time_s"] >= 10e-3
+    assert s["verified_event"]["final_muzzle_force_N"] <= 0.01 * 9.5e6
+    assert s["limit_violations"] == [] and all(r["ok"] for r in s["limits"].values())
     for name in (
         "profile.csv",
         "schedule.csv",
@@ -61,9 +65,15 @@ def test_reference_design_meets_acceptance(reference_design):
 def test_profile_is_machinable_and_inside_the_bounds(ref, reference_design):
     out, _ = reference_design
     data = np.loadtxt(out / "profile.csv", delimiter=",", skiprows=1)
-    s, h = data[:, 0], data[:, 1]
-    assert np.all(np.diff(s) > 0) and s[-1] <= ref.design.stroke_limit
+    s, h, dia = data.T
+    # the whole usable stroke, from exactly 0 to the stroke limit, strictly increasing
+    assert s[0] == 0.0 and s[-1] == ref.design.stroke_limit and np.all(np.diff(s) > 0)
     assert h.min() >= ref.design.gap_min * (1 - 1e-9) and h.max() <= ref.design.gap_max
+    # the completion rule: beyond the reached stroke the gap is held
+    reached = json.loads((out / "summary.json").read_text())["profile_reached_stroke_m"]
+    assert 0 < reached < ref.design.stroke_limit
+    assert s[-2] == pytest.approx(reached, abs=1e-9) and h[-1] == h[-2]
+    np.testing.assert_allclose(dia, 2 * (ref.model.gap_radius - h), rtol=0, atol=1e-9)
 
 
 def test_same_optimum_from_every_constant_start(ref):
@@ -226,7 +236,7 @@ def test_codesign_beats_gap_alone(codesign, reference_design):
     assert s["verified"]["nrmse"] < ref_s["verified"]["nrmse"]
     assert s["predicted_vs_verified_nrmse"] <= 0.01
     problem = load_problem(ROOT / "problems/codesign.yaml")
-    from shockopt.outputs import free_key
+    from shockopt.problem import free_key
 
     assert set(s["free_parameters"]) == {"pad_stiffness_N_m", "pad_damping_N_s_m", "moving_mass_kg"}
     for name in problem.design.free:

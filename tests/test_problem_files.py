@@ -86,12 +86,12 @@ def test_bad_value_gives_one_message_and_exit_2(tmp_path, run_cli, doc, path, al
 
 
 CSV_BAD = [
-    (None, "does not exist"),
+    (None, "CSV file not found"),
     ("", "is empty"),
     ("time_s,force_N\n0,0\n1e-3,abc\n2e-3,0\n", "non-numeric"),
     ("time_s,force_N\n0,0\n2e-3,1e6\n1e-3,0\n", "strictly increasing"),
     ("time_s,force_N\n0,0\n1e-3,nan\n2e-3,0\n", "finite"),
-    ("t,F\n0,0\n1e-3,1\n2e-3,0\n", "expected exactly"),
+    ("t,F\n0,0\n1e-3,1\n2e-3,0\n", "expected time_s, force_N"),
 ]
 
 

@@ -48,18 +48,23 @@ def test_tiny_gap_blocks_move_as_one_mass_on_the_pad(ref):
     assert s["peak_force_N"] == pytest.approx(
         m.impact_velocity * np.sqrt(m.pad_stiffness * mu), rel=2e-3
     )
-    assert s["duration_s"] == pytest.approx(np.pi / w, rel=2e-3)
+    assert s["pad_separation_s"] == pytest.approx(np.pi / w, rel=2e-3)
+    # the pulse at 10 % of the peak of a half sine: from asin(0.1)/w to (pi - asin(0.1))/w
+    assert s["duration_s"] == pytest.approx((np.pi - 2 * np.arcsin(0.1)) / w, rel=2e-3)
+    # the event is not cut at the separation: it runs through the target's 10 ms
+    assert s["end_time_s"] >= ref.curve.duration
     assert s["impulse_Ns"] == pytest.approx(2 * mu * m.impact_velocity, rel=2e-3)
     t = sim.t[sim.t < 0.95 * np.pi / w]
     analytic = m.impact_velocity * np.sqrt(m.pad_stiffness * mu) * np.sin(w * t)
     assert np.max(np.abs(sim.F_n[: len(t)] - analytic)) < 5e-3 * analytic.max()
 
 
-def test_smaller_gap_gives_higher_peak_and_shorter_event(ref):
+def test_smaller_gap_gives_higher_peak_and_shorter_damper_stroke(ref):
+    """Paper Sec. 3: the shock wave ends when the closing speed is back to zero."""
     a = simulate(ref, Gap.constant(1.0e-3)).summary
     b = simulate(ref, Gap.constant(1.3e-3)).summary
     assert a["peak_force_N"] > b["peak_force_N"]
-    assert a["duration_s"] < b["duration_s"]
+    assert a["closing_speed_zero_s"] < b["closing_speed_zero_s"]
 
 
 def test_wide_gap_bottoms_out(ref):
@@ -75,7 +80,8 @@ def test_profile_and_schedule_equal_constant_gap_when_flat(ref):
         assert other.summary["peak_force_N"] == pytest.approx(
             base.summary["peak_force_N"], rel=1e-6
         )
-        assert other.summary["duration_s"] == pytest.approx(base.summary["duration_s"], rel=1e-6)
+        for key in ("duration_s", "end_time_s", "impulse_Ns"):
+            assert other.summary[key] == pytest.approx(base.summary[key], rel=1e-6)
 
 
 def test_cannon_never_moves_backward(ref):
@@ -94,7 +100,7 @@ def test_every_problem_file_loads_and_simulates(path, run_cli, tmp_path):
     summary = json.loads((tmp_path / "sim" / "summary.json").read_text())
     for key in ("peak_force_N", "time_to_peak_s", "duration_s", "impulse_Ns", "max_stroke_m"):
         assert np.isfinite(summary[key])
-    assert summary["ended_by"] in ("closing_speed_zero", "pad_separation", "stroke_limit")
+    assert summary["ended_by"] in ("muzzle_unloaded", "pad_separation", "stroke_limit")
     header = (tmp_path / "sim" / "trajectories.csv").read_text().splitlines()[0].split(",")
     for col in (
         "time_s",

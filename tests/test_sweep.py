@@ -23,11 +23,21 @@ def sweep(run_cli, tmp_path, name, jobs=1):
 
 
 def ok(rows):
-    good = [r for r in rows if r["ended_by"] == "closing_speed_zero"]
+    good = [r for r in rows if r["ended_by"] in ("muzzle_unloaded", "pad_separation")]
     v = np.array([float(r["value"]) for r in good])
     order = np.argsort(v)
     get = lambda k: np.array([float(good[i][k]) for i in order])  # noqa: E731
-    return v[order], get("peak_force_N"), get("duration_s"), get("time_to_peak_s")
+    # the paper's duration (Sec. 3): until the closing speed is back to zero
+    return v[order], get("peak_force_N"), get("closing_speed_zero_s"), get("time_to_peak_s")
+
+
+def pulse(rows):
+    """The pulse duration a test engineer reads (>= 10 % of the peak), same order."""
+    good = sorted(
+        (r for r in rows if r["ended_by"] in ("muzzle_unloaded", "pad_separation")),
+        key=lambda r: float(r["value"]),
+    )
+    return np.array([float(r["duration_s"]) for r in good])
 
 
 def test_fig7_peak_rises_and_duration_falls_as_gap_falls(run_cli, tmp_path):
@@ -35,6 +45,10 @@ def test_fig7_peak_rises_and_duration_falls_as_gap_falls(run_cli, tmp_path):
     v, peak, dur, _ = ok(rows)
     assert len(v) >= 5
     assert np.all(np.diff(peak) < 0) and np.all(np.diff(dur) > 0)  # v ascending
+    # finding (README): the pulse above 10 % of the peak hardly changes for 0.8-1.4 mm
+    # (it is set by the pad and the masses); at 1.6 mm the pad reloads and it doubles
+    p = pulse(rows)
+    assert np.ptp(p[:4]) / p[:4].mean() < 0.06 and p[4] > 1.5 * p[:4].mean()
 
 
 def test_fig8_peak_rises_and_duration_falls_as_land_length_rises(run_cli, tmp_path):
@@ -77,9 +91,9 @@ def test_failed_points_are_recorded_and_the_sweep_goes_on(run_cli, tmp_path):
     s = json.loads((tmp_path / "mixed" / "summary.json").read_text())
     assert s["points"] == 3 and s["failed"] == 1
     assert [r["ended_by"] for r in s["rows"]] == [
-        "closing_speed_zero",
+        "pad_separation",
         "stroke_limit",
-        "closing_speed_zero",
+        "pad_separation",
     ]
     assert "1 failed" in stdout and "stroke_limit" in stdout
 

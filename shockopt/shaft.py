@@ -1,0 +1,68 @@
+"""The machined core shaft: a complete profile h(s) over the whole usable stroke.
+
+A designed gap history is turned into a part by :func:`machined_profile`:
+
+- the stroke starts at exactly 0 (the land entry) and rises strictly (points
+  closer than ``MIN_STEP`` are merged: the shaft cannot be machined finer);
+- **completion rule**: beyond the deepest stroke the nominal event reaches, the
+  shaft continues at the gap reached there, a cylindrical land, up to the
+  stroke limit.  That part is not exercised by the nominal event; the report
+  says where it starts.
+
+The diameter follows the one geometry of :func:`shockopt.model.shaft_diameter`.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from .model import shaft_diameter
+
+MIN_STEP = 1e-9  # [m]: merge points closer than 1 nm (the stroke barely moves at first)
+
+
+@dataclass(frozen=True)
+class Profile:
+    """A core-shaft profile: stroke [m] -> gap [m], from 0 to the stroke limit."""
+
+    stroke_m: np.ndarray
+    gap_m: np.ndarray
+    reached_m: float  # deepest stroke of the nominal event; beyond it the gap is held
+
+    def diameter_m(self, gap_radius: float) -> np.ndarray:
+        return shaft_diameter(self.gap_m, gap_radius)
+
+    def columns(self, gap_radius: float) -> dict[str, np.ndarray]:
+        """profile.csv: stroke_m, gap_m, shaft_diameter_m."""
+        return {
+            "stroke_m": self.stroke_m,
+            "gap_m": self.gap_m,
+            "shaft_diameter_m": self.diameter_m(gap_radius),
+        }
+
+    def as_table(self) -> tuple[np.ndarray, np.ndarray]:
+        return self.stroke_m, self.gap_m
+
+
+def strictly_increasing(s, h, min_step: float = MIN_STEP):
+    """Keep the points where s has advanced by at least ``min_step`` past the last kept."""
+    s = np.asarray(s, dtype=float)
+    keep = [0]
+    for i in range(1, len(s)):
+        if s[i] - s[keep[-1]] >= min_step:
+            keep.append(i)
+    keep = np.asarray(keep)
+    return s[keep], np.asarray(h, dtype=float)[keep]
+
+
+def machined_profile(s, h, stroke_limit: float) -> Profile:
+    """The part for a gap history along the stroke s(t), completed to the stroke limit."""
+    s = np.maximum.accumulate(np.clip(np.asarray(s, dtype=float), 0.0, stroke_limit))
+    s, h = strictly_increasing(s, h)
+    s[0] = 0.0
+    reached = float(s[-1])
+    if stroke_limit - reached >= MIN_STEP:
+        s, h = np.append(s, stroke_limit), np.append(h, h[-1])
+    return Profile(s, h, reached)

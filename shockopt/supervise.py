@@ -1,0 +1,105 @@
+"""Interrupts that always work: the command runs in a child process.
+
+CasADi and IPOPT run for seconds inside C++ where Python's own SIGINT handler
+cannot act (CasADi may even turn Ctrl-C into an ordinary "stopped" solver
+status and the run would go on).  So the ``shockopt`` command forks: the child
+does the work and ignores SIGINT; the parent only waits.  On Ctrl-C (SIGINT) or
+SIGTERM the parent kills the child's whole process group at once (pool workers
+included), removes the temporary folders the child reported, and exits with
+130 (143 for SIGTERM).  Results are only ever moved into place by one atomic
+exchange (:func:`shockopt.results.atomic_dir`), so the earlier result stays as
+it was, whatever the moment.  If the parent itself is killed, the child dies
+with it (``PR_SET_PDEATHSIG``).
+"""
+
+from __future__ import annotations
+
+import contextlib
+import ctypes
+import os
+import shutil
+import signal
+import sys
+
+from . import results
+
+EXIT_SIGINT, EXIT_SIGTERM = 130, 143
+
+
+def run_supervised(fn) -> int:
+    """Run ``fn()`` (returning an exit code) in a child process; see the module doc."""
+    if not hasattr(os, "fork"):
+        return fn()
+    read_fd, write_fd = os.pipe()
+    sys.stdout.flush()
+    sys.stderr.flush()
+    pid = os.fork()
+    if pid == 0:  # the child: do the work
+        code = 1
+        try:
+            signal.signal(signal.SIGINT, signal.SIG_IGN)
+            signal.signal(signal.SIGTERM, signal.SIG_DFL)
+            os.close(read_fd)
+            os.setpgid(0, 0)  # own group: the parent can kill it with its workers
+            _die_with_parent()
+            results.report_temp_dirs_to(write_fd)
+            code = fn()
+        except BaseException:  # noqa: BLE001 - a bug: show it, then leave with 1
+            import traceback
+
+            traceback.print_exc()
+        finally:
+            with contextlib.suppress(Exception):
+                sys.stdout.flush()
+                sys.stderr.flush()
+            os._exit(code)
+    os.close(write_fd)
+    state = {"signal": None}
+
+    def stop(signum, _frame):
+        state["signal"] = signum
+        with contextlib.suppress(ProcessLookupError, PermissionError):
+            os.killpg(pid, signal.SIGKILL)
+        with contextlib.suppress(ProcessLookupError):
+            os.kill(pid, signal.SIGKILL)
+
+    old = {s: signal.signal(s, stop) for s in (signal.SIGINT, signal.SIGTERM)}
+    try:
+        _, status = os.waitpid(pid, 0)
+    finally:
+        for s, h in old.items():
+            signal.signal(s, h)
+    temp_dirs = _drain(read_fd)
+    if state["signal"] is not None:
+        with contextlib.suppress(ProcessLookupError, PermissionError):
+            os.killpg(pid, signal.SIGKILL)  # workers that outlived the child
+        for d in temp_dirs:
+            shutil.rmtree(d, ignore_errors=True)
+        print("interrupted: stopped; the earlier result, if any, is unchanged", file=sys.stderr)
+        return EXIT_SIGINT if state["signal"] == signal.SIGINT else EXIT_SIGTERM
+    return os.waitstatus_to_exitcode(status) if os.WIFEXITED(status) else 1
+
+
+def _drain(fd) -> list[str]:
+    """What the child wrote to the pipe (never blocks: pool workers may hold it open)."""
+    os.set_blocking(fd, False)
+    chunks = []
+    while True:
+        try:
+            data = os.read(fd, 65536)
+        except OSError:  # BlockingIOError: nothing more for now
+            break
+        if not data:
+            break
+        chunks.append(data)
+    os.close(fd)
+    return [p for p in b"".join(chunks).decode(errors="replace").splitlines() if p]
+
+
+def _die_with_parent() -> None:
+    """Linux: the kernel sends SIGKILL to the child when the parent dies."""
+    with contextlib.suppress(Exception):
+        libc = ctypes.CDLL(None, use_errno=True)
+        libc.prctl(1, signal.SIGKILL)  # PR_SET_PDEATHSIG
+        if os.getppid() == 1:  # the parent died before prctl took effect
+            os._exit(EXIT_SIGTERM)
