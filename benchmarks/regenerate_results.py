@@ -5,7 +5,8 @@
 Runs, through the command line exactly as a user would (user runs without
 ``--out`` go to ``shockopt-runs/``; only this script writes the tracked ``results/``):
   shockopt design --out results/reference/design
-  shockopt design problems/reference.yaml --method reverse --out results/reference/reverse
+  shockopt design problems/reference.yaml --method reverse --allow-limit-violations
+      --out results/reference/reverse
   shockopt design problems/codesign.yaml --out results/codesign/design
   shockopt sweep problems/studies/<study>.yaml --out results/studies/<study>
 """
@@ -32,14 +33,9 @@ if __name__ == "__main__":
 
     os.chdir(ROOT)
     run("design", "--quiet", "--out", "results/reference/design")
-    run(
-        "design",
-        "problems/reference.yaml",
-        "--method",
-        "reverse",
-        "--out",
-        "results/reference/reverse",
-    )
+    # the reverse method ignores the gap-rate limit: shown as the paper's baseline, flagged
+    rev = ("--method", "reverse", "--allow-limit-violations", "--out", "results/reference/reverse")
+    run("design", "problems/reference.yaml", *rev)
     run("design", "problems/codesign.yaml", "--quiet", "--out", "results/codesign/design")
     for study in sorted((ROOT / "problems" / "studies").glob("*.yaml")):
         out = f"results/studies/{study.stem}"

@@ -96,6 +96,8 @@ def cmd_check(args) -> int:
 
 
 def cmd_simulate(args) -> int:
+    from .design import limits_verdict
+    from .metrics import simulation_metrics
     from .plots import force_plot
     from .results import atomic_dir, write_csv, write_json
     from .simulate import SimulationError, simulate
@@ -109,7 +111,9 @@ def cmd_simulate(args) -> int:
         raise Failure(f"{problem.source}: the event could not be simulated: {e}") from None
     s = sim.summary
     with atomic_dir(out) as tmp:
-        write_json(tmp / "summary.json", {"problem": problem.name, "gap": gap.describe(), **s})
+        match = simulation_metrics(problem, sim)
+        summary = {"problem": problem.name, "gap": gap.describe(), **s, "match": match}
+        write_json(tmp / "summary.json", summary)
         write_csv(tmp / "trajectories.csv", sim.columns())
         force_plot(
             tmp / "force.png",
@@ -122,7 +126,8 @@ def cmd_simulate(args) -> int:
         f"{s['time_to_peak_s'] * 1e3:.3f} ms, pulse {s['duration_s'] * 1e3:.3f} ms "
         f"(>= {s['pulse_threshold'] * 100:g} % of peak), impulse {s['impulse_Ns'] * 1e-3:.3f} "
         f"kN s, max stroke {s['max_stroke_m'] * 1e3:.2f} mm; event ended at "
-        f"{s['end_time_s'] * 1e3:.3f} ms: {ENDINGS[s['ended_by']]}"
+        f"{s['end_time_s'] * 1e3:.3f} ms: {ENDINGS[s['ended_by']]}; against the target: "
+        f"nrmse {match['nrmse'] * 100:.2f} %, peak error {match['peak_error'] * 100:+.2f} %"
     )
     if s["ended_by"] == "stroke_limit":
         print(
@@ -130,7 +135,9 @@ def cmd_simulate(args) -> int:
             f"{problem.design.stroke_limit * 1e3:g} mm at {s['end_time_s'] * 1e3:.3f} ms"
         )
     print(f"wrote {out}/")
-    return _limits_exit(s["limit_violations"], args.allow_limit_violations)
+    return limits_verdict(
+        s["limit_violations"], args.allow_limit_violations, "flagged in summary.json"
+    )
 
 
 ENDINGS = {
@@ -139,17 +146,6 @@ ENDINGS = {
     "stroke_limit": "the stroke limit was reached",
     "time_limit": "still loaded at the time limit",
 }
-
-
-def _limits_exit(broken: list[str], allowed: bool) -> int:
-    for line in broken:
-        print(f"limit broken{' (allowed)' if allowed else ''}: {line}", file=sys.stderr)
-    if broken and not allowed:
-        print(
-            "the run breaks a limit: exit 4 (accept with --allow-limit-violations)", file=sys.stderr
-        )
-        return EXIT_LIMITS
-    return EXIT_OK
 
 
 def cmd_design(args) -> int:

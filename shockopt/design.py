@@ -19,6 +19,7 @@ diagnosis, never over an earlier result, and the command exits with 3.
 
 from __future__ import annotations
 
+import sys
 import time
 from dataclasses import dataclass
 from pathlib import Path
@@ -27,7 +28,7 @@ import numpy as np
 
 from .attainability import check_target
 from .errors import Failure
-from .metrics import match_metrics, rms_difference
+from .metrics import match_metrics, rms_difference, simulation_metrics
 from .ocp import OcpResult, Transcription, resample_guess
 from .problem import Problem, free_key
 from .reverse import ReverseDesign, reverse_design
@@ -193,20 +194,6 @@ def verify_profile(problem: Problem, changes: dict, prof: Profile) -> Verified:
     return Verified(sim, prof, simulation_metrics(problem, sim))
 
 
-def simulation_metrics(problem, sim: Simulation) -> dict:
-    """Match metrics of a simulated run, with how it ended and its limit violations."""
-    m = match_metrics(
-        problem.curve,
-        sim.t,
-        sim.F_n,
-        problem.simulation.pulse_threshold,
-        sim.stroke.max(),
-        sim.h.min(),
-    )
-    m["ended_by"] = sim.summary["ended_by"]
-    return m
-
-
 def run_design(
     problem: Problem, method: str = "optimal", out=None, quiet=False, allow_violations=False
 ) -> int:
@@ -217,11 +204,13 @@ def run_design(
         t0 = time.perf_counter()
         rd = reverse_design(problem)
         ver = _verify_or_fail(problem, lambda: verify_reverse(problem, rd), out)
-        outputs.write_reverse(out, problem, rd, ver, time.perf_counter() - t0)
-        _print_metrics("reverse method", ver.metrics, out)
+        broken = ver.sim.summary["limit_violations"]
+        target = outputs.failed_dir(out) if broken and not allow_violations else out
+        outputs.write_reverse(target, problem, rd, ver, time.perf_counter() - t0)
+        _print_metrics("reverse method", ver.metrics, target)
         for note in rd.notes:
             print(f"note: {note}")
-        return EXIT_OK
+        return limits_verdict(broken, allow_violations, "not accepted, written to <out>-failed")
 
     checks = check_target(problem)
     bad = [c for c in checks if not c.ok]
@@ -252,26 +241,31 @@ def run_design(
         rev = None
     summary = design_summary(problem, res, info, ver, rd, rev, checks)
     broken = summary["limit_violations"]
+    target = out
     if broken and not allow_violations:
         summary["status"] = "limit_violated"
         target = outputs.failed_dir(out)
-        outputs.write_design(target, problem, summary, res, ver, rd, rev)
-        print(
-            f"failed: {problem.source}: the verified run breaks a limit: {'; '.join(broken)} "
-            f"(allow with --allow-limit-violations)\nwrote {target}/",
-            flush=True,
-        )
-        return EXIT_LIMITS
-    outputs.write_design(out, problem, summary, res, ver, rd, rev)
+    outputs.write_design(target, problem, summary, res, ver, rd, rev)
     print(
         f"{problem.name}: converged in {res.iterations} IPOPT iterations, "
         f"{res.solve_time_s:.2f} s; predicted nrmse {res.fit_nrmse * 100:.2f} %"
     )
-    _print_metrics("verified (h(s) simulated)", ver.metrics, out)
-    for line in broken:
-        print(f"warning: limit broken (allowed): {line}")
+    _print_metrics("verified (h(s) simulated)", ver.metrics, target)
     if rev is not None:
         print(f"reverse method, verified: nrmse {rev.metrics['nrmse'] * 100:.2f} %")
+    return limits_verdict(broken, allow_violations, "not accepted, written to <out>-failed")
+
+
+def limits_verdict(broken: list[str], allowed: bool, what: str = "not accepted") -> int:
+    """Exit code for the verified run's limits: 4 when one is broken and not allowed."""
+    for line in broken:
+        print(f"limit broken{' (allowed)' if allowed else ''}: {line}", file=sys.stderr)
+    if broken and not allowed:
+        print(
+            f"the run breaks a limit: {what}; exit 4 (accept with --allow-limit-violations)",
+            file=sys.stderr,
+        )
+        return EXIT_LIMITS
     return EXIT_OK
 
 

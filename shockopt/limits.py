@@ -32,7 +32,8 @@ LIMIT_LABELS = {
 }
 
 
-def _row(value, limit, kind, tol):
+def _row(value, limit, kind, tol, broken=False):
+    """``broken``: the limit is known to be hit (bottoming out) whatever the margin."""
     if limit is None:
         return {"value": float(value), "limit": None, "kind": kind, "margin": None, "ok": True}
     margin = (limit - value) / limit if kind == "max" else (value - limit) / limit
@@ -41,7 +42,7 @@ def _row(value, limit, kind, tol):
         "limit": float(limit),
         "kind": kind,
         "margin": float(margin),
-        "ok": bool(margin >= -tol),
+        "ok": bool(margin >= -tol and not broken),
     }
 
 
@@ -64,7 +65,9 @@ def check_limits(problem, sim, gap, p) -> dict:
     rows = {
         "chamber_pressure": _row(sim.dp.max(), d.pressure_limit, "max", tol),
         "damper_force": _row(sim.F_DM.max(), d.pressure_limit * area, "max", tol),
-        "stroke": _row(sim.stroke.max(), d.stroke_limit, "max", tol),
+        "stroke": _row(
+            sim.stroke.max(), d.stroke_limit, "max", tol, sim.summary["ended_by"] == "stroke_limit"
+        ),
         "gap_rate": _row(gap_rate(sim.t, sim.h), d.gap_rate_limit, "max", tol),
         "min_gap": _row(sim.h.min(), d.gap_min, "min", tol),
         "max_gap": _row(sim.h.max(), d.gap_max, "max", tol),
@@ -84,6 +87,9 @@ def violations(rows: dict) -> list[str]:
         if r["ok"]:
             continue
         label, unit, f = LIMIT_LABELS[name]
+        if r["margin"] >= 0:  # hit, not exceeded: the stroke limit reached (bottoming out)
+            out.append(f"{label} reached its limit {r['limit'] * f:.4g} {unit}: bottoming out")
+            continue
         word = "above" if r["kind"] == "max" else "below"
         out.append(
             f"{label} {r['value'] * f:.4g} {unit} is {abs(r['margin']) * 100:.2f} % {word} "

@@ -89,3 +89,17 @@ def match_metrics(curve: TargetCurve, t, F, threshold: float, max_stroke, min_ga
         "max_stroke_m": float(max_stroke),
         "min_gap_m": float(min_gap),
     }
+
+
+def simulation_metrics(problem, sim) -> dict:
+    """Match metrics of a simulated run against its problem's target, with its ending."""
+    m = match_metrics(
+        problem.curve,
+        sim.t,
+        sim.F_n,
+        problem.simulation.pulse_threshold,
+        sim.stroke.max(),
+        sim.h.min(),
+    )
+    m["ended_by"] = sim.summary["ended_by"]
+    return m

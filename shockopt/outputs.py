@@ -92,6 +92,23 @@ def write_design(out: Path, problem, summary: dict, res, ver, rd, rev) -> None:
         (tmp / "report.md").write_text(design_report(problem, summary, res, ver, rd, rev))
 
 
+def _profile_lines(prof):
+    """The exercised part of the profile solid, the completion (gap held) dashed."""
+    s, h, r = prof.stroke_m, prof.gap_m, prof.reached_m
+    used = s <= r
+    lines = [("core-shaft profile h(s), exercised by the event", s[used] * MM, h[used] * MM, "-")]
+    if not used.all():
+        lines.append(
+            (
+                "completion to the stroke limit (gap held, not exercised)",
+                np.array([r, s[-1]]) * MM,
+                np.array([h[used][-1], h[-1]]) * MM,
+                "--",
+            )
+        )
+    return lines
+
+
 def _design_plots(tmp: Path, problem, res, ver, rev) -> None:
     sim = ver.sim
     lines = [
@@ -116,14 +133,7 @@ def _design_plots(tmp: Path, problem, res, ver, rev) -> None:
             {
                 "xlabel": "Stroke s [mm]",
                 "ylabel": "Gap h [mm]",
-                "lines": [
-                    (
-                        "core-shaft profile h(s)",
-                        ver.profile.stroke_m * MM,
-                        ver.profile.gap_m * MM,
-                        "-",
-                    )
-                ],
+                "lines": _profile_lines(ver.profile),
                 "legend": True,
             },
         ],

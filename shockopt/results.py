@@ -51,10 +51,10 @@ def check_destination(final: Path, key: str = "--out") -> None:
         parent = parent.parent
     if not parent.is_dir():
         raise DestinationError(f"{key}: {final} lies below {parent}, which is a file")
-    if not os.access(parent, os.W_OK | os.X_OK):
-        raise DestinationError(f"{key}: cannot write into {parent} (permission denied)")
-    if final.exists() and not os.access(final, os.W_OK | os.X_OK):
-        raise DestinationError(f"{key}: cannot replace {final} (permission denied)")
+    try:  # a real probe: permission bits, read-only mounts and immutable folders alike
+        os.rmdir(tempfile.mkdtemp(prefix=f".{final.name}.probe-", dir=parent))
+    except OSError as e:
+        raise DestinationError(f"{key}: cannot write into {parent} ({e.strerror})") from None
 
 
 def _umask() -> int:

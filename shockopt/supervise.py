@@ -44,6 +44,8 @@ def run_supervised(fn) -> int:
             _die_with_parent()
             results.report_temp_dirs_to(write_fd)
             code = fn()
+        except SystemExit as e:  # argparse's usage errors (exit 2), sys.exit(...)
+            code = e.code if isinstance(e.code, int) else 1
         except BaseException:  # noqa: BLE001 - a bug: show it, then leave with 1
             import traceback
 

@@ -51,16 +51,21 @@ def test_inconsistent_impulse_is_reported(tmp_path, run_cli):
 
     f = tmp_path / "big.yaml"
     f.write_text(yaml.safe_dump({"target": {"kind": "breech", "peak": "12 MN"}}))
-    code, out, _ = run_cli("design", f, "--method", "reverse", "--out", tmp_path / "rev")
-    assert code == 0
+    code, out, err = run_cli("design", f, "--method", "reverse", "--out", tmp_path / "rev")
+    # the reverse method ignores the gap-rate limit: its verified run breaks it (exit 4)
+    assert code == 4 and "maximum gap rate" in err
+    assert (tmp_path / "rev-failed" / "summary.json").exists() and not (tmp_path / "rev").exists()
     assert "impulse inconsistent with momentum" in out and "kN s" in out
 
 
 def test_reverse_command_writes_the_baseline(run_cli, tmp_path):
     out = tmp_path / "reverse"
-    code, stdout, _ = run_cli("design", "--method", "reverse", "--out", out)
+    code, stdout, _ = run_cli(
+        "design", "--method", "reverse", "--allow-limit-violations", "--out", out
+    )
     assert code == 0
     s = json.loads((out / "summary.json").read_text())
+    assert s["limit_violations"] and not s["limits"]["gap_rate"]["ok"]  # flagged
     for key in (
         "nrmse",
         "peak_error",
