@@ -38,9 +38,16 @@ design:
   gap_rate_limit: 5 m/s             # |dh/dt| = 5 mm/ms
   stroke_limit: 100 mm              # 120 mm fixed block, 80 mm moving block (assumed limit)
   pressure_limit: 250 MPa           # assumption
+  limit_tolerance: 1e-3             # a verified limit may be exceeded by 0.1 % of it
   objective: muzzle_force
   regularization: 1e-6
 solver:
   scheme: radau
   degree: 3
   intervals: 100
+simulation:
+  # the verified event ends after the target's duration once the muzzle force is
+  # below unload_fraction of the target's peak with the blocks no longer closing
+  end_speed: 0.1 m/s
+  unload_fraction: 0.01
+  pulse_threshold: 0.1              # pulse duration: force >= 10 % of its peak

@@ -233,10 +233,10 @@ def run(argv) -> int:
     try:
         return args.func(args)
     except (ProblemError, DestinationError) as e:
-        print(f"error: {e}", file=sys.stderr)
+        print(f"error: {_one_line(e)}", file=sys.stderr)
         return EXIT_INPUT
     except Failure as e:
-        print(f"failed: {e}", file=sys.stderr)
+        print(f"failed: {_one_line(e)}", file=sys.stderr)
         return EXIT_FAILED
     except OSError as e:  # a disk that fills up or a folder removed under us
         print(f"failed: cannot write the result: {e}", file=sys.stderr)
@@ -244,6 +244,11 @@ def run(argv) -> int:
     except KeyboardInterrupt:
         print("interrupted; the earlier result, if any, is unchanged", file=sys.stderr)
         return 130
+
+
+def _one_line(err) -> str:
+    """The message on one line: control characters from the input shown escaped."""
+    return "".join(c if c.isprintable() else repr(c)[1:-1] for c in str(err))
 
 
 class _TolerantStream:

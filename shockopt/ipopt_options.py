@@ -65,22 +65,32 @@ def _explain(text: str) -> str:
 
 
 class _captured_stdout:
-    """Redirect fd 1 to a temporary file for the block (C-level output included)."""
+    """Capture what IPOPT prints for the block: CasADi passes it to Python's
+    sys.stdout, plain C output goes to fd 1; both are caught."""
 
     def __enter__(self):
+        import io
         import sys
 
         sys.stdout.flush()
         self._tmp = tempfile.TemporaryFile(mode="w+b")
         self._saved = os.dup(1)
         os.dup2(self._tmp.fileno(), 1)
+        self._py, self._old = io.StringIO(), sys.stdout
+        sys.stdout = self._py
         return self
 
     def read(self) -> str:
+        import ctypes
+
+        ctypes.CDLL(None).fflush(None)  # C stdio buffers, when fd 1 is not a tty
         self._tmp.seek(0)
-        return self._tmp.read().decode("utf-8", "replace")
+        return self._py.getvalue() + self._tmp.read().decode("utf-8", "replace")
 
     def __exit__(self, *exc):
+        import sys
+
+        sys.stdout = self._old
         os.dup2(self._saved, 1)
         os.close(self._saved)
         self._tmp.close()

@@ -9,6 +9,7 @@ allowed.
 
 from __future__ import annotations
 
+import re
 from pathlib import Path
 from typing import Annotated, Any, Literal
 
@@ -247,7 +248,8 @@ class CsvTarget(_Strict):
         except ValueError as e:
             raise ValueError(f"file: {e}") from None
         if np.any(data[:, 1] < 0) or data[:, 1].max() <= 0:
-            raise ValueError("file: force_N must be >= 0 with a positive peak")
+            where = (Path((info.context or {}).get("base_dir", ".")) / self.file).resolve()
+            raise ValueError(f"file: {where}: force_N must be >= 0 with a positive peak")
         object.__setattr__(self, "data", data)
         return self
 
@@ -575,7 +577,7 @@ def validate(raw: dict, label: str, base_dir: Path) -> Problem:
 def format_error(label: str, err: ValidationError) -> str:
     """One message: file, key path, what is wrong and what is allowed."""
     first = err.errors()[0]
-    loc = [str(p) for p in first["loc"]]
+    loc = [_key(p) for p in first["loc"]]
     kind = None
     if len(loc) >= 2 and loc[0] == "target" and loc[1] in TARGET_KINDS:
         kind = loc.pop(1)  # pydantic adds the union tag to the path
@@ -596,6 +598,12 @@ def format_error(label: str, err: ValidationError) -> str:
     if len(msg) > 400:  # one readable line, whatever the input
         msg = msg[:397] + "..."
     return f"{label}: {'.'.join(loc) or '(top level)'}: {msg}{more}"
+
+
+def _key(part) -> str:
+    """A key of the path as written, quoted when it is not a plain name."""
+    text = str(part)
+    return text if re.fullmatch(r"[A-Za-z0-9_\-]+", text) else repr(text)
 
 
 def _allowed(loc: list[str], kind: str | None = None) -> list[str]:
