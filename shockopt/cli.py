@@ -294,8 +294,11 @@ def main(argv=None) -> int:
     """
     if argv is not None:
         return run(argv)
-    from .supervise import run_supervised
-
+    try:  # Ctrl-C before the supervisor is in place (importing): same exit, no traceback
+        from .supervise import run_supervised
+    except KeyboardInterrupt:
+        print("interrupted; no result was written", file=sys.stderr)
+        return 130
     sys.stdout = _TolerantStream(sys.stdout)
     code = run_supervised(lambda: run(sys.argv[1:]))
     try:

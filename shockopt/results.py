@@ -64,13 +64,18 @@ def _umask() -> int:
 
 
 def _alive(pid: int) -> bool:
+    """Is the run with this pid still going?  A zombie (killed, not yet reaped) is not."""
     try:
         os.kill(pid, 0)
     except ProcessLookupError:
         return False
     except PermissionError:
         return True
-    return True
+    try:
+        stat = Path(f"/proc/{pid}/stat").read_text()
+    except OSError:
+        return True
+    return stat.rpartition(")")[2].split()[0] not in ("Z", "X")
 
 
 def clean_leftovers(final: Path) -> None:

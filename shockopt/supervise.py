@@ -30,6 +30,14 @@ def run_supervised(fn) -> int:
     """Run ``fn()`` (returning an exit code) in a child process; see the module doc."""
     if not hasattr(os, "fork"):
         return fn()
+    state = {"signal": None, "pid": None}
+
+    def stop(signum, _frame):
+        state["signal"] = signum
+        _kill(state["pid"])
+
+    # installed before the fork: a signal that arrives while forking is not lost
+    old = {s: signal.signal(s, stop) for s in (signal.SIGINT, signal.SIGTERM)}
     read_fd, write_fd = os.pipe()
     sys.stdout.flush()
     sys.stderr.flush()
@@ -55,17 +63,10 @@ def run_supervised(fn) -> int:
                 sys.stdout.flush()
                 sys.stderr.flush()
             os._exit(code)
+    state["pid"] = pid
+    if state["signal"] is not None:  # it came during the fork
+        _kill(pid)
     os.close(write_fd)
-    state = {"signal": None}
-
-    def stop(signum, _frame):
-        state["signal"] = signum
-        with contextlib.suppress(ProcessLookupError, PermissionError):
-            os.killpg(pid, signal.SIGKILL)
-        with contextlib.suppress(ProcessLookupError):
-            os.kill(pid, signal.SIGKILL)
-
-    old = {s: signal.signal(s, stop) for s in (signal.SIGINT, signal.SIGTERM)}
     try:
         _, status = os.waitpid(pid, 0)
     finally:
@@ -73,13 +74,22 @@ def run_supervised(fn) -> int:
             signal.signal(s, h)
     temp_dirs = _drain(read_fd)
     if state["signal"] is not None:
-        with contextlib.suppress(ProcessLookupError, PermissionError):
-            os.killpg(pid, signal.SIGKILL)  # workers that outlived the child
+        _kill(pid)  # workers that outlived the child
         for d in temp_dirs:
             shutil.rmtree(d, ignore_errors=True)
         print("interrupted: stopped; the earlier result, if any, is unchanged", file=sys.stderr)
         return EXIT_SIGINT if state["signal"] == signal.SIGINT else EXIT_SIGTERM
     return os.waitstatus_to_exitcode(status) if os.WIFEXITED(status) else 1
+
+
+def _kill(pid) -> None:
+    """SIGKILL to the child's process group (its pool workers) and to the child."""
+    if pid is None:
+        return
+    with contextlib.suppress(ProcessLookupError, PermissionError):
+        os.killpg(pid, signal.SIGKILL)
+    with contextlib.suppress(ProcessLookupError):
+        os.kill(pid, signal.SIGKILL)
 
 
 def _drain(fd) -> list[str]:

@@ -212,7 +212,7 @@ def test_yaml_nested_thousands_deep(tmp_path, shape):
 
 def test_alias_bomb_gives_a_short_message(tmp_path):
     lines = ['a: &a ["lol","lol","lol","lol","lol","lol","lol","lol","lol"]']
-    for i, (x, y) in enumerate(zip("bcdefghi", "abcdefgh", strict=True)):
+    for x, y in zip("bcdefghi", "abcdefgh", strict=True):
         lines.append(f"{x}: &{x} [{', '.join(['*' + y] * 9)}]")
     f = _file(tmp_path, "\n".join(lines) + "\nmodel: {friction: *i}\n")
     code, _, err = run("check", f)

@@ -284,3 +284,31 @@ def test_codesign_converges_from_every_constant_start():
         assert res.status == "converged", (h0, res.return_status)
         results.append(verify(problem, res).metrics["nrmse"])
     assert max(results) <= 0.035 and max(results) - min(results) <= 0.002, results
+
+
+def test_design_profile_round_trips_through_simulate(reference_design, run_cli, tmp_path):
+    """profile.csv as written (with its diameter column) is a valid --profile input and
+    gives back the verified metrics of the design."""
+    out, s = reference_design
+    code, _, err = run_cli(
+        "simulate", ROOT / "problems/reference.yaml", "--profile", out / "profile.csv",
+        "--out", tmp_path / "again",
+    )  # fmt: skip
+    assert code == 0, err
+    again = json.loads((tmp_path / "again" / "summary.json").read_text())
+    for key in ("nrmse", "peak_error", "impulse_error", "duration_s", "end_time_s"):
+        assert again["match"][key] == pytest.approx(s["verified"][key], abs=2e-5), key
+    assert again["ended_by"] == s["verified"]["ended_by"]
+
+
+def test_profile_with_a_wrong_diameter_column_is_refused(reference_design, run_cli, tmp_path):
+    out, _ = reference_design
+    lines = (out / "profile.csv").read_text().splitlines()
+    s_, h, d = lines[5].split(",")
+    lines[5] = f"{s_},{h},{float(d) + 1e-4:.9g}"  # 0.1 mm off the 2 (R_p - h) of the model
+    (tmp_path / "p.csv").write_text("\n".join(lines) + "\n")
+    code, _, err = run_cli(
+        "simulate", ROOT / "problems/reference.yaml", "--profile", tmp_path / "p.csv",
+        "--out", tmp_path / "o",
+    )  # fmt: skip
+    assert code == 2 and "shaft_diameter_m" in err and "data row 6" in err

@@ -1,0 +1,163 @@
+"""Ctrl-C and kills with real signals on the real command: stop within a second, exit 130
+(143 for SIGTERM), leave the earlier result as it was, leave no process and no temporary
+folder behind."""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pytest
+
+ROOT = Path(__file__).parent.parent
+
+
+def snapshot(folder: Path) -> dict:
+    return {
+        p.relative_to(folder).as_posix(): hashlib.sha256(p.read_bytes()).hexdigest()
+        for p in sorted(folder.rglob("*"))
+        if p.is_file()
+    }
+
+
+@pytest.fixture
+def earlier(tmp_path):
+    """An earlier result in place: the folder a new run would replace."""
+    out = tmp_path / "runs" / "design"
+    out.mkdir(parents=True)
+    (out / "summary.json").write_text('{"status": "converged", "earlier": true}\n')
+    (out / "profile.csv").write_text("stroke_m,gap_m\n0,1e-3\n0.1,1e-3\n")
+    return out
+
+
+@pytest.fixture
+def long_problem(tmp_path):
+    f = tmp_path / "long.yaml"
+    f.write_text("name: long\nsolver: {intervals: 400}\n")  # IPOPT runs for tens of seconds
+    return f
+
+
+def start(*args) -> subprocess.Popen:
+    return subprocess.Popen(
+        [sys.executable, "-m", "shockopt.cli", *map(str, args)],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+        start_new_session=True,
+    )
+
+
+def processes_mentioning(text: str) -> list[str]:
+    ps = subprocess.run(["ps", "-eo", "pid,stat,args"], capture_output=True, text=True).stdout
+    return [line for line in ps.splitlines()[1:] if text in line and " Z" not in line[:12]]
+
+
+def interrupt_after(proc, delay, sig=signal.SIGINT):
+    time.sleep(delay)
+    assert proc.poll() is None, "the run ended before the signal"
+    t0 = time.monotonic()
+    proc.send_signal(sig)
+    out, err = proc.communicate(timeout=10)
+    return time.monotonic() - t0, out, err
+
+
+def leftovers(folder: Path) -> list[str]:
+    return [p.name for p in folder.iterdir() if p.name.startswith(".")]
+
+
+@pytest.mark.parametrize("delay", [0.15, 0.8, 2.5], ids=["imports", "building", "ipopt"])
+def test_ctrl_c_stops_within_a_second_and_keeps_the_earlier_result(earlier, long_problem, delay):
+    before = snapshot(earlier)
+    proc = start("design", long_problem, "--out", earlier)
+    elapsed, _, err = interrupt_after(proc, delay)
+    assert proc.returncode == 130, err
+    assert elapsed < 1.0, elapsed
+    assert "interrupted" in err and "Traceback" not in err
+    assert snapshot(earlier) == before
+    assert leftovers(earlier.parent) == [] and not Path(str(earlier) + "-failed").exists()
+    assert processes_mentioning(str(earlier)) == []
+
+
+def test_sigterm_stops_too(earlier, long_problem):
+    before = snapshot(earlier)
+    proc = start("design", long_problem, "--out", earlier)
+    elapsed, _, err = interrupt_after(proc, 1.5, signal.SIGTERM)
+    assert proc.returncode == 143 and elapsed < 1.0
+    assert snapshot(earlier) == before and processes_mentioning(str(earlier)) == []
+
+
+def test_ctrl_c_during_a_parallel_sweep_leaves_no_worker(tmp_path):
+    gaps = ", ".join(f"{0.8 + 0.8 * i / 599:.5f} mm" for i in range(600))
+    study = tmp_path / "many.yaml"
+    study.write_text(
+        f"name: many\nbase: {ROOT / 'problems/reference.yaml'}\nvary:\n  gap: [{gaps}]\n"
+    )
+    out = tmp_path / "sweep"
+    proc = start("sweep", study, "--jobs", "2", "--out", out)
+    elapsed, _, err = interrupt_after(proc, 2.0)
+    assert proc.returncode == 130 and elapsed < 1.0, err
+    assert not out.exists() and leftovers(tmp_path) == []
+    time.sleep(0.2)
+    assert processes_mentioning(str(out)) == []
+
+
+def test_killing_the_command_kills_its_worker(earlier, long_problem):
+    """kill -9 of the supervising process: the child dies with it (PR_SET_PDEATHSIG)."""
+    before = snapshot(earlier)
+    proc = start("design", long_problem, "--out", earlier)
+    time.sleep(2.0)
+    proc.kill()
+    proc.communicate(timeout=10)
+    deadline = time.monotonic() + 2.0
+    while processes_mentioning(str(earlier)) and time.monotonic() < deadline:
+        time.sleep(0.05)
+    assert processes_mentioning(str(earlier)) == []
+    assert snapshot(earlier) == before
+
+
+@pytest.mark.parametrize("delay", [0.6, 1.4, 2.0, 2.3, 2.6, 3.0])
+def test_a_kill_at_any_moment_leaves_a_whole_result(earlier, delay):
+    """SIGKILL of the whole run at moments spread over a real reference design, writing
+    included: the folder is the earlier result or the complete new one, never a mix or
+    nothing; the next run removes what the killed one left."""
+    before = snapshot(earlier)
+    proc = start("design", "--out", earlier)
+    time.sleep(delay)
+    os.killpg(proc.pid, signal.SIGKILL)  # the supervisor ...
+    proc.communicate(timeout=10)
+    time.sleep(0.1)  # ... and its child, by PR_SET_PDEATHSIG
+    assert earlier.is_dir()
+    now = snapshot(earlier)
+    if now != before:
+        s = json.loads((earlier / "summary.json").read_text())
+        assert s["status"] == "converged" and "earlier" not in s
+        for name in ("profile.csv", "report.md", "force.png", "trajectories.csv"):
+            assert name in now
+    # the next run into the same place cleans up what the killed run left
+    sim = start("simulate", ROOT / "problems/reference.yaml", "--gap", "1.2mm", "--out", earlier)
+    _, err = sim.communicate(timeout=60)
+    assert sim.returncode == 0, err
+    assert leftovers(earlier.parent) == []
+
+
+def test_leftovers_of_a_dead_run_are_cleaned_and_a_lost_result_restored(tmp_path):
+    """A kill between the two fallback renames (no RENAME_EXCHANGE) leaves the result
+    only as .<name>.old-<pid>-*: the next run restores it before it starts its own."""
+    dead = subprocess.Popen(["true"])
+    dead.wait()
+    out = tmp_path / "sim"
+    old = tmp_path / f".sim.old-{dead.pid}-0"
+    old.mkdir()
+    (old / "summary.json").write_text("{}")
+    stale = tmp_path / f".sim.tmp-{dead.pid}-abc"
+    stale.mkdir()
+    from shockopt.results import clean_leftovers
+
+    clean_leftovers(out)
+    assert (out / "summary.json").read_text() == "{}" and not stale.exists() and not old.exists()

@@ -1,0 +1,47 @@
+"""The committed results re-verified: each shipped profile.csv, simulated again over the
+whole pulse with its problem (and its free parameters), gives the metrics its
+summary.json reports, within 0.1 point."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from shockopt.metrics import simulation_metrics
+from shockopt.problem import FREE_PARAMETERS, free_changes, free_key, load_problem
+from shockopt.simulate import Gap, simulate
+
+ROOT = Path(__file__).parent.parent
+SHIPPED = [
+    ("results/reference/design", "problems/reference.yaml"),
+    ("results/codesign/design", "problems/codesign.yaml"),
+    ("results/reference/reverse", "problems/reference.yaml"),
+]
+
+
+def shipped_params(problem, summary) -> dict:
+    if "moving_mass_kg" in summary and "free_parameters" not in summary:  # reverse method
+        return {"moving_mass": summary["moving_mass_kg"]}
+    keys = {free_key(n): n for n in FREE_PARAMETERS}
+    return {keys[k]: v for k, v in summary["free_parameters"].items()}
+
+
+@pytest.mark.parametrize("folder,problem_file", SHIPPED, ids=[s[0] for s in SHIPPED])
+def test_shipped_design_reverifies(folder, problem_file):
+    summary = json.loads((ROOT / folder / "summary.json").read_text())
+    problem = load_problem(ROOT / problem_file)
+    problem = problem.with_model(**free_changes(problem.model, shipped_params(problem, summary)))
+    data = np.loadtxt(ROOT / folder / "profile.csv", delimiter=",", skiprows=1)
+    assert data[0, 0] == 0.0 and data[-1, 0] == pytest.approx(problem.design.stroke_limit)
+    sim = simulate(problem, Gap.profile(data[:, 0], data[:, 1]))
+    again = simulation_metrics(problem, sim)
+    shipped = summary["verified"]
+    assert again["nrmse"] == pytest.approx(shipped["nrmse"], abs=1e-3)
+    assert again["peak_error"] == pytest.approx(shipped["peak_error"], abs=1e-3)
+    assert again["impulse_error"] == pytest.approx(shipped["impulse_error"], abs=1e-3)
+    assert again["ended_by"] == shipped["ended_by"] != "stroke_limit"
+    # the whole pulse: the run went on past the target's end until the muzzle unloaded
+    assert sim.t[-1] >= problem.curve.duration and sim.F_n[-1] <= 0.01 * problem.curve.peak
