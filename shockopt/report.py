@@ -154,9 +154,10 @@ def limits_table(limits: dict) -> str:
     ]
     for name, r in limits.items():
         label, unit, f = LIMIT_LABELS[name]
+        label = label.replace("|", "\\|")  # a Markdown table cell
         lim = "-" if r["limit"] is None else f"{r['limit'] * f:.4g} {unit}"
         margin = "-" if r["margin"] is None else f"{r['margin'] * 100:+.2f}"
-        ok = "yes" if r["ok"] else "**NO**"
+        ok = "-" if r["limit"] is None else ("yes" if r["ok"] else "**NO**")
         lines.append(f"| {label} | {r['value'] * f:.4g} {unit} | {lim} | {margin} | {ok} |")
     return "\n".join(lines)
 
