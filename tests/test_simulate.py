@@ -137,3 +137,30 @@ def test_bad_input_keeps_the_earlier_result(run_cli, tmp_path):
     code, _, err = run_cli("simulate", "problems/reference.yaml", "--gap=-1mm", "--out", out)
     assert code == 2 and "--gap" in err
     assert (out / "summary.json").read_text() == before
+
+
+def test_an_early_dip_of_the_closing_speed_does_not_end_the_event(ref):
+    """A nearly closed gap first (the blocks move as one, V ~ 0), then an open one: the
+    closing speed rises to over 10 m/s after 0.7 ms. The event is not cut at the dip."""
+    sim = simulate(ref, Gap.schedule([0, 0.7e-3, 0.8e-3, 0.05], [0.05e-3, 0.05e-3, 1.5e-3, 1.5e-3]))
+    V = sim.closing_speed
+    assert V[sim.t < 0.7e-3].max() < ref.simulation.end_speed and V.max() > 10.0
+    s = sim.summary
+    assert s["end_time_s"] >= ref.curve.duration and s["ended_by"] == "muzzle_unloaded"
+    assert s["final_muzzle_force_N"] <= 0.01 * ref.curve.peak
+    assert s["closing_speed_zero_s"] > 5e-3  # the damper stroke ends long after the dip
+
+
+def test_the_tail_after_the_target_counts_in_the_metrics(ref):
+    """nrmse over both spans: a force history that goes on after the target's end adds
+    exactly its squared tail to the integral (here a rectangle, by hand)."""
+    from shockopt.metrics import nrmse
+
+    c = ref.curve
+    t = np.linspace(0, c.duration, 2001)
+    base = nrmse(c, t, c.force(t))
+    assert base < 1e-4
+    t2 = np.append(t, [c.duration + 1e-9, 2 * c.duration])
+    F2 = np.append(c.force(t), [1e6, 1e6])  # 1 MN for another 10 ms
+    expected = np.sqrt((1e6**2 * c.duration) / c.duration) / c.peak
+    assert nrmse(c, t2, F2) == pytest.approx(expected, rel=1e-3)
