@@ -13,8 +13,8 @@ import platform
 import statistics
 import time
 
+from shockopt.config.schema import reference_problem
 from shockopt.design import solve_optimal, verify
-from shockopt.problem import reference_problem
 
 
 def run(problem):

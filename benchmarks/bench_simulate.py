@@ -16,8 +16,8 @@ import time
 
 import numpy as np
 
-from shockopt.problem import reference_problem
-from shockopt.simulate import Gap, simulate
+from shockopt.config.schema import reference_problem
+from shockopt.simulation.simulate import Gap, simulate
 
 
 def main():

@@ -13,13 +13,13 @@ import argparse
 import sys
 from pathlib import Path
 
-from .errors import Failure
+from shockopt.errors import Failure
 
 EXIT_OK, EXIT_INPUT, EXIT_FAILED, EXIT_LIMITS = 0, 2, 3, 4
 
 
 def _load(path: str | None):
-    from .problem import load_problem, reference_problem
+    from shockopt.config.schema import load_problem, reference_problem
 
     return reference_problem() if path is None else load_problem(path)
 
@@ -28,9 +28,9 @@ def _gap_from_args(args, problem):
     """The gap of ``simulate``: from --gap/--schedule/--profile, else the file's."""
     from pydantic import ValidationError
 
-    from .problem import GapSpec, ProblemError, format_error
-    from .simulate import Gap
-    from .units import NUMBER
+    from shockopt.config.schema import GapSpec, ProblemError, format_error
+    from shockopt.config.units import NUMBER
+    from shockopt.simulation.simulate import Gap
 
     given = [k for k in ("gap", "schedule", "profile") if getattr(args, k) is not None]
     if len(given) > 1:
@@ -64,22 +64,22 @@ def _gap_from_args(args, problem):
 
 
 def _out(args, default: Path) -> Path:
-    from .results import DestinationError, check_destination
+    from shockopt.output.folders import DestinationError, check_destination
 
     out = Path(args.out) if args.out else default
     try:
         check_destination(out)
         check_destination(Path(str(out) + "-failed"))
     except DestinationError as e:
-        from .problem import ProblemError
+        from shockopt.config.schema import ProblemError
 
         raise ProblemError(str(e)) from None
     return out
 
 
 def cmd_check(args) -> int:
-    from .attainability import check_target
-    from .report import describe_problem
+    from shockopt.optimal.attainability import check_target
+    from shockopt.output.report import describe_problem
 
     problem = _load(args.problem)
     print(describe_problem(problem))
@@ -96,11 +96,11 @@ def cmd_check(args) -> int:
 
 
 def cmd_simulate(args) -> int:
-    from .design import limits_verdict
-    from .metrics import simulation_metrics
-    from .plots import force_plot
-    from .results import atomic_dir, write_csv, write_json
-    from .simulate import SimulationError, simulate
+    from shockopt.design import limits_verdict
+    from shockopt.output.folders import atomic_dir, write_csv, write_json
+    from shockopt.output.plots import force_plot
+    from shockopt.simulation.metrics import simulation_metrics
+    from shockopt.simulation.simulate import SimulationError, simulate
 
     problem = _load(args.problem)
     gap = _gap_from_args(args, problem)
@@ -149,7 +149,7 @@ ENDINGS = {
 
 
 def cmd_design(args) -> int:
-    from .design import default_out, run_design
+    from shockopt.design import default_out, run_design
 
     problem = _load(args.problem)
     out = _out(args, default_out(problem, args.method))
@@ -163,7 +163,7 @@ def cmd_design(args) -> int:
 
 
 def cmd_sweep(args) -> int:
-    from .sweep import load_study, run_sweep
+    from shockopt.sweep import load_study, run_sweep
 
     study, base = load_study(args.study)
     out = _out(args, Path("shockopt-runs") / "studies" / study.name)
@@ -226,8 +226,8 @@ def build_parser() -> argparse.ArgumentParser:
 
 def run(argv) -> int:
     """The command in this process (tests, notebooks); exceptions mapped to exit codes."""
-    from .problem import ProblemError
-    from .results import DestinationError
+    from shockopt.config.schema import ProblemError
+    from shockopt.output.folders import DestinationError
 
     args = build_parser().parse_args(argv)
     try:
@@ -295,7 +295,7 @@ def main(argv=None) -> int:
     if argv is not None:
         return run(argv)
     try:  # Ctrl-C before the supervisor is in place (importing): same exit, no traceback
-        from .supervise import run_supervised
+        from shockopt.supervise import run_supervised
     except KeyboardInterrupt:
         print("interrupted; no result was written", file=sys.stderr)
         return 130

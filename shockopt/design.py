@@ -26,14 +26,14 @@ from pathlib import Path
 
 import numpy as np
 
-from .attainability import check_target
-from .errors import Failure
-from .metrics import match_metrics, rms_difference, simulation_metrics
-from .ocp import OcpResult, Transcription, resample_guess
-from .problem import Problem, free_key
-from .reverse import ReverseDesign, reverse_design
-from .shaft import Profile, machined_profile, strictly_increasing
-from .simulate import Gap, Simulation, SimulationError, simulate
+from shockopt.config.schema import Problem, free_key
+from shockopt.errors import Failure
+from shockopt.optimal.attainability import check_target
+from shockopt.optimal.collocation import OcpResult, Transcription, resample_guess
+from shockopt.physics.shaft import Profile, machined_profile, strictly_increasing
+from shockopt.reverse import ReverseDesign, reverse_design
+from shockopt.simulation.metrics import match_metrics, rms_difference, simulation_metrics
+from shockopt.simulation.simulate import Gap, Simulation, SimulationError, simulate
 
 EXIT_OK, EXIT_FAILED, EXIT_LIMITS = 0, 3, 4
 
@@ -197,7 +197,7 @@ def verify_profile(problem: Problem, changes: dict, prof: Profile) -> Verified:
 def run_design(
     problem: Problem, method: str = "optimal", out=None, quiet=False, allow_violations=False
 ) -> int:
-    from . import outputs
+    from shockopt.output import writers
 
     out = Path(out) if out else default_out(problem, method)
     if method == "reverse":
@@ -205,8 +205,8 @@ def run_design(
         rd = reverse_design(problem)
         ver = _verify_or_fail(problem, lambda: verify_reverse(problem, rd), out)
         broken = ver.sim.summary["limit_violations"]
-        target = outputs.failed_dir(out) if broken and not allow_violations else out
-        outputs.write_reverse(target, problem, rd, ver, time.perf_counter() - t0)
+        target = writers.failed_dir(out) if broken and not allow_violations else out
+        writers.write_reverse(target, problem, rd, ver, time.perf_counter() - t0)
         _print_metrics("reverse method", ver.metrics, target)
         for note in rd.notes:
             print(f"note: {note}")
@@ -216,7 +216,7 @@ def run_design(
     bad = [c for c in checks if not c.ok]
     if bad:
         msg = "; ".join(f"{c.name}: {c.detail}. To change: {c.fix}" for c in bad)
-        failed = outputs.write_failure(out, problem, "unattainable", {"checks": checks}, msg)
+        failed = writers.write_failure(out, problem, "unattainable", {"checks": checks}, msg)
         print(f"unattainable: {problem.source}: {msg}\nwrote {failed}/", flush=True)
         return EXIT_FAILED
     if not quiet:
@@ -228,7 +228,7 @@ def run_design(
     res, info = solve_optimal(problem, verbose=False)
     if res.status != "converged":
         diag = _diagnosis(res)
-        failed = outputs.write_failure(
+        failed = writers.write_failure(
             out, problem, "failed", {"checks": checks, "ocp": res, "info": info}, diag
         )
         print(f"failed: {problem.source}: {diag}\nwrote {failed}/", flush=True)
@@ -244,8 +244,8 @@ def run_design(
     target = out
     if broken and not allow_violations:
         summary["status"] = "limit_violated"
-        target = outputs.failed_dir(out)
-    outputs.write_design(target, problem, summary, res, ver, rd, rev)
+        target = writers.failed_dir(out)
+    writers.write_design(target, problem, summary, res, ver, rd, rev)
     print(
         f"{problem.name}: converged in {res.iterations} IPOPT iterations, "
         f"{res.solve_time_s:.2f} s; predicted nrmse {res.fit_nrmse * 100:.2f} %"

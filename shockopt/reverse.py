@@ -22,8 +22,8 @@ from functools import lru_cache
 import casadi as ca
 import numpy as np
 
-from .model import NP, gap_for_coefficient, recoil_resistance, speed_power, unpack
-from .problem import Problem
+from shockopt.config.schema import Problem
+from shockopt.physics.model import NP, gap_for_coefficient, recoil_resistance, speed_power, unpack
 
 SAMPLES = 4001
 
@@ -142,7 +142,7 @@ def simulate_idealized(problem: Problem, t, h, m_v: float, m_f: float):
     (m_C + m_v) v' = F_DM - F_r(x1, v), m_f v3' = -F_DM, F_DM = C(h) (v3 - v)^n: the
     model the reverse method inverts, used to check it.  Returns (t, F_DM, V).
     """
-    from .model import damper_force
+    from shockopt.physics.model import damper_force
 
     m = problem.model
     p_num = m.param_vector(m_v=m_v, m_f=m_f)

@@ -7,7 +7,7 @@ does the work and ignores SIGINT; the parent only waits.  On Ctrl-C (SIGINT) or
 SIGTERM the parent kills the child's whole process group at once (pool workers
 included), removes the temporary folders the child reported, and exits with
 130 (143 for SIGTERM).  Results are only ever moved into place by one atomic
-exchange (:func:`shockopt.results.atomic_dir`), so the earlier result stays as
+exchange (:func:`shockopt.output.folders.atomic_dir`), so the earlier result stays as
 it was, whatever the moment.  If the parent itself is killed, the child dies
 with it (``PR_SET_PDEATHSIG``).
 """
@@ -21,7 +21,7 @@ import shutil
 import signal
 import sys
 
-from . import results
+from shockopt.output import folders
 
 EXIT_SIGINT, EXIT_SIGTERM = 130, 143
 
@@ -50,7 +50,7 @@ def run_supervised(fn) -> int:
             os.close(read_fd)
             os.setpgid(0, 0)  # own group: the parent can kill it with its workers
             _die_with_parent()
-            results.report_temp_dirs_to(write_fd)
+            folders.report_temp_dirs_to(write_fd)
             code = fn()
         except SystemExit as e:  # argparse's usage errors (exit 2), sys.exit(...)
             code = e.code if isinstance(e.code, int) else 1

@@ -25,8 +25,7 @@ from typing import Any
 import numpy as np
 from pydantic import Field, ValidationError, field_validator
 
-from .plots import MN, MS
-from .problem import (
+from shockopt.config.schema import (
     ModelSpec,
     Problem,
     ProblemError,
@@ -35,9 +34,10 @@ from .problem import (
     load_problem,
     read_yaml_mapping,
 )
-from .results import atomic_dir, write_json
-from .simulate import Gap, SimulationError, simulate
-from .units import to_si
+from shockopt.config.units import to_si
+from shockopt.output.folders import atomic_dir, write_json
+from shockopt.output.plots import MN, MS
+from shockopt.simulation.simulate import Gap, SimulationError, simulate
 
 #: duration_s is the pulse at simulation.pulse_threshold of the peak; closing_speed_zero_s
 #: is the paper's end of the shock wave (Sec. 3): the closing speed back to ~0
@@ -215,7 +215,7 @@ def _write_rows(path, rows):
 
 
 def _plot(path, study, base, pts, results, rows):
-    from .plots import plt
+    from shockopt.output.plots import plt
 
     fig, ax = plt.subplots(figsize=(7, 4.2))
     c = base.curve  # the base problem's target, for reference

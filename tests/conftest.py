@@ -5,7 +5,7 @@ from __future__ import annotations
 import pytest
 
 from shockopt.cli import main
-from shockopt.problem import reference_problem
+from shockopt.config.schema import reference_problem
 
 
 @pytest.fixture(scope="session")

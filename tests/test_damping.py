@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 from scipy import integrate, optimize
 
-from shockopt.model import coefficient, unpack, velocity_profile
+from shockopt.physics.model import coefficient, unpack, velocity_profile
 
 
 def quadrature_force(p_vec, h, V):

@@ -8,10 +8,10 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from shockopt.config.schema import load_problem, validate
 from shockopt.design import solve_optimal, verify
-from shockopt.ocp import Transcription, resample_guess
-from shockopt.problem import load_problem, validate
-from shockopt.simulate import Gap, simulate
+from shockopt.optimal.collocation import Transcription, resample_guess
+from shockopt.simulation.simulate import Gap, simulate
 
 ROOT = Path(__file__).parent.parent
 
@@ -236,7 +236,7 @@ def test_codesign_beats_gap_alone(codesign, reference_design):
     assert s["verified"]["nrmse"] < ref_s["verified"]["nrmse"]
     assert s["predicted_vs_verified_nrmse"] <= 0.01
     problem = load_problem(ROOT / "problems/codesign.yaml")
-    from shockopt.problem import free_key
+    from shockopt.config.schema import free_key
 
     assert set(s["free_parameters"]) == {"pad_stiffness_N_m", "pad_damping_N_s_m", "moving_mass_kg"}
     for name in problem.design.free:

@@ -9,7 +9,7 @@ from pathlib import Path
 import pytest
 import yaml
 
-from shockopt.problem import load_problem, reference_problem
+from shockopt.config.schema import load_problem, reference_problem
 
 ROOT = Path(__file__).parent.parent
 

@@ -7,7 +7,7 @@ import json
 import numpy as np
 import pytest
 
-from shockopt.problem import validate
+from shockopt.config.schema import validate
 from shockopt.reverse import mass_split, reverse_design, simulate_idealized
 
 NO_RECOIL = {"recuperator_force": 0, "friction": 0, "brake_coefficient": 0}

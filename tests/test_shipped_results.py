@@ -10,9 +10,9 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from shockopt.metrics import simulation_metrics
-from shockopt.problem import FREE_PARAMETERS, free_changes, free_key, load_problem
-from shockopt.simulate import Gap, simulate
+from shockopt.config.schema import FREE_PARAMETERS, free_changes, free_key, load_problem
+from shockopt.simulation.metrics import simulation_metrics
+from shockopt.simulation.simulate import Gap, simulate
 
 ROOT = Path(__file__).parent.parent
 SHIPPED = [

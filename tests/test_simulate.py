@@ -8,8 +8,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from shockopt.problem import load_problem
-from shockopt.simulate import Gap, simulate
+from shockopt.config.schema import load_problem
+from shockopt.simulation.simulate import Gap, simulate
 
 PROBLEMS = sorted(Path(__file__).parent.parent.glob("problems/*.yaml"))
 NO_RECOIL = {"recuperator_force": 0.0, "friction": 0.0, "brake_coefficient": 0.0}
@@ -154,7 +154,7 @@ def test_an_early_dip_of_the_closing_speed_does_not_end_the_event(ref):
 def test_the_tail_after_the_target_counts_in_the_metrics(ref):
     """nrmse over both spans: a force history that goes on after the target's end adds
     exactly its squared tail to the integral (here a rectangle, by hand)."""
-    from shockopt.metrics import nrmse
+    from shockopt.simulation.metrics import nrmse
 
     c = ref.curve
     t = np.linspace(0, c.duration, 2001)

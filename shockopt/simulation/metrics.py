@@ -16,7 +16,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from .targets import TargetCurve, pulse_window
+from shockopt.physics.targets import TargetCurve, pulse_window
 
 GRID = 4001  # uniform samples over the compared span (besides the curves' own points)
 

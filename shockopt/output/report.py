@@ -4,8 +4,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from .model import shaft_diameter
-from .problem import Problem
+from shockopt.config.schema import Problem
+from shockopt.physics.model import shaft_diameter
 
 # (key, label, unit, factor SI -> unit)
 MODEL_ROWS = [
@@ -69,7 +69,7 @@ def describe_problem(problem: Problem) -> str:
     lines.append(f"  {'duration':<34} {c.duration * 1e3:>12.6g} ms")
     lines.append(f"  {'impulse':<34} {c.impulse * 1e-3:>12.6g} kN s")
     if problem.gap is not None:
-        from .simulate import Gap
+        from shockopt.simulation.simulate import Gap
 
         lines.append(f"gap: {Gap.from_spec(problem.gap).describe()}")
     lines.append("design bounds:")
@@ -146,7 +146,7 @@ def completion_note(problem, prof) -> str:
 
 def limits_table(limits: dict) -> str:
     """Every limit on the verified run: value, limit, margin [%], ok."""
-    from .limits import LIMIT_LABELS
+    from shockopt.simulation.limits import LIMIT_LABELS
 
     lines = [
         "| limit (verified run) | value | limit | margin [%] | holds |",
@@ -164,7 +164,7 @@ def limits_table(limits: dict) -> str:
 
 def mismatch_analysis(problem, t, F) -> str:
     """Where the squared force error sits in time, and the largest error."""
-    from .metrics import on_compare_grid
+    from shockopt.simulation.metrics import on_compare_grid
 
     c = problem.curve
     tg, w, _, e = on_compare_grid(c, t, F)
@@ -222,7 +222,7 @@ def active_constraints(problem, res) -> str:
 
 def rise_limit_note(problem, params, t, F) -> str:
     """Which physics limits the match: the pad's rise, read off the verified force."""
-    from .metrics import on_compare_grid
+    from shockopt.simulation.metrics import on_compare_grid
 
     m, c = problem.model, problem.curve
     k = params.get("pad_stiffness", m.pad_stiffness)

@@ -18,7 +18,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .model import shaft_diameter
+from shockopt.physics.model import shaft_diameter
 
 MIN_STEP = 1e-9  # [m]: merge points closer than 1 nm (the stroke barely moves at first)
 

@@ -18,8 +18,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .model import annulus_area
-from .problem import Problem
+from shockopt.config.schema import Problem
+from shockopt.physics.model import annulus_area
 
 RISE_FRACTION = 0.75
 

@@ -16,7 +16,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from .model import annulus_area, unpack
+from shockopt.physics.model import annulus_area, unpack
 
 #: name -> (label, display unit, factor SI -> display unit)
 LIMIT_LABELS = {

@@ -6,9 +6,9 @@ from pathlib import Path
 
 import numpy as np
 
-from .plots import MM, MN, MPA, MS, force_plot, panels_plot
-from .results import atomic_dir, write_csv, write_json
-from .shaft import strictly_increasing
+from shockopt.output.folders import atomic_dir, write_csv, write_json
+from shockopt.output.plots import MM, MN, MPA, MS, force_plot, panels_plot
+from shockopt.physics.shaft import strictly_increasing
 
 
 def failed_dir(out: Path) -> Path:
@@ -47,7 +47,7 @@ def gap_columns(t, h):
 
 
 def write_reverse(out: Path, problem, rd, ver, elapsed: float) -> None:
-    from .report import reverse_report
+    from shockopt.output.report import reverse_report
 
     with atomic_dir(out) as tmp:
         write_csv(tmp / "schedule.csv", gap_columns(rd.t, rd.h))
@@ -81,7 +81,7 @@ def write_reverse(out: Path, problem, rd, ver, elapsed: float) -> None:
 
 def write_design(out: Path, problem, summary: dict, res, ver, rd, rev) -> None:
     """The design folder (or ``<out>-failed`` for a verified run that breaks a limit)."""
-    from .report import design_report
+    from shockopt.output.report import design_report
 
     with atomic_dir(out) as tmp:
         write_json(tmp / "summary.json", summary)

@@ -26,12 +26,12 @@ from pydantic import (
     model_validator,
 )
 
-from . import targets
-from .model import NP, PARAM_NAMES
-from .textfiles import InputFileError
-from .textfiles import read_table as read_csv
-from .textfiles import read_yaml_mapping as _read_yaml
-from .units import to_si
+from shockopt.config.textfiles import InputFileError
+from shockopt.config.textfiles import read_table as read_csv
+from shockopt.config.textfiles import read_yaml_mapping as _read_yaml
+from shockopt.config.units import to_si
+from shockopt.physics import targets
+from shockopt.physics.model import NP, PARAM_NAMES
 
 
 class ProblemError(ValueError):
@@ -313,7 +313,7 @@ class GapSpec(_Strict):
     def check_geometry(self, gap_radius: float) -> None:
         """Every gap fits the bore (h < R_p, shaft diameter > 0); a diameter column
         agrees with 2 (R_p - h) to 1 um.  ValueError naming the key otherwise."""
-        from .model import shaft_diameter
+        from shockopt.physics.model import shaft_diameter
 
         key = self.mode
         h = np.array([self.constant]) if key == "constant" else self.table[:, 1]
@@ -461,7 +461,7 @@ class SolverSpec(_Strict):
     @field_validator("ipopt")
     @classmethod
     def _ipopt_known(cls, v):
-        from .ipopt_options import check_ipopt_options
+        from shockopt.config.ipopt_options import check_ipopt_options
 
         check_ipopt_options(v)
         return v

@@ -37,8 +37,8 @@ from dataclasses import dataclass, field
 import casadi as ca
 import numpy as np
 
-from .model import NP, PARAM_NAMES, model_function
-from .problem import Problem
+from shockopt.config.schema import Problem
+from shockopt.physics.model import NP, PARAM_NAMES, model_function
 
 SCALE_X = np.array([0.1, 15.0, 0.1, 15.0, 0.1, 15.0])  # m, m/s
 H_SCALE = 1e-3  # m: the gap state is ln(h / H_SCALE)

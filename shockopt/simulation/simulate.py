@@ -31,10 +31,10 @@ from functools import lru_cache
 import casadi as ca
 import numpy as np
 
-from .limits import check_limits, violations
-from .metrics import pulse_window
-from .model import NP, model_function
-from .problem import GapSpec, Problem
+from shockopt.config.schema import GapSpec, Problem
+from shockopt.physics.model import NP, model_function
+from shockopt.simulation.limits import check_limits, violations
+from shockopt.simulation.metrics import pulse_window
 
 CHUNK_SAMPLES = 600  # output samples per CVODES call (12 ms at the default step)
 
