@@ -24,13 +24,14 @@ import time
 from dataclasses import dataclass
 from pathlib import Path
 
-import numpy as np
-
-from shockopt.config.schema import Problem, free_key
+from shockopt.config.schema import Problem
 from shockopt.errors import Failure
 from shockopt.optimal.attainability import check_target
-from shockopt.optimal.collocation import OcpResult, Transcription, resample_guess
-from shockopt.physics.shaft import Profile, machined_profile, strictly_increasing
+from shockopt.optimal.base import OcpResult
+from shockopt.optimal.strategy import solve_optimal
+from shockopt.physics.model import stroke
+from shockopt.physics.parameters import apply_free, free_key
+from shockopt.physics.shaft import Profile, machined_profile
 from shockopt.reverse import ReverseDesign, reverse_design
 from shockopt.simulation.metrics import match_metrics, rms_difference, simulation_metrics
 from shockopt.simulation.simulate import Gap, Simulation, SimulationError, simulate
@@ -47,137 +48,12 @@ class Verified:
 
 def model_changes(problem: Problem, params: dict) -> dict:
     """Model-field changes (SI) for the free parameters' values."""
-    changes = {}
-    for name, v in params.items():
-        changes[name] = v
-        if name == "moving_mass":
-            changes["fixed_mass"] = problem.model.shock_mass - v
-    return changes
-
-
-def duration_matched_gap(problem: Problem) -> float:
-    """The constant gap whose damper stroke (until the closing speed is back to ~0)
-    lasts as long as the target."""
-    d, D = problem.design, problem.curve.duration
-    lo, hi = np.log(d.gap_min), np.log(d.gap_max)
-    for _ in range(14):
-        mid = 0.5 * (lo + hi)
-        try:
-            s = simulate(problem, Gap.constant(np.exp(mid))).summary
-        except SimulationError:
-            hi = mid
-            continue
-        end = s["closing_speed_zero_s"]
-        too_long = s["ended_by"] in ("stroke_limit", "time_limit") or end is None or end > D
-        lo, hi = (lo, mid) if too_long else (mid, hi)
-    return float(np.exp(0.5 * (lo + hi)))
-
-
-def initial_guess(problem: Problem, tr: Transcription):
-    s = problem.solver
-    if s.initial_guess == "reverse":
-        rd = reverse_design(problem)
-        sim = simulate(problem, Gap.schedule(rd.t, rd.h))
-        how = "forward simulation of the reverse method's schedule h(t)"
-    else:
-        h0 = s.initial_gap or duration_matched_gap(problem)
-        sim = simulate(problem, Gap.constant(h0))
-        how = f"forward simulation with a constant gap of {h0 * 1e3:.4g} mm"
-        if s.initial_gap is None:
-            how += " (the event then lasts as long as the target)"
-    params = {k: getattr(problem.model, k) for k in problem.design.free}
-    return resample_guess(tr, sim.t, sim.x, sim.h, params), how
-
-
-def solve_optimal(problem: Problem, verbose: bool = False) -> tuple[OcpResult, dict]:
-    """Solve, in stages when static parameters are free.  Returns (result, info)."""
-    info = {"stages": []}
-    free = problem.design.free
-    staged = problem
-    if free:
-        # Stage 1: the static parameters fixed at their values, clipped into bounds.
-        start = {
-            k: float(np.clip(getattr(problem.model, k), b.min, b.max)) for k, b in free.items()
-        }
-        staged = problem.with_model(**model_changes(problem, start))
-        staged = staged.model_copy(update={"design": staged.design.model_copy(update={"free": {}})})
-    holder = {}
-
-    def first_guess(tr):
-        guess, holder["how"] = initial_guess(staged, tr)
-        return guess
-
-    res = solve_on_mesh(staged, first_guess, info, "gap only" if free else "gap", verbose)
-    info["initial_guess"] = holder["how"]
-    if free and res.status == "converged":
-        prev = res
-        res = solve_on_mesh(
-            problem.with_model(**model_changes(problem, start)),
-            lambda tr: resample_guess(tr, prev.t, prev.x, prev.h, start, T=prev.t[-1]),
-            info,
-            "gap and static parameters",
-            verbose,
-        )
-    res.solve_time_s = sum(s["solve_time_s"] for s in info["stages"])
-    res.iterations = sum(s["iterations"] for s in info["stages"])
-    return res, info
-
-
-def solve_on_mesh(problem: Problem, guess_fn, info, name, verbose=False) -> OcpResult:
-    """Solve on the problem's mesh, first on a coarser one (mesh continuation).
-
-    The coarse level has ``solver.coarse_fraction`` of the intervals; the full mesh
-    starts from its gap schedule, re-simulated.  If the coarse level fails, the full
-    mesh is solved from the first guess.
-    """
-    s = problem.solver
-    coarse_n = max(10, round(s.coarse_fraction * s.intervals))
-    if s.continuation and coarse_n < s.intervals:
-        coarse = problem.model_copy(update={"solver": s.model_copy(update={"intervals": coarse_n})})
-        trc = Transcription(coarse)
-        rc = trc.solve(guess_fn(trc), verbose=verbose)
-        info["stages"].append(_stage(f"{name}, coarse mesh ({coarse_n} intervals)", rc))
-        if rc.status == "converged":
-            tr = Transcription(problem)
-            res = tr.solve(refine_guess(problem, tr, rc), verbose=verbose)
-            info["stages"].append(_stage(f"{name}, {s.intervals} intervals", res))
-            return res
-    tr = Transcription(problem)
-    res = tr.solve(guess_fn(tr), verbose=verbose)
-    info["stages"].append(_stage(f"{name}, {s.intervals} intervals", res))
-    return res
-
-
-def refine_guess(problem: Problem, tr: Transcription, rc: OcpResult):
-    """The coarse solution on the fine mesh: its gap schedule, states re-simulated."""
-    pv = problem.with_model(**model_changes(problem, rc.params))
-    try:
-        sim = simulate(pv, Gap.schedule(*strictly_increasing(rc.t, rc.h, 1e-12)))
-    except SimulationError:
-        return resample_guess(tr, rc.t, rc.x, rc.h, rc.params, T=rc.t[-1])
-    g = resample_guess(tr, sim.t, sim.x, sim.h, rc.params, T=rc.t[-1])
-    g.h = np.interp(g.t, rc.t, rc.h)
-    # after the simulated event ended (V < end_speed) keep the coarse solution's states
-    late = g.t > sim.t[-1]
-    for i in range(6):
-        g.x[late, i] = np.interp(g.t[late], rc.t, rc.x[:, i])
-    return g
-
-
-def _stage(name, r: OcpResult) -> dict:
-    return {
-        "stage": name,
-        "status": r.status,
-        "return_status": r.return_status,
-        "iterations": r.iterations,
-        "solve_time_s": r.solve_time_s,
-        "fit_nrmse": r.fit_nrmse,
-    }
+    return apply_free(params, problem.model.shock_mass)
 
 
 def verify(problem: Problem, res: OcpResult) -> Verified:
     """Simulate the full model with the machined core-shaft profile h(s) (not h(t))."""
-    prof = machined_profile(res.x[:, 4] - res.x[:, 2], res.h, problem.design.stroke_limit)
+    prof = machined_profile(stroke(res.x), res.h, problem.design.stroke_limit)
     return verify_profile(problem, model_changes(problem, res.params), prof)
 
 
@@ -324,7 +200,7 @@ def design_summary(problem, res, info, ver, rd, rev, checks) -> dict:
 
 
 def predicted_metrics(problem: Problem, res: OcpResult) -> dict:
-    s = res.x[:, 4] - res.x[:, 2]
+    s = stroke(res.x)
     thr = problem.simulation.pulse_threshold
     return match_metrics(problem.curve, res.t, res.F_n, thr, s.max(), res.h.min())
 

@@ -17,13 +17,23 @@ with the full model (:func:`shockopt.simulate.simulate`).
 from __future__ import annotations
 
 from dataclasses import dataclass, field
-from functools import lru_cache
 
 import casadi as ca
 import numpy as np
 
 from shockopt.config.schema import Problem
-from shockopt.physics.model import NP, gap_for_coefficient, recoil_resistance, speed_power, unpack
+from shockopt.physics.model import (
+    INDEX,
+    NX,
+    closing_speed,
+    gap_for_coefficient,
+    initial_state,
+    model_function,
+    rigid_pad_function,
+    speed_power,
+    unpack,
+)
+from shockopt.simulation.simulate import gap_expression
 
 SAMPLES = 4001
 
@@ -38,14 +48,6 @@ class ReverseDesign:
     fixed_mass: float
     recoil_impulse: float
     notes: list[str] = field(default_factory=list)
-
-
-@lru_cache(maxsize=4)
-def _resistance_map(size: int) -> ca.Function:
-    x1, v1 = ca.SX.sym("x1"), ca.SX.sym("v1")
-    p = ca.SX.sym("p", NP)
-    f = ca.Function("F_r", [x1, v1, p], [recoil_resistance(x1, v1, unpack(p))])
-    return f.map(size)
 
 
 def mass_split(problem: Problem, recoil_impulse: float) -> tuple[float, float]:
@@ -63,7 +65,7 @@ def reverse_design(problem: Problem, min_moving_mass: float = 10.0) -> ReverseDe
     F = curve.force(t)
     notes = []
     R = 0.0
-    Fr = np.zeros_like(t)
+    x = None
     for _ in range(8):  # fixed point: the recoil resistance depends on the motion
         m_v, m_f = mass_split(problem, R)
         ok_split = min_moving_mass <= m_v < m.shock_mass
@@ -71,8 +73,7 @@ def reverse_design(problem: Problem, min_moving_mass: float = 10.0) -> ReverseDe
             m_v = float(np.clip(m_v, min_moving_mass, m.shock_mass - min_moving_mass))
             m_f = m.shock_mass - m_v
         p = m.param_vector(m_v=m_v, m_f=m_f)
-        v3, v1, x1 = _idealized_motion(t, F, Fr, p, m.impact_velocity)
-        Fr = np.asarray(_resistance_map(t.size)(x1[None, :], v1[None, :], p)).ravel()
+        x, Fr = _idealized_motion(t, F, x, p)
         R_new = float(np.trapezoid(Fr, t))
         converged = abs(R_new - R) < 1e-9 * curve.impulse
         R = R_new
@@ -87,8 +88,8 @@ def reverse_design(problem: Problem, min_moving_mass: float = 10.0) -> ReverseDe
             f"m_f = {mass_split(problem, R)[1]:.1f} kg of a shock mass of {m.shock_mass:.1f} kg; "
             f"the split was clamped to m_v = {m_v:.1f} kg, m_f = {m_f:.1f} kg"
         )
-    V = v3 - v1
-    n, v_eps = p[6], p[-1]
+    V = closing_speed(x)
+    n, v_eps = m.flow_index, m.speed_smoothing
     with np.errstate(divide="ignore", invalid="ignore"):
         C = F / np.asarray(speed_power(ca.DM(np.maximum(V, 0.0)), n, v_eps)).ravel()
     C = np.where(np.isfinite(C), C, np.inf)
@@ -117,19 +118,38 @@ def reverse_design(problem: Problem, min_moving_mass: float = 10.0) -> ReverseDe
     return ReverseDesign(t, h, V, stroke, m_v, m_f, R, notes)
 
 
-def _idealized_motion(t, F, Fr, p, V0):
-    """Integrate (47)-(48) in differential form on the grid t (trapezoidal rule).
-
-    ``Fr`` is the recoil resistance along the previous iterate of the motion.
-    """
+def rigid_start(p) -> np.ndarray:
+    """The state just after impact on a rigid pad: the moving block's momentum is
+    shared with the cannon at once (v1 = v2 = m_v V0 / (m_C + m_v))."""
     par = unpack(p)
-    m_C, m_v, m_f = par["m_C"], par["m_v"], par["m_f"]
-    v3 = V0 - _cumtrapz(F, t) / m_f
-    # cannon + moving block: at the first instant the rigid pad shares the
-    # moving block's momentum with the cannon, then F less F_r drives them.
-    v1 = m_v * V0 / (m_C + m_v) + _cumtrapz(F - Fr, t) / (m_C + m_v)
-    x1 = _cumtrapz(v1, t)
-    return v3, v1, x1
+    x = initial_state(par["V0"])
+    v = par["m_v"] * par["V0"] / (par["m_C"] + par["m_v"])
+    x[INDEX["v1"]] = x[INDEX["v2"]] = v
+    return x
+
+
+def _idealized_motion(t, F, x_prev, p):
+    """The rigid-pad model of :mod:`shockopt.physics.model` driven by the damper force
+    F(t) = the target (eqs. 47-48), integrated on the grid t by the trapezoidal rule.
+
+    The accelerations depend on the motion only through the recoil resistance, taken
+    along the previous iterate ``x_prev`` (None: the cannon at rest).  Returns
+    (states (N, NX), the recoil resistance along them).
+    """
+    x0 = rigid_start(p)
+    if x_prev is None:
+        x_prev = np.repeat(x0[None, :], t.size, axis=0)
+    f = rigid_pad_function().map(t.size)
+    xdot, F_res = f(x_prev.T, F[None, :], np.repeat(np.asarray(p)[:, None], t.size, 1))
+    acc = np.asarray(xdot).T
+    x = np.empty((t.size, NX))
+    for pos, vel in (("x1", "v1"), ("x2", "v2"), ("x3", "v3")):
+        i, j = INDEX[pos], INDEX[vel]
+        x[:, j] = x0[j] + _cumtrapz(acc[:, j], t)
+        x[:, i] = x0[i] + _cumtrapz(x[:, j], t)
+    # the recoil resistance along the new motion (for R and the next iterate)
+    _, F_res = f(x.T, F[None, :], np.repeat(np.asarray(p)[:, None], t.size, 1))
+    return x, np.asarray(F_res).ravel()
 
 
 def _cumtrapz(y, t):
@@ -137,23 +157,19 @@ def _cumtrapz(y, t):
 
 
 def simulate_idealized(problem: Problem, t, h, m_v: float, m_f: float):
-    """Forward-simulate the idealized motion (rigid pad) with a gap schedule h(t).
+    """Forward-simulate the rigid-pad model with a gap schedule h(t) (CVODES).
 
-    (m_C + m_v) v' = F_DM - F_r(x1, v), m_f v3' = -F_DM, F_DM = C(h) (v3 - v)^n: the
-    model the reverse method inverts, used to check it.  Returns (t, F_DM, V).
+    The model the reverse method inverts (the ``rigid`` pad of
+    :mod:`shockopt.physics.model`), used to check it.  Returns (t, F_DM, V).
     """
-    from shockopt.physics.model import damper_force
-
     m = problem.model
-    p_num = m.param_vector(m_v=m_v, m_f=m_f)
-    x = ca.SX.sym("x", 3)  # x1, v (cannon + moving block), v3
+    p = m.param_vector(m_v=m_v, m_f=m_f)
+    x = ca.SX.sym("x", NX)
     tau = ca.SX.sym("tau")
-    par = unpack(ca.DM(p_num))
-    h_of = ca.interpolant("h_of", "linear", [list(map(float, t))], list(map(float, h)))
-    F = damper_force(h_of(ca.fmin(ca.fmax(tau, t[0]), t[-1])), x[2] - x[1], par, m.damping_law)
-    F_r = recoil_resistance(x[0], x[1], par)
-    ode = ca.vertcat(x[1], (F - F_r) / (par["m_C"] + par["m_v"]), -F / par["m_f"], 1)
     grid = np.asarray(t, dtype=float)
+    h_of = gap_expression("schedule", np.column_stack([grid, h]), x, tau, None)
+    out = model_function(m.damping_law, "rigid")(x, h_of, ca.DM(p))
+    ode = ca.vertcat(out[0], 1)
     sim = ca.integrator(
         "ideal",
         "cvodes",
@@ -162,8 +178,7 @@ def simulate_idealized(problem: Problem, t, h, m_v: float, m_f: float):
         grid[1:].tolist(),
         {"abstol": 1e-10, "reltol": 1e-10},
     )
-    V0 = m.impact_velocity
-    x0 = [0.0, m_v * V0 / (m.recoil_mass + m_v), V0, 0.0]
+    x0 = np.append(rigid_start(p), 0.0)
     X = np.column_stack([x0, np.asarray(sim(x0=x0)["xf"])]).T
-    fF = ca.Function("F", [x, tau], [F]).map(len(grid))
-    return grid, np.asarray(fF(X[:, :3].T, X[:, 3])).ravel(), X[:, 2] - X[:, 1]
+    fF = ca.Function("F", [x, tau], [out[2]]).map(len(grid))
+    return grid, np.asarray(fF(X[:, :NX].T, X[:, NX])).ravel(), closing_speed(X[:, :NX])

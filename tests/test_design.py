@@ -9,8 +9,11 @@ import numpy as np
 import pytest
 
 from shockopt.config.schema import load_problem, validate
-from shockopt.design import solve_optimal, verify
-from shockopt.optimal.collocation import Transcription, resample_guess
+from shockopt.design import verify
+from shockopt.optimal.base import resample_guess
+from shockopt.optimal.strategy import solve_optimal
+from shockopt.optimal.transcriptions import transcribe
+from shockopt.physics.model import closing_speed, state, stroke
 from shockopt.simulation.simulate import Gap, simulate
 
 ROOT = Path(__file__).parent.parent
@@ -113,55 +116,66 @@ def test_known_gap_schedule_is_recovered(ref, tmp_path):
     assert verify(problem, res).metrics["nrmse"] <= 0.01
 
 
-def _solve_small(problem):
+def _solve_small(problem, start=None):
+    """40 intervals, no continuation, from a 1.2 mm simulation or from a solution."""
     small = variant(problem, solver={"intervals": 40, "continuation": False})
-    tr = Transcription(small)
-    sim = simulate(small, Gap.constant(1.2e-3))
-    res = tr.solve(resample_guess(tr, sim.t, sim.x, sim.h))
+    tr = transcribe(small)
+    if start is None:
+        start = simulate(small, Gap.constant(1.2e-3))
+    res = tr.solve(resample_guess(tr, start.t, start.x, start.h))
     assert res.status == "converged", res.return_status
     return res
 
 
 CONSTRAINTS = [
-    ("stroke", {"stroke_limit": 0.035}, lambda r, p: (r.x[:, 4] - r.x[:, 2]).max() / 0.035),
+    ("stroke", {"stroke_limit": 0.035}, lambda r, p: stroke(r.x).max() / 0.035),
     ("pressure", {"pressure_limit": 100e6}, lambda r, p: r.dp.max() / 100e6),
     ("gap_min", {"gap_min": 0.6e-3}, lambda r, p: 0.6e-3 / r.h.min()),
     ("gap_max", {"gap_max": 1.6e-3}, lambda r, p: r.h.max() / 1.6e-3),
     ("gap_rate", {"gap_rate_limit": 1.0}, lambda r, p: np.abs(np.diff(r.h) / np.diff(r.t)).max()),
-    ("final_cannon_velocity", {"final_cannon_velocity": 10.8}, lambda r, p: r.x[-1, 1] / 10.8),
+    (
+        "final_cannon_velocity",
+        {"final_cannon_velocity": 10.8},
+        lambda r, p: state(r.x[-1], "v1") / 10.8,
+    ),
 ]
 
 
 @pytest.mark.parametrize("name,change,ratio", CONSTRAINTS, ids=[c[0] for c in CONSTRAINTS])
 def test_constraint_is_active_and_holds(ref, name, change, ratio):
-    free = _solve_small(ref)
+    """The constrained optimum holds the constraint at its bound; released from there,
+    the optimizer leaves the bound and improves the fit: the constraint binds."""
     res = _solve_small(variant(ref, design=change))
+    free = _solve_small(ref, start=res)
     value = ratio(res, ref)
     if name == "gap_rate":
         assert value <= 1.0 * (1 + 1e-6) and value >= 0.99
         assert np.abs(np.diff(free.h) / np.diff(free.t)).max() > 1.0  # binding
     elif name == "final_cannon_velocity":
         assert value == pytest.approx(1.0, abs=1e-8)
-        assert abs(free.x[-1, 1] - 10.8) > 0.05  # binding
+        assert abs(state(free.x[-1], "v1") - 10.8) > 0.05  # binding
     else:
         assert value <= 1.0 + 1e-6 and value >= 0.999
         assert ratio(free, ref) > 1.0  # the unconstrained optimum violates it
-    assert res.fit_nrmse >= free.fit_nrmse - 1e-9  # a binding constraint costs
+    assert res.fit_nrmse > free.fit_nrmse  # a binding constraint costs
 
 
 def test_always_active_path_constraints_hold(ref):
     """V >= 0 with V(T) = 0, F_n >= 0, cannon velocity >= 0 and recoil travel bounded."""
     res = _solve_small(ref)
-    V = res.x[:, 5] - res.x[:, 3]
-    assert V.min() >= -1e-9 and abs(V[-1]) < 1e-9
-    assert res.F_n.min() >= -1e-9 * ref.curve.peak
-    assert res.x[:, 1].min() >= -1e-12
-    assert res.x[:, 0].max() <= ref.model.recoil_length
+    V = closing_speed(res.x)
+    # the NLP's constraints are scaled (V / V0, F_n / peak) and a solution is accepted
+    # with scaled violations below 1e-6 (collocation.py): judged in those terms
+    V0, tol = ref.model.impact_velocity, 1e-6
+    assert V.min() / V0 >= -tol and abs(V[-1]) / V0 < 1e-9
+    assert res.F_n.min() / ref.curve.peak >= -tol
+    assert state(res.x, "v1").min() >= -1e-12
+    assert state(res.x, "x1").max() <= ref.model.recoil_length
 
 
 def test_recoil_length_constraint_active(ref):
     res = _solve_small(variant(ref, model={"recoil_length": 0.06}))
-    assert res.x[:, 0].max() == pytest.approx(0.06, rel=1e-6)
+    assert state(res.x, "x1").max() == pytest.approx(0.06, rel=1e-6)
 
 
 @pytest.mark.parametrize(
@@ -236,7 +250,7 @@ def test_codesign_beats_gap_alone(codesign, reference_design):
     assert s["verified"]["nrmse"] < ref_s["verified"]["nrmse"]
     assert s["predicted_vs_verified_nrmse"] <= 0.01
     problem = load_problem(ROOT / "problems/codesign.yaml")
-    from shockopt.config.schema import free_key
+    from shockopt.physics.parameters import free_key
 
     assert set(s["free_parameters"]) == {"pad_stiffness_N_m", "pad_damping_N_s_m", "moving_mass_kg"}
     for name in problem.design.free:
@@ -252,12 +266,12 @@ def test_free_end_time_stays_in_bounds_and_improves_on_the_fixed_one(ref):
         design={"end_time": "free", "end_time_bounds": (8e-3, 12e-3)},
         solver={"intervals": 40, "continuation": False},
     )
-    tr = Transcription(problem)
+    tr = transcribe(problem)
     # start from the fixed-end-time optimum, a feasible point of the free problem
     free = tr.solve(resample_guess(tr, fixed.t, fixed.x, fixed.h, T=fixed.t[-1]))
     assert free.status == "converged"
     assert 8e-3 <= free.t[-1] <= 12e-3 and free.t[-1] != pytest.approx(10e-3)
-    V = free.x[:, 5] - free.x[:, 3]
+    V = closing_speed(free.x)
     assert abs(V[-1]) < 1e-9  # the event ends at the free end time
     assert free.fit_nrmse < fixed.fit_nrmse
 
@@ -269,7 +283,7 @@ def test_annular_law_design_needs_gaps_2_to_the_1_over_2n_plus_1_narrower(ref):
     annular = _solve_small(ref.with_model(damping_law="annular"))
     assert annular.fit_nrmse == pytest.approx(paper.fit_nrmse, abs=2e-3)
     n = ref.model.flow_index
-    V = paper.x[:, 5] - paper.x[:, 3]
+    V = closing_speed(paper.x)
     where = V > 1.0  # where the gap sets the force
     ratio = paper.h[where] / np.interp(paper.t[where], annular.t, annular.h)
     assert np.median(ratio) == pytest.approx(2 ** (1 / (2 * n + 1)), rel=0.02)
@@ -342,3 +356,16 @@ def test_verified_limit_violation_is_not_presented_as_a_result(tmp_path, run_cli
     assert "NOT accepted" in (tmp_path / "design-failed" / "report.md").read_text()
     code, _, _ = run_cli("design", f, "--out", out, "--quiet", "--allow-limit-violations")
     assert code == 0 and json.loads((out / "summary.json").read_text())["limit_violations"]
+
+
+@pytest.mark.parametrize("scheme", ["radau", "legendre"])
+@pytest.mark.parametrize("degree", [1, 2, 3, 5])
+def test_collocation_coefficients_equal_casadis(scheme, degree):
+    import casadi as ca
+
+    from shockopt.optimal.collocation import collocation_coefficients
+
+    tau = ca.collocation_points(degree, scheme)
+    mine = collocation_coefficients(np.array([0.0, *tau]))
+    for a, b in zip(mine, ca.collocation_coeff(tau), strict=True):
+        np.testing.assert_allclose(a.reshape(np.array(b).shape), np.array(b), rtol=0, atol=1e-13)

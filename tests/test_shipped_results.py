@@ -10,7 +10,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from shockopt.config.schema import FREE_PARAMETERS, free_changes, free_key, load_problem
+from shockopt.config.schema import load_problem
+from shockopt.physics.parameters import FREEABLE, apply_free, free_key
 from shockopt.simulation.metrics import simulation_metrics
 from shockopt.simulation.simulate import Gap, simulate
 
@@ -25,7 +26,7 @@ SHIPPED = [
 def shipped_params(problem, summary) -> dict:
     if "moving_mass_kg" in summary and "free_parameters" not in summary:  # reverse method
         return {"moving_mass": summary["moving_mass_kg"]}
-    keys = {free_key(n): n for n in FREE_PARAMETERS}
+    keys = {free_key(n): n for n in FREEABLE}
     return {keys[k]: v for k, v in summary["free_parameters"].items()}
 
 
@@ -33,7 +34,9 @@ def shipped_params(problem, summary) -> dict:
 def test_shipped_design_reverifies(folder, problem_file):
     summary = json.loads((ROOT / folder / "summary.json").read_text())
     problem = load_problem(ROOT / problem_file)
-    problem = problem.with_model(**free_changes(problem.model, shipped_params(problem, summary)))
+    problem = problem.with_model(
+        **apply_free(shipped_params(problem, summary), problem.model.shock_mass)
+    )
     data = np.loadtxt(ROOT / folder / "profile.csv", delimiter=",", skiprows=1)
     assert data[0, 0] == 0.0 and data[-1, 0] == pytest.approx(problem.design.stroke_limit)
     sim = simulate(problem, Gap.profile(data[:, 0], data[:, 1]))

@@ -9,6 +9,7 @@ import numpy as np
 import pytest
 
 from shockopt.config.schema import load_problem
+from shockopt.physics.model import state
 from shockopt.simulation.simulate import Gap, simulate
 
 PROBLEMS = sorted(Path(__file__).parent.parent.glob("problems/*.yaml"))
@@ -19,7 +20,8 @@ def test_momentum_conserved_without_recoil_resistance(ref):
     pr = ref.with_model(**NO_RECOIL)
     sim = simulate(pr, Gap.constant(1.2e-3))
     m = pr.model
-    P = m.recoil_mass * sim.x[:, 1] + m.moving_mass * sim.x[:, 3] + m.fixed_mass * sim.x[:, 5]
+    v = {k: state(sim.x, k) for k in ("v1", "v2", "v3")}
+    P = m.recoil_mass * v["v1"] + m.moving_mass * v["v2"] + m.fixed_mass * v["v3"]
     P0 = m.shock_mass * m.impact_velocity
     assert np.max(np.abs(P - P0)) / P0 < 1e-6
     assert abs(sim.summary["momentum_residual"]) < 1e-6
@@ -86,7 +88,7 @@ def test_profile_and_schedule_equal_constant_gap_when_flat(ref):
 
 def test_cannon_never_moves_backward(ref):
     sim = simulate(ref, Gap.constant(1.2e-3))
-    assert sim.x[:, 1].min() >= -1e-9
+    assert state(sim.x, "v1").min() >= -1e-9
 
 
 @pytest.mark.parametrize("path", PROBLEMS, ids=[p.stem for p in PROBLEMS])

@@ -31,7 +31,7 @@ from shockopt.config.textfiles import read_table as read_csv
 from shockopt.config.textfiles import read_yaml_mapping as _read_yaml
 from shockopt.config.units import to_si
 from shockopt.physics import targets
-from shockopt.physics.model import NP, PARAM_NAMES
+from shockopt.physics.parameters import FREEABLE, PARAM_NAMES, PARAMETERS, apply_free
 
 
 class ProblemError(ValueError):
@@ -126,30 +126,14 @@ class ModelSpec(_Strict):
         return self
 
     def param_vector(self, **override) -> np.ndarray:
-        """Parameters in :data:`shockopt.model.PARAM_NAMES` order (SI)."""
-        v = {
-            "m_C": self.recoil_mass,
-            "m_v": self.moving_mass,
-            "m_f": self.fixed_mass,
-            "k_p": self.pad_stiffness,
-            "c_p": self.pad_damping,
-            "K": self.consistency,
-            "n": self.flow_index,
-            "L": self.land_length,
-            "R_c": self.cylinder_radius,
-            "r_rod": self.rod_radius,
-            "R_p": self.gap_radius,
-            "F_rec": self.recuperator_force,
-            "l_rec": self.recuperator_length,
-            "g_rec": self.recuperator_exponent,
-            "c_brk": self.brake_coefficient,
-            "F_fr": self.friction,
-            "v_eps": self.speed_smoothing,
-        }
+        """The parameter vector p (SI), in :data:`PARAM_NAMES` order; ``override`` by
+        symbol, e.g. ``param_vector(m_v=119.0, m_f=6781.0)``."""
+        v = {p.symbol: getattr(self, p.key) for p in PARAMETERS if p.symbol is not None}
+        unknown = set(override) - set(v)
+        if unknown:
+            raise KeyError(f"not parameter symbols: {sorted(unknown)}; see PARAM_NAMES")
         v.update(override)
-        out = np.array([v[k] for k in PARAM_NAMES], dtype=float)
-        assert out.size == NP
-        return out
+        return np.array([v[k] for k in PARAM_NAMES], dtype=float)
 
     @property
     def shock_mass(self) -> float:
@@ -345,29 +329,6 @@ def _wrap(key, fn):
 
 
 # -------------------------------------------------------------------------- design
-FREE_PARAMETERS = {
-    "impact_velocity": "m/s",
-    "moving_mass": "kg",  # the shock mass m_v + m_f stays fixed
-    "pad_stiffness": "N/m",
-    "pad_damping": "N*s/m",
-    "land_length": "m",
-}
-
-
-def free_changes(model: ModelSpec, params: dict) -> dict:
-    """Model-field changes (SI) for values of free parameters: the one place where
-    freeing the moving mass keeps the shock mass m_v + m_f fixed."""
-    changes = dict(params)
-    if "moving_mass" in params:
-        changes["fixed_mass"] = model.shock_mass - params["moving_mass"]
-    return changes
-
-
-def free_key(name: str) -> str:
-    """summary.json key of a free parameter: its name and SI unit, e.g. pad_stiffness_N_m."""
-    return f"{name}_{FREE_PARAMETERS[name].replace('*', '_').replace('/', '_')}"
-
-
 class Bounds(_Strict):
     min: float
     max: float
@@ -398,11 +359,11 @@ class DesignSpec(_Strict):
             raise ValueError("must be a mapping parameter: {min: ..., max: ...}")
         out = {}
         for name, b in v.items():
-            if name not in FREE_PARAMETERS:
-                raise ValueError(f"{name}: cannot be freed; allowed: {', '.join(FREE_PARAMETERS)}")
+            if name not in FREEABLE:
+                raise ValueError(f"{name}: cannot be freed; allowed: {', '.join(FREEABLE)}")
             if not isinstance(b, dict) or set(b) != {"min", "max"}:
                 raise ValueError(f"{name}: expected {{min: ..., max: ...}}, got {_short(b)}")
-            unit = FREE_PARAMETERS[name]
+            unit = FREEABLE[name]
             lo, hi = (
                 _wrap(f"{name}.{k}", lambda k=k, b=b, unit=unit: to_si(b[k], unit))
                 for k in ("min", "max")
@@ -434,6 +395,7 @@ class DesignSpec(_Strict):
 class SolverSpec(_Strict):
     """How the optimal-control problem is transcribed and solved."""
 
+    transcription: Literal["time"] = "time"  # shockopt.optimal.transcriptions
     scheme: Literal["radau", "legendre"] = "radau"
     degree: Int = Field(3, ge=1, le=9)
     intervals: Int = Field(100, ge=10, le=5000)
@@ -517,12 +479,12 @@ class Problem(_Strict):
             for end in ("min", "max"):
                 value = getattr(b, end)
                 try:
-                    ModelSpec(**{**m.model_dump(), **free_changes(m, {name: value})})
+                    ModelSpec(**{**m.model_dump(), **apply_free({name: value}, m.shock_mass)})
                 except ValidationError as e:
                     why = e.errors()[0]["msg"].removeprefix("Value error, ")
                     where = ".".join(str(x) for x in e.errors()[0]["loc"])
                     raise ValueError(
-                        f"design.free.{name}.{end}: {value:g} {FREE_PARAMETERS[name]} is not a "
+                        f"design.free.{name}.{end}: {value:g} {FREEABLE[name]} is not a "
                         f"valid model value ({where or 'model'}: {why})"
                     ) from None
         steps = self.simulation.max_time / self.simulation.output_step

@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 
 from shockopt.config.schema import Problem
-from shockopt.physics.model import shaft_diameter
+from shockopt.physics.model import shaft_diameter, stroke
 
 # (key, label, unit, factor SI -> unit)
 MODEL_ROWS = [
@@ -195,7 +195,7 @@ def mismatch_analysis(problem, t, F) -> str:
 
 def active_constraints(problem, res) -> str:
     d = problem.design
-    s = res.x[:, 4] - res.x[:, 2]
+    s = stroke(res.x)
     items = [
         ("gap at its minimum", np.mean(res.h <= d.gap_min * 1.001)),
         ("gap at its maximum", np.mean(res.h >= d.gap_max * 0.999)),

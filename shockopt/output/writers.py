@@ -8,6 +8,7 @@ import numpy as np
 
 from shockopt.output.folders import atomic_dir, write_csv, write_json
 from shockopt.output.plots import MM, MN, MPA, MS, force_plot, panels_plot
+from shockopt.physics.model import state, stroke
 from shockopt.physics.shaft import strictly_increasing
 
 
@@ -118,7 +119,7 @@ def _design_plots(tmp: Path, problem, res, ver, rev) -> None:
     if rev is not None:
         lines.append(("reverse method, verified", rev.sim.t, rev.sim.F_n))
     force_plot(tmp / "force.png", problem.curve, lines, f"{problem.name}: muzzle force")
-    s_pred = res.x[:, 4] - res.x[:, 2]
+    s_pred = stroke(res.x)
     panels_plot(
         tmp / "gap.png",
         [
@@ -140,9 +141,9 @@ def _design_plots(tmp: Path, problem, res, ver, rev) -> None:
         f"{problem.name}: throttle gap",
     )
     v_lines = []
-    for i, body in ((1, "cannon v1"), (3, "moving block v2"), (5, "fixed block v3")):
-        v_lines.append((f"{body}, verified", sim.t * MS, sim.x[:, i], "-"))
-        v_lines.append((f"{body}, predicted", res.t * MS, res.x[:, i], "--"))
+    for name, body in (("v1", "cannon v1"), ("v2", "moving block v2"), ("v3", "fixed block v3")):
+        v_lines.append((f"{body}, verified", sim.t * MS, state(sim.x, name), "-"))
+        v_lines.append((f"{body}, predicted", res.t * MS, state(res.x, name), "--"))
     panels_plot(
         tmp / "states.png",
         [

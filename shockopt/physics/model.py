@@ -8,48 +8,88 @@ damping law.  Sign convention, states and reference values: see
 
 Entry points
 ------------
-``model_function(law, contact)`` -- a cached :class:`casadi.Function`
-    ``(x[6], h, p[NP]) -> (xdot[6], F_n, F_DM, dp, F_res, V)``.
-``damping_coefficient(h, p, law)`` -- C(h) of eq. (45) or of the annular law.
-``PARAM_NAMES`` -- the order of the parameter vector ``p``.
+``STATES`` -- the named states (unit, scale); :func:`state`, :func:`stroke`,
+    :func:`closing_speed`, :func:`pad_compression` read them from any array or
+    CasADi vector, :func:`initial_state` is the state at impact.
+``model_function(law, pad)`` -- a cached :class:`casadi.Function`
+    ``(x[NX], h, p[NP]) -> (xdot[NX], F_n, F_DM, dp, F_res, V)``.
+``DAMPING_LAWS`` -- name -> C(h, p) of eq. (45) or of the annular law; a new law
+    is one function and one entry here.
+``PAD_MODELS`` -- how the elastic pad is modelled: ``unilateral`` (simulation),
+    ``contact`` (optimizer), ``rigid`` (the reverse method's idealization).
+The parameter vector ``p`` is :data:`shockopt.physics.parameters.PARAM_NAMES`.
+
+Adding a state (oil compressibility, a gas spring) is one row of ``STATES``,
+its equation in :func:`motion`, and its parameters in the parameter table.
 """
 
 from __future__ import annotations
 
+from dataclasses import dataclass
 from functools import cache
 
 import casadi as ca
 import numpy as np
 
-#: States: cannon (x1, v1), moving block (x2, v2), fixed block (x3, v3), SI.
-STATE_NAMES = ("x1", "v1", "x2", "v2", "x3", "v3")
-STATE_UNITS = ("m", "m/s", "m", "m/s", "m", "m/s")
+from shockopt.physics.parameters import NP, PARAM_NAMES
 
-#: Parameter vector order (all SI).  ``v_eps`` is the speed [m/s] below which
-#: V**n is replaced by its smooth odd form (see :func:`speed_power`).
-PARAM_NAMES = (
-    "m_C",  # recoil mass [kg]
-    "m_v",  # moving cylinder block [kg]
-    "m_f",  # fixed cylinder block [kg]
-    "k_p",  # pad stiffness [N/m]
-    "c_p",  # pad damping [N s/m]
-    "K",  # power-law consistency (the paper's eta) [Pa s^n]
-    "n",  # flow index [-]
-    "L",  # core-shaft land (throttle) length [m]
-    "R_c",  # cylinder radius [m]
-    "r_rod",  # rod radius [m]
-    "R_p",  # fixed orifice bore radius; the annulus is r in [R_p - h, R_p] [m]
-    "F_rec",  # recuperator force at x1 = 0, eq. (5) [N]
-    "l_rec",  # recuperator length, eq. (5) [m]
-    "g_rec",  # recuperator exponent, eq. (5) [-]
-    "c_brk",  # recoil-brake coefficient, eq. (8) [N s/m]
-    "F_fr",  # constant friction, eq. (9) [N]
-    "v_eps",  # smoothing speed of V**n [m/s]
+
+@dataclass(frozen=True)
+class State:
+    name: str
+    label: str
+    unit: str
+    scale: float  # typical magnitude: the optimizer scales by it
+
+
+#: cannon (x1, v1), moving block with the pad (x2, v2), fixed block (x3, v3), SI
+STATES = (
+    State("x1", "cannon position", "m", 0.1),
+    State("v1", "cannon velocity", "m/s", 15.0),
+    State("x2", "moving block position", "m", 0.1),
+    State("v2", "moving block velocity", "m/s", 15.0),
+    State("x3", "fixed block position", "m", 0.1),
+    State("v3", "fixed block velocity", "m/s", 15.0),
 )
-NP = len(PARAM_NAMES)
-DAMPING_LAWS = ("paper", "annular")
+NX = len(STATES)
+INDEX = {s.name: i for i, s in enumerate(STATES)}
+SCALES = np.array([s.scale for s in STATES])
 
-# Smoothing of the cannon's stick/slip in the optimizer (contact=True): the
+
+def state(x, name: str):
+    """One named state of x: a column of an (N, NX) array, or an entry of a vector."""
+    i = INDEX[name]
+    if isinstance(x, np.ndarray):
+        return x[..., i]
+    return x[i]
+
+
+def stroke(x):
+    """Damper stroke s = x3 - x2 [m] (starts at 0)."""
+    return state(x, "x3") - state(x, "x2")
+
+
+def closing_speed(x):
+    """Closing speed V = v3 - v2 [m/s]: the speed through the throttle."""
+    return state(x, "v3") - state(x, "v2")
+
+
+def pad_compression(x):
+    """Pad compression d = x2 - x1 [m]: the pad is in contact while d > 0."""
+    return state(x, "x2") - state(x, "x1")
+
+
+def initial_state(V0):
+    """At impact: the cannon at rest, both blocks at V0, the pad just touching.
+
+    A numpy vector for a number V0, a CasADi vector for a symbolic one."""
+    values = [V0 if s.name in ("v2", "v3") else 0.0 for s in STATES]
+    if isinstance(V0, int | float | np.floating):
+        return np.array(values, dtype=float)
+    return ca.vertcat(*values)
+
+
+# Smoothing of the cannon's stick/slip in the optimizer (pad "contact"): the
 # resistance blends from min(F_n, F_r) at rest to F_r when recoiling, over
 # these scales.  They only act in the first microseconds of the event.
 _STICK_SPEED = 1e-3  # [m/s]
@@ -86,29 +126,43 @@ def mean_gap_radius(h, R_p):
     return R_p - h / 2
 
 
-def damping_coefficient(h, p: dict, law: str):
-    """Damping coefficient C(h) [N (s/m)^n] of F_DM = C V^n (eq. 46)."""
+def _paper_law(h, p: dict):
+    """C(h) of eq. (45), as published (leading factor 2 pi, see model.md)."""
     K, n, L, R_p = p["K"], p["n"], p["L"], p["R_p"]
     A = annulus_area(p)
     b = h / 2
-    if law == "paper":
-        # eq. (45), as published (leading factor 2 pi, see model.md).
-        den = (
-            2
-            * n
-            * (
-                (2 * n + 2) / (2 * n + 1) * R_p * b ** (1 / n + 2)
-                + b ** (1 / n + 3) * (11 * n**2 + 12 * n + 3) / ((2 * n + 1) * (3 * n + 1))
-            )
+    den = (
+        2
+        * n
+        * (
+            (2 * n + 2) / (2 * n + 1) * R_p * b ** (1 / n + 2)
+            + b ** (1 / n + 3) * (11 * n**2 + 12 * n + 3) / ((2 * n + 1) * (3 * n + 1))
         )
-        return 2 * ca.pi * K * L * A * (A * (n + 1)) ** n / den**n
-    if law == "annular":
-        # Profile (35) integrated over the annulus r in [R_p - h, R_p] between the
-        # core shaft and the fixed bore, with Q = pi A V (42):
-        # F = pi A K L [A V (2n+1) / (4 n R_m b^(2+1/n))]^n, R_m = R_p - b.
-        R_m = mean_gap_radius(h, R_p)
-        return ca.pi * A * K * L * (A * (2 * n + 1) / (4 * n * R_m * b ** (2 + 1 / n))) ** n
-    raise ValueError(f"damping law must be one of {DAMPING_LAWS}, got {law!r}")
+    )
+    return 2 * ca.pi * K * L * A * (A * (n + 1)) ** n / den**n
+
+
+def _annular_law(h, p: dict):
+    """C(h) from profile (35) integrated over the annulus r in [R_p - h, R_p] between
+    the core shaft and the fixed bore, with Q = pi A V (42):
+    F = pi A K L [A V (2n+1) / (4 n R_m b^(2+1/n))]^n, R_m = R_p - b, b = h/2."""
+    K, n, L = p["K"], p["n"], p["L"]
+    A = annulus_area(p)
+    b = h / 2
+    R_m = mean_gap_radius(h, p["R_p"])
+    return ca.pi * A * K * L * (A * (2 * n + 1) / (4 * n * R_m * b ** (2 + 1 / n))) ** n
+
+
+#: damping law name (``model.damping_law``) -> C(h, p) [N (s/m)^n]
+DAMPING_LAWS = {"paper": _paper_law, "annular": _annular_law}
+
+
+def damping_coefficient(h, p: dict, law: str):
+    """Damping coefficient C(h) [N (s/m)^n] of F_DM = C V^n (eq. 46)."""
+    try:
+        return DAMPING_LAWS[law](h, p)
+    except KeyError:
+        raise ValueError(f"damping law must be one of {tuple(DAMPING_LAWS)}, got {law!r}") from None
 
 
 def speed_power(V, n, v_eps):
@@ -131,15 +185,18 @@ def chamber_pressure(F_DM, p: dict):
     return F_DM / (ca.pi * annulus_area(p))
 
 
-def pad_force(d, d_dot, p: dict, contact: bool):
-    """Force of the elastic pad on the muzzle, F_n [N].
+PAD_MODELS = ("unilateral", "contact", "rigid")
 
-    ``contact=False`` (simulation): unilateral, max(0, k d + c d') while d > 0.
-    ``contact=True`` (optimizer): the linear law k d + c d'; the transcription
-    then constrains it to be >= 0, so both agree wherever the NLP is feasible.
+
+def pad_force(d, d_dot, p: dict, pad: str):
+    """Force of the elastic pad on the muzzle, F_n [N] (not for the rigid pad).
+
+    ``unilateral`` (simulation): max(0, k d + c d') while d > 0, else 0.
+    ``contact`` (optimizer): the linear law k d + c d'; the transcription then
+    constrains it to be >= 0, so both agree wherever the NLP is feasible.
     """
     linear = p["k_p"] * d + p["c_p"] * d_dot
-    if contact:
+    if pad == "contact":
         return linear
     return ca.if_else(d > 0, ca.fmax(linear, 0), 0)
 
@@ -150,36 +207,56 @@ def recoil_resistance(x1, v1, p: dict):
     return recuperator + p["c_brk"] * v1 + p["F_fr"]  # eqs. (8), (9)
 
 
-def applied_resistance(F_n, x1, v1, p: dict, contact: bool):
+def applied_resistance(F_n, x1, v1, p: dict, pad: str):
     """Resistance that actually acts on the cannon [N].
 
     The cannon does not move until F_n exceeds the resistance at rest and never
     moves backward: at rest the resistance is min(F_n, F_r) (static), while
-    recoiling it is F_r.  ``contact=True`` uses a smooth blend of the two.
+    recoiling it is F_r.  The optimizer's ``contact`` pad uses a smooth blend.
     """
     F_r = recoil_resistance(x1, v1, p)
-    if not contact:
+    if pad == "unilateral":
         return ca.if_else(ca.logic_or(v1 > 0, F_n > F_r), F_r, ca.fmin(F_n, F_r))
     w = v1 / ca.sqrt(v1**2 + _STICK_SPEED**2)
     smin = (F_n + F_r - ca.sqrt((F_n - F_r) ** 2 + _STICK_FORCE**2)) / 2
     return w * F_r + (1 - w) * smin
 
 
-def dynamics(x, h, p: dict, law: str, contact: bool):
-    """Equations of motion (12)-(14) and the forces, as a dict of expressions."""
-    x1, v1, x2, v2, x3, v3 = (x[i] for i in range(6))
-    F_n = pad_force(x2 - x1, v2 - v1, p, contact)
-    V = v3 - v2
-    F_DM = damper_force(h, V, p, law)
-    F_res = applied_resistance(F_n, x1, v1, p, contact)
-    xdot = ca.vertcat(
-        v1,
+def motion(x, F_n, F_DM, F_res, p: dict):
+    """Equations of motion (12)-(14) under the pad, damper and recoil forces."""
+    return ca.vertcat(
+        state(x, "v1"),
         (F_n - F_res) / p["m_C"],  # eq. (12)
-        v2,
+        state(x, "v2"),
         (-F_n + F_DM) / p["m_v"],  # eq. (13)
-        v3,
+        state(x, "v3"),
         -F_DM / p["m_f"],  # eq. (14)
     )
+
+
+def rigid_pad_force(F_DM, F_res, p: dict):
+    """The rigid pad's (constraint) force: the cannon and the moving block move as one
+    body, (m_C + m_v) v' = F_DM - F_res (the idealization of eqs. 47-48)."""
+    return F_res + p["m_C"] * (F_DM - F_res) / (p["m_C"] + p["m_v"])
+
+
+def forces_and_motion(x, F_DM, p: dict, pad: str):
+    """Pad force, resistance and xdot for a given damper force F_DM."""
+    x1, v1 = state(x, "x1"), state(x, "v1")
+    if pad == "rigid":  # recoiling from the first instant (the momentum is shared)
+        F_res = recoil_resistance(x1, v1, p)
+        F_n = rigid_pad_force(F_DM, F_res, p)
+    else:
+        F_n = pad_force(pad_compression(x), state(x, "v2") - v1, p, pad)
+        F_res = applied_resistance(F_n, x1, v1, p, pad)
+    return F_n, F_res, motion(x, F_n, F_DM, F_res, p)
+
+
+def dynamics(x, h, p: dict, law: str, pad: str):
+    """The model with the throttle gap h: forces and xdot, as a dict of expressions."""
+    V = closing_speed(x)
+    F_DM = damper_force(h, V, p, law)
+    F_n, F_res, xdot = forces_and_motion(x, F_DM, p, pad)
     return {
         "xdot": xdot,
         "F_n": F_n,
@@ -194,18 +271,33 @@ MODEL_OUTPUTS = ("xdot", "F_n", "F_DM", "dp", "F_res", "V")
 
 
 @cache
-def model_function(law: str, contact: bool) -> ca.Function:
+def model_function(law: str, pad: str = "unilateral") -> ca.Function:
     """The model as a CasADi Function (x, h, p) -> MODEL_OUTPUTS."""
-    x = ca.SX.sym("x", 6)
+    if pad not in PAD_MODELS:
+        raise ValueError(f"pad must be one of {PAD_MODELS}, got {pad!r}")
+    x = ca.SX.sym("x", NX)
     h = ca.SX.sym("h")
     p = ca.SX.sym("p", NP)
-    out = dynamics(x, h, unpack(p), law, contact)
+    out = dynamics(x, h, unpack(p), law, pad)
     return ca.Function(
-        f"shock_{law}_{'contact' if contact else 'unilateral'}",
+        f"shock_{law}_{pad}",
         [x, h, p],
         [out[k] for k in MODEL_OUTPUTS],
         ["x", "h", "p"],
         list(MODEL_OUTPUTS),
+    )
+
+
+@cache
+def rigid_pad_function() -> ca.Function:
+    """The rigid-pad model driven by a prescribed damper force (the reverse method):
+    (x, F_DM, p) -> (xdot, F_res)."""
+    x = ca.SX.sym("x", NX)
+    F_DM = ca.SX.sym("F_DM")
+    p = ca.SX.sym("p", NP)
+    _, F_res, xdot = forces_and_motion(x, F_DM, unpack(p), "rigid")
+    return ca.Function(
+        "rigid_pad", [x, F_DM, p], [xdot, F_res], ["x", "F_DM", "p"], ["xdot", "F_res"]
     )
 
 

@@ -16,7 +16,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from shockopt.physics.model import annulus_area, unpack
+from shockopt.physics.model import annulus_area, state, unpack
 
 #: name -> (label, display unit, factor SI -> display unit)
 LIMIT_LABELS = {
@@ -71,7 +71,7 @@ def check_limits(problem, sim, gap, p) -> dict:
         "gap_rate": _row(gap_rate(sim.t, sim.h), d.gap_rate_limit, "max", tol),
         "min_gap": _row(sim.h.min(), d.gap_min, "min", tol),
         "max_gap": _row(sim.h.max(), d.gap_max, "max", tol),
-        "recoil_travel": _row(sim.x[:, 0].max(), problem.model.recoil_length, "max", tol),
+        "recoil_travel": _row(state(sim.x, "x1").max(), problem.model.recoil_length, "max", tol),
     }
     if gap.mode == "profile":
         s, h = gap.table[:, 0], gap.table[:, 1]

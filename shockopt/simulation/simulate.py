@@ -32,7 +32,17 @@ import casadi as ca
 import numpy as np
 
 from shockopt.config.schema import GapSpec, Problem
-from shockopt.physics.model import NP, model_function
+from shockopt.physics.model import (
+    NX,
+    STATES,
+    closing_speed,
+    initial_state,
+    model_function,
+    pad_compression,
+    state,
+    stroke,
+)
+from shockopt.physics.parameters import NP, PARAM_NAMES
 from shockopt.simulation.limits import check_limits, violations
 from shockopt.simulation.metrics import pulse_window
 
@@ -81,7 +91,7 @@ class Simulation:
     """Time histories (SI, one row per output time) and the event summary."""
 
     t: np.ndarray
-    x: np.ndarray  # (N, 6): x1, v1, x2, v2, x3, v3
+    x: np.ndarray  # (N, NX): the states of model.STATES
     h: np.ndarray
     F_n: np.ndarray
     F_DM: np.ndarray
@@ -91,11 +101,11 @@ class Simulation:
 
     @property
     def stroke(self):
-        return self.x[:, 4] - self.x[:, 2]
+        return stroke(self.x)
 
     @property
     def closing_speed(self):
-        return self.x[:, 5] - self.x[:, 3]
+        return closing_speed(self.x)
 
     def columns(self) -> dict[str, np.ndarray]:
         """The trajectories.csv columns (SI, unit in each name)."""
@@ -109,17 +119,17 @@ class Simulation:
             "gap_m": self.h,
             "recoil_resistance_N": self.F_res,
         }
-        for i, name in enumerate(("x1_m", "v1_m_s", "x2_m", "v2_m_s", "x3_m", "v3_m_s")):
-            cols[name] = self.x[:, i]
+        for st in STATES:
+            cols[f"{st.name}_{st.unit.replace('/', '_')}"] = state(self.x, st.name)
         return cols
 
 
-def _gap_expression(gap_mode: str, table, x, tau, hp):
+def gap_expression(gap_mode: str, table, x, tau, hp):
     """h as a CasADi expression of the state (profile), time (schedule) or a parameter."""
     if gap_mode == "constant":
         return hp
     grid, vals = table[:, 0], table[:, 1]
-    arg = tau if gap_mode == "schedule" else x[4] - x[2]
+    arg = tau if gap_mode == "schedule" else stroke(x)
     arg = ca.fmin(ca.fmax(arg, grid[0]), grid[-1])  # hold the end values
     interp = ca.interpolant("h_of", "linear", [grid.tolist()], vals.tolist())
     return interp(arg)
@@ -132,27 +142,27 @@ def _event_function(law: str, gap_mode: str, tab) -> ca.Function:
     ``tab`` is the gap table as bytes (schedule or profile), None for a constant gap.
     """
     table = None if tab is None else np.frombuffer(tab).reshape(-1, 2)
-    x = ca.SX.sym("x", 6)
+    x = ca.SX.sym("x", NX)
     tau = ca.SX.sym("t")
     p = ca.SX.sym("p", NP)
     hp = ca.SX.sym("hp")
-    h = _gap_expression(gap_mode, table, x, tau, hp)
-    xdot, F_n, F_DM, dp, F_res, V = model_function(law, False)(x, h, p)
+    h = gap_expression(gap_mode, table, x, tau, hp)
+    xdot, F_n, F_DM, dp, F_res, V = model_function(law, "unilateral")(x, h, p)
     return ca.Function("event", [x, tau, p, hp], [xdot, h, F_n, F_DM, dp, F_res, V])
 
 
 @lru_cache(maxsize=32)
 def _integrator(law: str, gap_mode: str, samples: int, dt: float, rtol: float, atol: float, tab):
     """CVODES integrator over one chunk, with outputs at ``samples`` times."""
-    x = ca.SX.sym("x", 6)
+    x = ca.SX.sym("x", NX)
     tau = ca.SX.sym("t")
     p = ca.SX.sym("p", NP)
     hp = ca.SX.sym("hp")
     xdot, _, F_n, F_DM, _, F_res, V = _event_function(law, gap_mode, tab)(x, tau, p, hp)
     quad = ca.vertcat(
         F_DM * V,  # damper work
-        F_n * (x[3] - x[1]),  # work absorbed by the pad (stored + lost)
-        F_res * x[1],  # recoil work
+        F_n * (state(x, "v2") - state(x, "v1")),  # work absorbed by the pad (stored + lost)
+        F_res * state(x, "v1"),  # recoil work
         F_res,  # impulse of the recoil resistance
         F_n,  # impulse on the muzzle
     )
@@ -177,7 +187,7 @@ def _integrator(law: str, gap_mode: str, samples: int, dt: float, rtol: float, a
 @lru_cache(maxsize=32)
 def _output_function(law: str, gap_mode: str, tab, n: int) -> ca.Function:
     """Gap and forces at n samples: (x[6, n], t[n], p, h_param) -> 5 x n."""
-    x = ca.SX.sym("x", 6)
+    x = ca.SX.sym("x", NX)
     tau = ca.SX.sym("t")
     p = ca.SX.sym("p", NP)
     hp = ca.SX.sym("hp")
@@ -191,14 +201,8 @@ def _outputs(law, gap, tab, X, p, hp):
     n = len(X)
     size = -(-n // CHUNK_SAMPLES) * CHUNK_SAMPLES
     Xp = np.vstack([X, np.repeat(X[-1:], size - n, axis=0)])
-    out = _output_function(law, gap.mode, tab, size)(Xp[:, :6].T, Xp[:, 6], p, hp)
+    out = _output_function(law, gap.mode, tab, size)(Xp[:, :NX].T, Xp[:, NX], p, hp)
     return np.asarray(out)[:, :n]
-
-
-def initial_state(problem: Problem) -> np.ndarray:
-    """At impact: the cannon at rest, both blocks at V0, the pad just touching."""
-    V0 = problem.model.impact_velocity
-    return np.array([0.0, 0.0, 0.0, V0, 0.0, V0])
 
 
 def simulate(problem: Problem, gap: Gap, params: np.ndarray | None = None) -> Simulation:
@@ -211,7 +215,7 @@ def simulate(problem: Problem, gap: Gap, params: np.ndarray | None = None) -> Si
     F = _integrator(law, gap.mode, CHUNK_SAMPLES, dt, sim_opts.rtol, sim_opts.atol, tab)
     hp = gap.value if gap.mode == "constant" else 0.0
     pv = np.append(p, hp)
-    x0 = np.append(initial_state(problem), 0.0)
+    x0 = np.append(initial_state(p[PARAM_NAMES.index("V0")]), 0.0)
     xs, qs = [x0[None, :]], [np.zeros((1, 5))]
     outs = [_outputs(law, gap, tab, x0[None, :], p, hp)]
     q_acc = np.zeros(5)
@@ -220,31 +224,31 @@ def simulate(problem: Problem, gap: Gap, params: np.ndarray | None = None) -> Si
         try:
             res = F(x0=x0, p=pv)
         except RuntimeError as e:
-            raise SimulationError(f"CVODES failed at t = {x0[6] * 1e3:.4g} ms: {e}") from None
+            raise SimulationError(f"CVODES failed at t = {x0[NX] * 1e3:.4g} ms: {e}") from None
         xc = np.asarray(res["xf"]).T
         qc = np.asarray(res["qf"]).T + q_acc
         if not np.all(np.isfinite(xc)):
-            raise SimulationError(f"the integration diverged after t = {x0[6] * 1e3:.4g} ms")
+            raise SimulationError(f"the integration diverged after t = {x0[NX] * 1e3:.4g} ms")
         xs.append(xc)
         qs.append(qc)
         outs.append(_outputs(law, gap, tab, xc, p, hp))
         X, Y = np.vstack(xs), np.hstack(outs)
         end = rule.find(X, Y[1])
-        if end is not None or X[-1, 6] >= sim_opts.max_time:
+        if end is not None or X[-1, NX] >= sim_opts.max_time:
             break
         x0, q_acc = xc[-1], qc[-1]
     Q = np.vstack(qs)
     if end is None:
-        end = (min(int(np.searchsorted(X[:, 6], sim_opts.max_time)), len(X) - 1), "time_limit")
+        end = (min(int(np.searchsorted(X[:, NX], sim_opts.max_time)), len(X) - 1), "time_limit")
     k, ended_by = end
     X, Q, Y = X[: k + 1], Q[: k + 1], Y[:, : k + 1]
     if ended_by == "stroke_limit" and k > 0:  # cut at the crossing, between samples
-        s = X[:, 4] - X[:, 2]
+        s = stroke(X)
         f = _frac(s[k - 1] - design.stroke_limit, s[k] - design.stroke_limit)
         X[k] = X[k - 1] + f * (X[k] - X[k - 1])
         Q[k] = Q[k - 1] + f * (Q[k] - Q[k - 1])
         Y[:, k] = _outputs(law, gap, tab, X[k : k + 1], p, hp)[:, 0]
-    sim = Simulation(t=X[:, 6], x=X[:, :6], h=Y[0], F_n=Y[1], F_DM=Y[2], dp=Y[3], F_res=Y[4])
+    sim = Simulation(t=X[:, NX], x=X[:, :NX], h=Y[0], F_n=Y[1], F_DM=Y[2], dp=Y[3], F_res=Y[4])
     sim.summary = _summary(sim, Q, p, ended_by, problem, rule)
     sim.summary["limits"] = check_limits(problem, sim, gap, p)
     sim.summary["limit_violations"] = violations(sim.summary["limits"])
@@ -280,16 +284,15 @@ class EndRule:
 
     def find(self, X, F_n):
         """(k, reason) of the last sample of the event, or None while it goes on."""
-        s = X[:, 4] - X[:, 2]
-        hit = np.flatnonzero(s >= self.stroke_limit)
-        V = X[:, 5] - X[:, 3]
-        done = (X[:, 6] >= self.not_before) & (F_n <= self.unload_force) & (V <= self.end_speed)
+        hit = np.flatnonzero(stroke(X[:, :NX]) >= self.stroke_limit)
+        V = closing_speed(X[:, :NX])
+        done = (X[:, NX] >= self.not_before) & (F_n <= self.unload_force) & (V <= self.end_speed)
         over = np.flatnonzero(done)
         if hit.size and (not over.size or hit[0] <= over[0]):
             return int(hit[0]), "stroke_limit"
         if over.size:
             k = int(over[0])
-            return k, "pad_separation" if X[k, 2] - X[k, 0] <= 0 else "muzzle_unloaded"
+            return k, "pad_separation" if pad_compression(X[k, :NX]) <= 0 else "muzzle_unloaded"
         return None
 
 
@@ -311,15 +314,14 @@ def _frac(a, b):
 
 
 def _summary(sim: Simulation, Q, p, ended_by, problem, rule: EndRule) -> dict:
-    m_C, m_v, m_f = p[0], p[1], p[2]
-    V0 = problem.model.impact_velocity
+    m_C, m_v, m_f, V0 = (p[PARAM_NAMES.index(k)] for k in ("m_C", "m_v", "m_f", "V0"))
     W_dm, W_pad, W_res, I_res, I_n = Q[-1]
-    v_end = sim.x[-1, [1, 3, 5]]
+    v_end = [state(sim.x[-1], k) for k in ("v1", "v2", "v3")]
     P0 = (m_v + m_f) * V0
     P_end = m_C * v_end[0] + m_v * v_end[1] + m_f * v_end[2]
     KE0 = 0.5 * (m_v + m_f) * V0**2
     KE_end = 0.5 * (m_C * v_end[0] ** 2 + m_v * v_end[1] ** 2 + m_f * v_end[2] ** 2)
-    d = sim.x[:, 2] - sim.x[:, 0]
+    d = pad_compression(sim.x)
     thr = problem.simulation.pulse_threshold
     start, end = pulse_window(sim.t, sim.F_n, thr)
     i_pk = int(np.argmax(sim.F_n))
@@ -337,7 +339,7 @@ def _summary(sim: Simulation, Q, p, ended_by, problem, rule: EndRule) -> dict:
         "max_stroke_m": float(sim.stroke.max()),
         "max_pressure_Pa": float(sim.dp.max()),
         "max_damper_force_N": float(sim.F_DM.max()),
-        "max_recoil_m": float(sim.x[:, 0].max()),
+        "max_recoil_m": float(state(sim.x, "x1").max()),
         "min_gap_m": float(sim.h.min()),
         "closing_speed_zero_s": first_crossing_down(sim.t, sim.closing_speed, rule.end_speed),
         "pad_separation_s": first_crossing_down(sim.t, d, 0.0),

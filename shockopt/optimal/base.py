@@ -1,0 +1,98 @@
+"""What a transcription of the design problem must provide (the contract).
+
+A transcription turns a :class:`~shockopt.optimal.formulation.Formulation` into
+one NLP on its own grid and solves it with IPOPT.  It decides how the dynamics,
+the objective's quadrature and the constraints are discretized, never what they
+are.  To add one (multiple shooting, the stroke-domain profile h(s), ...):
+subclass :class:`Transcription`, implement the members below, and add it to
+:data:`shockopt.optimal.transcriptions.TRANSCRIPTIONS` under the name that
+``solver.transcription`` selects.  (The pattern is scipy's ``OdeSolver``.)
+
+Required
+--------
+``__init__(formulation, solver)``
+    Build the NLP once; ``solver`` is the problem's ``solver:`` block.
+``grid_tau``
+    The normalized times t / T in [0, 1] at which a :class:`Guess` gives the
+    states and the gap (the transcription's own grid).
+``solve(guess, verbose=False) -> OcpResult``
+    Solve from a guess on that grid.  Never raise on non-convergence: return
+    ``status='failed'`` with IPOPT's return status, the iterations and the
+    largest constraint violations by constraint name.  A solve that IPOPT stops
+    because of Ctrl-C raises KeyboardInterrupt.
+``formulation``
+    The formulation it transcribes (its ``T_guess`` and ``T_bounds``).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from shockopt.optimal.formulation import Formulation
+
+
+@dataclass
+class Guess:
+    """An initial guess on a transcription's grid (SI)."""
+
+    t: np.ndarray  # the grid times
+    x: np.ndarray  # (len(t), NX) states
+    h: np.ndarray  # (len(t),) gap
+    params: dict = field(default_factory=dict)  # free parameters (SI), by model key
+
+
+@dataclass
+class OcpResult:
+    """The solution of one NLP: status, statistics and the trajectories (SI)."""
+
+    status: str  # converged | failed
+    return_status: str
+    iterations: int
+    solve_time_s: float
+    objective: float
+    fit_nrmse: float
+    t: np.ndarray
+    x: np.ndarray
+    h: np.ndarray
+    u: np.ndarray  # gap rate per interval [m/s]
+    F_n: np.ndarray
+    F_DM: np.ndarray
+    dp: np.ndarray
+    params: dict  # free parameters at the solution (SI)
+    param_vector: np.ndarray
+    violations: list  # [(constraint name, amount)] largest first, scaled units
+
+
+class Transcription:
+    """Base class: see the module docstring for the contract."""
+
+    formulation: Formulation
+    grid_tau: np.ndarray
+
+    def __init__(self, formulation: Formulation, solver) -> None:
+        raise NotImplementedError
+
+    def solve(self, guess: Guess, verbose: bool = False) -> OcpResult:
+        raise NotImplementedError
+
+
+def resample_guess(tr: Transcription, t, x, h, params=None, T=None) -> Guess:
+    """Put a trajectory (t, x(t), h(t)) on the transcription's grid over [0, T].
+
+    T defaults to the formulation's initial end time; after the trajectory's end
+    the bodies keep their final velocities.
+    """
+    from shockopt.physics.model import INDEX, STATES
+
+    f = tr.formulation
+    T = f.T_guess if T is None else float(np.clip(T, *f.T_bounds))
+    tg = tr.grid_tau * T
+    t = np.asarray(t)
+    xg = np.column_stack([np.interp(tg, t, x[:, i]) for i in range(len(STATES))])
+    late = tg > t[-1]
+    for pos, vel in (("x1", "v1"), ("x2", "v2"), ("x3", "v3")):
+        i, j = INDEX[pos], INDEX[vel]
+        xg[late, i] = x[-1, i] + x[-1, j] * (tg[late] - t[-1])
+    return Guess(tg, xg, np.interp(tg, t, h), dict(params or {}))

@@ -1,0 +1,149 @@
+"""The design problem as an optimal-control problem, apart from any transcription.
+
+A :class:`Formulation` states what is designed, once, from a problem file:
+
+- the **scenarios** it must hold for (today the one nominal scenario; the list is
+  the place for several oil temperatures or pad batches sharing one profile);
+- the **free static parameters** and their bounds, as scaled decision values
+  P in [0, 1] mapped onto the parameter vector p (:meth:`params`);
+- the **objective**: the tracked force against the target,
+  nrmse^2 = integral_0^D (F - F_target)^2 dt / (D F_peak^2), plus
+  ``regularization`` times the squared rate of ln h;
+- the **named constraints**: path constraints (:data:`PATH_CONSTRAINTS`, each a
+  scaled expression of the signals at a point, with its bounds), the terminal
+  ones (V(T) = 0, the final stroke, an optional final cannon velocity), the gap
+  bounds;
+- the **end time**: the target's duration, or free within bounds.
+
+A transcription (:mod:`shockopt.optimal.base`) discretizes it; it adds variables
+and equations for its grid but decides nothing about the problem.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import casadi as ca
+import numpy as np
+
+from shockopt.config.schema import Problem
+from shockopt.physics.model import closing_speed, state, stroke
+from shockopt.physics.parameters import BY_KEY, PARAM_NAMES, apply_free
+
+INF = np.inf
+
+
+@dataclass(frozen=True)
+class PathConstraint:
+    """lower <= value(signals) <= upper at every point of the grid (scaled, order 1)."""
+
+    name: str
+    lower: float
+    upper: float
+    doc: str
+
+
+PATH_CONSTRAINTS = (
+    PathConstraint("stroke", -INF, 1.0, "stroke / stroke limit"),
+    PathConstraint("closing_speed", 0.0, INF, "V / V0: the blocks never draw apart"),
+    PathConstraint("pad_force", 0.0, INF, "F_n / target peak: the pad only pushes"),
+    PathConstraint("pressure", -INF, 1.0, "chamber pressure / pressure limit"),
+    PathConstraint("recoil_travel", 0.0, 1.0, "x1 / admissible recoil travel"),
+    PathConstraint("gap_rate", -1.0, 1.0, "dh/dt / gap rate limit"),
+)
+
+
+@dataclass(frozen=True)
+class Scenario:
+    """One operating case the profile must hold for; ``problem`` carries its values."""
+
+    name: str
+    weight: float
+    problem: Problem
+
+
+@dataclass(frozen=True)
+class Formulation:
+    problem: Problem
+    scenarios: tuple[Scenario, ...]
+    free: tuple[str, ...]  # model keys of the free static parameters
+    tracked: str  # 'F_n' (muzzle force) or 'F_DM' (damper force)
+    T_bounds: tuple[float, float]  # equal bounds: the end time is fixed
+
+    @classmethod
+    def of(cls, problem: Problem) -> Formulation:
+        d = problem.design
+        D = problem.curve.duration
+        bounds = tuple(d.end_time_bounds) if d.end_time == "free" else (D, D)
+        return cls(
+            problem=problem,
+            scenarios=(Scenario("nominal", 1.0, problem),),
+            free=tuple(d.free),
+            tracked="F_n" if d.objective == "muzzle_force" else "F_DM",
+            T_bounds=bounds,
+        )
+
+    # ---------------------------------------------------------------- what is fixed
+    @property
+    def free_end_time(self) -> bool:
+        return self.T_bounds[0] != self.T_bounds[1]
+
+    @property
+    def T_guess(self) -> float:
+        """The end time of initial guesses: the target's duration, within the bounds."""
+        return float(np.clip(self.problem.curve.duration, *self.T_bounds))
+
+    @property
+    def F_ref(self) -> float:
+        return self.problem.curve.peak
+
+    @property
+    def regularization(self) -> float:
+        return self.problem.design.regularization
+
+    # ---------------------------------------------------------------- free parameters
+    def params(self, P):
+        """The parameter vector p (CasADi) for the scaled free parameters P in [0, 1]."""
+        m = self.problem.model
+        vals = dict(zip(PARAM_NAMES, (ca.SX(v) for v in m.param_vector()), strict=True))
+        values = {name: self.bound(name, P[i]) for i, name in enumerate(self.free)}
+        for key, v in apply_free(values, m.shock_mass).items():
+            vals[BY_KEY[key].symbol] = v
+        return ca.vertcat(*[vals[k] for k in PARAM_NAMES])
+
+    def bound(self, name: str, unit_value):
+        """A free parameter's value from its scaled value in [0, 1]."""
+        b = self.problem.design.free[name]
+        return b.min + (b.max - b.min) * unit_value
+
+    def scaled(self, name: str, value: float) -> float:
+        b = self.problem.design.free[name]
+        return (value - b.min) / (b.max - b.min)
+
+    # ---------------------------------------------------------------- constraints
+    def path_values(self, x, dh_dtau, T, out: dict) -> dict:
+        """The scaled value of every path constraint at one point of the grid
+        (``dh_dtau``: the gap's rate in normalized time t / T)."""
+        pr, d = self.problem, self.problem.design
+        return {
+            "stroke": stroke(x) / d.stroke_limit,
+            "closing_speed": out["V"] / pr.model.impact_velocity,
+            "pad_force": out["F_n"] / self.F_ref,
+            "pressure": out["dp"] / d.pressure_limit,
+            "recoil_travel": state(x, "x1") / pr.model.recoil_length,
+            "gap_rate": self.gap_rate(dh_dtau, T),
+        }
+
+    def gap_rate(self, dh_dtau, T):
+        """The scaled gap-rate constraint value: dh/dt / rate limit, dh/dt = dh/dtau / T."""
+        return dh_dtau / (T * self.problem.design.gap_rate_limit)
+
+    def terminal(self, x_end) -> list[tuple[str, object, float, float]]:
+        """(name, scaled expression, lower, upper) at t = T."""
+        pr, d = self.problem, self.problem.design
+        rows = [("final closing speed", closing_speed(x_end) / pr.model.impact_velocity, 0, 0)]
+        if d.final_cannon_velocity is not None:
+            v1 = state(x_end, "v1") - d.final_cannon_velocity
+            rows.append(("final cannon velocity", v1, 0.0, 0.0))
+        rows.append(("final stroke", stroke(x_end) / d.stroke_limit, -INF, 1.0))
+        return rows

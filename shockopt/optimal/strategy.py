@@ -1,0 +1,147 @@
+"""How the design NLP is solved: initial guess, mesh continuation, staging.
+
+1. Initial guess: a forward simulation with the constant gap whose damper stroke
+   lasts as long as the target (or ``solver.initial_gap``), or the reverse
+   method's schedule (``solver.initial_guess: reverse``).
+2. Mesh continuation: first on ``solver.coarse_fraction`` of the intervals, then
+   on the full mesh from the coarse gap schedule re-simulated (a dynamically
+   consistent start); if the coarse level fails, the full mesh from the guess.
+3. Staging: with free static parameters, first with them fixed at the problem's
+   values (clipped into their bounds), then free from that solution.
+
+``solve_optimal(problem) -> (OcpResult, info)``; ``info`` lists every stage.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from shockopt.config.schema import Problem
+from shockopt.optimal.base import OcpResult, Transcription, resample_guess
+from shockopt.optimal.transcriptions import transcribe
+from shockopt.physics.parameters import apply_free
+from shockopt.physics.shaft import strictly_increasing
+from shockopt.simulation.simulate import Gap, SimulationError, simulate
+
+
+def with_params(problem: Problem, params: dict) -> Problem:
+    """The problem with the free parameters' values (SI) set in its model."""
+    return problem.with_model(**apply_free(params, problem.model.shock_mass))
+
+
+def duration_matched_gap(problem: Problem) -> float:
+    """The constant gap whose damper stroke (until the closing speed is back to ~0)
+    lasts as long as the target."""
+    d, D = problem.design, problem.curve.duration
+    lo, hi = np.log(d.gap_min), np.log(d.gap_max)
+    for _ in range(14):
+        mid = 0.5 * (lo + hi)
+        try:
+            s = simulate(problem, Gap.constant(np.exp(mid))).summary
+        except SimulationError:
+            hi = mid
+            continue
+        end = s["closing_speed_zero_s"]
+        too_long = s["ended_by"] in ("stroke_limit", "time_limit") or end is None or end > D
+        lo, hi = (lo, mid) if too_long else (mid, hi)
+    return float(np.exp(0.5 * (lo + hi)))
+
+
+def initial_guess(problem: Problem, tr: Transcription):
+    """(guess on the transcription's grid, how it was made)."""
+    s = problem.solver
+    if s.initial_guess == "reverse":
+        from shockopt.reverse import reverse_design
+
+        rd = reverse_design(problem)
+        sim = simulate(problem, Gap.schedule(rd.t, rd.h))
+        how = "forward simulation of the reverse method's schedule h(t)"
+    else:
+        h0 = s.initial_gap or duration_matched_gap(problem)
+        sim = simulate(problem, Gap.constant(h0))
+        how = f"forward simulation with a constant gap of {h0 * 1e3:.4g} mm"
+        if s.initial_gap is None:
+            how += " (the event then lasts as long as the target)"
+    params = {k: getattr(problem.model, k) for k in problem.design.free}
+    return resample_guess(tr, sim.t, sim.x, sim.h, params), how
+
+
+def solve_optimal(problem: Problem, verbose: bool = False) -> tuple[OcpResult, dict]:
+    """Solve, in stages when static parameters are free.  Returns (result, info)."""
+    info = {"stages": []}
+    free = problem.design.free
+    staged, start = problem, {}
+    if free:
+        # Stage 1: the static parameters fixed at their values, clipped into bounds.
+        start = {
+            k: float(np.clip(getattr(problem.model, k), b.min, b.max)) for k, b in free.items()
+        }
+        staged = with_params(problem, start)
+        staged = staged.model_copy(update={"design": staged.design.model_copy(update={"free": {}})})
+    holder = {}
+
+    def first_guess(tr):
+        guess, holder["how"] = initial_guess(staged, tr)
+        return guess
+
+    res = solve_on_mesh(staged, first_guess, info, "gap only" if free else "gap", verbose)
+    info["initial_guess"] = holder["how"]
+    if free and res.status == "converged":
+        prev = res
+        res = solve_on_mesh(
+            with_params(problem, start),
+            lambda tr: resample_guess(tr, prev.t, prev.x, prev.h, start, T=prev.t[-1]),
+            info,
+            "gap and static parameters",
+            verbose,
+        )
+    res.solve_time_s = sum(s["solve_time_s"] for s in info["stages"])
+    res.iterations = sum(s["iterations"] for s in info["stages"])
+    return res, info
+
+
+def solve_on_mesh(problem: Problem, guess_fn, info, name, verbose=False) -> OcpResult:
+    """Solve on the problem's mesh, first on a coarser one (mesh continuation)."""
+    s = problem.solver
+    coarse_n = max(10, round(s.coarse_fraction * s.intervals))
+    if s.continuation and coarse_n < s.intervals:
+        coarse = problem.model_copy(update={"solver": s.model_copy(update={"intervals": coarse_n})})
+        trc = transcribe(coarse)
+        rc = trc.solve(guess_fn(trc), verbose=verbose)
+        info["stages"].append(_stage(f"{name}, coarse mesh ({coarse_n} intervals)", rc))
+        if rc.status == "converged":
+            tr = transcribe(problem)
+            res = tr.solve(refine_guess(problem, tr, rc), verbose=verbose)
+            info["stages"].append(_stage(f"{name}, {s.intervals} intervals", res))
+            return res
+    tr = transcribe(problem)
+    res = tr.solve(guess_fn(tr), verbose=verbose)
+    info["stages"].append(_stage(f"{name}, {s.intervals} intervals", res))
+    return res
+
+
+def refine_guess(problem: Problem, tr: Transcription, rc: OcpResult):
+    """The coarse solution on the fine mesh: its gap schedule, states re-simulated."""
+    pv = with_params(problem, rc.params)
+    try:
+        sim = simulate(pv, Gap.schedule(*strictly_increasing(rc.t, rc.h, 1e-12)))
+    except SimulationError:
+        return resample_guess(tr, rc.t, rc.x, rc.h, rc.params, T=rc.t[-1])
+    g = resample_guess(tr, sim.t, sim.x, sim.h, rc.params, T=rc.t[-1])
+    g.h = np.interp(g.t, rc.t, rc.h)
+    # after a simulated event that ended early (bottoming out) keep the coarse states
+    late = g.t > sim.t[-1]
+    for i in range(rc.x.shape[1]):
+        g.x[late, i] = np.interp(g.t[late], rc.t, rc.x[:, i])
+    return g
+
+
+def _stage(name, r: OcpResult) -> dict:
+    return {
+        "stage": name,
+        "status": r.status,
+        "return_status": r.return_status,
+        "iterations": r.iterations,
+        "solve_time_s": r.solve_time_s,
+        "fit_nrmse": r.fit_nrmse,
+    }

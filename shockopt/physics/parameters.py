@@ -1,0 +1,80 @@
+"""The one parameter table: every model value, its symbol, units and whether it can be freed.
+
+Each :class:`Parameter` row says where the value lives in a problem file
+(``model.<key>``), its symbol in the equations and its slot in the parameter
+vector ``p`` (rows with a symbol, in table order), its SI unit (the problem
+file's numbers and pint's target), how a report shows it, and whether the
+optimizer may free it (``design.free``).  The schema, the transcriptions, the
+attainability checks, the report and the summary.json keys all read this table.
+
+Adding a model value is one row here plus a field of ``ModelSpec``
+(:mod:`shockopt.config.schema`, which a test keeps in step with this table).
+Freeing the moving mass keeps the shock mass m_v + m_f fixed
+(:func:`apply_free`): the one coupled rule.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+
+@dataclass(frozen=True)
+class Parameter:
+    key: str  # problem-file key under model:
+    symbol: str | None  # name in the equations and the vector p; None: not in p
+    label: str  # for reports
+    si: str  # SI unit, as pint reads it
+    display: str  # report unit
+    factor: float  # SI value * factor = value in the display unit
+    freeable: bool = False
+
+
+PARAMETERS = (
+    Parameter("impact_velocity", "V0", "impact velocity V0", "m/s", "m/s", 1.0, True),
+    Parameter("recoil_mass", "m_C", "recoil mass m_C", "kg", "kg", 1.0),
+    Parameter("moving_mass", "m_v", "moving block m_v", "kg", "kg", 1.0, True),
+    Parameter("fixed_mass", "m_f", "fixed block m_f", "kg", "kg", 1.0),
+    Parameter("pad_stiffness", "k_p", "pad stiffness k_p", "N/m", "MN/m", 1e-6, True),
+    Parameter("pad_damping", "c_p", "pad damping c_p", "N*s/m", "kN s/m", 1e-3, True),
+    Parameter("consistency", "K", "consistency K (eta)", "Pa*s^n", "Pa s^n", 1.0),
+    Parameter("flow_index", "n", "flow index n", "", "-", 1.0),
+    Parameter("land_length", "L", "land length L", "m", "mm", 1e3, True),
+    Parameter("cylinder_radius", "R_c", "cylinder radius R_c", "m", "mm", 1e3),
+    Parameter("rod_radius", "r_rod", "rod radius r_rod", "m", "mm", 1e3),
+    Parameter("gap_radius", "R_p", "orifice bore radius R_p", "m", "mm", 1e3),
+    Parameter("recuperator_force", "F_rec", "recuperator force, eq. (5)", "N", "N", 1.0),
+    Parameter("recuperator_length", "l_rec", "recuperator length, eq. (5)", "m", "m", 1.0),
+    Parameter("recuperator_exponent", "g_rec", "recuperator exponent, eq. (5)", "", "-", 1.0),
+    Parameter("brake_coefficient", "c_brk", "recoil brake, eq. (8)", "N*s/m", "N s/m", 1.0),
+    Parameter("friction", "F_fr", "friction, eq. (9)", "N", "N", 1.0),
+    Parameter("recoil_length", None, "admissible recoil travel", "m", "mm", 1e3),
+    Parameter("speed_smoothing", "v_eps", "smoothing speed of V^n", "m/s", "m/s", 1.0),
+)  # fmt: skip
+
+BY_KEY = {p.key: p for p in PARAMETERS}
+#: the parameter vector p: its symbols in order (SI values)
+PARAM_NAMES = tuple(p.symbol for p in PARAMETERS if p.symbol is not None)
+NP = len(PARAM_NAMES)
+#: the values the optimizer may free (``design.free``), with their SI units
+FREEABLE = {p.key: p.si for p in PARAMETERS if p.freeable}
+
+
+def apply_free(values: dict, shock_mass: float) -> dict:
+    """Model-key changes (SI) for values of free parameters: freeing the moving mass
+    keeps the shock mass m_v + m_f fixed, every other value is set as it is.  Works
+    on numbers and on CasADi expressions alike."""
+    changes = dict(values)
+    if "moving_mass" in values:
+        changes["fixed_mass"] = shock_mass - values["moving_mass"]
+    return changes
+
+
+def free_key(key: str) -> str:
+    """summary.json key of a free parameter: its name and SI unit, e.g. pad_stiffness_N_m."""
+    return f"{key}_{FREEABLE[key].replace('*', '_').replace('/', '_')}"
+
+
+def display(key: str, value: float) -> str:
+    """The value in its report unit, e.g. '510 MN/m'."""
+    p = BY_KEY[key]
+    return f"{value * p.factor:.6g} {p.display}"
