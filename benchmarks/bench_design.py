@@ -14,7 +14,8 @@ import statistics
 import time
 
 from shockopt.config.schema import reference_problem
-from shockopt.design import solve_optimal, verify
+from shockopt.jobs.design import verify
+from shockopt.optimal.strategy import solve_optimal
 
 
 def run(problem):

@@ -64,7 +64,7 @@ def _gap_from_args(args, problem):
 
 
 def _out(args, default: Path) -> Path:
-    from shockopt.output.folders import DestinationError, check_destination
+    from shockopt.folders import DestinationError, check_destination
 
     out = Path(args.out) if args.out else default
     try:
@@ -96,9 +96,8 @@ def cmd_check(args) -> int:
 
 
 def cmd_simulate(args) -> int:
-    from shockopt.design import limits_verdict
-    from shockopt.output.folders import atomic_dir, write_csv, write_json
-    from shockopt.output.plots import force_plot
+    from shockopt.folders import atomic_dir, write_csv, write_json
+    from shockopt.plotting import force_plot
     from shockopt.simulation.metrics import simulation_metrics
     from shockopt.simulation.simulate import SimulationError, simulate
 
@@ -149,25 +148,91 @@ ENDINGS = {
 
 
 def cmd_design(args) -> int:
-    from shockopt.design import default_out, run_design
+    from shockopt.jobs.design import design
 
     problem = _load(args.problem)
-    out = _out(args, default_out(problem, args.method))
-    return run_design(
-        problem,
-        method=args.method,
-        out=out,
-        quiet=args.quiet,
-        allow_violations=args.allow_limit_violations,
+    sub = "design" if args.method == "optimal" else "reverse"
+    out = _out(args, Path("shockopt-runs") / problem.name / sub)
+    if not args.quiet and args.method == "optimal":
+        s = problem.solver
+        print(
+            f"{problem.name}: solving the collocation NLP "
+            f"({s.intervals} intervals, degree {s.degree})...",
+            flush=True,
+        )
+    result = design(problem, args.method, allow_violations=args.allow_limit_violations)
+    where = result.save(out)
+    return _print_design(result, where)
+
+
+def _print_design(r, where: Path) -> int:
+    """The few lines a user reads after ``design``; the exit code of the result."""
+    src = r.problem.source
+    if r.status in ("unattainable", "failed"):
+        print(f"{r.status}: {src}: {r.message}\nwrote {where}/", flush=True)
+        return EXIT_FAILED
+    ver = r.verified
+    if r.method == "reverse":
+        _print_metrics("reverse method", ver.metrics, where)
+        for note in r.reverse.notes:
+            print(f"note: {note}")
+    else:
+        res = r.ocp
+        print(
+            f"{r.problem.name}: converged in {res.iterations} IPOPT iterations, "
+            f"{res.solve_time_s:.2f} s; predicted nrmse {res.fit_nrmse * 100:.2f} %"
+        )
+        _print_metrics("verified (h(s) simulated)", ver.metrics, where)
+        if r.baseline is not None:
+            print(f"reverse method, verified: nrmse {r.baseline.metrics['nrmse'] * 100:.2f} %")
+    allowed = r.status == "converged"
+    return limits_verdict(ver.limit_violations, allowed, "not accepted, written to <out>-failed")
+
+
+def limits_verdict(broken: list[str], allowed: bool, what: str = "not accepted") -> int:
+    """Exit code for a verified run's limits (4 when one is broken and not allowed);
+    the broken limits on stderr."""
+    for line in broken:
+        print(f"limit broken{' (allowed)' if allowed else ''}: {line}", file=sys.stderr)
+    if broken and not allowed:
+        print(
+            f"the run breaks a limit: {what}; exit 4 (accept with --allow-limit-violations)",
+            file=sys.stderr,
+        )
+        return EXIT_LIMITS
+    return EXIT_OK
+
+
+def _print_metrics(label, m, out):
+    print(
+        f"{label}: nrmse {m['nrmse'] * 100:.2f} %, peak error {m['peak_error'] * 100:+.2f} %, "
+        f"time to peak error {m['time_to_peak_error_s'] * 1e3:+.3f} ms, impulse error "
+        f"{m['impulse_error'] * 100:+.2f} %, max stroke {m['max_stroke_m'] * 1e3:.2f} mm, "
+        f"ended by {m['ended_by']}"
     )
+    print(f"wrote {out}/")
 
 
 def cmd_sweep(args) -> int:
-    from shockopt.sweep import load_study, run_sweep
+    from shockopt.jobs.sweep import load_study, run_sweep
 
     study, base = load_study(args.study)
     out = _out(args, Path("shockopt-runs") / "studies" / study.name)
-    return run_sweep(study, base, args.study, out=out, jobs=args.jobs)
+    show = sys.stderr.isatty()
+
+    def bar(i, n):
+        if show:
+            done = "#" * int(30 * i / n)
+            print(f"\r[{done:<30}] {i}/{n}", end="" if i < n else "\n", file=sys.stderr, flush=True)
+
+    result = run_sweep(study, base, args.study, jobs=args.jobs, progress=bar)
+    result.save(out)
+    rows = result.rows
+    print(f"{study.name}: {len(rows)} points, {result.failed} failed or bottomed out; wrote {out}/")
+    for row in rows:
+        if row["failed"]:
+            print(f"  {row['label']}: {row['ended_by']} {row['error'] or ''}".rstrip())
+    return EXIT_OK
 
 
 def _positive_int(text: str) -> int:
@@ -227,7 +292,7 @@ def build_parser() -> argparse.ArgumentParser:
 def run(argv) -> int:
     """The command in this process (tests, notebooks); exceptions mapped to exit codes."""
     from shockopt.config.schema import ProblemError
-    from shockopt.output.folders import DestinationError
+    from shockopt.folders import DestinationError
 
     args = build_parser().parse_args(argv)
     try:

@@ -7,7 +7,7 @@ does the work and ignores SIGINT; the parent only waits.  On Ctrl-C (SIGINT) or
 SIGTERM the parent kills the child's whole process group at once (pool workers
 included), removes the temporary folders the child reported, and exits with
 130 (143 for SIGTERM).  Results are only ever moved into place by one atomic
-exchange (:func:`shockopt.output.folders.atomic_dir`), so the earlier result stays as
+exchange (:func:`shockopt.folders.atomic_dir`), so the earlier result stays as
 it was, whatever the moment.  If the parent itself is killed, the child dies
 with it (``PR_SET_PDEATHSIG``).
 """
@@ -21,7 +21,7 @@ import shutil
 import signal
 import sys
 
-from shockopt.output import folders
+from shockopt import folders
 
 EXIT_SIGINT, EXIT_SIGTERM = 130, 143
 

@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 
 from shockopt.config.schema import load_problem, validate
-from shockopt.design import verify
+from shockopt.jobs.design import verify
 from shockopt.optimal.base import resample_guess
 from shockopt.optimal.strategy import solve_optimal
 from shockopt.optimal.transcriptions import transcribe

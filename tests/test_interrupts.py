@@ -157,7 +157,7 @@ def test_leftovers_of_a_dead_run_are_cleaned_and_a_lost_result_restored(tmp_path
     (old / "summary.json").write_text("{}")
     stale = tmp_path / f".sim.tmp-{dead.pid}-abc"
     stale.mkdir()
-    from shockopt.output.folders import clean_leftovers
+    from shockopt.folders import clean_leftovers
 
     clean_leftovers(out)
     assert (out / "summary.json").read_text() == "{}" and not stale.exists() and not old.exists()

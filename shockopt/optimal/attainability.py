@@ -40,67 +40,67 @@ def recoil_impulse_estimate(problem: Problem) -> float:
 
 def check_target(problem: Problem, params: dict | None = None) -> list[Check]:
     """The three checks, for the model values (or ``params`` overrides, SI)."""
-    m, d, c = problem.model, problem.design, problem.curve
-    vals = {
-        "impact_velocity": m.impact_velocity,
-        "moving_mass": m.moving_mass,
-        "pad_stiffness": m.pad_stiffness,
-        "pad_damping": m.pad_damping,
-    }
+    m = problem.model
+    vals = {k: getattr(m, k) for k in ("impact_velocity", "moving_mass")}
+    vals.update({k: getattr(m, k) for k in ("pad_stiffness", "pad_damping")})
     vals.update(params or {})
-    V0, M, m_C = vals["impact_velocity"], m.shock_mass, m.recoil_mass
-    out = []
+    return [check_impulse(problem, vals), check_rise(problem, vals), check_pressure(problem, vals)]
 
+
+def check_impulse(problem: Problem, vals: dict) -> Check:
+    """The target's impulse against what the momentum gives (eqs. 47-49)."""
+    m, d, c = problem.model, problem.design, problem.curve
+    V0, M, m_C = vals["impact_velocity"], m.shock_mass, m.recoil_mass
     R = recoil_impulse_estimate(problem)
     V_t = M * V0 / (m_C + M)
     I_sim = m_C * V_t + R * M / (m_C + M)
     I_tgt = c.impulse
     rel = I_tgt / I_sim - 1.0
-    free_v0 = "impact_velocity" in d.free
-    ok = free_v0 or abs(rel) <= d.impulse_tolerance
+    ok = "impact_velocity" in d.free or abs(rel) <= d.impulse_tolerance
     V0_needed = (I_tgt - R * M / (m_C + M)) * (m_C + M) / (m_C * M)
-    out.append(
-        Check(
-            "impulse",
-            ok,
-            f"target impulse {I_tgt * 1e-3:.4g} kN s, the simulator gives about "
-            f"{I_sim * 1e-3:.4g} kN s (m_C V_t + R, V_t = {V_t:.3f} m/s, R = {R * 1e-3:.3g} kN s): "
-            f"{rel * 100:+.1f} % (allowed +-{d.impulse_tolerance * 100:g} %)",
-            f"set impact_velocity to about {V0_needed:.3g} m/s, or change the shock or recoil "
-            "mass, or scale the target",
-        )
+    return Check(
+        "impulse",
+        ok,
+        f"target impulse {I_tgt * 1e-3:.4g} kN s, the simulator gives about "
+        f"{I_sim * 1e-3:.4g} kN s (m_C V_t + R, V_t = {V_t:.3f} m/s, R = {R * 1e-3:.3g} kN s): "
+        f"{rel * 100:+.1f} % (allowed +-{d.impulse_tolerance * 100:g} %)",
+        f"set impact_velocity to about {V0_needed:.3g} m/s, or change the shock or recoil "
+        "mass, or scale the target",
     )
 
-    k = vals["pad_stiffness"]
-    if "pad_stiffness" in d.free:
-        k = d.free["pad_stiffness"].max
-    c_p = vals["pad_damping"] if "pad_damping" not in d.free else d.free["pad_damping"].max
+
+def check_rise(problem: Problem, vals: dict) -> Check:
+    """Can the pad reach the peak in time (k_p V0 t + c_p V0, the stiffest allowed pad)?"""
+    d, c = problem.design, problem.curve
+    V0 = vals["impact_velocity"]
+    k = d.free["pad_stiffness"].max if "pad_stiffness" in d.free else vals["pad_stiffness"]
+    c_p = d.free["pad_damping"].max if "pad_damping" in d.free else vals["pad_damping"]
     t_pk = c.time_to_peak
     reach = k * V0 * t_pk + c_p * V0
-    out.append(
-        Check(
-            "rise",
-            reach >= RISE_FRACTION * c.peak,
-            f"the pad can reach about {reach * 1e-6:.4g} MN by the target's peak time "
-            f"{t_pk * 1e3:.4g} ms (k_p V0 t + c_p V0); the target peak is {c.peak * 1e-6:.4g} MN "
-            f"(needed: {RISE_FRACTION * 100:g} % of it)",
-            f"use a pad stiffer than {RISE_FRACTION * c.peak / (V0 * t_pk):.3g} N/m or a target "
-            "with a slower rise",
-        )
+    return Check(
+        "rise",
+        reach >= RISE_FRACTION * c.peak,
+        f"the pad can reach about {reach * 1e-6:.4g} MN by the target's peak time "
+        f"{t_pk * 1e3:.4g} ms (k_p V0 t + c_p V0); the target peak is {c.peak * 1e-6:.4g} MN "
+        f"(needed: {RISE_FRACTION * 100:g} % of it)",
+        f"use a pad stiffer than {RISE_FRACTION * c.peak / (V0 * t_pk):.3g} N/m or a target "
+        "with a slower rise",
     )
 
-    m_v = vals["moving_mass"] if "moving_mass" not in d.free else d.free["moving_mass"].min
+
+def check_pressure(problem: Problem, vals: dict) -> Check:
+    """The damper's share of the peak force as chamber pressure, against the limit."""
+    m, d, c = problem.model, problem.design, problem.curve
+    M = m.shock_mass
+    m_v = d.free["moving_mass"].min if "moving_mass" in d.free else vals["moving_mass"]
     share = (M - m_v) / M
     A = annulus_area({"R_c": m.cylinder_radius, "r_rod": m.rod_radius})
     p_need = share * c.peak / (np.pi * A)
-    out.append(
-        Check(
-            "pressure",
-            p_need <= d.pressure_limit,
-            f"the damper must carry about {share * c.peak * 1e-6:.4g} MN, a chamber pressure of "
-            f"{p_need * 1e-6:.4g} MPa; the limit is {d.pressure_limit * 1e-6:.4g} MPa",
-            "raise design.pressure_limit, enlarge the piston area (cylinder_radius, rod_radius) "
-            "or lower the target peak",
-        )
+    return Check(
+        "pressure",
+        p_need <= d.pressure_limit,
+        f"the damper must carry about {share * c.peak * 1e-6:.4g} MN, a chamber pressure of "
+        f"{p_need * 1e-6:.4g} MPa; the limit is {d.pressure_limit * 1e-6:.4g} MPa",
+        "raise design.pressure_limit, enlarge the piston area (cylinder_radius, rod_radius) "
+        "or lower the target peak",
     )
-    return out

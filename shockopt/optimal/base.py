@@ -60,6 +60,7 @@ class OcpResult:
     F_n: np.ndarray
     F_DM: np.ndarray
     dp: np.ndarray
+    F_res: np.ndarray
     params: dict  # free parameters at the solution (SI)
     param_vector: np.ndarray
     violations: list  # [(constraint name, amount)] largest first, scaled units

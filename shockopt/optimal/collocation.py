@@ -255,7 +255,7 @@ class TimeCollocation(Transcription):
         U = w[self.sizes[0] + self.sizes[1] : self.sizes[0] + self.sizes[1] + self.N]
         pvec = np.asarray(self.pfun(P)).ravel()
         model = model_function(f.problem.model.damping_law, "contact").map(len(t))
-        _, F_n, F_DM, dp, _, _ = model(x.T, h[None, :], np.repeat(pvec[:, None], len(t), 1))
+        _, F_n, F_DM, dp, F_res, _ = model(x.T, h[None, :], np.repeat(pvec[:, None], len(t), 1))
         viol = self._violations(w, g)
         ok = bool(st.get("success")) and (not viol or viol[0][1] < 1e-6)
         return OcpResult(
@@ -272,6 +272,7 @@ class TimeCollocation(Transcription):
             F_n=np.asarray(F_n).ravel(),
             F_DM=np.asarray(F_DM).ravel(),
             dp=np.asarray(dp).ravel(),
+            F_res=np.asarray(F_res).ravel(),
             params={name: float(f.bound(name, P[i])) for i, name in enumerate(f.free)},
             param_vector=pvec,
             violations=viol,

@@ -6,42 +6,11 @@ import numpy as np
 
 from shockopt.config.schema import Problem
 from shockopt.physics.model import shaft_diameter, stroke
-
-# (key, label, unit, factor SI -> unit)
-MODEL_ROWS = [
-    ("impact_velocity", "impact velocity V0", "m/s", 1.0),
-    ("recoil_mass", "recoil mass m_C", "kg", 1.0),
-    ("moving_mass", "moving block m_v", "kg", 1.0),
-    ("fixed_mass", "fixed block m_f", "kg", 1.0),
-    ("pad_stiffness", "pad stiffness k_p", "N/m", 1.0),
-    ("pad_damping", "pad damping c_p", "N s/m", 1.0),
-    ("consistency", "consistency K (eta)", "Pa s^n", 1.0),
-    ("flow_index", "flow index n", "-", 1.0),
-    ("land_length", "land length L", "mm", 1e3),
-    ("cylinder_radius", "cylinder radius R_c", "mm", 1e3),
-    ("rod_radius", "rod radius r_rod", "mm", 1e3),
-    ("gap_radius", "gap radius R_p", "mm", 1e3),
-    ("recuperator_force", "recuperator force, eq. (5)", "N", 1.0),
-    ("recuperator_length", "recuperator length, eq. (5)", "m", 1.0),
-    ("recuperator_exponent", "recuperator exponent, eq. (5)", "-", 1.0),
-    ("brake_coefficient", "recoil brake, eq. (8)", "N s/m", 1.0),
-    ("friction", "friction, eq. (9)", "N", 1.0),
-    ("recoil_length", "admissible recoil travel", "mm", 1e3),
-    ("speed_smoothing", "smoothing speed of V^n", "m/s", 1.0),
-]
-# display unit and factor (SI -> unit) of each parameter that can be freed
-FREE_DISPLAY = {
-    "impact_velocity": ("m/s", 1.0),
-    "moving_mass": ("kg", 1.0),
-    "pad_stiffness": ("MN/m", 1e-6),
-    "pad_damping": ("kN s/m", 1e-3),
-    "land_length": ("mm", 1e3),
-}
+from shockopt.physics.parameters import PARAMETERS, display
 
 
 def free_value(name: str, value: float) -> str:
-    unit, f = FREE_DISPLAY[name]
-    return f"{value * f:.6g} {unit}"
+    return display(name, value)
 
 
 DESIGN_ROWS = [
@@ -60,8 +29,9 @@ def describe_problem(problem: Problem) -> str:
         lines.append(f"  {problem.description.strip()}")
     lines.append(f"damping law: {m.damping_law}")
     lines.append("model:")
-    for key, label, unit, f in MODEL_ROWS:
-        lines.append(f"  {label:<34} {getattr(m, key) * f:>12.6g} {unit}")
+    for row in PARAMETERS:
+        value = getattr(m, row.key) * row.factor
+        lines.append(f"  {row.label:<34} {value:>12.6g} {row.display}")
     lines.append(f"  {'shock mass m_v + m_f':<34} {m.shock_mass:>12.6g} kg")
     lines.append(f"target: {c.kind}")
     lines.append(f"  {'peak':<34} {c.peak * 1e-6:>12.6g} MN")
@@ -337,12 +307,12 @@ Predicted vs verified (RMS difference / target peak):
 {summary["predicted_vs_verified_nrmse"] * 100:.3f} %.
 
 Where the remaining mismatch sits (verified):
-{mismatch_analysis(problem, ver.sim.t, ver.sim.F_n)}
+{mismatch_analysis(problem, ver.trajectory.t, ver.trajectory.F_n)}
 
 Active constraints and bounds at the optimum:
 {active_constraints(problem, res)}
 
-{rise_limit_note(problem, res.params, ver.sim.t, ver.sim.F_n)}
+{rise_limit_note(problem, res.params, ver.trajectory.t, ver.trajectory.F_n)}
 
 ## Limits on the verified run
 
@@ -379,10 +349,15 @@ def _violations_text(summary) -> str:
     return head + "\n" + "\n".join(f"- {b}" for b in broken)
 
 
-def reverse_report(problem, rd, ver) -> str:
+def reverse_report(problem, rd, ver, status: str = "converged") -> str:
     notes = "\n".join(f"- {n}" for n in rd.notes) or "- none"
+    verdict = (
+        "\n**The verified run breaks a limit: this profile is NOT accepted.**\n"
+        if status == "limit_violated"
+        else ""
+    )
     return f"""# Reverse method (paper Sec. 4): {problem.name}
-
+{verdict}
 Mass split from the target impulse and momentum, eqs. (47)-(49): moving block
 {rd.moving_mass:.1f} kg, fixed block {rd.fixed_mass:.1f} kg (recoil impulse
 {rd.recoil_impulse * 1e-3:.3f} kN s).
@@ -398,7 +373,7 @@ Where the idealization breaks:
 
 ## Limits on the verified run
 
-{limits_table(ver.sim.summary["limits"])}
+{limits_table(ver.trajectory.summary["limits"])}
 
 ## Core shaft
 
@@ -406,3 +381,16 @@ Where the idealization breaks:
 
 {machining_table(problem, ver.profile)}
 """
+
+
+def report_for(r, summary: dict | None = None) -> str:
+    """The report of a :class:`~shockopt.jobs.design.DesignResult`, whatever its status."""
+    if r.status in ("failed", "unattainable"):
+        return (
+            f"# {r.problem.name}: design {r.status.upper()}\n\n{r.message}\n\n"
+            "No core-shaft profile was produced: this is not a design.\n"
+        )
+    if r.method == "reverse":
+        return reverse_report(r.problem, r.reverse, r.verified, r.status)
+    summary = r.summary() if summary is None else summary
+    return design_report(r.problem, summary, r.ocp, r.verified, r.reverse, r.baseline)

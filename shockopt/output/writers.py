@@ -6,91 +6,57 @@ from pathlib import Path
 
 import numpy as np
 
-from shockopt.output.folders import atomic_dir, write_csv, write_json
-from shockopt.output.plots import MM, MN, MPA, MS, force_plot, panels_plot
+from shockopt.folders import atomic_dir, write_csv, write_json
 from shockopt.physics.model import state, stroke
 from shockopt.physics.shaft import strictly_increasing
+from shockopt.plotting import MM, MN, MPA, MS, force_plot, panels_plot
 
 
 def failed_dir(out: Path) -> Path:
     return Path(str(out) + "-failed")
 
 
-def write_failure(out: Path, problem, status: str, parts: dict, message: str) -> Path:
-    """A failed/unattainable run: summary.json + report.md in <out>-failed, nothing else."""
-    target = failed_dir(out)
-    summary = {"status": status, "problem": problem.name, "message": message}
-    if "checks" in parts:
-        summary["attainability"] = [c.__dict__ for c in parts["checks"]]
-    res = parts.get("ocp")
-    if res is not None:
-        summary.update(
-            {
-                "return_status": res.return_status,
-                "iterations": res.iterations,
-                "solve_time_s": res.solve_time_s,
-                "constraint_violations": {n: v for n, v in res.violations},
-                "stages": parts["info"]["stages"],
-            }
-        )
+def save_design(r, folder: Path) -> Path:
+    """Write a design result; a result that is not a design goes to ``<folder>-failed``.
+
+    Failed or unattainable: summary.json and report.md with the diagnosis, no profile.
+    A verified run that breaks a limit: the complete folder, marked NOT accepted.
+    """
+    from shockopt.output.report import report_for
+
+    target = folder if r.status == "converged" else failed_dir(folder)
     with atomic_dir(target) as tmp:
+        summary = r.summary()
         write_json(tmp / "summary.json", summary)
-        (tmp / "report.md").write_text(
-            f"# {problem.name}: design {status.upper()}\n\n{message}\n\n"
-            "No core-shaft profile was produced: this is not a design.\n"
-        )
+        (tmp / "report.md").write_text(report_for(r, summary))
+        if r.status in ("failed", "unattainable"):
+            return target
+        p, ver = r.problem, r.verified
+        write_csv(tmp / "profile.csv", ver.profile.columns(p.model.gap_radius))
+        write_csv(tmp / "trajectories.csv", ver.trajectory.columns())
+        if r.method == "reverse":
+            write_csv(tmp / "schedule.csv", gap_columns(r.reverse.t, r.reverse.h))
+            force_plot(
+                tmp / "force.png",
+                p.curve,
+                [
+                    (
+                        "reverse method, verified (h(s) simulated)",
+                        ver.trajectory.t,
+                        ver.trajectory.F_n,
+                    )
+                ],
+                f"{p.name}: reverse method (m_v = {r.reverse.moving_mass:.0f} kg)",
+            )
+        else:
+            write_csv(tmp / "schedule.csv", gap_columns(r.ocp.t, r.ocp.h))
+            _design_plots(tmp, p, r.ocp, ver, r.baseline)
     return target
 
 
 def gap_columns(t, h):
     t, h = strictly_increasing(t, h, min_step=1e-12)
     return {"time_s": t, "gap_m": h}
-
-
-def write_reverse(out: Path, problem, rd, ver, elapsed: float) -> None:
-    from shockopt.output.report import reverse_report
-
-    with atomic_dir(out) as tmp:
-        write_csv(tmp / "schedule.csv", gap_columns(rd.t, rd.h))
-        write_csv(tmp / "profile.csv", ver.profile.columns(problem.model.gap_radius))
-        write_csv(tmp / "trajectories.csv", ver.sim.columns())
-        write_json(
-            tmp / "summary.json",
-            {
-                "method": "reverse",
-                "problem": problem.name,
-                "damping_law": problem.model.damping_law,
-                "run_time_s": elapsed,
-                "moving_mass_kg": rd.moving_mass,
-                "fixed_mass_kg": rd.fixed_mass,
-                "recoil_impulse_Ns": rd.recoil_impulse,
-                "notes": rd.notes,
-                "verified": ver.metrics,
-                "limits": ver.sim.summary["limits"],
-                "limit_violations": ver.sim.summary["limit_violations"],
-                "profile_reached_stroke_m": ver.profile.reached_m,
-            },
-        )
-        force_plot(
-            tmp / "force.png",
-            problem.curve,
-            [("reverse method, verified (h(s) simulated)", ver.sim.t, ver.sim.F_n)],
-            f"{problem.name}: reverse method (m_v = {rd.moving_mass:.0f} kg)",
-        )
-        (tmp / "report.md").write_text(reverse_report(problem, rd, ver))
-
-
-def write_design(out: Path, problem, summary: dict, res, ver, rd, rev) -> None:
-    """The design folder (or ``<out>-failed`` for a verified run that breaks a limit)."""
-    from shockopt.output.report import design_report
-
-    with atomic_dir(out) as tmp:
-        write_json(tmp / "summary.json", summary)
-        write_csv(tmp / "schedule.csv", gap_columns(res.t, res.h))
-        write_csv(tmp / "profile.csv", ver.profile.columns(problem.model.gap_radius))
-        write_csv(tmp / "trajectories.csv", ver.sim.columns())
-        _design_plots(tmp, problem, res, ver, rev)
-        (tmp / "report.md").write_text(design_report(problem, summary, res, ver, rd, rev))
 
 
 def _profile_lines(prof):
@@ -111,13 +77,13 @@ def _profile_lines(prof):
 
 
 def _design_plots(tmp: Path, problem, res, ver, rev) -> None:
-    sim = ver.sim
+    sim = ver.trajectory
     lines = [
         ("optimal, predicted (collocation)", res.t, res.F_n),
         ("optimal, verified (h(s) simulated)", sim.t, sim.F_n),
     ]
     if rev is not None:
-        lines.append(("reverse method, verified", rev.sim.t, rev.sim.F_n))
+        lines.append(("reverse method, verified", rev.trajectory.t, rev.trajectory.F_n))
     force_plot(tmp / "force.png", problem.curve, lines, f"{problem.name}: muzzle force")
     s_pred = stroke(res.x)
     panels_plot(

@@ -1,10 +1,11 @@
 """Forward simulation of the shock event with CVODES (variable step, BDF).
 
-``simulate(problem, gap)`` integrates the model of :mod:`shockopt.model` with a
-constant gap, a schedule h(t) or a core-shaft profile h(s) and returns a
-:class:`Simulation`: time histories on a fine output grid, the end of the
-event, the pulse as a test engineer reads it, the momentum and energy balance,
-and every design limit checked on the run (:mod:`shockopt.limits`).
+``simulate(problem, gap)`` integrates the model of :mod:`shockopt.physics.model`
+with a constant gap, a schedule h(t) or a core-shaft profile h(s) and returns a
+:class:`~shockopt.simulation.trajectory.Trajectory`: time histories on a fine
+output grid, the end of the event, the pulse as a test engineer reads it, the
+momentum and energy balance, and every design limit checked on the run
+(:mod:`shockopt.simulation.limits`).
 
 The event runs through the target's whole duration and on until the muzzle is
 unloaded (:class:`EndRule`); ``ended_by`` says how it ended:
@@ -25,7 +26,7 @@ first to the last time the force is at or above ``simulation.pulse_threshold``
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from functools import lru_cache
 
 import casadi as ca
@@ -34,7 +35,6 @@ import numpy as np
 from shockopt.config.schema import GapSpec, Problem
 from shockopt.physics.model import (
     NX,
-    STATES,
     closing_speed,
     initial_state,
     model_function,
@@ -45,6 +45,7 @@ from shockopt.physics.model import (
 from shockopt.physics.parameters import NP, PARAM_NAMES
 from shockopt.simulation.limits import check_limits, violations
 from shockopt.simulation.metrics import pulse_window
+from shockopt.simulation.trajectory import Trajectory
 
 CHUNK_SAMPLES = 600  # output samples per CVODES call (12 ms at the default step)
 
@@ -84,44 +85,6 @@ class Gap:
             return f"constant gap {self.value * 1e3:.4g} mm"
         lo, hi = self.table[:, 1].min() * 1e3, self.table[:, 1].max() * 1e3
         return f"{self.mode} h({'t' if self.mode == 'schedule' else 's'}), {lo:.3g}-{hi:.3g} mm"
-
-
-@dataclass
-class Simulation:
-    """Time histories (SI, one row per output time) and the event summary."""
-
-    t: np.ndarray
-    x: np.ndarray  # (N, NX): the states of model.STATES
-    h: np.ndarray
-    F_n: np.ndarray
-    F_DM: np.ndarray
-    dp: np.ndarray
-    F_res: np.ndarray
-    summary: dict = field(default_factory=dict)
-
-    @property
-    def stroke(self):
-        return stroke(self.x)
-
-    @property
-    def closing_speed(self):
-        return closing_speed(self.x)
-
-    def columns(self) -> dict[str, np.ndarray]:
-        """The trajectories.csv columns (SI, unit in each name)."""
-        cols = {
-            "time_s": self.t,
-            "muzzle_force_N": self.F_n,
-            "damper_force_N": self.F_DM,
-            "pressure_Pa": self.dp,
-            "stroke_m": self.stroke,
-            "closing_speed_m_s": self.closing_speed,
-            "gap_m": self.h,
-            "recoil_resistance_N": self.F_res,
-        }
-        for st in STATES:
-            cols[f"{st.name}_{st.unit.replace('/', '_')}"] = state(self.x, st.name)
-        return cols
 
 
 def gap_expression(gap_mode: str, table, x, tau, hp):
@@ -205,7 +168,7 @@ def _outputs(law, gap, tab, X, p, hp):
     return np.asarray(out)[:, :n]
 
 
-def simulate(problem: Problem, gap: Gap, params: np.ndarray | None = None) -> Simulation:
+def simulate(problem: Problem, gap: Gap, params: np.ndarray | None = None) -> Trajectory:
     """Integrate the event until the muzzle is unloaded (see module docstring)."""
     sim_opts, design = problem.simulation, problem.design
     p = problem.model.param_vector() if params is None else np.asarray(params, dtype=float)
@@ -248,7 +211,7 @@ def simulate(problem: Problem, gap: Gap, params: np.ndarray | None = None) -> Si
         X[k] = X[k - 1] + f * (X[k] - X[k - 1])
         Q[k] = Q[k - 1] + f * (Q[k] - Q[k - 1])
         Y[:, k] = _outputs(law, gap, tab, X[k : k + 1], p, hp)[:, 0]
-    sim = Simulation(t=X[:, NX], x=X[:, :NX], h=Y[0], F_n=Y[1], F_DM=Y[2], dp=Y[3], F_res=Y[4])
+    sim = Trajectory(t=X[:, NX], x=X[:, :NX], h=Y[0], F_n=Y[1], F_DM=Y[2], dp=Y[3], F_res=Y[4])
     sim.summary = _summary(sim, Q, p, ended_by, problem, rule)
     sim.summary["limits"] = check_limits(problem, sim, gap, p)
     sim.summary["limit_violations"] = violations(sim.summary["limits"])
@@ -313,7 +276,7 @@ def _frac(a, b):
     return float(np.clip(a / (a - b), 0.0, 1.0)) if a != b else 1.0
 
 
-def _summary(sim: Simulation, Q, p, ended_by, problem, rule: EndRule) -> dict:
+def _summary(sim: Trajectory, Q, p, ended_by, problem, rule: EndRule) -> dict:
     m_C, m_v, m_f, V0 = (p[PARAM_NAMES.index(k)] for k in ("m_C", "m_v", "m_f", "V0"))
     W_dm, W_pad, W_res, I_res, I_n = Q[-1]
     v_end = [state(sim.x[-1], k) for k in ("v1", "v2", "v3")]

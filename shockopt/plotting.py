@@ -21,8 +21,8 @@ def _target_line(ax, curve, t_max):
 def force_plot(path: Path, curve, lines: list[tuple[str, np.ndarray, np.ndarray]], title: str):
     """Muzzle force against time: each line (label, t [s], F [N]) and the target dashed."""
     fig, ax = plt.subplots(figsize=(7, 4.2))
-    t_max = max([float(t[-1]) for _, t, _ in lines] + [curve.duration])
-    _target_line(ax, curve, t_max)
+    if curve is not None:
+        _target_line(ax, curve, max([float(t[-1]) for _, t, _ in lines] + [curve.duration]))
     for label, t, F in lines:
         ax.plot(t * MS, F * MN, lw=1.4, label=label)
     ax.set_xlabel("Time [ms]")

@@ -17,8 +17,8 @@ out or does not end is recorded as such and the sweep goes on.
 from __future__ import annotations
 
 import os
-import sys
 from concurrent.futures import ProcessPoolExecutor
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
@@ -35,8 +35,8 @@ from shockopt.config.schema import (
     read_yaml_mapping,
 )
 from shockopt.config.units import to_si
-from shockopt.output.folders import atomic_dir, write_json
-from shockopt.output.plots import MN, MS
+from shockopt.folders import atomic_dir, write_json
+from shockopt.plotting import MN, MS
 from shockopt.simulation.simulate import Gap, SimulationError, simulate
 
 #: duration_s is the pulse at simulation.pulse_threshold of the peak; closing_speed_zero_s
@@ -148,55 +148,73 @@ def _label(values: dict) -> str:
     return ", ".join(parts)
 
 
-def run_sweep(study: StudySpec, base: Problem, path, out: Path, jobs: int = 1) -> int:
-    """Simulate every point of a loaded study (:func:`load_study`) and write ``out``."""
+@dataclass
+class SweepResult:
+    """A parameter study: one row per point (SI metrics, how it ended) and its curves."""
+
+    study: StudySpec
+    base: Problem
+    points: list[dict]
+    rows: list[dict]
+    results: list[dict]  # per point: the row and the force history (t, F) or None
+
+    @property
+    def failed(self) -> int:
+        return sum(r["failed"] for r in self.rows)
+
+    def summary(self) -> dict:
+        s = self.study
+        return {
+            "study": s.name,
+            "description": s.description,
+            "base": str(self.base.source),
+            "points": len(self.rows),
+            "failed": self.failed,
+            "rows": self.rows,
+        }
+
+    def plot(self, path) -> None:
+        """The force of every point over the base problem's target (dashed), PNG."""
+        _plot(path, self.study, self.base, self.points, self.results, self.rows)
+
+    def save(self, folder) -> Path:
+        """points.csv, summary.json and force.png, written whole."""
+        folder = Path(folder)
+        with atomic_dir(folder) as tmp:
+            _write_rows(tmp / "points.csv", self.rows)
+            write_json(tmp / "summary.json", self.summary())
+            self.plot(tmp / "force.png")
+        return folder
+
+
+def run_sweep(study: StudySpec, base: Problem, path, jobs: int = 1, progress=None) -> SweepResult:
+    """Simulate every point of a loaded study (:func:`load_study`), ``jobs`` in parallel.
+
+    ``progress(i, n)`` is called after each point (the command line draws a bar).
+    """
     pts = points(study, base, str(path))
     results = []
-    show = sys.stderr.isatty()
     if jobs > 1:
         with ProcessPoolExecutor(max_workers=min(jobs, os.cpu_count() or 1)) as ex:
             for i, r in enumerate(ex.map(_run_point, pts)):
                 results.append(r)
-                _progress(show, i + 1, len(pts))
+                if progress:
+                    progress(i + 1, len(pts))
     else:
         for i, p in enumerate(pts):
             results.append(_run_point(p))
-            _progress(show, i + 1, len(pts))
+            if progress:
+                progress(i + 1, len(pts))
     ok_reasons = ("muzzle_unloaded", "pad_separation")
-    rows, failed = [], 0
+    rows = []
     for p, r in zip(pts, results, strict=True):
         key = next(iter(p["si"]))
         row = {"parameter": key, "value": p["si"][key], "label": _label(p["values"])}
         row.update({f"{k}_si": v for k, v in p["si"].items()} if len(p["si"]) > 1 else {})
         row.update(r["row"])
         row["failed"] = row["ended_by"] not in ok_reasons
-        failed += row["failed"]
         rows.append(row)
-    with atomic_dir(out) as tmp:
-        _write_rows(tmp / "points.csv", rows)
-        write_json(
-            tmp / "summary.json",
-            {
-                "study": study.name,
-                "description": study.description,
-                "base": str(base.source),
-                "points": len(rows),
-                "failed": failed,
-                "rows": rows,
-            },
-        )
-        _plot(tmp / "force.png", study, base, pts, results, rows)
-    print(f"{study.name}: {len(rows)} points, {failed} failed or bottomed out; wrote {out}/")
-    for row in rows:
-        if row["failed"]:
-            print(f"  {row['label']}: {row['ended_by']} {row['error'] or ''}".rstrip())
-    return 0
-
-
-def _progress(show, i, n):
-    if show:
-        bar = "#" * int(30 * i / n)
-        print(f"\r[{bar:<30}] {i}/{n}", end="" if i < n else "\n", file=sys.stderr, flush=True)
+    return SweepResult(study, base, pts, rows, results)
 
 
 def _write_rows(path, rows):
@@ -215,7 +233,7 @@ def _write_rows(path, rows):
 
 
 def _plot(path, study, base, pts, results, rows):
-    from shockopt.output.plots import plt
+    from shockopt.plotting import plt
 
     fig, ax = plt.subplots(figsize=(7, 4.2))
     c = base.curve  # the base problem's target, for reference

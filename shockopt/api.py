@@ -1,0 +1,87 @@
+"""The Python interface: the same jobs as the command line, as result objects.
+
+Example
+-------
+>>> import shockopt
+>>> problem = shockopt.load_problem("problems/reference.yaml")
+>>> result = shockopt.design(problem)
+>>> result.status, round(result.verified.metrics["nrmse"], 3)
+('converged', 0.042)
+>>> result.profile.stroke_m[-1]            # the part, to the stroke limit [m]
+0.1
+>>> traj = shockopt.simulate(problem, profile=result.profile)
+>>> traj.metrics["nrmse"] == result.verified.metrics["nrmse"]
+True
+>>> result.save("my-design")               # the folder the command line writes
+
+Everything is SI.  Bad input raises :class:`shockopt.ProblemError` (its text names
+the file, the key and what is allowed); the optimizer not converging is a result
+with ``status == 'failed'``, not an exception.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+
+from shockopt.config.schema import Problem, ProblemError, load_problem, reference_problem
+from shockopt.jobs.design import DesignResult, design
+from shockopt.jobs.sweep import SweepResult, load_study, run_sweep
+from shockopt.physics.shaft import Profile
+from shockopt.simulation.metrics import simulation_metrics
+from shockopt.simulation.simulate import Gap
+from shockopt.simulation.simulate import simulate as _simulate
+from shockopt.simulation.trajectory import Trajectory
+
+
+def simulate(problem: Problem, gap=None, *, profile=None, schedule=None) -> Trajectory:
+    """Simulate the event (CVODES) with one of: a constant ``gap`` [m], a ``profile``
+    h(s) (a :class:`Profile` or (stroke_m, gap_m) arrays) or a ``schedule`` h(t)
+    ((time_s, gap_m) arrays); without any, the problem file's ``gap:``.
+
+    Returns the :class:`Trajectory` with ``summary`` (how it ended, the pulse, the
+    balance checks, every limit) and ``metrics`` (the match with the target).
+
+    >>> traj = shockopt.simulate(shockopt.reference_problem(), gap=1.2e-3)
+    >>> traj.summary["ended_by"], traj["muzzle_force_N"].max() > 9e6
+    ('pad_separation', True)
+    """
+    given = [g for g in (gap, profile, schedule) if g is not None]
+    if len(given) > 1:
+        raise ValueError("give at most one of gap, profile, schedule")
+    if gap is not None:
+        g = gap if isinstance(gap, Gap) else Gap.constant(float(gap))
+    elif profile is not None:
+        table = profile.as_table() if isinstance(profile, Profile) else profile
+        g = Gap.profile(*map(np.asarray, table))
+    elif schedule is not None:
+        g = Gap.schedule(*map(np.asarray, schedule))
+    elif problem.gap is not None:
+        g = Gap.from_spec(problem.gap)
+    else:
+        raise ValueError(f"{problem.source}: no gap given and the problem has no 'gap:'")
+    traj = _simulate(problem, g)
+    traj.metrics = simulation_metrics(problem, traj)
+    return traj
+
+
+def sweep(study: str | Path, jobs: int = 1) -> SweepResult:
+    """Run a parameter-study file (``problems/studies/*.yaml``); ``.save(folder)``."""
+    spec, base = load_study(study)
+    return run_sweep(spec, base, study, jobs=jobs)
+
+
+__all__ = [
+    "DesignResult",
+    "Problem",
+    "ProblemError",
+    "Profile",
+    "SweepResult",
+    "Trajectory",
+    "design",
+    "load_problem",
+    "reference_problem",
+    "simulate",
+    "sweep",
+]

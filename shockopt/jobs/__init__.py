@@ -1,0 +1,1 @@
+"""The jobs: ``design`` (optimal or reverse) and ``sweep`` (parameter studies)."""

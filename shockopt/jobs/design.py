@@ -1,0 +1,206 @@
+"""``design(problem) -> DesignResult``: optimal control (default) or the paper's reverse method.
+
+Optimal design, step by step:
+
+1. attainability checks (:mod:`shockopt.optimal.attainability`): a target out of
+   reach gives status ``unattainable`` with the numbers, before any solve;
+2. the collocation NLP solved by :func:`shockopt.optimal.strategy.solve_optimal`
+   (initial guess, mesh continuation, staging); not converged: ``failed``, with
+   IPOPT's status, the iterations and the largest violations by name;
+3. verification (:meth:`DesignResult.verify`): h(t) -> the machined profile h(s)
+   through the optimized stroke s(t), completed to the stroke limit, then the full
+   model simulated with h(s) by CVODES over the whole pulse, and every limit
+   checked on that run; a limit broken beyond ``design.limit_tolerance`` gives
+   ``limit_violated`` unless allowed;
+4. the reverse method on the same problem, verified the same way, as baseline.
+
+Nothing here prints or writes files: :meth:`DesignResult.save` writes a result
+folder (a result that is not a design goes to ``<folder>-failed``) and
+:meth:`DesignResult.report` gives the Markdown report.
+
+>>> result = shockopt.design(shockopt.load_problem("problems/reference.yaml"))
+>>> result.status, result.verified.metrics["nrmse"], result.profile.stroke_m[-1]
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+
+from shockopt.config.schema import Problem
+from shockopt.errors import Failure
+from shockopt.optimal.attainability import Check, check_target
+from shockopt.optimal.base import OcpResult
+from shockopt.optimal.strategy import solve_optimal, with_params
+from shockopt.physics.model import stroke
+from shockopt.physics.parameters import free_key
+from shockopt.physics.shaft import Profile, machined_profile
+from shockopt.reverse import ReverseDesign, reverse_design
+from shockopt.simulation.metrics import simulation_metrics
+from shockopt.simulation.simulate import Gap, SimulationError, simulate
+from shockopt.simulation.trajectory import Trajectory
+
+
+@dataclass
+class Verified:
+    """The machined profile simulated over the whole pulse, and its match with the target."""
+
+    trajectory: Trajectory
+    profile: Profile
+    metrics: dict
+
+    @property
+    def limit_violations(self) -> list[str]:
+        return self.trajectory.summary["limit_violations"]
+
+
+@dataclass
+class DesignResult:
+    """One design: status, statistics, the predicted and the verified event, the part.
+
+    ``status``: ``converged`` (a design), ``failed`` (the optimizer did not converge),
+    ``unattainable`` (the target is out of reach), ``limit_violated`` (converged, but
+    the verified run breaks a limit).  Only ``converged`` is a design to machine.
+    """
+
+    problem: Problem
+    method: str  # optimal | reverse
+    status: str
+    message: str = ""
+    checks: list[Check] = field(default_factory=list)
+    ocp: OcpResult | None = None
+    info: dict = field(default_factory=dict)  # stages, initial guess
+    verified: Verified | None = None
+    reverse: ReverseDesign | None = None
+    baseline: Verified | None = None  # the reverse method's profile, verified
+    elapsed_s: float = 0.0
+
+    @property
+    def ok(self) -> bool:
+        return self.status == "converged"
+
+    @property
+    def profile(self) -> Profile | None:
+        return None if self.verified is None else self.verified.profile
+
+    @property
+    def params(self) -> dict:
+        """The free parameters' values (SI), or the reverse method's mass split."""
+        if self.method == "reverse" and self.reverse is not None:
+            return {"moving_mass": self.reverse.moving_mass}
+        return {} if self.ocp is None else dict(self.ocp.params)
+
+    @property
+    def predicted(self) -> Trajectory | None:
+        """The collocation solution as a trajectory (what the optimizer predicts)."""
+        r = self.ocp
+        if r is None:
+            return None
+        return Trajectory(r.t, r.x, r.h, r.F_n, r.F_DM, r.dp, r.F_res, kind="predicted")
+
+    def verify(self) -> Verified:
+        """Simulate the machined profile h(s) (not h(t)) with the full model."""
+        if self.method == "reverse":
+            self.verified = verify_reverse(self.problem, self.reverse)
+        else:
+            self.verified = verify(self.problem, self.ocp)
+        return self.verified
+
+    def summary(self) -> dict:
+        """summary.json: everything the writers and the report show (SI)."""
+        from shockopt.output.summaries import design_summary
+
+        return design_summary(self)
+
+    def save(self, folder) -> Path:
+        """Write the result folder (or ``<folder>-failed``); returns where it went."""
+        from shockopt.output.writers import save_design
+
+        return save_design(self, Path(folder))
+
+    def report(self) -> str:
+        """The Markdown report (what ``report.md`` holds)."""
+        from shockopt.output.report import report_for
+
+        return report_for(self)
+
+
+def design(
+    problem: Problem, method: str = "optimal", allow_violations: bool = False, baseline=True
+) -> DesignResult:
+    """Design the core shaft for ``problem``; see the module docstring."""
+    t0 = time.perf_counter()
+    if method == "reverse":
+        result = DesignResult(problem, "reverse", "converged", reverse=reverse_design(problem))
+    elif method == "optimal":
+        result = _optimal(problem, baseline)
+    else:
+        raise ValueError(f"method must be 'optimal' or 'reverse', got {method!r}")
+    if result.status == "converged":
+        _verify_or_fail(result)
+        if result.verified.limit_violations and not allow_violations:
+            result.status = "limit_violated"
+            result.message = "the verified run breaks a limit: " + "; ".join(
+                result.verified.limit_violations
+            )
+    result.elapsed_s = time.perf_counter() - t0
+    return result
+
+
+def _optimal(problem: Problem, baseline: bool) -> DesignResult:
+    checks = check_target(problem)
+    bad = [c for c in checks if not c.ok]
+    if bad:
+        msg = "; ".join(f"{c.name}: {c.detail}. To change: {c.fix}" for c in bad)
+        return DesignResult(problem, "optimal", "unattainable", msg, checks)
+    res, info = solve_optimal(problem)
+    if res.status != "converged":
+        return DesignResult(problem, "optimal", "failed", diagnosis(res), checks, res, info)
+    result = DesignResult(problem, "optimal", "converged", "", checks, res, info)
+    if baseline:
+        result.reverse = reverse_design(problem)
+        try:
+            result.baseline = verify_reverse(problem, result.reverse)
+        except SimulationError:
+            result.baseline = None
+    return result
+
+
+def _verify_or_fail(result: DesignResult) -> None:
+    try:
+        result.verify()
+    except SimulationError as e:
+        raise Failure(
+            f"{result.problem.source}: the verification could not be simulated: {e}"
+        ) from None
+
+
+def verify(problem: Problem, res: OcpResult) -> Verified:
+    """Simulate the full model with the machined core-shaft profile h(s) (not h(t))."""
+    prof = machined_profile(stroke(res.x), res.h, problem.design.stroke_limit)
+    return verify_profile(with_params(problem, res.params), prof)
+
+
+def verify_reverse(problem: Problem, rd: ReverseDesign) -> Verified:
+    prof = machined_profile(rd.stroke, rd.h, problem.design.stroke_limit)
+    return verify_profile(with_params(problem, {"moving_mass": rd.moving_mass}), prof)
+
+
+def verify_profile(problem: Problem, prof: Profile) -> Verified:
+    """Simulate the profile h(s) with the problem's values, the whole pulse until the
+    muzzle is unloaded; metrics against its target."""
+    sim = simulate(problem, Gap.profile(*prof.as_table()))
+    sim.metrics = simulation_metrics(problem, sim)
+    return Verified(sim, prof, sim.metrics)
+
+
+def diagnosis(res: OcpResult) -> str:
+    worst = ", ".join(f"{n} by {v:.3g}" for n, v in res.violations[:4]) or "none"
+    return (
+        f"IPOPT did not converge: {res.return_status} after {res.iterations} iterations "
+        f"({res.solve_time_s:.2f} s); largest constraint violations (scaled): {worst}"
+    )
+
+
+__all__ = ["DesignResult", "Verified", "design", "free_key"]

@@ -1,0 +1,118 @@
+"""summary.json of a design result (SI values, units in the key names)."""
+
+from __future__ import annotations
+
+from shockopt.physics.model import stroke
+from shockopt.physics.parameters import free_key
+from shockopt.simulation.metrics import match_metrics, rms_difference
+
+
+def design_summary(r) -> dict:
+    """The summary of a :class:`~shockopt.jobs.design.DesignResult`, whatever its status."""
+    if r.status in ("failed", "unattainable"):
+        return _failure(r)
+    if r.method == "reverse":
+        return _reverse(r)
+    return _optimal(r)
+
+
+def _failure(r) -> dict:
+    out = {"status": r.status, "problem": r.problem.name, "message": r.message}
+    if r.checks:
+        out["attainability"] = [c.__dict__ for c in r.checks]
+    if r.ocp is not None:
+        out.update(
+            {
+                "return_status": r.ocp.return_status,
+                "iterations": r.ocp.iterations,
+                "solve_time_s": r.ocp.solve_time_s,
+                "constraint_violations": dict(r.ocp.violations),
+                "stages": r.info["stages"],
+            }
+        )
+    return out
+
+
+def _verified(r) -> dict:
+    ver = r.verified
+    s = ver.trajectory.summary
+    return {
+        "verified": ver.metrics,
+        "verified_event": {
+            k: s[k]
+            for k in (
+                "ended_by",
+                "end_time_s",
+                "closing_speed_zero_s",
+                "pad_separation_s",
+                "final_muzzle_force_N",
+            )
+        },
+        "limits": s["limits"],
+        "limit_violations": s["limit_violations"],
+        "profile_reached_stroke_m": ver.profile.reached_m,
+    }
+
+
+def _reverse(r) -> dict:
+    rd = r.reverse
+    return {
+        "status": r.status,
+        "method": "reverse",
+        "problem": r.problem.name,
+        "damping_law": r.problem.model.damping_law,
+        "run_time_s": r.elapsed_s,
+        "moving_mass_kg": rd.moving_mass,
+        "fixed_mass_kg": rd.fixed_mass,
+        "recoil_impulse_Ns": rd.recoil_impulse,
+        "notes": rd.notes,
+        **_verified(r),
+    }
+
+
+def _optimal(r) -> dict:
+    p, res = r.problem, r.ocp
+    return {
+        "status": r.status,
+        "problem": p.name,
+        "method": "optimal control (direct collocation, IPOPT)",
+        "solve_time_s": res.solve_time_s,
+        "iterations": res.iterations,
+        "return_status": res.return_status,
+        "damping_law": p.model.damping_law,
+        "objective": p.design.objective,
+        "mesh": {
+            "transcription": p.solver.transcription,
+            "scheme": p.solver.scheme,
+            "degree": p.solver.degree,
+            "intervals": p.solver.intervals,
+        },
+        "initial_guess": r.info["initial_guess"],
+        "stages": r.info["stages"],
+        "free_parameters": {free_key(k): v for k, v in res.params.items()},
+        "predicted": predicted_metrics(p, res),
+        **_verified(r),
+        "predicted_vs_verified_nrmse": predicted_vs_verified(p, res, r.verified),
+        "reverse_method": None
+        if r.baseline is None
+        else {
+            "moving_mass_kg": r.reverse.moving_mass,
+            "verified": r.baseline.metrics,
+            "notes": r.reverse.notes,
+        },
+        "attainability": [c.__dict__ for c in r.checks],
+        "max_constraint_violation": res.violations[0][1] if res.violations else 0.0,
+    }
+
+
+def predicted_metrics(problem, res) -> dict:
+    """The match of the collocation solution itself (over its own span [0, T])."""
+    thr = problem.simulation.pulse_threshold
+    return match_metrics(problem.curve, res.t, res.F_n, thr, stroke(res.x).max(), res.h.min())
+
+
+def predicted_vs_verified(problem, res, ver) -> float:
+    """RMS difference over the predicted span [0, T]: the collocation knows nothing after
+    its end time (the verified tail after T is in the verified nrmse)."""
+    sim = ver.trajectory
+    return rms_difference(problem.curve, (res.t, res.F_n), (sim.t, sim.F_n), span=float(res.t[-1]))

@@ -1,0 +1,92 @@
+"""``Trajectory``: named signals with units on one time base (a simulated or a
+predicted shock event), after python-control's ``TimeResponseData``.
+
+>>> traj = shockopt.simulate(problem, gap=1.2e-3)
+>>> traj["muzzle_force_N"].max(), traj.summary["ended_by"]
+>>> traj.sample("stroke_m", [1e-3, 2e-3])   # any signal on any grid
+>>> traj.to_csv("trajectories.csv"); traj.plot("force.png", problem.curve)
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from shockopt.physics.model import STATES, closing_speed, state, stroke
+
+
+def _column(name: str, unit: str) -> str:
+    return f"{name}_{unit.replace('/', '_')}" if unit else name
+
+
+@dataclass
+class Trajectory:
+    """One event: states x (N, NX) and the forces on the times t (all SI).
+
+    ``kind`` is 'simulated' (CVODES, the independent verification) or 'predicted'
+    (the collocation solution); ``summary`` holds the events, the balance checks and
+    the limit rows of a simulated run; ``metrics`` the match with a target when
+    computed (:func:`shockopt.simulation.metrics.simulation_metrics`).
+    """
+
+    t: np.ndarray
+    x: np.ndarray  # (N, NX): the states of model.STATES
+    h: np.ndarray  # gap [m]
+    F_n: np.ndarray  # muzzle (pad) force [N]
+    F_DM: np.ndarray  # damper force [N]
+    dp: np.ndarray  # chamber pressure [Pa]
+    F_res: np.ndarray  # recoil resistance acting on the cannon [N]
+    kind: str = "simulated"
+    summary: dict = field(default_factory=dict)
+    metrics: dict | None = None
+
+    @property
+    def stroke(self):
+        return stroke(self.x)
+
+    @property
+    def closing_speed(self):
+        return closing_speed(self.x)
+
+    @property
+    def status(self) -> str:
+        """How the event ended (``ended_by``), or 'predicted'."""
+        return self.summary.get("ended_by", self.kind)
+
+    def columns(self) -> dict[str, np.ndarray]:
+        """Every signal by its name with its SI unit (the trajectories.csv header)."""
+        cols = {
+            "time_s": self.t,
+            "muzzle_force_N": self.F_n,
+            "damper_force_N": self.F_DM,
+            "pressure_Pa": self.dp,
+            "stroke_m": self.stroke,
+            "closing_speed_m_s": self.closing_speed,
+            "gap_m": self.h,
+            "recoil_resistance_N": self.F_res,
+        }
+        for st in STATES:
+            cols[_column(st.name, st.unit)] = state(self.x, st.name)
+        return cols
+
+    def __getitem__(self, name: str) -> np.ndarray:
+        cols = self.columns()
+        if name not in cols:
+            raise KeyError(f"no signal {name!r}; signals: {', '.join(cols)}")
+        return cols[name]
+
+    def sample(self, name: str, times) -> np.ndarray:
+        """A signal at the given times [s] (linear interpolation)."""
+        return np.interp(np.asarray(times, dtype=float), self.t, self[name])
+
+    def to_csv(self, path) -> None:
+        from shockopt.folders import write_csv
+
+        write_csv(path, self.columns())
+
+    def plot(self, path, curve=None, label: str | None = None, title: str = "") -> None:
+        """The muzzle force against time as PNG; the target ``curve`` dashed."""
+        from shockopt.plotting import force_plot
+
+        force_plot(path, curve, [(label or self.kind, self.t, self.F_n)], title)
