@@ -36,13 +36,28 @@ from shockopt.simulation.trajectory import Trajectory
 
 
 def simulate(problem: Problem, gap=None, *, profile=None, schedule=None) -> Trajectory:
-    """Simulate the event (CVODES) with one of: a constant ``gap`` [m], a ``profile``
-    h(s) (a :class:`Profile` or (stroke_m, gap_m) arrays) or a ``schedule`` h(t)
-    ((time_s, gap_m) arrays); without any, the problem file's ``gap:``.
+    """Simulate the shock event with CVODES, the whole pulse until the muzzle unloads.
 
-    Returns the :class:`Trajectory` with ``summary`` (how it ended, the pulse, the
-    balance checks, every limit) and ``metrics`` (the match with the target).
+    Parameters
+    ----------
+    problem : Problem
+        From :func:`load_problem` or :func:`reference_problem`.
+    gap : float, optional
+        A constant throttle gap [m].
+    profile : Profile or (array, array), optional
+        The core-shaft profile h(s): a design's ``result.profile`` or (stroke_m, gap_m).
+    schedule : (array, array), optional
+        A gap schedule h(t): (time_s, gap_m).
+        Give at most one of the three; without any, the problem file's ``gap:``.
 
+    Returns
+    -------
+    Trajectory
+        ``summary``: how it ended, the pulse, the balance checks, every limit with
+        its margin; ``metrics``: the match with the problem's target.
+
+    Examples
+    --------
     >>> traj = shockopt.simulate(shockopt.reference_problem(), gap=1.2e-3)
     >>> traj.summary["ended_by"], traj["muzzle_force_N"].max() > 9e6
     ('pad_separation', True)
@@ -67,7 +82,26 @@ def simulate(problem: Problem, gap=None, *, profile=None, schedule=None) -> Traj
 
 
 def sweep(study: str | Path, jobs: int = 1) -> SweepResult:
-    """Run a parameter-study file (``problems/studies/*.yaml``); ``.save(folder)``."""
+    """Run a parameter study at constant gap (paper Sec. 5).
+
+    Parameters
+    ----------
+    study : path
+        A study file, e.g. ``problems/studies/gap_width.yaml``.
+    jobs : int
+        Points simulated in parallel (processes).
+
+    Returns
+    -------
+    SweepResult
+        ``rows`` (one per point, SI), ``plot(path)``, ``save(folder)``.
+
+    Examples
+    --------
+    >>> res = shockopt.sweep("problems/studies/gap_width.yaml", jobs=2)
+    >>> [round(r["peak_force_N"] / 1e6, 1) for r in res.rows]
+    [12.0, 10.6, 9.3, 8.4, 7.8]
+    """
     spec, base = load_study(study)
     return run_sweep(spec, base, study, jobs=jobs)
 

@@ -129,7 +129,30 @@ class DesignResult:
 def design(
     problem: Problem, method: str = "optimal", allow_violations: bool = False, baseline=True
 ) -> DesignResult:
-    """Design the core shaft for ``problem``; see the module docstring."""
+    """Design the core shaft for ``problem`` and verify it by simulation.
+
+    Parameters
+    ----------
+    problem : Problem
+        From :func:`shockopt.load_problem` or :func:`shockopt.reference_problem`.
+    method : {'optimal', 'reverse'}
+        Optimal control (direct collocation, IPOPT) or the paper's reverse method.
+    allow_violations : bool
+        Accept a verified run that breaks a design limit (flagged in the summary).
+    baseline : bool
+        Also verify the reverse method's profile, for comparison (optimal only).
+
+    Returns
+    -------
+    DesignResult
+        ``status`` says whether it is a design; ``verified.metrics``, ``profile``.
+
+    Examples
+    --------
+    >>> result = shockopt.design(shockopt.reference_problem())
+    >>> result.status, round(result.verified.metrics["nrmse"], 4)
+    ('converged', 0.0424)
+    """
     t0 = time.perf_counter()
     if method == "reverse":
         result = DesignResult(problem, "reverse", "converged", reverse=reverse_design(problem))

@@ -160,9 +160,10 @@ def _output_function(law: str, gap_mode: str, tab, n: int) -> ca.Function:
 
 
 def _outputs(law, gap, tab, X, p, hp):
-    """Forces and gap at every sample, through a map padded to whole chunks."""
+    """Forces and gap at every sample, through a map padded to whole chunks (a single
+    sample, as at t = 0 or an interpolated end, through a map of one)."""
     n = len(X)
-    size = -(-n // CHUNK_SAMPLES) * CHUNK_SAMPLES
+    size = 1 if n == 1 else -(-n // CHUNK_SAMPLES) * CHUNK_SAMPLES
     Xp = np.vstack([X, np.repeat(X[-1:], size - n, axis=0)])
     out = _output_function(law, gap.mode, tab, size)(Xp[:, :NX].T, Xp[:, NX], p, hp)
     return np.asarray(out)[:, :n]
