@@ -59,7 +59,7 @@ def describe_problem(problem: Problem) -> str:
 
 
 # ------------------------------------------------------------------- reports
-def _metrics_rows(cols: list[tuple[str, dict | None]]) -> str:
+def _metrics_rows(cols: list[tuple[str, dict | None]], threshold: float) -> str:
     rows = [
         ("nrmse [% of target peak]", "nrmse", 100.0, ".2f"),
         ("peak force [MN]", "peak_force_N", 1e-6, ".3f"),
@@ -68,8 +68,9 @@ def _metrics_rows(cols: list[tuple[str, dict | None]]) -> str:
         ("time-to-peak error [ms]", "time_to_peak_error_s", 1e3, "+.3f"),
         ("impulse [kN s]", "impulse_Ns", 1e-3, ".3f"),
         ("impulse error [%]", "impulse_error", 100.0, "+.2f"),
-        ("duration [ms]", "duration_s", 1e3, ".3f"),
-        ("duration error [ms]", "duration_error_s", 1e3, "+.3f"),
+        (f"pulse duration, force >= {threshold:.0%} of its peak [ms]", "duration_s", 1e3, ".3f"),
+        ("pulse duration error [ms]", "duration_error_s", 1e3, "+.3f"),
+        ("end of the compared event [ms]", "end_time_s", 1e3, ".3f"),
         ("max stroke [mm]", "max_stroke_m", 1e3, ".2f"),
         ("min gap [mm]", "min_gap_m", 1e3, ".3f"),
     ]
@@ -299,7 +300,8 @@ Free parameters:
                 ("optimal, predicted", pred),
                 ("optimal, verified", verf),
                 ("reverse method, verified", rev_m),
-            ]
+            ],
+            problem.simulation.pulse_threshold,
         )
     }
 
@@ -367,13 +369,15 @@ Where the idealization breaks:
 
 ## Verified by the full model (pad, recoil resistance), profile h(s)
 
-{_metrics_rows([("reverse method, verified", ver.metrics)])}
+{_metrics_rows([("reverse method, verified", ver.metrics)], problem.simulation.pulse_threshold)}
 
 ![muzzle force](force.png)
 
 ## Limits on the verified run
 
 {limits_table(ver.trajectory.summary["limits"])}
+
+{_violations_text({"limit_violations": ver.limit_violations, "status": status})}
 
 ## Core shaft
 
