@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import contextlib
+import warnings
 from pathlib import Path
 
 import matplotlib
@@ -13,6 +15,22 @@ import numpy as np  # noqa: E402
 MS, MN, MM, MPA = 1e3, 1e-6, 1e3, 1e-6
 
 
+@contextlib.contextmanager
+def figure(path: Path, *args, dpi: int = 120, **kwargs):
+    """``plt.subplots(*args, **kwargs)`` saved as PNG at the end of the block; the figure
+    is closed whatever happens inside (no figure leaks on an error)."""
+    fig, axes = plt.subplots(*args, **kwargs)
+    try:
+        with warnings.catch_warnings():
+            # titles carry the user's names: a character the font lacks is drawn as a box
+            warnings.filterwarnings("ignore", message=r"Glyph \d+ .* missing from font")
+            yield fig, axes
+            fig.tight_layout()
+            fig.savefig(path, dpi=dpi)
+    finally:
+        plt.close(fig)
+
+
 def _target_line(ax, curve, t_max):
     t = np.linspace(0, max(t_max, curve.duration), 2000)
     ax.plot(t * MS, curve.force(t) * MN, "k--", lw=1.5, label="target")
@@ -20,33 +38,28 @@ def _target_line(ax, curve, t_max):
 
 def force_plot(path: Path, curve, lines: list[tuple[str, np.ndarray, np.ndarray]], title: str):
     """Muzzle force against time: each line (label, t [s], F [N]) and the target dashed."""
-    fig, ax = plt.subplots(figsize=(7, 4.2))
-    if curve is not None:
-        _target_line(ax, curve, max([float(t[-1]) for _, t, _ in lines] + [curve.duration]))
-    for label, t, F in lines:
-        ax.plot(t * MS, F * MN, lw=1.4, label=label)
-    ax.set_xlabel("Time [ms]")
-    ax.set_ylabel("Muzzle force F_n [MN]")
-    ax.set_title(title)
-    ax.grid(alpha=0.3)
-    ax.legend(loc="upper right", fontsize=8)
-    fig.tight_layout()
-    fig.savefig(path, dpi=120)
-    plt.close(fig)
+    with figure(path, figsize=(7, 4.2)) as (_, ax):
+        if curve is not None:
+            _target_line(ax, curve, max([float(t[-1]) for _, t, _ in lines] + [curve.duration]))
+        for label, t, F in lines:
+            ax.plot(t * MS, F * MN, lw=1.4, label=label)
+        ax.set_xlabel("Time [ms]")
+        ax.set_ylabel("Muzzle force F_n [MN]")
+        ax.set_title(title)
+        ax.grid(alpha=0.3)
+        ax.legend(loc="upper right", fontsize=8)
 
 
 def panels_plot(path: Path, panels: list[dict], title: str):
     """Stacked panels; each dict: ylabel, xlabel, lines [(label, x, y, style)]."""
-    fig, axes = plt.subplots(len(panels), 1, figsize=(7, 2.6 * len(panels)), squeeze=False)
-    for ax, panel in zip(axes[:, 0], panels, strict=True):
-        for label, x, y, style in panel["lines"]:
-            ax.plot(x, y, style, lw=1.3, label=label)
-        ax.set_xlabel(panel["xlabel"])
-        ax.set_ylabel(panel["ylabel"])
-        ax.grid(alpha=0.3)
-        if len(panel["lines"]) > 1 or panel.get("legend"):
-            ax.legend(fontsize=8)
-    axes[0, 0].set_title(title)
-    fig.tight_layout()
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
+    size = (7, 2.6 * len(panels))
+    with figure(path, len(panels), 1, figsize=size, squeeze=False, dpi=110) as (_, axes):
+        for ax, panel in zip(axes[:, 0], panels, strict=True):
+            for label, x, y, style in panel["lines"]:
+                ax.plot(x, y, style, lw=1.3, label=label)
+            ax.set_xlabel(panel["xlabel"])
+            ax.set_ylabel(panel["ylabel"])
+            ax.grid(alpha=0.3)
+            if len(panel["lines"]) > 1 or panel.get("legend"):
+                ax.legend(fontsize=8)
+        axes[0, 0].set_title(title)

@@ -404,3 +404,61 @@ def test_check_runs_the_attainability_checks(tmp_path):
     assert code == 3 and "impulse: FAILS" in out and "to change:" in out and "unattainable" in err
     code, out, _ = run("check", ROOT / "problems/reference.yaml")
     assert code == 0 and "impulse: ok" in out and "rise: ok" in out
+
+
+STUDY = yaml.safe_load((ROOT / "problems/studies/gap_width.yaml").read_text())
+
+
+@st.composite
+def mutated_study(draw):
+    doc = json.loads(json.dumps(STUDY))
+    doc["base"] = str(ROOT / "problems" / "reference.yaml")
+    doc["vary"] = {"gap": ["1.0 mm", "1.3 mm"]}  # short, so valid mutants run quickly
+    key = draw(st.sampled_from(["name", "base", "gap", "vary", "description", "extra"]))
+    action = draw(st.sampled_from(["replace", "delete", "vary_key", "vary_values"]))
+    if action == "replace":
+        doc[key] = draw(VALUES)
+    elif action == "delete":
+        doc.pop(key, None)
+    elif action == "vary_key":
+        doc["vary"] = {draw(st.text(max_size=12)): ["1.0 mm", "1.3 mm"]}
+    else:
+        doc["vary"] = {"gap": draw(st.lists(VALUES, max_size=3))}
+    return doc
+
+
+@settings(max_examples=25, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(doc=mutated_study())
+def test_mutated_study_files_keep_the_contract(doc):
+    with tempfile.TemporaryDirectory() as d:
+        f = Path(d) / "study.yaml"
+        f.write_text(yaml.safe_dump(doc, allow_unicode=True))
+        code, _, err = run("sweep", f, "--out", Path(d) / "out")
+    assert_contract(code, err, str(f))
+
+
+ARGS = st.lists(
+    st.one_of(
+        st.sampled_from(["--gap", "--profile", "--schedule", "--out", "--jobs", "--quiet", "-x"]),
+        st.sampled_from(["1.2mm", "1.5", "-1 mm", "1.5 mm)", "nan mm", "/dev/null", ".", ""]),
+        st.text(max_size=10),
+    ),
+    max_size=4,
+)
+
+
+@settings(max_examples=30, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(args=ARGS)
+def test_mutated_simulate_command_lines_keep_the_contract(args):
+    """Bad options get argparse's usage error (exit 2) or one message; never a traceback."""
+    with tempfile.TemporaryDirectory() as d:
+        argv = ["simulate", str(ROOT / "problems/reference.yaml"), "--out", str(Path(d) / "o")]
+        out, err = io.StringIO(), io.StringIO()
+        with contextlib.redirect_stdout(out), contextlib.redirect_stderr(err):
+            try:
+                code = main(argv + args)
+            except SystemExit as e:  # argparse: usage line and its error line
+                code = e.code
+                assert code == 2 and "error:" in err.getvalue()
+    assert code in (0, 2, 3, 4), err.getvalue()
+    assert "Traceback" not in err.getvalue()

@@ -20,12 +20,13 @@ import os
 from concurrent.futures import ProcessPoolExecutor
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any
+from typing import Annotated, Any
 
 import numpy as np
 from pydantic import Field, ValidationError, field_validator
 
 from shockopt.config.schema import (
+    NAME_PATTERN,
     ModelSpec,
     Problem,
     ProblemError,
@@ -34,7 +35,7 @@ from shockopt.config.schema import (
     load_problem,
     read_yaml_mapping,
 )
-from shockopt.config.units import to_si
+from shockopt.config.units import short, to_si
 from shockopt.folders import atomic_dir, write_json
 from shockopt.plotting import MN, MS
 from shockopt.simulation.simulate import Gap, SimulationError, simulate
@@ -54,7 +55,7 @@ UNITS = {"gap": "mm", "shock_mass": "kg", "land_length": "mm", "impact_velocity"
 
 
 class StudySpec(_Strict):
-    name: str
+    name: Annotated[str, Field(pattern=NAME_PATTERN)]  # a folder name, as a problem's
     description: str = ""
     base: str
     gap: Any = None
@@ -83,8 +84,12 @@ def load_study(path: str | Path) -> tuple[StudySpec, Problem]:
         study = StudySpec.model_validate(raw)
     except ValidationError as e:
         raise ProblemError(format_error(str(path), e)) from None
-    base = load_problem((path.parent / study.base).resolve())
-    return study, base
+    base_path = (path.parent / study.base).resolve()
+    if not base_path.is_file():
+        raise ProblemError(
+            f"{path}: base: no problem file at {base_path} (a path relative to the study file)"
+        )
+    return study, load_problem(base_path)  # its own errors name the base file
 
 
 def points(study: StudySpec, base: Problem, label: str) -> list[dict]:
@@ -93,27 +98,7 @@ def points(study: StudySpec, base: Problem, label: str) -> list[dict]:
     out = []
     for i in range(n):
         values = {k: v[i] for k, v in study.vary.items()}
-        model = base.model.model_dump()
-        gap = study.gap
-        try:
-            for key, value in values.items():
-                if key == "gap":
-                    gap = value
-                elif key == "shock_mass":
-                    M = to_si(value, "kg")
-                    ratio = base.model.moving_mass / base.model.shock_mass
-                    model["moving_mass"], model["fixed_mass"] = ratio * M, (1 - ratio) * M
-                else:
-                    model[key] = value
-            if gap is None:
-                raise ValueError("no gap: set 'gap:' or vary it")
-            h = to_si(gap, "m")
-            if h <= 0:
-                raise ValueError(f"must be > 0, got {gap!r}")
-            problem = base.model_copy(update={"model": ModelSpec(**model)})
-        except (ValueError, ValidationError) as e:
-            msg = format_error(label, e) if isinstance(e, ValidationError) else f"{label}: {e}"
-            raise ProblemError(f"{msg} (point {i + 1}: {values})") from None
+        problem, h = _point_problem(study, base, values, f"{label}: vary", i)
         si = {}
         for key in values:
             if key == "gap":
@@ -124,6 +109,33 @@ def points(study: StudySpec, base: Problem, label: str) -> list[dict]:
                 si[key] = getattr(problem.model, key)
         out.append({"values": values, "si": si, "problem": problem, "gap": h})
     return out
+
+
+def _point_problem(study: StudySpec, base: Problem, values: dict, where: str, i: int):
+    """(problem, gap [m]) of point i; ProblemError naming vary.<key>[i] otherwise."""
+    model = base.model.model_dump()
+    gap, key = study.gap, "gap"
+    try:
+        for key, value in values.items():
+            if key == "gap":
+                gap = value
+            elif key == "shock_mass":
+                M = to_si(value, "kg")
+                ratio = base.model.moving_mass / base.model.shock_mass
+                model["moving_mass"], model["fixed_mass"] = ratio * M, (1 - ratio) * M
+            else:
+                model[key] = value
+        key = "gap"
+        if gap is None:
+            raise ValueError("no gap: set 'gap:' or vary it")
+        h = to_si(gap, "m")
+        if h <= 0:
+            raise ValueError(f"must be > 0, got {short(gap)}")
+        return base.model_copy(update={"model": ModelSpec(**model)}), h
+    except ValidationError as e:
+        raise ProblemError(f"{format_error(f'{where}[{i}]', e)}") from None
+    except ValueError as e:
+        raise ProblemError(f"{where}.{key}[{i}]: {e}") from None
 
 
 def _run_point(point: dict) -> dict:
@@ -233,24 +245,21 @@ def _write_rows(path, rows):
 
 
 def _plot(path, study, base, pts, results, rows):
-    from shockopt.plotting import plt
+    from shockopt.plotting import figure, plt
 
-    fig, ax = plt.subplots(figsize=(7, 4.2))
-    c = base.curve  # the base problem's target, for reference
-    t = np.linspace(0.0, c.duration, 1000)
-    ax.plot(t * MS, c.force(t) * MN, "k--", lw=1.2, label=f"target of {base.name} (dashed)")
-    colors = plt.cm.viridis([i / max(1, len(pts) - 1) for i in range(len(pts))])
-    for c, r, row in zip(colors, results, rows, strict=True):
-        label = row["label"] + ("" if not row["failed"] else f" ({row['ended_by']})")
-        if r["t"] is not None:
-            ax.plot(r["t"] * MS, r["F"] * MN, color=c, lw=1.4, label=label)
-        else:
-            ax.plot([], [], color=c, label=label)
-    ax.set_xlabel("Time [ms]")
-    ax.set_ylabel("Muzzle force F_n [MN]")
-    ax.set_title(f"{study.name}: {study.description or 'parameter study'}", fontsize=10)
-    ax.grid(alpha=0.3)
-    ax.legend(fontsize=8)
-    fig.tight_layout()
-    fig.savefig(path, dpi=120)
-    plt.close(fig)
+    with figure(path, figsize=(7, 4.2)) as (_, ax):
+        c = base.curve  # the base problem's target, for reference
+        t = np.linspace(0.0, c.duration, 1000)
+        ax.plot(t * MS, c.force(t) * MN, "k--", lw=1.2, label=f"target of {base.name} (dashed)")
+        colors = plt.cm.viridis([i / max(1, len(pts) - 1) for i in range(len(pts))])
+        for c, r, row in zip(colors, results, rows, strict=True):
+            label = row["label"] + ("" if not row["failed"] else f" ({row['ended_by']})")
+            if r["t"] is not None:
+                ax.plot(r["t"] * MS, r["F"] * MN, color=c, lw=1.4, label=label)
+            else:
+                ax.plot([], [], color=c, label=label)
+        ax.set_xlabel("Time [ms]")
+        ax.set_ylabel("Muzzle force F_n [MN]")
+        ax.set_title(f"{study.name}: {study.description or 'parameter study'}", fontsize=10)
+        ax.grid(alpha=0.3)
+        ax.legend(fontsize=8)
