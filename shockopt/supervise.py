@@ -6,7 +6,8 @@ status and the run would go on).  So the ``shockopt`` command forks: the child
 does the work and ignores SIGINT; the parent only waits.  On Ctrl-C (SIGINT) or
 SIGTERM the parent kills the child's whole process group at once (pool workers
 included), removes the temporary folders the child reported, and exits with
-130 (143 for SIGTERM).  Results are only ever moved into place by one atomic
+130 (143 for SIGTERM).  Started with SIGINT ignored (a background job of a
+non-interactive shell), the command keeps ignoring it, as Unix programs do.  Results are only ever moved into place by one atomic
 exchange (:func:`shockopt.folders.atomic_dir`), so the earlier result stays as
 it was, whatever the moment.  If the parent itself is killed, the child dies
 with it (``PR_SET_PDEATHSIG``).
@@ -36,8 +37,12 @@ def run_supervised(fn) -> int:
         state["signal"] = signum
         _kill(state["pid"])
 
-    # installed before the fork: a signal that arrives while forking is not lost
-    old = {s: signal.signal(s, stop) for s in (signal.SIGINT, signal.SIGTERM)}
+    # installed before the fork: a signal that arrives while forking is not lost.  A
+    # SIGINT that the caller ignores (a background job of a script) stays ignored.
+    handled = [signal.SIGTERM]
+    if signal.getsignal(signal.SIGINT) is not signal.SIG_IGN:
+        handled.append(signal.SIGINT)
+    old = {s: signal.signal(s, stop) for s in handled}
     read_fd, write_fd = os.pipe()
     sys.stdout.flush()
     sys.stderr.flush()
