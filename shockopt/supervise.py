@@ -7,10 +7,11 @@ does the work and ignores SIGINT; the parent only waits.  On Ctrl-C (SIGINT) or
 SIGTERM the parent kills the child's whole process group at once (pool workers
 included), removes the temporary folders the child reported, and exits with
 130 (143 for SIGTERM).  Started with SIGINT ignored (a background job of a
-non-interactive shell), the command keeps ignoring it, as Unix programs do.  Results are only ever moved into place by one atomic
-exchange (:func:`shockopt.folders.atomic_dir`), so the earlier result stays as
-it was, whatever the moment.  If the parent itself is killed, the child dies
-with it (``PR_SET_PDEATHSIG``).
+non-interactive shell), the command keeps ignoring it, as Unix programs do.
+Results are only ever moved into place by one atomic exchange
+(:func:`shockopt.folders.atomic_dir`), so the earlier result stays as it was,
+whatever the moment.  If the parent itself is killed, the child dies with it
+(``PR_SET_PDEATHSIG``).
 """
 
 from __future__ import annotations
