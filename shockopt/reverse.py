@@ -11,7 +11,7 @@
 
 ``reverse_design(problem)`` returns the schedule, the profile, the mass split
 and the notes where the idealization breaks; the caller verifies the profile
-with the full model (:func:`shockopt.simulate.simulate`).
+with the full model (:func:`shockopt.simulation.simulate.simulate`).
 """
 
 from __future__ import annotations

@@ -9,7 +9,7 @@ A designed gap history is turned into a part by :func:`machined_profile`:
   stroke limit.  That part is not exercised by the nominal event; the report
   says where it starts.
 
-The diameter follows the one geometry of :func:`shockopt.model.shaft_diameter`.
+The diameter follows the one geometry of :func:`shockopt.physics.model.shaft_diameter`.
 """
 
 from __future__ import annotations

@@ -21,7 +21,7 @@ is reported as ``closing_speed_zero_s`` but does not end the event.
 
 The pulse duration is read the way test engineers read a shock pulse: from the
 first to the last time the force is at or above ``simulation.pulse_threshold``
-(default 10 %) of its own peak (:func:`shockopt.metrics.pulse_window`).
+(default 10 %) of its own peak (:func:`shockopt.physics.targets.pulse_window`).
 """
 
 from __future__ import annotations
