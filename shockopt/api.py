@@ -25,14 +25,20 @@ from pathlib import Path
 
 import numpy as np
 
-from shockopt.config.schema import Problem, ProblemError, load_problem, reference_problem
-from shockopt.jobs.design import DesignResult, design
-from shockopt.jobs.sweep import SweepResult, load_study, run_sweep
-from shockopt.physics.shaft import Profile
+from shockopt import _API
+from shockopt.config.schema import Problem as Problem
+from shockopt.config.schema import ProblemError as ProblemError
+from shockopt.config.schema import load_problem as load_problem
+from shockopt.config.schema import reference_problem as reference_problem
+from shockopt.jobs.design import DesignResult as DesignResult
+from shockopt.jobs.design import design as design
+from shockopt.jobs.sweep import SweepResult as SweepResult
+from shockopt.jobs.sweep import load_study, run_sweep
+from shockopt.physics.shaft import Profile as Profile
 from shockopt.simulation.metrics import simulation_metrics
 from shockopt.simulation.simulate import Gap
 from shockopt.simulation.simulate import simulate as _simulate
-from shockopt.simulation.trajectory import Trajectory
+from shockopt.simulation.trajectory import Trajectory as Trajectory
 
 
 def simulate(problem: Problem, gap=None, *, profile=None, schedule=None) -> Trajectory:
@@ -106,16 +112,4 @@ def sweep(study: str | Path, jobs: int = 1) -> SweepResult:
     return run_sweep(spec, base, study, jobs=jobs)
 
 
-__all__ = [
-    "DesignResult",
-    "Problem",
-    "ProblemError",
-    "Profile",
-    "SweepResult",
-    "Trajectory",
-    "design",
-    "load_problem",
-    "reference_problem",
-    "simulate",
-    "sweep",
-]
+__all__ = list(_API)  # the names the package exports (shockopt/__init__.py)
