@@ -96,10 +96,9 @@ def cmd_check(args) -> int:
 
 
 def cmd_simulate(args) -> int:
-    from shockopt.folders import atomic_dir, write_csv, write_json
-    from shockopt.plotting import force_plot
-    from shockopt.simulation.metrics import simulation_metrics
-    from shockopt.simulation.simulate import SimulationError, simulate
+    from shockopt.api import simulate
+    from shockopt.folders import atomic_dir, write_json
+    from shockopt.simulation.simulate import SimulationError
 
     problem = _load(args.problem)
     gap = _gap_from_args(args, problem)
@@ -108,18 +107,13 @@ def cmd_simulate(args) -> int:
         sim = simulate(problem, gap)
     except SimulationError as e:
         raise Failure(f"{problem.source}: the event could not be simulated: {e}") from None
-    s = sim.summary
+    s, match = sim.summary, sim.metrics
     with atomic_dir(out) as tmp:
-        match = simulation_metrics(problem, sim)
         summary = {"problem": problem.name, "gap": gap.describe(), **s, "match": match}
         write_json(tmp / "summary.json", summary)
-        write_csv(tmp / "trajectories.csv", sim.columns())
-        force_plot(
-            tmp / "force.png",
-            problem.curve,
-            [(f"simulation ({gap.describe()})", sim.t, sim.F_n)],
-            f"{problem.name}: muzzle force ({ENDINGS[s['ended_by']]})",
-        )
+        sim.to_csv(tmp / "trajectories.csv")
+        title = f"{problem.name}: muzzle force ({ENDINGS[s['ended_by']]})"
+        sim.plot(tmp / "force.png", problem.curve, f"simulation ({gap.describe()})", title)
     print(
         f"{problem.name}: {gap.describe()}: peak {s['peak_force_N'] * 1e-6:.3f} MN at "
         f"{s['time_to_peak_s'] * 1e3:.3f} ms, pulse {s['duration_s'] * 1e3:.3f} ms "
