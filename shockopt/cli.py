@@ -65,11 +65,12 @@ def _gap_from_args(args, problem):
 
 def _out(args, default: Path) -> Path:
     from shockopt.folders import DestinationError, check_destination
+    from shockopt.output.writers import failed_dir
 
     out = Path(args.out) if args.out else default
     try:
         check_destination(out)
-        check_destination(Path(str(out) + "-failed"))
+        check_destination(failed_dir(out))
     except DestinationError as e:
         from shockopt.config.schema import ProblemError
 

@@ -8,11 +8,6 @@ from shockopt.config.schema import Problem
 from shockopt.physics.model import shaft_diameter, stroke
 from shockopt.physics.parameters import PARAMETERS, display
 
-
-def free_value(name: str, value: float) -> str:
-    return display(name, value)
-
-
 DESIGN_ROWS = [
     ("gap_min", "gap min", "mm", 1e3),
     ("gap_max", "gap max", "mm", 1e3),
@@ -49,7 +44,7 @@ def describe_problem(problem: Problem) -> str:
     if d.free:
         lines.append("free parameters:")
         for name, b in d.free.items():
-            lines.append(f"  {name:<34} {free_value(name, b.min)} .. {free_value(name, b.max)}")
+            lines.append(f"  {name:<34} {display(name, b.min)} .. {display(name, b.max)}")
     s = problem.solver
     lines.append(
         f"solver: {s.scheme} degree {s.degree}, {s.intervals} intervals, "
@@ -185,8 +180,8 @@ def active_constraints(problem, res) -> str:
         elif v >= b.max - tol:
             where = "at its upper bound"
         lines.append(
-            f"- free parameter {name} = {free_value(name, v)}: {where} "
-            f"[{free_value(name, b.min)}, {free_value(name, b.max)}]"
+            f"- free parameter {name} = {display(name, v)}: {where} "
+            f"[{display(name, b.min)}, {display(name, b.max)}]"
         )
     return "\n".join(lines) or "- none"
 
@@ -229,7 +224,7 @@ def design_report(problem, summary, res, ver, rd, rev) -> str:
     pred, verf = summary["predicted"], summary["verified"]
     rev_m = None if rev is None else rev.metrics
     free = (
-        "".join(f"- {k} = {free_value(k, v)}\n" for k, v in res.params.items())
+        "".join(f"- {k} = {display(k, v)}\n" for k, v in res.params.items())
         or "- none (h(t) alone)\n"
     )
     checks = "\n".join(

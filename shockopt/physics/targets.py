@@ -29,8 +29,13 @@ def pulse_window(t, F, threshold: float) -> tuple[float, float]:
     return float(start), float(end)
 
 
+def zero_fraction(a, b) -> float:
+    """Fraction along [a, b] where a linear interpolant crosses zero (clipped to [0, 1])."""
+    return float(np.clip(a / (a - b), 0.0, 1.0)) if a != b else 1.0
+
+
 def _cross(ta, tb, a, b):
-    return ta + (tb - ta) * (a / (a - b) if a != b else 0.0)
+    return ta + (tb - ta) * zero_fraction(a, b)
 
 
 @dataclass(frozen=True)

@@ -43,6 +43,7 @@ from shockopt.physics.model import (
     stroke,
 )
 from shockopt.physics.parameters import NP, PARAM_NAMES
+from shockopt.physics.targets import zero_fraction
 from shockopt.simulation.limits import check_limits, violations
 from shockopt.simulation.metrics import pulse_window
 from shockopt.simulation.trajectory import Trajectory
@@ -208,7 +209,7 @@ def simulate(problem: Problem, gap: Gap, params: np.ndarray | None = None) -> Tr
     X, Q, Y = X[: k + 1], Q[: k + 1], Y[:, : k + 1]
     if ended_by == "stroke_limit" and k > 0:  # cut at the crossing, between samples
         s = stroke(X)
-        f = _frac(s[k - 1] - design.stroke_limit, s[k] - design.stroke_limit)
+        f = zero_fraction(s[k - 1] - design.stroke_limit, s[k] - design.stroke_limit)
         X[k] = X[k - 1] + f * (X[k] - X[k - 1])
         Q[k] = Q[k - 1] + f * (Q[k] - Q[k - 1])
         Y[:, k] = _outputs(law, gap, tab, X[k : k + 1], p, hp)[:, 0]
@@ -269,12 +270,7 @@ def first_crossing_down(t, y, level):
     if not later.size:
         return None
     k = above[0] + later[0]
-    return float(t[k - 1] + (t[k] - t[k - 1]) * _frac(y[k - 1] - level, y[k] - level))
-
-
-def _frac(a, b):
-    """Fraction along [a, b] where a linear interpolant crosses zero."""
-    return float(np.clip(a / (a - b), 0.0, 1.0)) if a != b else 1.0
+    return float(t[k - 1] + (t[k] - t[k - 1]) * zero_fraction(y[k - 1] - level, y[k] - level))
 
 
 def _summary(sim: Trajectory, Q, p, ended_by, problem, rule: EndRule) -> dict:

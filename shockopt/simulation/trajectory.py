@@ -49,11 +49,6 @@ class Trajectory:
     def closing_speed(self):
         return closing_speed(self.x)
 
-    @property
-    def status(self) -> str:
-        """How the event ended (``ended_by``), or 'predicted'."""
-        return self.summary.get("ended_by", self.kind)
-
     def columns(self) -> dict[str, np.ndarray]:
         """Every signal by its name with its SI unit (the trajectories.csv header)."""
         cols = {
