@@ -31,7 +31,7 @@ from shockopt.config.textfiles import read_table as read_csv
 from shockopt.config.textfiles import read_yaml_mapping as _read_yaml
 from shockopt.config.units import to_si
 from shockopt.physics import targets
-from shockopt.physics.parameters import FREEABLE, PARAM_NAMES, PARAMETERS, apply_free
+from shockopt.physics.parameters import BY_KEY, FREEABLE, PARAM_NAMES, PARAMETERS, apply_free
 
 
 class ProblemError(ValueError):
@@ -348,6 +348,11 @@ class DesignSpec(_Strict):
     limit_tolerance: Q("", ge=0, le=0.1) = 1e-3
     objective: Literal["muzzle_force", "damper_force"] = "muzzle_force"
     regularization: Q("", ge=0) = 1e-6  # weight of the gap-variation term (ocp.py)
+    # the profile transcription: machining limits on the part h(s) (none by default)
+    taper_limit: Q("", gt=0) | None = None  # |dh/ds|
+    curvature_limit: Q("1/m", gt=0) | None = None  # |d2h/ds2|
+    # several scenarios: the worst scenario's fit (epigraph) or their weighted mean
+    robust: Literal["worst", "mean"] = "worst"
     end_time: Literal["target", "free"] = "target"
     end_time_bounds: tuple[Q("s", gt=0), Q("s", gt=0)] | None = None
     free: dict[str, Any] = Field(default_factory=dict)
@@ -395,7 +400,10 @@ class DesignSpec(_Strict):
 class SolverSpec(_Strict):
     """How the optimal-control problem is transcribed and solved."""
 
-    transcription: Literal["time"] = "time"  # shockopt.optimal.transcriptions
+    transcription: Literal["time", "profile"] = "time"  # shockopt.optimal.transcriptions
+    # profile transcription: B-spline coefficients of ln h(s), time horizon / target duration
+    profile_knots: Int = Field(40, ge=8, le=200)
+    horizon: Real = Field(1.2, ge=1.0, le=3.0)
     scheme: Literal["radau", "legendre"] = "radau"
     degree: Int = Field(3, ge=1, le=9)
     intervals: Int = Field(100, ge=10, le=5000)
@@ -448,6 +456,64 @@ class SimulationSpec(_Strict):
 NAME_PATTERN = r"^[A-Za-z0-9][A-Za-z0-9_.-]{0,63}$"
 
 
+# ----------------------------------------------------------------------- scenarios
+#: model values a scenario may change (numbers; the damping law is the problem's)
+SCENARIO_KEYS = tuple(p.key for p in PARAMETERS)
+MAX_SCENARIOS = 50
+
+
+class ScenarioCase(_Strict):
+    """One operating case: model values that differ from the problem's, its own target."""
+
+    name: Annotated[str, Field(min_length=1, max_length=40, pattern=r"^[^\x00-\x1f]+$")]
+    weight: Real = Field(1.0, gt=0)  # for design.robust: mean
+    model: dict[str, Any] = Field(default_factory=dict)
+    target: TargetSpec | None = None
+
+    @field_validator("model", mode="before")
+    @classmethod
+    def _keys(cls, v):
+        if not isinstance(v, dict):
+            raise ValueError("must be a mapping of model values, e.g. {consistency: 0.6}")
+        for k in v:
+            if k not in SCENARIO_KEYS:
+                raise ValueError(f"{k}: not a model value; allowed: {', '.join(SCENARIO_KEYS)}")
+        return v
+
+
+class ScenariosSpec(_Strict):
+    """``grid``: every combination of factors on the problem's model values, e.g.
+    ``{consistency: [0.9, 1.0, 1.1], pad_stiffness: [0.9, 1.0, 1.1]}`` (nine
+    scenarios); ``cases``: scenarios written out.  Both may be given."""
+
+    grid: dict[str, list[Annotated[Real, Field(gt=0)]]] = Field(default_factory=dict)
+    cases: list[ScenarioCase] = Field(default_factory=list)
+
+    @field_validator("grid")
+    @classmethod
+    def _grid(cls, v):
+        for k, factors in v.items():
+            if k not in SCENARIO_KEYS:
+                raise ValueError(f"{k}: not a model value; allowed: {', '.join(SCENARIO_KEYS)}")
+            if not factors or len(set(factors)) != len(factors):
+                raise ValueError(f"{k}: need a list of distinct factors, got {factors}")
+        return v
+
+    def expand(self, model: ModelSpec) -> list[tuple[str, float, dict, Any]]:
+        """(name, weight, model changes, target or None) of every scenario."""
+        import itertools
+
+        out = []
+        keys = list(self.grid)
+        for combo in itertools.product(*(self.grid[k] for k in keys)) if keys else []:
+            pairs = list(zip(keys, combo, strict=True))
+            name = " ".join(f"{BY_KEY[k].symbol or k} x{f:g}" for k, f in pairs)
+            changes = {k: getattr(model, k) * f for k, f in pairs}
+            out.append((name, 1.0, changes, None))
+        out += [(c.name, c.weight, dict(c.model), c.target) for c in self.cases]
+        return out
+
+
 class Problem(_Strict):
     # the name becomes a folder name: no path separators, no '..'
     name: Annotated[str, Field(pattern=NAME_PATTERN)] = "reference"
@@ -458,6 +524,7 @@ class Problem(_Strict):
     design: DesignSpec = DesignSpec()
     solver: SolverSpec = SolverSpec()
     simulation: SimulationSpec = SimulationSpec()
+    scenarios: ScenariosSpec | None = None
     source: str = "<built-in reference problem>"
 
     @model_validator(mode="after")
@@ -487,6 +554,7 @@ class Problem(_Strict):
                         f"design.free.{name}.{end}: {value:g} {FREEABLE[name]} is not a "
                         f"valid model value ({where or 'model'}: {why})"
                     ) from None
+        self._check_scenarios()
         steps = self.simulation.max_time / self.simulation.output_step
         if steps > 1e6:
             raise ValueError(
@@ -494,6 +562,48 @@ class Problem(_Strict):
                 "(raise output_step or lower max_time)"
             )
         return self
+
+    def _check_scenarios(self):
+        profile = self.solver.transcription == "profile"
+        if profile and self.design.end_time == "free":
+            raise ValueError(
+                "design.end_time: 'free' needs solver.transcription: time (the profile "
+                "transcription runs over a fixed horizon)"
+            )
+        if self.scenarios is None:
+            return
+        cases = self.scenarios.expand(self.model)
+        if not 1 <= len(cases) <= MAX_SCENARIOS:
+            raise ValueError(f"scenarios: need 1 to {MAX_SCENARIOS} scenarios, got {len(cases)}")
+        names = [c[0] for c in cases]
+        if len(set(names)) != len(names):
+            raise ValueError(f"scenarios: names must differ, got {names}")
+        if not profile:
+            raise ValueError(
+                "scenarios: need solver.transcription: profile (one machined profile h(s) "
+                "shared by the scenarios; the time transcription designs h(t) for one)"
+            )
+        for i, (name, _, changes, _) in enumerate(cases):
+            try:
+                ModelSpec(**{**self.model.model_dump(), **changes})
+            except ValidationError as e:
+                err = e.errors()[0]
+                where = ".".join(str(x) for x in err["loc"])
+                why = err["msg"].removeprefix("Value error, ")
+                raise ValueError(f"scenarios: {name!r} ({i + 1}): model.{where}: {why}") from None
+
+    def scenario_list(self) -> list[tuple[str, float, Problem]]:
+        """(name, weight, problem with the scenario's values) of every scenario; without
+        a ``scenarios:`` block, the problem itself as 'nominal'."""
+        if self.scenarios is None:
+            return [("nominal", 1.0, self)]
+        out = []
+        for name, weight, changes, target in self.scenarios.expand(self.model):
+            pr = self.with_model(**changes).model_copy(update={"scenarios": None})
+            if target is not None:
+                pr = pr.model_copy(update={"target": target})
+            out.append((name, weight, pr))
+        return out
 
     @property
     def curve(self) -> targets.TargetCurve:

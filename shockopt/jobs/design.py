@@ -74,6 +74,7 @@ class DesignResult:
     verified: Verified | None = None
     reverse: ReverseDesign | None = None
     baseline: Verified | None = None  # the reverse method's profile, verified
+    scenarios: list = field(default_factory=list)  # the part verified per scenario
     elapsed_s: float = 0.0
 
     @property
@@ -105,6 +106,8 @@ class DesignResult:
             self.verified = verify_reverse(self.problem, self.reverse)
         else:
             self.verified = verify(self.problem, self.ocp)
+            if self.problem.scenarios is not None:
+                self.scenarios = verify_scenarios(self.problem, self.profile, self.params)
         return self.verified
 
     def summary(self) -> dict:
@@ -200,9 +203,24 @@ def _verify_or_fail(result: DesignResult) -> None:
 
 
 def verify(problem: Problem, res: OcpResult) -> Verified:
-    """Simulate the full model with the machined core-shaft profile h(s) (not h(t))."""
-    prof = machined_profile(stroke(res.x), res.h, problem.design.stroke_limit)
+    """Simulate the full model with the machined core-shaft profile h(s) (not h(t)):
+    the optimized part itself (profile transcription) or h(t) mapped through s(t)."""
+    if res.profile is not None:
+        reached = max(float(stroke(sc["x"]).max()) for sc in res.scenarios)
+        prof = Profile(*res.profile, reached_m=min(reached, problem.design.stroke_limit))
+    else:
+        prof = machined_profile(stroke(res.x), res.h, problem.design.stroke_limit)
     return verify_profile(with_params(problem, res.params), prof)
+
+
+def verify_scenarios(problem: Problem, prof: Profile, params: dict) -> list[dict]:
+    """The part simulated with every scenario's values: name, weight, verified metrics."""
+    out = []
+    for name, weight, pr in problem.scenario_list():
+        v = verify_profile(with_params(pr, params), prof)
+        out.append({"name": name, "weight": weight, "metrics": v.metrics,
+                    "limit_violations": v.limit_violations, "verified": v})  # fmt: skip
+    return out
 
 
 def verify_reverse(problem: Problem, rd: ReverseDesign) -> Verified:

@@ -3,7 +3,7 @@
 A transcription turns a :class:`~shockopt.optimal.formulation.Formulation` into
 one NLP on its own grid and solves it with IPOPT.  It decides how the dynamics,
 the objective's quadrature and the constraints are discretized, never what they
-are.  To add one (multiple shooting, the stroke-domain profile h(s), ...):
+are.  To add one (multiple shooting, pseudospectral, ...):
 subclass :class:`Transcription`, implement the members below, and add it to
 :data:`shockopt.optimal.transcriptions.TRANSCRIPTIONS` under the name that
 ``solver.transcription`` selects.  (The pattern is scipy's ``OdeSolver``.)
@@ -41,6 +41,9 @@ class Guess:
     x: np.ndarray  # (len(t), NX) states
     h: np.ndarray  # (len(t),) gap
     params: dict = field(default_factory=dict)  # free parameters (SI), by model key
+    # the profile transcription: x (scenarios, len(t), NX), h (scenarios, len(t)) and
+    # the profile (stroke [m], gap [m]) the states were simulated with
+    profile: tuple | None = None
 
 
 @dataclass
@@ -64,6 +67,10 @@ class OcpResult:
     params: dict  # free parameters at the solution (SI)
     param_vector: np.ndarray
     violations: list  # [(constraint name, amount)] largest first, scaled units
+    # the profile transcription: the optimized part (stroke [m], gap [m]) over the whole
+    # stroke, and every scenario's prediction (name, weight, fit_nrmse, t, x, h, F_n, ...)
+    profile: tuple | None = None
+    scenarios: list = field(default_factory=list)
 
 
 class Transcription:
@@ -85,15 +92,45 @@ def resample_guess(tr: Transcription, t, x, h, params=None, T=None) -> Guess:
     T defaults to the formulation's initial end time; after the trajectory's end
     the bodies keep their final velocities.
     """
-    from shockopt.physics.model import INDEX, STATES
-
     f = tr.formulation
     T = f.T_guess if T is None else float(np.clip(T, *f.T_bounds))
     tg = tr.grid_tau * T
+    return Guess(tg, states_on(tg, t, x), np.interp(tg, t, h), dict(params or {}))
+
+
+def states_on(tg, t, x) -> np.ndarray:
+    """States x(t) interpolated at the times tg; after t[-1] the bodies keep their
+    final velocities."""
+    from shockopt.physics.model import INDEX, STATES
+
     t = np.asarray(t)
     xg = np.column_stack([np.interp(tg, t, x[:, i]) for i in range(len(STATES))])
     late = tg > t[-1]
     for pos, vel in (("x1", "v1"), ("x2", "v2"), ("x3", "v3")):
         i, j = INDEX[pos], INDEX[vel]
         xg[late, i] = x[-1, i] + x[-1, j] * (tg[late] - t[-1])
-    return Guess(tg, xg, np.interp(tg, t, h), dict(params or {}))
+    return xg
+
+
+def signals_on(law: str, pad: str, x, h, pvec):
+    """(F_n, F_DM, dp, F_res) of the model at the points x (len, NX), h (len)."""
+    from shockopt.physics.model import model_function
+
+    n = len(x)
+    model = model_function(law, pad).map(n)
+    _, F_n, F_DM, dp, F_res, _ = model(x.T, h[None, :], np.repeat(pvec[:, None], n, 1))
+    return tuple(np.asarray(v).ravel() for v in (F_n, F_DM, dp, F_res))
+
+
+def solver_fields(sol, stats: dict, elapsed: float, violations: list) -> dict:
+    """The OcpResult fields IPOPT decides: converged only when IPOPT succeeded and no
+    constraint is violated by more than 1e-6 (scaled)."""
+    ok = bool(stats.get("success")) and (not violations or violations[0][1] < 1e-6)
+    return {
+        "status": "converged" if ok else "failed",
+        "return_status": str(stats.get("return_status")),
+        "iterations": int(stats.get("iter_count", -1)),
+        "solve_time_s": elapsed,
+        "objective": float(sol["f"]),
+        "violations": violations,
+    }

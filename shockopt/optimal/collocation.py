@@ -35,7 +35,13 @@ import time
 import casadi as ca
 import numpy as np
 
-from shockopt.optimal.base import Guess, OcpResult, Transcription
+from shockopt.optimal.base import (
+    Guess,
+    OcpResult,
+    Transcription,
+    signals_on,
+    solver_fields,
+)
 from shockopt.optimal.formulation import PATH_CONSTRAINTS, Formulation
 from shockopt.physics.model import INDEX, NX, SCALES, initial_state, model_function
 from shockopt.physics.parameters import PARAM_NAMES
@@ -254,28 +260,21 @@ class TimeCollocation(Transcription):
         x, h = Z[:, :NX] * SCALES, np.exp(Z[:, NX]) * H_SCALE
         U = w[self.sizes[0] + self.sizes[1] : self.sizes[0] + self.sizes[1] + self.N]
         pvec = np.asarray(self.pfun(P)).ravel()
-        model = model_function(f.problem.model.damping_law, "contact").map(len(t))
-        _, F_n, F_DM, dp, F_res, _ = model(x.T, h[None, :], np.repeat(pvec[:, None], len(t), 1))
+        F_n, F_DM, dp, F_res = signals_on(f.problem.model.damping_law, "contact", x, h, pvec)
         viol = self._violations(w, g)
-        ok = bool(st.get("success")) and (not viol or viol[0][1] < 1e-6)
         return OcpResult(
-            status="converged" if ok else "failed",
-            return_status=str(st.get("return_status")),
-            iterations=int(st.get("iter_count", -1)),
-            solve_time_s=elapsed,
-            objective=float(sol["f"]),
+            **solver_fields(sol, st, elapsed, viol),
             fit_nrmse=float(np.sqrt(float(self.fit_fun(w, self.Ft)))),
             t=t,
             x=x,
             h=h,
             u=np.interp((np.arange(self.N) + 0.5) * T / self.N, t, h) * LN_RATE * U / T,
-            F_n=np.asarray(F_n).ravel(),
-            F_DM=np.asarray(F_DM).ravel(),
-            dp=np.asarray(dp).ravel(),
-            F_res=np.asarray(F_res).ravel(),
+            F_n=F_n,
+            F_DM=F_DM,
+            dp=dp,
+            F_res=F_res,
             params={name: float(f.bound(name, P[i])) for i, name in enumerate(f.free)},
             param_vector=pvec,
-            violations=viol,
         )
 
     def _violations(self, w, g):

@@ -2,8 +2,9 @@
 
 A :class:`Formulation` states what is designed, once, from a problem file:
 
-- the **scenarios** it must hold for (today the one nominal scenario; the list is
-  the place for several oil temperatures or pad batches sharing one profile);
+- the **scenarios** it must hold for: the problem's own values ('nominal'), or
+  the ``scenarios:`` block's oil temperatures, pad batches, ... that share one
+  profile (the free static parameters are shared too);
 - the **free static parameters** and their bounds, as scaled decision values
   P in [0, 1] mapped onto the parameter vector p (:meth:`params`);
 - the **objective**: the tracked force against the target,
@@ -77,7 +78,7 @@ class Formulation:
         bounds = tuple(d.end_time_bounds) if d.end_time == "free" else (D, D)
         return cls(
             problem=problem,
-            scenarios=(Scenario("nominal", 1.0, problem),),
+            scenarios=tuple(Scenario(n, w, pr) for n, w, pr in problem.scenario_list()),
             free=tuple(d.free),
             tracked="F_n" if d.objective == "muzzle_force" else "F_DM",
             T_bounds=bounds,
@@ -102,9 +103,10 @@ class Formulation:
         return self.problem.design.regularization
 
     # ---------------------------------------------------------------- free parameters
-    def params(self, P):
-        """The parameter vector p (CasADi) for the scaled free parameters P in [0, 1]."""
-        m = self.problem.model
+    def params(self, P, scenario: Scenario | None = None):
+        """The parameter vector p (CasADi) for the scaled free parameters P in [0, 1],
+        with the problem's values or a scenario's."""
+        m = (self.problem if scenario is None else scenario.problem).model
         vals = dict(zip(PARAM_NAMES, (ca.SX(v) for v in m.param_vector()), strict=True))
         values = {name: self.bound(name, P[i]) for i, name in enumerate(self.free)}
         for key, v in apply_free(values, m.shock_mass).items():

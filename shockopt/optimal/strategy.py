@@ -2,10 +2,13 @@
 
 1. Initial guess: a forward simulation with the constant gap whose damper stroke
    lasts as long as the target (or ``solver.initial_gap``), or the reverse
-   method's schedule (``solver.initial_guess: reverse``).
+   method's schedule (``solver.initial_guess: reverse``).  The profile
+   transcription simulates every scenario with that constant (or the reverse
+   method's) profile.
 2. Mesh continuation: first on ``solver.coarse_fraction`` of the intervals, then
-   on the full mesh from the coarse gap schedule re-simulated (a dynamically
-   consistent start); if the coarse level fails, the full mesh from the guess.
+   on the full mesh from the coarse gap schedule (or profile) re-simulated (a
+   dynamically consistent start); if the coarse level fails, the full mesh from
+   the guess.
 3. Staging: with free static parameters, first with them fixed at the problem's
    values (clipped into their bounds), then free from that solution.
 
@@ -17,10 +20,11 @@ from __future__ import annotations
 import numpy as np
 
 from shockopt.config.schema import Problem
-from shockopt.optimal.base import OcpResult, Transcription, resample_guess
+from shockopt.optimal.base import Guess, OcpResult, Transcription, resample_guess, states_on
+from shockopt.optimal.profile import ProfileCollocation
 from shockopt.optimal.transcriptions import transcribe
 from shockopt.physics.parameters import apply_free
-from shockopt.physics.shaft import strictly_increasing
+from shockopt.physics.shaft import machined_profile, strictly_increasing
 from shockopt.simulation.simulate import Gap, SimulationError, simulate
 
 
@@ -50,20 +54,45 @@ def duration_matched_gap(problem: Problem) -> float:
 def initial_guess(problem: Problem, tr: Transcription):
     """(guess on the transcription's grid, how it was made)."""
     s = problem.solver
+    params = {k: getattr(problem.model, k) for k in problem.design.free}
+    nominal = problem.model_copy(update={"scenarios": None})
     if s.initial_guess == "reverse":
         from shockopt.reverse import reverse_design
 
-        rd = reverse_design(problem)
+        rd = reverse_design(nominal)
+        if isinstance(tr, ProfileCollocation):
+            prof = machined_profile(rd.stroke, rd.h, problem.design.stroke_limit)
+            return profile_guess(tr, *prof.as_table(), params), "the reverse method's profile"
         sim = simulate(problem, Gap.schedule(rd.t, rd.h))
         how = "forward simulation of the reverse method's schedule h(t)"
     else:
-        h0 = s.initial_gap or duration_matched_gap(problem)
-        sim = simulate(problem, Gap.constant(h0))
+        h0 = s.initial_gap or duration_matched_gap(nominal)
         how = f"forward simulation with a constant gap of {h0 * 1e3:.4g} mm"
         if s.initial_gap is None:
             how += " (the event then lasts as long as the target)"
-    params = {k: getattr(problem.model, k) for k in problem.design.free}
+        if isinstance(tr, ProfileCollocation):
+            s_end = problem.design.stroke_limit
+            return profile_guess(tr, np.array([0.0, s_end]), np.array([h0, h0]), params), how
+        sim = simulate(problem, Gap.constant(h0))
     return resample_guess(tr, sim.t, sim.x, sim.h, params), how
+
+
+def profile_guess(tr: ProfileCollocation, s, h, params: dict) -> Guess:
+    """Every scenario simulated with the profile (s, h): a dynamically consistent
+    start on the profile transcription's grid."""
+    tg, xs = tr.grid_tau * tr.horizon, []
+    for sc in tr.formulation.scenarios:
+        sim = simulate(with_params(sc.problem, params), Gap.profile(s, h))
+        xs.append(states_on(tg, sim.t, sim.x))
+    return Guess(tg, np.stack(xs), None, dict(params), (s, h))
+
+
+def continue_from(problem: Problem, tr: Transcription, res: OcpResult, params=None) -> Guess:
+    """A guess on another transcription's grid from a solution (the next stage)."""
+    params = res.params if params is None else params
+    if isinstance(tr, ProfileCollocation):
+        return profile_guess(tr, *res.profile, params)
+    return resample_guess(tr, res.t, res.x, res.h, params, T=res.t[-1])
 
 
 def solve_optimal(problem: Problem, verbose: bool = False) -> tuple[OcpResult, dict]:
@@ -90,7 +119,7 @@ def solve_optimal(problem: Problem, verbose: bool = False) -> tuple[OcpResult, d
         prev = res
         res = solve_on_mesh(
             with_params(problem, start),
-            lambda tr: resample_guess(tr, prev.t, prev.x, prev.h, start, T=prev.t[-1]),
+            lambda tr: continue_from(problem, tr, prev, start),
             info,
             "gap and static parameters",
             verbose,
@@ -121,7 +150,10 @@ def solve_on_mesh(problem: Problem, guess_fn, info, name, verbose=False) -> OcpR
 
 
 def refine_guess(problem: Problem, tr: Transcription, rc: OcpResult):
-    """The coarse solution on the fine mesh: its gap schedule, states re-simulated."""
+    """The coarse solution on the fine mesh: its gap schedule (or profile), states
+    re-simulated."""
+    if isinstance(tr, ProfileCollocation):
+        return continue_from(problem, tr, rc)
     pv = with_params(problem, rc.params)
     try:
         sim = simulate(pv, Gap.schedule(*strictly_increasing(rc.t, rc.h, 1e-12)))

@@ -9,8 +9,12 @@ from __future__ import annotations
 from shockopt.optimal.base import Transcription
 from shockopt.optimal.collocation import TimeCollocation
 from shockopt.optimal.formulation import Formulation
+from shockopt.optimal.profile import ProfileCollocation
 
-TRANSCRIPTIONS: dict[str, type[Transcription]] = {"time": TimeCollocation}
+TRANSCRIPTIONS: dict[str, type[Transcription]] = {
+    "time": TimeCollocation,
+    "profile": ProfileCollocation,
+}
 
 
 def transcribe(problem) -> Transcription:

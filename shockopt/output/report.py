@@ -47,9 +47,18 @@ def describe_problem(problem: Problem) -> str:
             lines.append(f"  {name:<34} {display(name, b.min)} .. {display(name, b.max)}")
     s = problem.solver
     lines.append(
-        f"solver: {s.scheme} degree {s.degree}, {s.intervals} intervals, "
-        f"IPOPT max_iter {s.max_iter}, tol {s.tol:g}, initial guess {s.initial_guess}"
+        f"solver: {s.transcription} transcription, {s.scheme} degree {s.degree}, "
+        f"{s.intervals} intervals, IPOPT max_iter {s.max_iter}, tol {s.tol:g}, "
+        f"initial guess {s.initial_guess}"
     )
+    if s.transcription == "profile":
+        lines.append(f"  profile: {s.profile_knots} B-spline coefficients, horizon {s.horizon:g} x")
+    if problem.scenarios is not None:
+        lines.append(f"scenarios ({d.robust} of their fits; one shared part):")
+        for name, weight, changes, target in problem.scenarios.expand(problem.model):
+            what = ", ".join(f"{k} {display(k, v)}" for k, v in changes.items()) or "as above"
+            own = f", own target {target.kind}" if target is not None else ""
+            lines.append(f"  {name:<24} weight {weight:g}: {what}{own}")
     return "\n".join(lines)
 
 
@@ -97,11 +106,56 @@ def machining_table(problem, prof, step: float = 1e-3) -> str:
     return "\n".join(lines)
 
 
+def transcription_text(problem) -> str:
+    """One line on how the NLP was transcribed."""
+    s = problem.solver
+    if s.transcription == "profile":
+        return (
+            f"Profile transcription: ln h(s) a cubic B-spline of {s.profile_knots} coefficients "
+            f"over the whole stroke; Radau collocation ({s.scheme} degree {s.degree}, "
+            f"{s.intervals} intervals graded towards the start) over {s.horizon:g} x the "
+            "target's duration; IPOPT (MUMPS), exact Hessian."
+        )
+    return (
+        f"Direct collocation of h(t), {s.scheme} degree {s.degree}, {s.intervals} intervals "
+        f"over {problem.curve.duration * 1e3:g} ms; IPOPT (MUMPS), exact Hessian."
+    )
+
+
+def scenarios_table(rows) -> str:
+    """The part verified with every scenario's values."""
+    if not rows:
+        return ""
+    lines = [
+        "## Scenarios: the part verified with each scenario's values",
+        "",
+        "![every scenario](scenarios.png)",
+        "",
+        "| scenario | weight | nrmse [%] | peak error [%] | limits |",
+        "|---|---:|---:|---:|---|",
+    ]
+    for r in rows:
+        m = r["verified"]
+        ok = "ok" if not r["limit_violations"] else "; ".join(r["limit_violations"])
+        lines.append(
+            f"| {r['name']} | {r['weight']:g} | {m['nrmse'] * 100:.2f} | "
+            f"{m['peak_error'] * 100:+.2f} | {ok} |"
+        )
+    return "\n".join(lines) + "\n"
+
+
 def completion_note(problem, prof) -> str:
     """Which part of the shaft the nominal event exercises, and the rule for the rest."""
     lim = problem.design.stroke_limit
     if prof.reached_m >= lim * (1 - 1e-9):
         return "The nominal event uses the whole stroke."
+    if problem.solver.transcription == "profile":
+        return (
+            f"The designed events stroke to {prof.reached_m * 1e3:.2f} mm. From there to the "
+            f"stroke limit {lim * 1e3:g} mm the part is the optimized spline continued "
+            "smoothly (decided by the smoothing term, not by any force): it is not exercised "
+            "by the designed events and its fit is not verified."
+        )
     return (
         f"The nominal event strokes to {prof.reached_m * 1e3:.2f} mm. From there to the stroke "
         f"limit {lim * 1e3:g} mm the shaft continues at the gap reached, "
@@ -277,9 +331,7 @@ Status: **{summary["status"]}**. Problem file: `{problem.source}`.
 
 ## Solver
 
-- Direct collocation, {problem.solver.scheme} degree {problem.solver.degree},
-  {problem.solver.intervals} intervals over {problem.curve.duration * 1e3:g} ms; IPOPT (MUMPS),
-  exact Hessian.
+- {transcription_text(problem)}
 - Initial guess: {summary["initial_guess"]}.
 {stages}
 - Total: {summary["iterations"]} iterations, {summary["solve_time_s"]:.2f} s,
@@ -316,7 +368,7 @@ Active constraints and bounds at the optimum:
 {limits_table(summary["limits"])}
 
 {_violations_text(summary)}
-
+{scenarios_table(summary.get("scenarios"))}
 ![muzzle force](force.png)
 
 ![gap](gap.png)

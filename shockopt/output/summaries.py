@@ -102,6 +102,30 @@ def _optimal(r) -> dict:
         },
         "attainability": [c.__dict__ for c in r.checks],
         "max_constraint_violation": res.violations[0][1] if res.violations else 0.0,
+        **_scenarios(r),
+    }
+
+
+def _scenarios(r) -> dict:
+    """Per scenario: the prediction and the part verified with its values."""
+    if not r.scenarios:
+        return {}
+    pred = {sc["name"]: sc["fit_nrmse"] for sc in r.ocp.scenarios}
+    rows = [
+        {
+            "name": v["name"],
+            "weight": v["weight"],
+            "predicted_nrmse": pred.get(v["name"]),
+            "verified": v["metrics"],
+            "limit_violations": v["limit_violations"],
+        }
+        for v in r.scenarios
+    ]
+    worst = max(rows, key=lambda row: row["verified"]["nrmse"])
+    return {
+        "robust": r.problem.design.robust,
+        "scenarios": rows,
+        "worst_scenario": {"name": worst["name"], "nrmse": worst["verified"]["nrmse"]},
     }
 
 

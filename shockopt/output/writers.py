@@ -51,6 +51,8 @@ def save_design(r, folder: Path) -> Path:
         else:
             write_csv(tmp / "schedule.csv", gap_columns(r.ocp.t, r.ocp.h))
             _design_plots(tmp, p, r.ocp, ver, r.baseline)
+            if r.scenarios:
+                _scenario_plot(tmp / "scenarios.png", p, r.scenarios)
     return target
 
 
@@ -59,21 +61,26 @@ def gap_columns(t, h):
     return {"time_s": t, "gap_m": h}
 
 
-def _profile_lines(prof):
-    """The exercised part of the profile solid, the completion (gap held) dashed."""
+def _profile_lines(prof, held: bool = True):
+    """The exercised part of the profile solid, the rest to the stroke limit dashed:
+    the gap held (completion rule) or the optimized spline (``held=False``)."""
     s, h, r = prof.stroke_m, prof.gap_m, prof.reached_m
     used = s <= r
     lines = [("core-shaft profile h(s), exercised by the event", s[used] * MM, h[used] * MM, "-")]
     if not used.all():
+        rest = "gap held" if held else "optimized, decided by smoothness"
+        s_rest = np.concatenate([s[used][-1:], s[~used]])
+        h_rest = np.concatenate([h[used][-1:], h[~used]])
         lines.append(
-            (
-                "completion to the stroke limit (gap held, not exercised)",
-                np.array([r, s[-1]]) * MM,
-                np.array([h[used][-1], h[-1]]) * MM,
-                "--",
-            )
+            (f"to the stroke limit ({rest}, not exercised)", s_rest * MM, h_rest * MM, "--")
         )
     return lines
+
+
+def _scenario_plot(path: Path, problem, rows) -> None:
+    """Every scenario's verified muzzle force against the target (drawn dashed)."""
+    lines = [(r["name"], r["verified"].trajectory.t, r["verified"].trajectory.F_n) for r in rows]
+    force_plot(path, problem.curve, lines, f"{problem.name}: the part in every scenario")
 
 
 def _design_plots(tmp: Path, problem, res, ver, rev) -> None:
@@ -85,7 +92,7 @@ def _design_plots(tmp: Path, problem, res, ver, rev) -> None:
     if rev is not None:
         lines.append(("reverse method, verified", rev.trajectory.t, rev.trajectory.F_n))
     force_plot(tmp / "force.png", problem.curve, lines, f"{problem.name}: muzzle force")
-    s_pred = stroke(res.x)
+    profile_design = res.profile is not None
     panels_plot(
         tmp / "gap.png",
         [
@@ -93,14 +100,19 @@ def _design_plots(tmp: Path, problem, res, ver, rev) -> None:
                 "xlabel": "Time [ms]",
                 "ylabel": "Gap h [mm]",
                 "lines": [
-                    ("optimal h(t)", res.t * MS, res.h * MM, "-"),
+                    (
+                        "optimal h(s(t)), predicted" if profile_design else "optimal h(t)",
+                        res.t * MS,
+                        res.h * MM,
+                        "-",
+                    ),
                     ("h(s(t)) in the verification", sim.t * MS, sim.h * MM, ":"),
                 ],
             },
             {
                 "xlabel": "Stroke s [mm]",
                 "ylabel": "Gap h [mm]",
-                "lines": _profile_lines(ver.profile),
+                "lines": _profile_lines(ver.profile, held=not profile_design),
                 "legend": True,
             },
         ],
@@ -119,7 +131,7 @@ def _design_plots(tmp: Path, problem, res, ver, rev) -> None:
                 "ylabel": "Stroke s [mm]",
                 "lines": [
                     ("verified", sim.t * MS, sim.stroke * MM, "-"),
-                    ("predicted", res.t * MS, s_pred * MM, "--"),
+                    ("predicted", res.t * MS, stroke(res.x) * MM, "--"),
                 ],
             },
             {

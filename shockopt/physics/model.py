@@ -16,7 +16,8 @@ Entry points
 ``DAMPING_LAWS`` -- name -> C(h, p) of eq. (45) or of the annular law; a new law
     is one function and one entry here.
 ``PAD_MODELS`` -- how the elastic pad is modelled: ``unilateral`` (simulation),
-    ``contact`` (optimizer), ``rigid`` (the reverse method's idealization).
+    ``contact`` and ``smooth`` (the two transcriptions), ``rigid`` (the reverse
+    method's idealization).
 The parameter vector ``p`` is :data:`shockopt.physics.parameters.PARAM_NAMES`.
 
 Adding a state (oil compressibility, a gas spring) is one row of ``STATES``,
@@ -185,19 +186,28 @@ def chamber_pressure(F_DM, p: dict):
     return F_DM / (ca.pi * annulus_area(p))
 
 
-PAD_MODELS = ("unilateral", "contact", "rigid")
+PAD_MODELS = ("unilateral", "contact", "smooth", "rigid")
+# The profile transcription's pad: max(0, k d + c d') rounded over this force [N]
+# (0.05 % of the reference peak), so that a scenario whose pad separates before
+# the horizon ends stays a smooth NLP (robust-notes.md, pitfall 4).
+_PAD_ROUNDING = 5e3
 
 
 def pad_force(d, d_dot, p: dict, pad: str):
     """Force of the elastic pad on the muzzle, F_n [N] (not for the rigid pad).
 
     ``unilateral`` (simulation): max(0, k d + c d') while d > 0, else 0.
-    ``contact`` (optimizer): the linear law k d + c d'; the transcription then
-    constrains it to be >= 0, so both agree wherever the NLP is feasible.
+    ``contact`` (time transcription): the linear law k d + c d'; the transcription
+    then constrains it to be >= 0, so both agree wherever the NLP is feasible.
+    ``smooth`` (profile transcription): the smooth max(0, k d + c d'),
+    (L + sqrt(L^2 + eps^2)) / 2: within eps / 2 of the unilateral law, exact as
+    |L| grows (separated or pressed).
     """
     linear = p["k_p"] * d + p["c_p"] * d_dot
     if pad == "contact":
         return linear
+    if pad == "smooth":
+        return (linear + ca.sqrt(linear**2 + _PAD_ROUNDING**2)) / 2
     return ca.if_else(d > 0, ca.fmax(linear, 0), 0)
 
 

@@ -9,7 +9,9 @@ make ``simulate`` and ``design`` exit non-zero unless the user allows them.
 Limits (``design:`` keys): chamber pressure, damper force (the pressure limit
 times the piston area), stroke, the gap rate |dh/dt| along the run, the gap
 bounds, the recoil travel; for a profile h(s), that the run stays on the
-machined part.  The taper |dh/ds| of a profile is reported without a limit.
+machined part, and its taper |dh/ds| (limited by ``design.taper_limit`` when
+given).  With ``solver.transcription: profile`` the gap rate is reported without
+a limit: the machining limits replace it.
 """
 
 from __future__ import annotations
@@ -62,13 +64,16 @@ def check_limits(problem, sim, gap, p) -> dict:
     """The limit rows of one simulated run (SI values), by name."""
     d, tol = problem.design, problem.design.limit_tolerance
     area = np.pi * annulus_area(unpack(p))
+    # a part designed as h(s) has the machining limits; the time transcription's h(t)
+    # (and a schedule) the gap-rate limit
+    rate_limit = d.gap_rate_limit if problem.solver.transcription == "time" else None
     rows = {
         "chamber_pressure": _row(sim.dp.max(), d.pressure_limit, "max", tol),
         "damper_force": _row(sim.F_DM.max(), d.pressure_limit * area, "max", tol),
         "stroke": _row(
             sim.stroke.max(), d.stroke_limit, "max", tol, sim.summary["ended_by"] == "stroke_limit"
         ),
-        "gap_rate": _row(gap_rate(sim.t, sim.h), d.gap_rate_limit, "max", tol),
+        "gap_rate": _row(gap_rate(sim.t, sim.h), rate_limit, "max", tol),
         "min_gap": _row(sim.h.min(), d.gap_min, "min", tol),
         "max_gap": _row(sim.h.max(), d.gap_max, "max", tol),
         "recoil_travel": _row(state(sim.x, "x1").max(), problem.model.recoil_length, "max", tol),
@@ -76,7 +81,7 @@ def check_limits(problem, sim, gap, p) -> dict:
     if gap.mode == "profile":
         s, h = gap.table[:, 0], gap.table[:, 1]
         rows["profile_coverage"] = _row(sim.stroke.max(), s[-1], "max", tol)
-        rows["taper"] = _row(profile_taper(s, h), None, "max", tol)
+        rows["taper"] = _row(profile_taper(s, h), d.taper_limit, "max", tol)
     return rows
 
 

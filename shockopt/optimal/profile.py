@@ -1,0 +1,390 @@
+"""Stroke-domain profile design (``solver.transcription: profile``): the decision variable
+is the machined part itself, shared by every scenario.
+
+ln(h(s) / 1 mm) over the whole usable stroke [0, ``design.stroke_limit``] is the
+cubic B-spline of :mod:`shockopt.optimal.spline` with ``solver.profile_knots``
+coefficients.  Each scenario (:attr:`Formulation.scenarios`) has its own states
+on a Radau collocation mesh in time over the horizon [0, ``solver.horizon`` x
+the target duration], graded towards the start (half of the intervals in the
+first quarter of the target, where the force rises; pitfall 7); at every
+collocation point the gap is the spline at that scenario's own stroke s(t), so
+the part that is verified is exactly the part that was optimized.
+
+Per scenario: the model of :func:`shockopt.physics.model.model_function` with
+the ``smooth`` pad (pitfall 4), x(0) the impact state, the path constraints
+stroke, pressure and recoil travel at every collocation point, the formulation's
+terminal rows but V(T) = 0 (one part cannot end nine events at one instant), and
+its nrmse^2 against its own target by the collocation quadrature.  Over the
+horizon after the target's end the target is 0: the tail of the event counts.
+
+Objective: with one scenario its fit; ``design.robust: mean`` the weighted mean;
+``worst`` an epigraph variable z >= fit_i, each fit_i accumulated by a chain of
+quadrature equalities (one sparse row each; pitfall 5).  Plus
+``design.regularization`` x SMOOTHING x the squared second differences of the
+coefficients: it decides the part where no scenario's force does (the end of the
+stroke, the flat direction at 2-10 mm) and keeps it smooth.
+
+The machining limits act on the part, at eight points per knot span:
+|dh/ds| <= ``design.taper_limit`` and |d2h/ds2| <= ``design.curvature_limit``
+(each when given).  The time-domain gap-rate limit does not apply to a part.
+
+Locality (pitfall 3): the points of one interval see only a window of W
+coefficients around the strokes of the guess; their stroke is constrained to the
+window's exact range.  Should a window bound be active at the solution, the
+windows are placed again around the solution and it is solved once more.
+"""
+
+from __future__ import annotations
+
+import time
+
+import casadi as ca
+import numpy as np
+
+from shockopt.optimal.base import (
+    Guess,
+    OcpResult,
+    Transcription,
+    signals_on,
+    solver_fields,
+)
+from shockopt.optimal.collocation import IPOPT_DEFAULTS, collocation_coefficients
+from shockopt.optimal.formulation import Formulation
+from shockopt.optimal.spline import H_SCALE, StrokeSpline
+from shockopt.physics.model import NX, SCALES, initial_state, model_function, stroke
+from shockopt.physics.parameters import PARAM_NAMES
+
+GRADING = 0.25  # half of the intervals over this fraction of the target's duration
+SMOOTHING = 1.0  # weight of the coefficients' second differences, x regularization
+PATHS = ("stroke", "pressure", "recoil_travel")  # path constraints on the event
+PATH_BOUNDS = {"stroke": (-np.inf, 1.0), "pressure": (-np.inf, 1.0), "recoil_travel": (0, 1)}
+IPOPT_PROFILE = {"ipopt.mu_strategy": "monotone", "ipopt.mu_init": 1e-3}  # pitfall 6
+MAX_REWINDOW = 3
+
+
+def graded_mesh(N: int, grading: float) -> np.ndarray:
+    """N + 1 interval edges in [0, 1]: N/2 intervals in [0, grading], N/2 after."""
+    first = N // 2
+    return np.concatenate(
+        [np.linspace(0, grading, first + 1)[:-1], np.linspace(grading, 1.0, N - first + 1)]
+    )
+
+
+class ProfileCollocation(Transcription):
+    """One shared spline h(s), one collocated event per scenario."""
+
+    def __init__(self, formulation: Formulation, solver):
+        if formulation.free_end_time:
+            raise NotImplementedError("the profile transcription runs over a fixed horizon")
+        self.formulation, self.solver = formulation, solver
+        self.N, self.deg = solver.intervals, solver.degree
+        self.S = len(formulation.scenarios)
+        tau = ca.collocation_points(self.deg, solver.scheme)
+        self.tau = np.array([0.0, *tau])
+        self.C, self.D, self.B = collocation_coefficients(self.tau)
+        durations = [sc.problem.curve.duration for sc in formulation.scenarios]
+        self.horizon = solver.horizon * max(durations)
+        self.edges = graded_mesh(self.N, GRADING * min(durations) / self.horizon)
+        dt = np.diff(self.edges)
+        pts = self.edges[:-1, None] + dt[:, None] * self.tau[None, :]
+        self.grid_tau = np.append(pts.ravel(), 1.0)
+        d = formulation.problem.design
+        self.spline = StrokeSpline(solver.profile_knots, d.stroke_limit)
+        self.ln_bounds = (np.log(d.gap_min / H_SCALE), np.log(d.gap_max / H_SCALE))
+        self.worst = self.S > 1 and d.robust == "worst"
+        self._built = {}
+
+    # ------------------------------------------------------------------ build
+    def _interval(self, W: int) -> ca.Function:
+        """One interval of one scenario: collocation, end state, fit, path, strokes."""
+        f, deg = self.formulation, self.deg
+        model = model_function(f.problem.model.damping_law, "smooth")
+        Xk, Xc = ca.SX.sym("Xk", NX), ca.SX.sym("Xc", NX, deg)
+        cw, k0, p = ca.SX.sym("cw", W), ca.SX.sym("k0"), ca.SX.sym("p", len(PARAM_NAMES))
+        Ft, inv_F, dtau = ca.SX.sym("Ft", deg), ca.SX.sym("inv_F"), ca.SX.sym("dtau")
+        Z, H = ca.horzcat(Xk, Xc), ca.SX.sym("T")
+        eqs, paths, strokes, fit = [], [], [], 0
+        for j in range(deg):
+            xj = Xc[:, j] * SCALES
+            hj = ca.exp(self.spline.window_value(stroke(xj), cw, k0)) * H_SCALE
+            xdot, F_n, F_DM, dp, _, V = model(xj, hj, p)
+            out = {"F_n": F_n, "F_DM": F_DM, "dp": dp, "V": V}
+            eqs.append(ca.mtimes(Z, ca.DM(self.C[:, j])) / dtau - xdot * H / SCALES)
+            fit += self.B[j] * dtau * ((out[f.tracked] - Ft[j]) * inv_F) ** 2
+            values = f.path_values(xj, 0.0, H, out)
+            paths.append(ca.vertcat(*[values[name] for name in PATHS]))
+            strokes.append(stroke(xj))
+        return ca.Function(
+            "profile_interval",
+            [Xk, Xc, cw, k0, p, Ft, inv_F, dtau, H],
+            [ca.vertcat(*eqs), ca.mtimes(Z, ca.DM(self.D)), fit, ca.horzcat(*paths),
+             ca.horzcat(*strokes)],
+        )  # fmt: skip
+
+    def _scenario(self, i, interval, c, P, k0, W):
+        """Variables, rows and the fit of scenario i."""
+        f, N, deg = self.formulation, self.N, self.deg
+        sc = f.scenarios[i]
+        Xk, Xc = ca.MX.sym(f"Xk{i}", NX, N), ca.MX.sym(f"Xc{i}", NX, deg * N)
+        XN = ca.MX.sym(f"XN{i}", NX)
+        p = self._pfun[i](P)
+        cw = ca.horzcat(*[c[int(k) : int(k) + W] for k in k0])
+        curve, H = sc.problem.curve, self.horizon
+        t_pts = (self.edges[:-1, None] + np.diff(self.edges)[:, None] * self.tau[None, 1:]).T
+        Ft = ca.DM(curve.force(t_pts * H))  # 0 after the target's end: the tail counts
+        eqs, x_end, fit, path, strokes = interval.map(N)(
+            Xk, Xc, cw, ca.DM(k0).T, ca.repmat(p, 1, N), Ft, 1.0 / curve.peak,
+            ca.DM(np.diff(self.edges)).T, H,
+        )  # fmt: skip
+        fit = fit * H / curve.duration  # nrmse^2 over the target's duration
+        x0 = initial_state(p[PARAM_NAMES.index("V0")])
+        _, *terminal = f.terminal(XN * SCALES)  # not V(T) = 0: see the module docstring
+        lo, hi = self.spline.window_strokes(k0, W)
+        lim = f.problem.design.stroke_limit
+        rows = [
+            ("collocation", ca.vec(eqs), 0.0, 0.0),
+            ("continuity", ca.vec(ca.horzcat(Xk[:, 1:], XN) - x_end), 0.0, 0.0),
+            ("initial state", Xk[:, 0] - x0 / ca.DM(SCALES), 0.0, 0.0),
+            *terminal,
+            ("path", ca.vec(path), *self._path_bounds()),
+            ("profile window", ca.vec(strokes) / lim, np.repeat(lo, deg) / lim,
+             np.repeat(hi, deg) / lim),
+        ]  # fmt: skip
+        return [ca.vec(Xk), ca.vec(Xc), XN], rows, fit
+
+    def _path_bounds(self):
+        lo = np.tile([PATH_BOUNDS[n][0] for n in PATHS], self.deg * self.N)
+        hi = np.tile([PATH_BOUNDS[n][1] for n in PATHS], self.deg * self.N)
+        return lo, hi
+
+    def _part_rows(self, c):
+        """Taper and curvature limits on the part, at 8 points per knot span."""
+        d, rows = self.formulation.problem.design, []
+        s = self.spline.samples(8)
+        A0 = ca.sparsify(ca.DM(self.spline.design_matrix(s)))
+        A1 = ca.sparsify(ca.DM(self.spline.design_matrix(s, 1)))
+        ln_h = ca.mtimes(A0, c)
+        h = ca.exp(ln_h) * H_SCALE
+        d1 = ca.mtimes(A1, c)
+        if d.taper_limit is not None:
+            rows.append(("taper", h * d1 / d.taper_limit, -1.0, 1.0))
+        if d.curvature_limit is not None:
+            d2 = ca.mtimes(ca.sparsify(ca.DM(self.spline.design_matrix(s, 2))), c)
+            rows.append(("curvature", h * (d1**2 + d2) / d.curvature_limit, -1.0, 1.0))
+        return rows
+
+    def _build(self, windows):
+        """The NLP for one placement of the coefficient windows (cached)."""
+        if windows in self._built:
+            return self._built[windows]
+        f, nf, K = self.formulation, len(self.formulation.free), self.spline.n
+        k0, W = np.array(windows[0]), windows[1]
+        c, P = ca.MX.sym("c", K), ca.MX.sym("P", nf)
+        Psx = ca.SX.sym("Ps", nf)
+        self._pfun = [ca.Function("p", [Psx], [f.params(Psx, sc)]) for sc in f.scenarios]
+        interval = self._interval(W)
+        w, rows, fits, sizes = [], [], [], []
+        for i in range(self.S):
+            wi, ri, fit = self._scenario(i, interval, c, P, k0[i], W)
+            w += wi
+            rows += ri
+            fits.append(fit)
+            sizes.append(sum(v.numel() for v in wi))
+        J, extra_w, extra_rows = self._objective(fits)
+        rows += extra_rows + self._part_rows(c)
+        smooth = ca.sumsqr(c[2:] - 2 * c[1:-1] + c[:-2])
+        J = J + f.regularization * SMOOTHING * smooth
+        wv = ca.vertcat(*w, *extra_w, c, P)
+        g, names, lbg, ubg = _stack(rows)
+        fit_fun = ca.Function("fits", [wv], [ca.vertcat(*fits)])  # (S, N)
+        nlp = {"x": wv, "f": J, "g": g}
+        built = dict(nlp=nlp, names=names, lbg=lbg, ubg=ubg, fit_fun=fit_fun, sizes=sizes,
+                     n_extra=sum(v.numel() for v in extra_w), k0=k0, W=W, solvers={})  # fmt: skip
+        self._built[windows] = built
+        return built
+
+    def _objective(self, fits):
+        """(objective, extra variables, extra rows): one fit, the weighted mean, or the
+        worst by an epigraph z >= q_i(N), q_i the fit's quadrature chain."""
+        scs = self.formulation.scenarios
+        if not self.worst:
+            wsum = sum(sc.weight for sc in scs)
+            return (
+                sum(sc.weight * ca.sum2(q) for sc, q in zip(scs, fits, strict=True)) / wsum,
+                [],
+                [],
+            )
+        z, w, rows = ca.MX.sym("z"), [], []
+        for i, q in enumerate(fits):
+            Q = ca.MX.sym(f"q{i}", self.N)  # Q[k]: fit accumulated over intervals 0..k
+            prev = ca.vertcat(0, Q[:-1])
+            rows.append(("fit quadrature", Q - prev - q.T, 0.0, 0.0))
+            rows.append(("worst-case bound", z - Q[-1], 0.0, np.inf))
+            w.append(Q)
+        return z, [*w, z], rows
+
+    # ------------------------------------------------------------------ solve
+    def windows_for(self, x) -> tuple:
+        """Window placement for states x (S, grid, NX): hashable (k0 per scenario, W)."""
+        N, deg = self.N, self.deg
+        idx = np.arange(N)[:, None] * (deg + 1) + np.arange(deg + 2)[None, :]
+        strokes = [stroke(xi)[idx] for xi in x]  # (N, deg + 2): the points and the next start
+        W = max(self.spline.windows(st)[1] for st in strokes)
+        k0 = tuple(tuple(int(k) for k in self.spline.windows(st, W)[0]) for st in strokes)
+        return k0, W
+
+    def pack(self, built, guess: Guess) -> np.ndarray:
+        f, N, deg = self.formulation, self.N, self.deg
+        parts = []
+        idx = np.arange(N * (deg + 1)).reshape(N, deg + 1)
+        for xi in guess.x:
+            X = xi / SCALES
+            Xc = np.concatenate([X[idx[k, 1:]].T for k in range(N)], axis=1)
+            parts += [X[idx[:, 0]].T.ravel(order="F"), Xc.ravel(order="F"), X[-1]]
+        c = self.spline.fit(*guess.profile, *self.ln_bounds)
+        P = [f.scaled(name, guess.params[name]) for name in f.free]
+        w = np.concatenate([*parts, np.zeros(built["n_extra"]), c, P])
+        if self.worst:  # the fits' quadrature chains and z, from the guess itself
+            q = np.cumsum(np.asarray(built["fit_fun"](w)), axis=1)
+            start = sum(built["sizes"])
+            w[start : start + self.S * N] = q.ravel()
+            w[start + self.S * N] = q[:, -1].max()
+        return w
+
+    def solve(self, guess: Guess, verbose: bool = False) -> OcpResult:
+        windows = self.windows_for(guess.x)
+        t0, iters = time.perf_counter(), 0
+        for _ in range(MAX_REWINDOW):
+            built = self._build(windows)
+            sol, st = self._ipopt(built, self.pack(built, guess), verbose)
+            iters += int(st.get("iter_count", 0))
+            res = self._result(built, sol, st, time.perf_counter() - t0)
+            res.iterations = iters
+            x_grid = np.stack([sc.pop("x_grid") for sc in res.scenarios])
+            if res.status != "converged" or not self._window_active(built, sol):
+                return res
+            windows = self.windows_for(x_grid)
+            guess = Guess(self.grid_tau * self.horizon, x_grid, None, dict(res.params),
+                          res.profile)  # fmt: skip
+        return res
+
+    def _ipopt(self, built, w0, verbose):
+        s = self.solver
+        opts = {**IPOPT_DEFAULTS, **IPOPT_PROFILE, "ipopt.print_level": 5 if verbose else 0,
+                "ipopt.max_iter": s.max_iter, "ipopt.tol": s.tol}  # fmt: skip
+        opts.update({f"ipopt.{k}": v for k, v in s.ipopt.items()})
+        if verbose not in built["solvers"]:
+            built["solvers"][verbose] = ca.nlpsol("shock_profile", "ipopt", built["nlp"], opts)
+        solver = built["solvers"][verbose]
+        lbx, ubx = self._variable_bounds(built)
+        sol = solver(x0=w0, lbx=lbx, ubx=ubx, lbg=built["lbg"], ubg=built["ubg"])
+        st = solver.stats()
+        if st.get("return_status") == "User_Requested_Stop":
+            raise KeyboardInterrupt  # CasADi turned Ctrl-C into a solver status
+        return sol, st
+
+    def _variable_bounds(self, built):
+        K, nf = self.spline.n, len(self.formulation.free)
+        n = sum(built["sizes"]) + built["n_extra"]
+        lo, hi = self.ln_bounds
+        lbx = np.concatenate([np.full(n, -np.inf), np.full(K, lo), np.zeros(nf)])
+        ubx = np.concatenate([np.full(n, np.inf), np.full(K, hi), np.ones(nf)])
+        return lbx, ubx
+
+    def _window_active(self, built, sol) -> bool:
+        g = np.asarray(sol["g"]).ravel()
+        i, active = 0, False
+        for name, n in built["names"]:
+            if name == "profile window":
+                gi, lo, hi = g[i : i + n], built["lbg"][i : i + n], built["ubg"][i : i + n]
+                active |= bool(np.any(gi - lo < 1e-6) or np.any(hi - gi < 1e-6))
+            i += n
+        return active
+
+    def _unpack(self, built, w):
+        """Per scenario (end time, states on the whole grid in SI); the coefficients; P."""
+        N, deg, out, i = self.N, self.deg, [], 0
+        for size in built["sizes"]:
+            Xk = w[i : i + NX * N].reshape(NX, N, order="F")
+            Xc = w[i + NX * N : i + NX * N * (deg + 1)].reshape(NX, deg * N, order="F")
+            XN = w[i + size - NX : i + size]
+            T = self.horizon
+            cols = []
+            for k in range(N):
+                cols += [Xk[:, k : k + 1], Xc[:, k * deg : (k + 1) * deg]]
+            out.append((T, np.concatenate([*cols, XN[:, None]], axis=1).T * SCALES))
+            i += size
+        K, nf = self.spline.n, len(self.formulation.free)
+        c = w[len(w) - K - nf : len(w) - nf]
+        P = np.clip(w[len(w) - nf :], 0.0, 1.0)  # IPOPT may relax the bounds by ~1e-8
+        return out, c, P
+
+    def _result(self, built, sol, st, elapsed) -> OcpResult:
+        f = self.formulation
+        w, g = np.asarray(sol["x"]).ravel(), np.asarray(sol["g"]).ravel()
+        xs, c, P = self._unpack(built, w)
+        fits = np.sqrt(np.asarray(built["fit_fun"](w)).sum(axis=1))
+        keep = np.concatenate([[True], np.diff(self.grid_tau) > 0])
+        scen = []
+        for i, sc in enumerate(f.scenarios):
+            pvec = np.asarray(self._pfun[i](P)).ravel()
+            T, x_grid = xs[i]
+            x = x_grid[keep]
+            h = self.spline.gap(stroke(x), c)
+            F_n, F_DM, dp, F_res = signals_on(f.problem.model.damping_law, "smooth", x, h, pvec)
+            scen.append({
+                "name": sc.name, "weight": sc.weight, "fit_nrmse": float(fits[i]),
+                "t": self.grid_tau[keep] * T, "x": x, "h": h, "F_n": F_n, "F_DM": F_DM,
+                "dp": dp, "F_res": F_res, "param_vector": pvec, "x_grid": x_grid,
+            })  # fmt: skip
+        viol = _violations(built, w, g, *self._variable_bounds(built))
+        ref = scen[self.reference_index()]
+        s_part = self.spline.samples(50)
+        return OcpResult(
+            **solver_fields(sol, st, elapsed, viol),
+            fit_nrmse=ref["fit_nrmse"],
+            t=ref["t"], x=ref["x"], h=ref["h"],
+            u=np.diff(ref["h"]) / np.diff(ref["t"]),
+            F_n=ref["F_n"], F_DM=ref["F_DM"], dp=ref["dp"], F_res=ref["F_res"],
+            params={name: float(f.bound(name, P[i])) for i, name in enumerate(f.free)},
+            param_vector=ref["param_vector"],
+            profile=(s_part, self.spline.gap(s_part, c)),
+            scenarios=scen,
+        )  # fmt: skip
+
+    def reference_index(self) -> int:
+        """The scenario with the problem's own values and target, else the first."""
+        f = self.formulation
+        for i, sc in enumerate(f.scenarios):
+            pr = sc.problem
+            if pr.model == f.problem.model and pr.target == f.problem.target:
+                return i
+        return 0
+
+
+def _stack(rows):
+    """g, its names and bounds from (name, expression, lower, upper) rows."""
+    g = ca.vertcat(*[r[1] for r in rows])
+    names, lbg, ubg = [], [], []
+    for name, expr, lo, hi in rows:
+        n = expr.numel()
+        names.append((name, n))
+        lbg.append(np.broadcast_to(lo, (n,)))
+        ubg.append(np.broadcast_to(hi, (n,)))
+    return g, names, np.concatenate(lbg), np.concatenate(ubg)
+
+
+def _violations(built, w, g, lbx, ubx):
+    """Largest violations of g and of the variable bounds, by constraint name."""
+    out, i = {}, 0
+    for name, n in built["names"]:
+        lo, hi = built["lbg"][i : i + n], built["ubg"][i : i + n]
+        v = np.maximum(lo - g[i : i + n], g[i : i + n] - hi)
+        if name == "path":
+            for j, pn in enumerate(PATHS):
+                out[pn] = max(out.get(pn, 0.0), float(np.max(v[j :: len(PATHS)], initial=0)))
+        else:
+            out[name] = max(out.get(name, 0.0), float(np.max(v, initial=0.0)))
+        i += n
+    out["variable bounds"] = float(np.max(np.maximum(lbx - w, w - ubx), initial=0.0))
+    return sorted([(n, v) for n, v in out.items() if v > 0], key=lambda nv: -nv[1])

@@ -1,0 +1,162 @@
+"""The profile transcription: the part h(s) as the decision variable, and scenarios."""
+
+from __future__ import annotations
+
+import casadi as ca
+import numpy as np
+import pytest
+
+from shockopt.config.schema import Problem, ProblemError, load_problem
+from shockopt.jobs.design import design
+from shockopt.optimal.spline import StrokeSpline
+from shockopt.physics.model import INDEX, NX, model_function
+from shockopt.simulation.metrics import rms_difference
+
+
+def profile_problem(**solver) -> Problem:
+    return Problem(solver={"transcription": "profile", **solver})
+
+
+# ----------------------------------------------------------------------- spline
+@pytest.fixture(scope="module")
+def spline():
+    rng = np.random.default_rng(3)
+    sp = StrokeSpline(20, 0.1)
+    return sp, rng.normal(0.0, 1.0, sp.n)
+
+
+def test_spline_derivatives_match_finite_differences(spline):
+    sp, c = spline
+    s = np.linspace(2e-4, 0.099, 200)
+    ds = 1e-7
+    fd1 = (sp.gap(s + ds, c) - sp.gap(s - ds, c)) / (2 * ds)
+    d2 = 1e-6  # [m]: well below the finest knot spacing (0.3 mm at s = 0)
+    fd2 = (sp.gap(s + d2, c) - 2 * sp.gap(s, c) + sp.gap(s - d2, c)) / d2**2
+    np.testing.assert_allclose(sp.taper(s, c), fd1, rtol=1e-5, atol=1e-9)
+    np.testing.assert_allclose(sp.curvature(s, c), fd2, rtol=1e-4, atol=1e-2)
+
+
+def test_spline_window_is_exact_on_its_range(spline):
+    """A window of W coefficients gives the full spline wherever it claims to be exact."""
+    sp, c = spline
+    W, k0 = 6, 5
+    lo, hi = sp.window_strokes(np.array([k0]), W)
+    s_sym = ca.SX.sym("s")
+    cw = ca.SX.sym("cw", W)
+    f = ca.Function("w", [s_sym, cw], [sp.window_value(s_sym, cw, k0)])
+    for s in np.linspace(lo[0], hi[0], 50):
+        assert float(f(s, c[k0 : k0 + W])) == pytest.approx(sp.design_matrix([s])[0] @ c, abs=1e-12)
+
+
+def test_spline_fit_reproduces_a_smooth_profile():
+    sp = StrokeSpline(40, 0.1)
+    s = np.linspace(0, 0.1, 400)
+    h = 1e-3 * (1 + 4 * np.exp(-(((s - 0.02) / 0.01) ** 2)))
+    c = sp.fit(s, h, np.log(0.2), np.log(12))
+    assert np.max(np.abs(sp.gap(s, c) / h - 1)) < 0.02
+
+
+# ----------------------------------------------------------------------- smooth pad
+def test_smooth_pad_is_within_its_rounding_of_the_unilateral_pad():
+    p = Problem().model.param_vector()
+    smooth, exact = model_function("paper", "smooth"), model_function("paper", "unilateral")
+    # the smooth pad rounds max(0, k d + c d'); here d' = 0 (cannon and block together)
+    for d in (-1e-3, -1e-5, 1e-6, 1e-4, 5e-3):
+        x = np.zeros(NX)
+        x[INDEX["x2"]] = d
+        x[INDEX["v1"]] = x[INDEX["v2"]] = x[INDEX["v3"]] = 15.0
+        F_s, F_u = float(smooth(x, 1e-3, p)[1]), float(exact(x, 1e-3, p)[1])
+        assert 0.0 <= F_s - F_u <= 2.5e3 + 1e-6
+
+
+# ----------------------------------------------------------------------- designs
+@pytest.fixture(scope="module")
+def profile_design():
+    return design(profile_problem(), baseline=False)
+
+
+def test_profile_design_of_the_reference_is_verified(profile_design):
+    r = profile_design
+    assert r.status == "converged", r.message
+    pr = r.problem
+    assert r.verified.metrics["nrmse"] <= 0.0415
+    # predicted vs verified over the target's duration (the creep after it: issue 9 notes)
+    pred, ver = (r.ocp.t, r.ocp.F_n), (r.verified.trajectory.t, r.verified.trajectory.F_n)
+    assert rms_difference(pr.curve, pred, ver, span=pr.curve.duration) <= 1e-3
+    # the verified part is exactly the optimized spline, over the whole stroke
+    assert r.profile.stroke_m[0] == 0.0
+    assert r.profile.stroke_m[-1] == pytest.approx(pr.design.stroke_limit)
+    assert r.verified.limit_violations == []
+
+
+def test_profile_design_is_at_least_as_good_as_the_time_design(profile_design):
+    time_design = design(Problem(), baseline=False)
+    assert time_design.status == "converged"
+    # the whole-stroke, smooth part must not fit worse than h(t) mapped to h(s)
+    assert profile_design.verified.metrics["nrmse"] <= time_design.verified.metrics["nrmse"] + 2e-3
+
+
+def test_a_scenario_list_of_one_is_the_plain_problem():
+    solver = {"transcription": "profile"}
+    plain = Problem(solver=solver)
+    one = Problem(solver=solver, scenarios={"cases": [{"name": "only"}]})
+    a, b = design(plain, baseline=False), design(one, baseline=False)
+    assert a.status == b.status == "converged"
+    assert b.verified.metrics["nrmse"] == pytest.approx(a.verified.metrics["nrmse"], abs=1e-9)
+    np.testing.assert_allclose(b.profile.gap_m, a.profile.gap_m, rtol=1e-9)
+    assert [row["name"] for row in b.scenarios] == ["only"]
+    assert b.scenarios[0]["metrics"]["nrmse"] == pytest.approx(a.verified.metrics["nrmse"])
+
+
+def test_taper_limit_holds_on_the_verified_part():
+    solver = {"transcription": "profile"}
+    r = design(Problem(solver=solver, design={"taper_limit": 2.0}), baseline=False)
+    assert r.status == "converged", r.message
+    taper = r.verified.trajectory.summary["limits"]["taper"]
+    assert taper["limit"] == 2.0 and taper["value"] <= 2.0 * (1 + 1e-3)
+
+
+# ----------------------------------------------------------------------- problem files
+def write(tmp_path, text):
+    path = tmp_path / "p.yaml"
+    path.write_text(text)
+    return path
+
+
+def test_a_grid_of_scenarios_expands_to_every_combination(tmp_path):
+    path = write(
+        tmp_path,
+        "solver: {transcription: profile}\n"
+        "scenarios:\n  grid: {consistency: [0.9, 1.0, 1.1], pad_stiffness: [0.9, 1.0, 1.1]}\n",
+    )
+    pr = load_problem(path)
+    cases = pr.scenario_list()
+    assert len(cases) == 9
+    K = sorted({c[2].model.consistency for c in cases})
+    np.testing.assert_allclose(K, [0.495, 0.55, 0.605])
+
+
+@pytest.mark.parametrize(
+    "text, needle",
+    [
+        ("scenarios: {grid: {consistency: [0.9, 1.1]}}\n", "solver.transcription: profile"),
+        (
+            "solver: {transcription: profile}\nscenarios: {grid: {colour: [1.0]}}\n",
+            "colour: not a model value",
+        ),
+        (
+            "solver: {transcription: profile}\n"
+            "scenarios: {cases: [{name: a, model: {flow_index: 3}}]}\n",
+            "model.flow_index",
+        ),
+        (
+            "solver: {transcription: profile}\ndesign: {end_time: free, "
+            "end_time_bounds: [5 ms, 12 ms]}\n",
+            "solver.transcription: time",
+        ),
+    ],
+)
+def test_bad_scenarios_are_refused_with_the_key(tmp_path, text, needle):
+    with pytest.raises(ProblemError) as e:
+        load_problem(write(tmp_path, text))
+    assert str(tmp_path / "p.yaml") in str(e.value) and needle in str(e.value)
