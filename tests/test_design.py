@@ -229,6 +229,8 @@ def test_cut_short_solve_fails_and_looks_like_no_success(tmp_path, run_cli):
     s = json.loads((failed / "summary.json").read_text())
     assert s["status"] == "failed" and all(st["iterations"] <= 3 for st in s["stages"])
     assert s["constraint_violations"]  # by name, with amounts
+    # and how far from optimal it stopped (a point can be feasible and still not a design)
+    assert s["dual_infeasibility"] > 0 and "dual infeasibility" in stdout
     assert not (failed / "profile.csv").exists() and not (failed / "schedule.csv").exists()
     assert json.loads((out / "summary.json").read_text())["earlier"] is True  # untouched
 

@@ -238,9 +238,12 @@ def verify_profile(problem: Problem, prof: Profile) -> Verified:
 
 def diagnosis(res: OcpResult) -> str:
     worst = ", ".join(f"{n} by {v:.3g}" for n, v in res.violations[:4]) or "none"
+    dual = ""
+    if res.dual_infeasibility is not None:
+        dual = f"; optimality (dual infeasibility) {res.dual_infeasibility:.3g}"
     return (
         f"IPOPT did not converge: {res.return_status} after {res.iterations} iterations "
-        f"({res.solve_time_s:.2f} s); largest constraint violations (scaled): {worst}"
+        f"({res.solve_time_s:.2f} s); largest constraint violations (scaled): {worst}{dual}"
     )
 
 

@@ -71,6 +71,7 @@ class OcpResult:
     # stroke, and every scenario's prediction (name, weight, fit_nrmse, t, x, h, F_n, ...)
     profile: tuple | None = None
     scenarios: list = field(default_factory=list)
+    dual_infeasibility: float | None = None  # IPOPT's last (unscaled) inf_du
 
 
 class Transcription:
@@ -126,7 +127,9 @@ def solver_fields(sol, stats: dict, elapsed: float, violations: list) -> dict:
     """The OcpResult fields IPOPT decides: converged only when IPOPT succeeded and no
     constraint is violated by more than 1e-6 (scaled)."""
     ok = bool(stats.get("success")) and (not violations or violations[0][1] < 1e-6)
+    inf_du = stats.get("iterations", {}).get("inf_du") or [None]
     return {
+        "dual_infeasibility": None if inf_du[-1] is None else float(inf_du[-1]),
         "status": "converged" if ok else "failed",
         "return_status": str(stats.get("return_status")),
         "iterations": int(stats.get("iter_count", -1)),

@@ -27,6 +27,7 @@ def _failure(r) -> dict:
                 "iterations": r.ocp.iterations,
                 "solve_time_s": r.ocp.solve_time_s,
                 "constraint_violations": dict(r.ocp.violations),
+                "dual_infeasibility": r.ocp.dual_infeasibility,
                 "stages": r.info["stages"],
             }
         )
