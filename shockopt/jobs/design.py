@@ -75,6 +75,7 @@ class DesignResult:
     reverse: ReverseDesign | None = None
     baseline: Verified | None = None  # the reverse method's profile, verified
     scenarios: list = field(default_factory=list)  # the part verified per scenario
+    nominal_only: list = field(default_factory=list)  # the nominal-only part, per scenario
     elapsed_s: float = 0.0
 
     @property
@@ -108,6 +109,10 @@ class DesignResult:
             self.verified = verify(self.problem, self.ocp)
             if self.problem.scenarios is not None:
                 self.scenarios = verify_scenarios(self.problem, self.profile, self.params)
+                first = self.info.get("nominal_only")
+                if first is not None and first.profile is not None:
+                    prof = Profile(*first.profile, reached_m=self.profile.reached_m)
+                    self.nominal_only = verify_scenarios(self.problem, prof, first.params)
         return self.verified
 
     def summary(self) -> dict:

@@ -57,9 +57,16 @@ from shockopt.physics.parameters import PARAM_NAMES
 GRADING = 0.25  # half of the intervals over this fraction of the target's duration
 SMOOTHING = 1.0  # weight of the coefficients' second differences, x regularization
 PATHS = ("stroke", "pressure", "recoil_travel")  # path constraints on the event
-PATH_BOUNDS = {"stroke": (-np.inf, 1.0), "pressure": (-np.inf, 1.0), "recoil_travel": (0, 1)}
+PATH_BOUNDS = {
+    "stroke": (-np.inf, 1.0),
+    "pressure": (-np.inf, 1.0),
+    "recoil_travel": (0.0, 1.0),  # its lower bound is degenerate at t = 0, but dropping it
+}  # made the reference fail (605 iterations against 175): see issue 9
 IPOPT_PROFILE = {"ipopt.mu_strategy": "monotone", "ipopt.mu_init": 1e-3}  # pitfall 6
 MAX_REWINDOW = 3
+# knot spans a point's stroke may move past the guess's, each way; 3 made two identical
+# scenarios converge but the reference's fine stage 3x slower (issue 9)
+WINDOW_MARGIN = 1
 
 
 def graded_mesh(N: int, grading: float) -> np.ndarray:
@@ -229,8 +236,10 @@ class ProfileCollocation(Transcription):
         N, deg = self.N, self.deg
         idx = np.arange(N)[:, None] * (deg + 1) + np.arange(deg + 2)[None, :]
         strokes = [stroke(xi)[idx] for xi in x]  # (N, deg + 2): the points and the next start
-        W = max(self.spline.windows(st)[1] for st in strokes)
-        k0 = tuple(tuple(int(k) for k in self.spline.windows(st, W)[0]) for st in strokes)
+        W = max(self.spline.windows(st, margin=WINDOW_MARGIN)[1] for st in strokes)
+        k0 = tuple(
+            tuple(int(k) for k in self.spline.windows(st, W, WINDOW_MARGIN)[0]) for st in strokes
+        )
         return k0, W
 
     def pack(self, built, guess: Guess) -> np.ndarray:

@@ -96,7 +96,10 @@ def continue_from(problem: Problem, tr: Transcription, res: OcpResult, params=No
 
 
 def solve_optimal(problem: Problem, verbose: bool = False) -> tuple[OcpResult, dict]:
-    """Solve, in stages when static parameters are free.  Returns (result, info)."""
+    """Solve, in stages when static parameters are free, and with scenarios first for the
+    problem's own values alone.  Returns (result, info)."""
+    if problem.scenarios is not None:
+        return _solve_scenarios(problem, verbose)
     info = {"stages": []}
     free = problem.design.free
     staged, start = problem, {}
@@ -177,3 +180,37 @@ def _stage(name, r: OcpResult) -> dict:
         "solve_time_s": r.solve_time_s,
         "fit_nrmse": r.fit_nrmse,
     }
+
+
+# warm start of the shared-part stage: the barrier starts small (the guess is the
+# nominal optimum); mu_init 1e-3 from there wandered off in the experiments of issue 9
+WARM_IPOPT = {"mu_init": 1e-6}
+
+
+def _solve_scenarios(problem: Problem, verbose: bool) -> tuple[OcpResult, dict]:
+    """The part for the nominal values alone, then shared by every scenario from it.
+    ``info['nominal_only']`` keeps the first result (the comparison of the report)."""
+    nominal = problem.model_copy(update={"scenarios": None})
+    res0, info = solve_optimal(nominal, verbose)
+    for st in info["stages"]:
+        st["stage"] = f"nominal values only: {st['stage']}"
+    info["nominal_only"] = res0
+    cases = problem.scenario_list()
+    same = len(cases) == 1 and cases[0][2].model == nominal.model
+    if res0.status != "converged" or (same and cases[0][2].target == nominal.target):
+        return res0, info  # one scenario with the problem's own values: that design
+    s = problem.solver
+    warm = problem.model_copy(
+        update={"solver": s.model_copy(update={"ipopt": {**WARM_IPOPT, **s.ipopt}})}
+    )
+    n = len(cases)
+    res = solve_on_mesh(
+        warm,
+        lambda tr: profile_guess(tr, *res0.profile, res0.params),
+        info,
+        f"one part for {n} scenarios ({problem.design.robust})",
+        verbose,
+    )
+    res.solve_time_s = sum(st["solve_time_s"] for st in info["stages"])
+    res.iterations = sum(st["iterations"] for st in info["stages"])
+    return res, info

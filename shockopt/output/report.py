@@ -131,15 +131,18 @@ def scenarios_table(rows) -> str:
         "",
         "![every scenario](scenarios.png)",
         "",
-        "| scenario | weight | nrmse [%] | peak error [%] | limits |",
-        "|---|---:|---:|---:|---|",
+        "| scenario | weight | nrmse [%] | peak error [%] | nominal-only part: nrmse [%] "
+        "| limits |",
+        "|---|---:|---:|---:|---:|---|",
     ]
     for r in rows:
         m = r["verified"]
         ok = "ok" if not r["limit_violations"] else "; ".join(r["limit_violations"])
+        alone = r.get("nominal_only_design_nrmse")
+        alone = "-" if alone is None else f"{alone * 100:.2f}"
         lines.append(
             f"| {r['name']} | {r['weight']:g} | {m['nrmse'] * 100:.2f} | "
-            f"{m['peak_error'] * 100:+.2f} | {ok} |"
+            f"{m['peak_error'] * 100:+.2f} | {alone} | {ok} |"
         )
     return "\n".join(lines) + "\n"
 

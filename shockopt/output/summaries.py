@@ -123,11 +123,17 @@ def _scenarios(r) -> dict:
         for v in r.scenarios
     ]
     worst = max(rows, key=lambda row: row["verified"]["nrmse"])
-    return {
+    out = {
         "robust": r.problem.design.robust,
         "scenarios": rows,
         "worst_scenario": {"name": worst["name"], "nrmse": worst["verified"]["nrmse"]},
     }
+    if r.nominal_only:  # the part designed for the nominal values alone, same scenarios
+        by = {v["name"]: v["metrics"]["nrmse"] for v in r.nominal_only}
+        for row in rows:
+            row["nominal_only_design_nrmse"] = by.get(row["name"])
+        out["nominal_only_design_worst_nrmse"] = max(by.values())
+    return out
 
 
 def predicted_metrics(problem, res) -> dict:
