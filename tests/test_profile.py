@@ -160,3 +160,23 @@ def test_bad_scenarios_are_refused_with_the_key(tmp_path, text, needle):
     with pytest.raises(ProblemError) as e:
         load_problem(write(tmp_path, text))
     assert str(tmp_path / "p.yaml") in str(e.value) and needle in str(e.value)
+
+
+@pytest.mark.slow
+def test_a_mean_over_pad_batches_is_no_worse_than_the_nominal_part():
+    """Three pad stiffnesses, mean objective (about 50 s): the shared part's mean nrmse^2,
+    verified, is at most the nominal-only part's on the same scenarios (it is optimal for
+    that mean; the margin is the collocation's 0.01-point prediction error)."""
+    pr = Problem(
+        solver={"transcription": "profile"},
+        design={"robust": "mean"},
+        scenarios={"grid": {"pad_stiffness": [0.9, 1.0, 1.1]}},
+    )
+    r = design(pr, baseline=False)
+    assert r.status == "converged", r.message
+    shared = np.mean([v["metrics"]["nrmse"] ** 2 for v in r.scenarios])
+    alone = np.mean([v["metrics"]["nrmse"] ** 2 for v in r.nominal_only])
+    assert shared <= alone * (1 + 1e-3)
+    pred = {sc["name"]: sc["fit_nrmse"] for sc in r.ocp.scenarios}
+    for v in r.scenarios:  # what is verified is what was optimized, in every scenario
+        assert abs(v["metrics"]["nrmse"] - pred[v["name"]]) <= 1e-3
