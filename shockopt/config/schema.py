@@ -9,6 +9,7 @@ allowed.
 
 from __future__ import annotations
 
+import itertools
 import re
 from pathlib import Path
 from typing import Annotated, Any, Literal
@@ -501,8 +502,6 @@ class ScenariosSpec(_Strict):
 
     def expand(self, model: ModelSpec) -> list[tuple[str, float, dict, Any]]:
         """(name, weight, model changes, target or None) of every scenario."""
-        import itertools
-
         out = []
         keys = list(self.grid)
         for combo in itertools.product(*(self.grid[k] for k in keys)) if keys else []:
@@ -592,6 +591,10 @@ class Problem(_Strict):
                 why = err["msg"].removeprefix("Value error, ")
                 raise ValueError(f"scenarios: {name!r} ({i + 1}): model.{where}: {why}") from None
 
+    def nominal(self) -> Problem:
+        """The problem with its own values alone (without its scenarios)."""
+        return self.model_copy(update={"scenarios": None})
+
     def scenario_list(self) -> list[tuple[str, float, Problem]]:
         """(name, weight, problem with the scenario's values) of every scenario; without
         a ``scenarios:`` block, the problem itself as 'nominal'."""
@@ -599,7 +602,7 @@ class Problem(_Strict):
             return [("nominal", 1.0, self)]
         out = []
         for name, weight, changes, target in self.scenarios.expand(self.model):
-            pr = self.with_model(**changes).model_copy(update={"scenarios": None})
+            pr = self.with_model(**changes).nominal()
             if target is not None:
                 pr = pr.model_copy(update={"target": target})
             out.append((name, weight, pr))

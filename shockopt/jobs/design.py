@@ -111,7 +111,7 @@ class DesignResult:
                 self.scenarios = verify_scenarios(self.problem, self.profile, self.params)
                 first = self.info.get("nominal_only")
                 if first is not None and first.profile is not None:
-                    prof = Profile(*first.profile, reached_m=self.profile.reached_m)
+                    prof = part_of(self.problem, first)
                     self.nominal_only = verify_scenarios(self.problem, prof, first.params)
         return self.verified
 
@@ -208,14 +208,18 @@ def _verify_or_fail(result: DesignResult) -> None:
 
 
 def verify(problem: Problem, res: OcpResult) -> Verified:
-    """Simulate the full model with the machined core-shaft profile h(s) (not h(t)):
-    the optimized part itself (profile transcription) or h(t) mapped through s(t)."""
-    if res.profile is not None:
-        reached = max(float(stroke(sc["x"]).max()) for sc in res.scenarios)
-        prof = Profile(*res.profile, reached_m=min(reached, problem.design.stroke_limit))
-    else:
-        prof = machined_profile(stroke(res.x), res.h, problem.design.stroke_limit)
-    return verify_profile(with_params(problem, res.params), prof)
+    """Simulate the full model with the machined core-shaft profile h(s) (not h(t))."""
+    return verify_profile(with_params(problem, res.params), part_of(problem, res))
+
+
+def part_of(problem: Problem, res: OcpResult) -> Profile:
+    """The part of a solution: the optimized spline itself (profile transcription, reached
+    as deep as its deepest scenario) or h(t) mapped through s(t) and completed."""
+    lim = problem.design.stroke_limit
+    if res.profile is None:
+        return machined_profile(stroke(res.x), res.h, lim)
+    reached = max(float(stroke(sc["x"]).max()) for sc in res.scenarios)
+    return Profile(*res.profile, reached_m=min(reached, lim))
 
 
 def verify_scenarios(problem: Problem, prof: Profile, params: dict) -> list[dict]:

@@ -137,3 +137,35 @@ def solver_fields(sol, stats: dict, elapsed: float, violations: list) -> dict:
         "objective": float(sol["f"]),
         "violations": violations,
     }
+
+
+def stack_rows(rows):
+    """(g, [(name, count)], lbg, ubg) from (name, expression, lower, upper) rows."""
+    import casadi as ca
+
+    g = ca.vertcat(*[r[1] for r in rows])
+    names, lbg, ubg = [], [], []
+    for name, expr, lo, hi in rows:
+        n = expr.numel()
+        names.append((name, n))
+        lbg.append(np.broadcast_to(lo, (n,)))
+        ubg.append(np.broadcast_to(hi, (n,)))
+    return g, names, np.concatenate(lbg), np.concatenate(ubg)
+
+
+def violations_by_name(names, lbg, ubg, g, w, lbx, ubx, path_names) -> list:
+    """Largest violation of each named constraint (the 'path' rows split by
+    ``path_names``, repeated names merged) and of the variable bounds, largest first."""
+    out, i = {}, 0
+    for name, n in names:
+        v = np.maximum(lbg[i : i + n] - g[i : i + n], g[i : i + n] - ubg[i : i + n])
+        parts = (
+            [(pn, v[j :: len(path_names)]) for j, pn in enumerate(path_names)]
+            if name == "path"
+            else [(name, v)]
+        )
+        for key, vals in parts:
+            out[key] = max(out.get(key, 0.0), float(np.max(vals, initial=0.0)))
+        i += n
+    out["variable bounds"] = float(np.max(np.maximum(lbx - w, w - ubx), initial=0.0))
+    return sorted([(n, v) for n, v in out.items() if v > 0], key=lambda nv: -nv[1])

@@ -41,6 +41,8 @@ from shockopt.optimal.base import (
     Transcription,
     signals_on,
     solver_fields,
+    stack_rows,
+    violations_by_name,
 )
 from shockopt.optimal.formulation import PATH_CONSTRAINTS, Formulation
 from shockopt.physics.model import INDEX, NX, SCALES, initial_state, model_function
@@ -154,7 +156,7 @@ class TimeCollocation(Transcription):
             ("gap_rate", ca.vec(rate0), -1.0, 1.0),
             *terminal,
         ]
-        self._constraints(rows)
+        self.g, self.g_names, self.lbg, self.ubg = stack_rows(rows)
         w = ca.vertcat(ca.vec(Xk), ca.vec(Xc), ca.vec(U), XN, P, Ts)
         J = fit_total + f.regularization * ca.sum2(reg)
         self.nlp = {"x": w, "p": ca.vec(p_sym), "f": J, "g": self.g}
@@ -171,17 +173,6 @@ class TimeCollocation(Transcription):
             names = [c.name for c in PATH_CONSTRAINTS]
             lo[(self.deg * self.N - 1) * len(names) + names.index("closing_speed")] = -np.inf
         return lo, hi
-
-    def _constraints(self, rows):
-        """g, its bounds and its names from (name, expression, lower, upper) rows."""
-        self.g = ca.vertcat(*[r[1] for r in rows])
-        self.g_names, lbg, ubg = [], [], []
-        for name, expr, lo, hi in rows:
-            n = expr.numel()
-            self.g_names.append((name, n))
-            lbg.append(np.broadcast_to(lo, (n,)))
-            ubg.append(np.broadcast_to(hi, (n,)))
-        self.lbg, self.ubg = np.concatenate(lbg), np.concatenate(ubg)
 
     def _variable_bounds(self):
         f, N, deg = self.formulation, self.N, self.deg
@@ -261,7 +252,10 @@ class TimeCollocation(Transcription):
         U = w[self.sizes[0] + self.sizes[1] : self.sizes[0] + self.sizes[1] + self.N]
         pvec = np.asarray(self.pfun(P)).ravel()
         F_n, F_DM, dp, F_res = signals_on(f.problem.model.damping_law, "contact", x, h, pvec)
-        viol = self._violations(w, g)
+        viol = violations_by_name(
+            self.g_names, self.lbg, self.ubg, g, w, self.lbx, self.ubx,
+            [c.name for c in PATH_CONSTRAINTS],
+        )  # fmt: skip
         return OcpResult(
             **solver_fields(sol, st, elapsed, viol),
             fit_nrmse=float(np.sqrt(float(self.fit_fun(w, self.Ft)))),
@@ -276,21 +270,6 @@ class TimeCollocation(Transcription):
             params={name: float(f.bound(name, P[i])) for i, name in enumerate(f.free)},
             param_vector=pvec,
         )
-
-    def _violations(self, w, g):
-        """Largest violations of g and of the variable bounds, by constraint name."""
-        out, i = [], 0
-        for name, n in self.g_names:
-            v = np.maximum(self.lbg[i : i + n] - g[i : i + n], g[i : i + n] - self.ubg[i : i + n])
-            if name == "path":
-                for j, c in enumerate(PATH_CONSTRAINTS):
-                    out.append((c.name, float(np.max(v[j :: len(PATH_CONSTRAINTS)], initial=0.0))))
-            else:
-                out.append((name, float(np.max(v, initial=0.0))))
-            i += n
-        vb = np.maximum(self.lbx - w, w - self.ubx)
-        out.append(("variable bounds", float(np.max(vb, initial=0.0))))
-        return sorted([(n, v) for n, v in out if v > 0], key=lambda nv: -nv[1])
 
 
 def collocation_coefficients(tau):

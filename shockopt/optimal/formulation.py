@@ -84,6 +84,13 @@ class Formulation:
             T_bounds=bounds,
         )
 
+    def nominal_index(self) -> int | None:
+        """The scenario with the problem's own values and target, if there is one."""
+        for i, sc in enumerate(self.scenarios):
+            if sc.problem.model == self.problem.model and sc.problem.target == self.problem.target:
+                return i
+        return None
+
     # ---------------------------------------------------------------- what is fixed
     @property
     def free_end_time(self) -> bool:

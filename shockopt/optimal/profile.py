@@ -47,6 +47,8 @@ from shockopt.optimal.base import (
     Transcription,
     signals_on,
     solver_fields,
+    stack_rows,
+    violations_by_name,
 )
 from shockopt.optimal.collocation import IPOPT_DEFAULTS, collocation_coefficients
 from shockopt.optimal.formulation import Formulation
@@ -99,6 +101,9 @@ class ProfileCollocation(Transcription):
         self.spline = StrokeSpline(solver.profile_knots, d.stroke_limit)
         self.ln_bounds = (np.log(d.gap_min / H_SCALE), np.log(d.gap_max / H_SCALE))
         self.worst = self.S > 1 and d.robust == "worst"
+        Psx = ca.SX.sym("Ps", len(formulation.free))
+        self._pfun = [ca.Function("p", [Psx], [formulation.params(Psx, sc)])
+                      for sc in formulation.scenarios]  # fmt: skip
         self._built = {}
 
     # ------------------------------------------------------------------ build
@@ -187,8 +192,6 @@ class ProfileCollocation(Transcription):
         f, nf, K = self.formulation, len(self.formulation.free), self.spline.n
         k0, W = np.array(windows[0]), windows[1]
         c, P = ca.MX.sym("c", K), ca.MX.sym("P", nf)
-        Psx = ca.SX.sym("Ps", nf)
-        self._pfun = [ca.Function("p", [Psx], [f.params(Psx, sc)]) for sc in f.scenarios]
         interval = self._interval(W)
         w, rows, fits, sizes = [], [], [], []
         for i in range(self.S):
@@ -202,7 +205,7 @@ class ProfileCollocation(Transcription):
         smooth = ca.sumsqr(c[2:] - 2 * c[1:-1] + c[:-2])
         J = J + f.regularization * SMOOTHING * smooth
         wv = ca.vertcat(*w, *extra_w, c, P)
-        g, names, lbg, ubg = _stack(rows)
+        g, names, lbg, ubg = stack_rows(rows)
         fit_fun = ca.Function("fits", [wv], [ca.vertcat(*fits)])  # (S, N)
         nlp = {"x": wv, "f": J, "g": g}
         built = dict(nlp=nlp, names=names, lbg=lbg, ubg=ubg, fit_fun=fit_fun, sizes=sizes,
@@ -311,17 +314,16 @@ class ProfileCollocation(Transcription):
         return active
 
     def _unpack(self, built, w):
-        """Per scenario (end time, states on the whole grid in SI); the coefficients; P."""
+        """Per scenario the states on the whole grid (SI); the coefficients; P."""
         N, deg, out, i = self.N, self.deg, [], 0
         for size in built["sizes"]:
             Xk = w[i : i + NX * N].reshape(NX, N, order="F")
             Xc = w[i + NX * N : i + NX * N * (deg + 1)].reshape(NX, deg * N, order="F")
             XN = w[i + size - NX : i + size]
-            T = self.horizon
             cols = []
             for k in range(N):
                 cols += [Xk[:, k : k + 1], Xc[:, k * deg : (k + 1) * deg]]
-            out.append((T, np.concatenate([*cols, XN[:, None]], axis=1).T * SCALES))
+            out.append(np.concatenate([*cols, XN[:, None]], axis=1).T * SCALES)
             i += size
         K, nf = self.spline.n, len(self.formulation.free)
         c = w[len(w) - K - nf : len(w) - nf]
@@ -337,16 +339,18 @@ class ProfileCollocation(Transcription):
         scen = []
         for i, sc in enumerate(f.scenarios):
             pvec = np.asarray(self._pfun[i](P)).ravel()
-            T, x_grid = xs[i]
+            x_grid = xs[i]
             x = x_grid[keep]
             h = self.spline.gap(stroke(x), c)
             F_n, F_DM, dp, F_res = signals_on(f.problem.model.damping_law, "smooth", x, h, pvec)
             scen.append({
                 "name": sc.name, "weight": sc.weight, "fit_nrmse": float(fits[i]),
-                "t": self.grid_tau[keep] * T, "x": x, "h": h, "F_n": F_n, "F_DM": F_DM,
+                "t": self.grid_tau[keep] * self.horizon, "x": x, "h": h, "F_n": F_n, "F_DM": F_DM,
                 "dp": dp, "F_res": F_res, "param_vector": pvec, "x_grid": x_grid,
             })  # fmt: skip
-        viol = _violations(built, w, g, *self._variable_bounds(built))
+        viol = violations_by_name(
+            built["names"], built["lbg"], built["ubg"], g, w, *self._variable_bounds(built), PATHS
+        )
         ref = scen[self.reference_index()]
         s_part = self.spline.samples(50)
         return OcpResult(
@@ -362,38 +366,6 @@ class ProfileCollocation(Transcription):
         )  # fmt: skip
 
     def reference_index(self) -> int:
-        """The scenario with the problem's own values and target, else the first."""
-        f = self.formulation
-        for i, sc in enumerate(f.scenarios):
-            pr = sc.problem
-            if pr.model == f.problem.model and pr.target == f.problem.target:
-                return i
-        return 0
-
-
-def _stack(rows):
-    """g, its names and bounds from (name, expression, lower, upper) rows."""
-    g = ca.vertcat(*[r[1] for r in rows])
-    names, lbg, ubg = [], [], []
-    for name, expr, lo, hi in rows:
-        n = expr.numel()
-        names.append((name, n))
-        lbg.append(np.broadcast_to(lo, (n,)))
-        ubg.append(np.broadcast_to(hi, (n,)))
-    return g, names, np.concatenate(lbg), np.concatenate(ubg)
-
-
-def _violations(built, w, g, lbx, ubx):
-    """Largest violations of g and of the variable bounds, by constraint name."""
-    out, i = {}, 0
-    for name, n in built["names"]:
-        lo, hi = built["lbg"][i : i + n], built["ubg"][i : i + n]
-        v = np.maximum(lo - g[i : i + n], g[i : i + n] - hi)
-        if name == "path":
-            for j, pn in enumerate(PATHS):
-                out[pn] = max(out.get(pn, 0.0), float(np.max(v[j :: len(PATHS)], initial=0)))
-        else:
-            out[name] = max(out.get(name, 0.0), float(np.max(v, initial=0.0)))
-        i += n
-    out["variable bounds"] = float(np.max(np.maximum(lbx - w, w - ubx), initial=0.0))
-    return sorted([(n, v) for n, v in out.items() if v > 0], key=lambda nv: -nv[1])
+        """The scenario the result's main trajectory shows: the nominal one, else the first."""
+        i = self.formulation.nominal_index()
+        return 0 if i is None else i

@@ -21,6 +21,7 @@ import numpy as np
 
 from shockopt.config.schema import Problem
 from shockopt.optimal.base import Guess, OcpResult, Transcription, resample_guess, states_on
+from shockopt.optimal.formulation import Formulation
 from shockopt.optimal.profile import ProfileCollocation
 from shockopt.optimal.transcriptions import transcribe
 from shockopt.physics.parameters import apply_free
@@ -55,7 +56,7 @@ def initial_guess(problem: Problem, tr: Transcription):
     """(guess on the transcription's grid, how it was made)."""
     s = problem.solver
     params = {k: getattr(problem.model, k) for k in problem.design.free}
-    nominal = problem.model_copy(update={"scenarios": None})
+    nominal = problem.nominal()
     if s.initial_guess == "reverse":
         from shockopt.reverse import reverse_design
 
@@ -87,7 +88,7 @@ def profile_guess(tr: ProfileCollocation, s, h, params: dict) -> Guess:
     return Guess(tg, np.stack(xs), None, dict(params), (s, h))
 
 
-def continue_from(problem: Problem, tr: Transcription, res: OcpResult, params=None) -> Guess:
+def continue_from(tr: Transcription, res: OcpResult, params=None) -> Guess:
     """A guess on another transcription's grid from a solution (the next stage)."""
     params = res.params if params is None else params
     if isinstance(tr, ProfileCollocation):
@@ -122,11 +123,16 @@ def solve_optimal(problem: Problem, verbose: bool = False) -> tuple[OcpResult, d
         prev = res
         res = solve_on_mesh(
             with_params(problem, start),
-            lambda tr: continue_from(problem, tr, prev, start),
+            lambda tr: continue_from(tr, prev, start),
             info,
             "gap and static parameters",
             verbose,
         )
+    return _with_totals(res, info)
+
+
+def _with_totals(res: OcpResult, info: dict) -> tuple[OcpResult, dict]:
+    """The result with the time and iterations of all its stages."""
     res.solve_time_s = sum(s["solve_time_s"] for s in info["stages"])
     res.iterations = sum(s["iterations"] for s in info["stages"])
     return res, info
@@ -156,7 +162,7 @@ def refine_guess(problem: Problem, tr: Transcription, rc: OcpResult):
     """The coarse solution on the fine mesh: its gap schedule (or profile), states
     re-simulated."""
     if isinstance(tr, ProfileCollocation):
-        return continue_from(problem, tr, rc)
+        return continue_from(tr, rc)
     pv = with_params(problem, rc.params)
     try:
         sim = simulate(pv, Gap.schedule(*strictly_increasing(rc.t, rc.h, 1e-12)))
@@ -190,20 +196,18 @@ WARM_IPOPT = {"mu_init": 1e-6}
 def _solve_scenarios(problem: Problem, verbose: bool) -> tuple[OcpResult, dict]:
     """The part for the nominal values alone, then shared by every scenario from it.
     ``info['nominal_only']`` keeps the first result (the comparison of the report)."""
-    nominal = problem.model_copy(update={"scenarios": None})
-    res0, info = solve_optimal(nominal, verbose)
+    res0, info = solve_optimal(problem.nominal(), verbose)
     for st in info["stages"]:
         st["stage"] = f"nominal values only: {st['stage']}"
     info["nominal_only"] = res0
-    cases = problem.scenario_list()
-    same = len(cases) == 1 and cases[0][2].model == nominal.model
-    if res0.status != "converged" or (same and cases[0][2].target == nominal.target):
+    f = Formulation.of(problem)
+    if res0.status != "converged" or (len(f.scenarios) == 1 and f.nominal_index() == 0):
         return res0, info  # one scenario with the problem's own values: that design
     s = problem.solver
     warm = problem.model_copy(
         update={"solver": s.model_copy(update={"ipopt": {**WARM_IPOPT, **s.ipopt}})}
     )
-    n = len(cases)
+    n = len(f.scenarios)
     res = solve_on_mesh(
         warm,
         lambda tr: profile_guess(tr, *res0.profile, res0.params),
@@ -211,6 +215,4 @@ def _solve_scenarios(problem: Problem, verbose: bool) -> tuple[OcpResult, dict]:
         f"one part for {n} scenarios ({problem.design.robust})",
         verbose,
     )
-    res.solve_time_s = sum(st["solve_time_s"] for st in info["stages"])
-    res.iterations = sum(st["iterations"] for st in info["stages"])
-    return res, info
+    return _with_totals(res, info)
