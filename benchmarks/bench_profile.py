@@ -2,9 +2,11 @@
 
     python benchmarks/bench_profile.py [--repeat 3] [--scenarios 1 3 9]
 
-1 scenario: the reference problem; 3: K x {0.9, 1.0, 1.1}; 9: problems/robust.yaml's
-grid.  Prints the status, IPOPT iterations, solve time (all stages) and the wall
-time of the whole design (guess, build, solve, verification), median of the runs.
+1 scenario: the reference problem (profile transcription); 3: K x {0.9, 1.0, 1.1},
+worst case; 9: problems/robust.yaml (K x pad stiffness, worst case, the impact
+velocity per shot).  Prints the status, the iterations, the solve time (all stages:
+the nominal design, then the shared part by single shooting) and the wall time of
+the whole design (guess, build, solve, verification), median of the runs.
 """
 
 from __future__ import annotations
@@ -13,14 +15,18 @@ import argparse
 import platform
 import statistics
 import time
+from pathlib import Path
 
-from shockopt.config.schema import Problem
+from shockopt.config.schema import Problem, load_problem
 from shockopt.jobs.design import design
 
-GRIDS = {
-    1: None,
-    3: {"grid": {"consistency": [0.9, 1.0, 1.1]}},
-    9: {"grid": {"consistency": [0.9, 1.0, 1.1], "pad_stiffness": [0.9, 1.0, 1.1]}},
+PROBLEMS = {
+    1: lambda: Problem(solver={"transcription": "profile"}),
+    3: lambda: Problem(
+        solver={"transcription": "profile"},
+        scenarios={"grid": {"consistency": [0.9, 1.0, 1.1]}},
+    ),
+    9: lambda: load_problem(Path(__file__).resolve().parent.parent / "problems" / "robust.yaml"),
 }
 
 
@@ -31,7 +37,7 @@ def main():
     args = ap.parse_args()
     print(f"machine: {platform.machine()}, Python {platform.python_version()}")
     for n in args.scenarios:
-        pr = Problem(solver={"transcription": "profile"}, scenarios=GRIDS[n])
+        pr = PROBLEMS[n]()
         walls, solves = [], []
         for _ in range(args.repeat):
             t0 = time.perf_counter()

@@ -8,6 +8,7 @@ Runs, through the command line exactly as a user would (user runs without
   shockopt design problems/reference.yaml --method reverse --allow-limit-violations
       --out results/reference/reverse
   shockopt design problems/codesign.yaml --out results/codesign/design
+  shockopt design problems/robust.yaml --out results/robust/design
   shockopt sweep problems/studies/<study>.yaml --out results/studies/<study>
 """
 
@@ -37,6 +38,7 @@ if __name__ == "__main__":
     rev = ("--method", "reverse", "--allow-limit-violations", "--out", "results/reference/reverse")
     run("design", "problems/reference.yaml", *rev)
     run("design", "problems/codesign.yaml", "--quiet", "--out", "results/codesign/design")
+    run("design", "problems/robust.yaml", "--quiet", "--out", "results/robust/design")
     for study in sorted((ROOT / "problems" / "studies").glob("*.yaml")):
         out = f"results/studies/{study.stem}"
         run("sweep", str(study.relative_to(ROOT)), "--jobs", "2", "--out", out)

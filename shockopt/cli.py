@@ -174,10 +174,14 @@ def _print_design(r, where: Path) -> int:
     else:
         res = r.ocp
         print(
-            f"{r.problem.name}: converged in {res.iterations} IPOPT iterations, "
+            f"{r.problem.name}: converged in {res.iterations} solver iterations, "
             f"{res.solve_time_s:.2f} s; predicted nrmse {res.fit_nrmse * 100:.2f} %"
         )
         _print_metrics("verified (h(s) simulated)", ver.metrics, where)
+        if r.scenarios:
+            worst = max(r.scenarios, key=lambda v: v["metrics"]["nrmse"])
+            print(f"worst scenario, verified: {worst['name']}, nrmse "
+                  f"{worst['metrics']['nrmse'] * 100:.2f} %")  # fmt: skip
         if r.baseline is not None:
             print(f"reverse method, verified: nrmse {r.baseline.metrics['nrmse'] * 100:.2f} %")
     allowed = r.status == "converged"

@@ -162,11 +162,11 @@ def test_bad_scenarios_are_refused_with_the_key(tmp_path, text, needle):
     assert str(tmp_path / "p.yaml") in str(e.value) and needle in str(e.value)
 
 
-@pytest.mark.slow
 def test_a_mean_over_pad_batches_is_no_worse_than_the_nominal_part():
-    """Three pad stiffnesses, mean objective (about 50 s): the shared part's mean nrmse^2,
+    """Three pad stiffnesses, mean objective (about 12 s): the shared part's mean nrmse^2,
     verified, is at most the nominal-only part's on the same scenarios (it is optimal for
-    that mean; the margin is the collocation's 0.01-point prediction error)."""
+    that mean, which starts at the nominal-only part; the margin is the shooting's
+    prediction error)."""
     pr = Problem(
         solver={"transcription": "profile"},
         design={"robust": "mean"},

@@ -357,6 +357,9 @@ class DesignSpec(_Strict):
     end_time: Literal["target", "free"] = "target"
     end_time_bounds: tuple[Q("s", gt=0), Q("s", gt=0)] | None = None
     free: dict[str, Any] = Field(default_factory=dict)
+    # free parameters set anew for every scenario (the impact velocity is set per shot on
+    # the stand); the others in ``free`` are one value shared by all scenarios
+    per_shot: list[Literal["impact_velocity"]] = Field(default_factory=list)
 
     @field_validator("free", mode="before")
     @classmethod
@@ -569,7 +572,14 @@ class Problem(_Strict):
                 "design.end_time: 'free' needs solver.transcription: time (the profile "
                 "transcription runs over a fixed horizon)"
             )
+        for name in self.design.per_shot:
+            if name not in self.design.free:
+                raise ValueError(
+                    f"design.per_shot: {name} must also be in design.free (with its bounds)"
+                )
         if self.scenarios is None:
+            if self.design.per_shot:
+                raise ValueError("design.per_shot: needs a scenarios: block")
             return
         cases = self.scenarios.expand(self.model)
         if not 1 <= len(cases) <= MAX_SCENARIOS:
@@ -593,7 +603,8 @@ class Problem(_Strict):
 
     def nominal(self) -> Problem:
         """The problem with its own values alone (without its scenarios)."""
-        return self.model_copy(update={"scenarios": None})
+        design = self.design.model_copy(update={"per_shot": []})
+        return self.model_copy(update={"scenarios": None, "design": design})
 
     def scenario_list(self) -> list[tuple[str, float, Problem]]:
         """(name, weight, problem with the scenario's values) of every scenario; without

@@ -108,7 +108,8 @@ class DesignResult:
         else:
             self.verified = verify(self.problem, self.ocp)
             if self.problem.scenarios is not None:
-                self.scenarios = verify_scenarios(self.problem, self.profile, self.params)
+                shots = [sc.get("params", self.params) for sc in self.ocp.scenarios]
+                self.scenarios = verify_scenarios(self.problem, self.profile, shots)
                 first = self.info.get("nominal_only")
                 if first is not None and first.profile is not None:
                     prof = part_of(self.problem, first)
@@ -222,12 +223,14 @@ def part_of(problem: Problem, res: OcpResult) -> Profile:
     return Profile(*res.profile, reached_m=min(reached, lim))
 
 
-def verify_scenarios(problem: Problem, prof: Profile, params: dict) -> list[dict]:
-    """The part simulated with every scenario's values: name, weight, verified metrics."""
-    out = []
-    for name, weight, pr in problem.scenario_list():
-        v = verify_profile(with_params(pr, params), prof)
-        out.append({"name": name, "weight": weight, "metrics": v.metrics,
+def verify_scenarios(problem: Problem, prof: Profile, params) -> list[dict]:
+    """The part simulated with every scenario's values and free parameters (one dict
+    for all, or one per scenario: ``design.per_shot``): name, weight, verified metrics."""
+    out, cases = [], problem.scenario_list()
+    shots = [params] * len(cases) if isinstance(params, dict) else params
+    for (name, weight, pr), shot in zip(cases, shots, strict=True):
+        v = verify_profile(with_params(pr, shot), prof)
+        out.append({"name": name, "weight": weight, "metrics": v.metrics, "params": shot,
                     "limit_violations": v.limit_violations, "verified": v})  # fmt: skip
     return out
 

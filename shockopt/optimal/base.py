@@ -143,6 +143,8 @@ def stack_rows(rows):
     """(g, [(name, count)], lbg, ubg) from (name, expression, lower, upper) rows."""
     import casadi as ca
 
+    if not rows:
+        return ca.MX(0, 1), [], np.zeros(0), np.zeros(0)
     g = ca.vertcat(*[r[1] for r in rows])
     names, lbg, ubg = [], [], []
     for name, expr, lo, hi in rows:

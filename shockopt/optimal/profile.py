@@ -28,6 +28,10 @@ The machining limits act on the part, at eight points per knot span:
 |dh/ds| <= ``design.taper_limit`` and |d2h/ds2| <= ``design.curvature_limit``
 (each when given).  The time-domain gap-rate limit does not apply to a part.
 
+Several scenarios: the transcription accepts them, but the design strategy solves a
+shared part by single shooting (:mod:`shockopt.optimal.shooting`): collocated, nine
+events let IPOPT exploit the collocation error and crawl (issue 9).
+
 Locality (pitfall 3): the points of one interval see only a window of W
 coefficients around the strokes of the guess; their stroke is constrained to the
 window's exact range.  Should a window bound be active at the solution, the
@@ -77,6 +81,26 @@ def graded_mesh(N: int, grading: float) -> np.ndarray:
     return np.concatenate(
         [np.linspace(0, grading, first + 1)[:-1], np.linspace(grading, 1.0, N - first + 1)]
     )
+
+
+def roughness(c):
+    """The squared second differences of the coefficients (the smoothing term)."""
+    return ca.sumsqr(c[2:] - 2 * c[1:-1] + c[:-2])
+
+
+def part_rows(spline: StrokeSpline, design, c) -> list:
+    """Taper and curvature limits on the part, at 8 points per knot span (scaled rows)."""
+    rows, s = [], spline.samples(8)
+    A0 = ca.sparsify(ca.DM(spline.design_matrix(s)))
+    A1 = ca.sparsify(ca.DM(spline.design_matrix(s, 1)))
+    h = ca.exp(ca.mtimes(A0, c)) * H_SCALE
+    d1 = ca.mtimes(A1, c)
+    if design.taper_limit is not None:
+        rows.append(("taper", h * d1 / design.taper_limit, -1.0, 1.0))
+    if design.curvature_limit is not None:
+        d2 = ca.mtimes(ca.sparsify(ca.DM(spline.design_matrix(s, 2))), c)
+        rows.append(("curvature", h * (d1**2 + d2) / design.curvature_limit, -1.0, 1.0))
+    return rows
 
 
 class ProfileCollocation(Transcription):
@@ -169,22 +193,6 @@ class ProfileCollocation(Transcription):
         hi = np.tile([PATH_BOUNDS[n][1] for n in PATHS], self.deg * self.N)
         return lo, hi
 
-    def _part_rows(self, c):
-        """Taper and curvature limits on the part, at 8 points per knot span."""
-        d, rows = self.formulation.problem.design, []
-        s = self.spline.samples(8)
-        A0 = ca.sparsify(ca.DM(self.spline.design_matrix(s)))
-        A1 = ca.sparsify(ca.DM(self.spline.design_matrix(s, 1)))
-        ln_h = ca.mtimes(A0, c)
-        h = ca.exp(ln_h) * H_SCALE
-        d1 = ca.mtimes(A1, c)
-        if d.taper_limit is not None:
-            rows.append(("taper", h * d1 / d.taper_limit, -1.0, 1.0))
-        if d.curvature_limit is not None:
-            d2 = ca.mtimes(ca.sparsify(ca.DM(self.spline.design_matrix(s, 2))), c)
-            rows.append(("curvature", h * (d1**2 + d2) / d.curvature_limit, -1.0, 1.0))
-        return rows
-
     def _build(self, windows):
         """The NLP for one placement of the coefficient windows (cached)."""
         if windows in self._built:
@@ -201,9 +209,8 @@ class ProfileCollocation(Transcription):
             fits.append(fit)
             sizes.append(sum(v.numel() for v in wi))
         J, extra_w, extra_rows = self._objective(fits)
-        rows += extra_rows + self._part_rows(c)
-        smooth = ca.sumsqr(c[2:] - 2 * c[1:-1] + c[:-2])
-        J = J + f.regularization * SMOOTHING * smooth
+        rows += extra_rows + part_rows(self.spline, f.problem.design, c)
+        J = J + f.regularization * SMOOTHING * roughness(c)
         wv = ca.vertcat(*w, *extra_w, c, P)
         g, names, lbg, ubg = stack_rows(rows)
         fit_fun = ca.Function("fits", [wv], [ca.vertcat(*fits)])  # (S, N)

@@ -11,6 +11,9 @@
    the guess.
 3. Staging: with free static parameters, first with them fixed at the problem's
    values (clipped into their bounds), then free from that solution.
+4. Scenarios: the part for the problem's own values alone (1.-3.), then the part
+   shared by every scenario from it in the reduced space
+   (:class:`~shockopt.optimal.shooting.ProfileShooting`).
 
 ``solve_optimal(problem) -> (OcpResult, info)``; ``info`` lists every stage.
 """
@@ -23,6 +26,7 @@ from shockopt.config.schema import Problem
 from shockopt.optimal.base import Guess, OcpResult, Transcription, resample_guess, states_on
 from shockopt.optimal.formulation import Formulation
 from shockopt.optimal.profile import ProfileCollocation
+from shockopt.optimal.shooting import ProfileShooting
 from shockopt.optimal.transcriptions import transcribe
 from shockopt.physics.parameters import apply_free
 from shockopt.physics.shaft import machined_profile, strictly_increasing
@@ -188,13 +192,9 @@ def _stage(name, r: OcpResult) -> dict:
     }
 
 
-# warm start of the shared-part stage: the barrier starts small (the guess is the
-# nominal optimum); mu_init 1e-3 from there wandered off in the experiments of issue 9
-WARM_IPOPT = {"mu_init": 1e-6}
-
-
 def _solve_scenarios(problem: Problem, verbose: bool) -> tuple[OcpResult, dict]:
-    """The part for the nominal values alone, then shared by every scenario from it.
+    """The part for the nominal values alone (profile transcription), then shared by
+    every scenario from it in the reduced space (:mod:`shockopt.optimal.shooting`).
     ``info['nominal_only']`` keeps the first result (the comparison of the report)."""
     res0, info = solve_optimal(problem.nominal(), verbose)
     for st in info["stages"]:
@@ -203,16 +203,8 @@ def _solve_scenarios(problem: Problem, verbose: bool) -> tuple[OcpResult, dict]:
     f = Formulation.of(problem)
     if res0.status != "converged" or (len(f.scenarios) == 1 and f.nominal_index() == 0):
         return res0, info  # one scenario with the problem's own values: that design
-    s = problem.solver
-    warm = problem.model_copy(
-        update={"solver": s.model_copy(update={"ipopt": {**WARM_IPOPT, **s.ipopt}})}
-    )
-    n = len(f.scenarios)
-    res = solve_on_mesh(
-        warm,
-        lambda tr: profile_guess(tr, *res0.profile, res0.params),
-        info,
-        f"one part for {n} scenarios ({problem.design.robust})",
-        verbose,
-    )
+    tr = ProfileShooting(f, problem.solver)
+    res = tr.solve(Guess(None, None, None, dict(res0.params), res0.profile), verbose)
+    n, how = len(f.scenarios), problem.design.robust
+    info["stages"].append(_stage(f"one part for {n} scenarios ({how}), single shooting", res))
     return _with_totals(res, info)

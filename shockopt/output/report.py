@@ -6,7 +6,7 @@ import numpy as np
 
 from shockopt.config.schema import Problem
 from shockopt.physics.model import shaft_diameter, stroke
-from shockopt.physics.parameters import PARAMETERS, display
+from shockopt.physics.parameters import BY_KEY, PARAMETERS, display
 
 DESIGN_ROWS = [
     ("gap_min", "gap min", "mm", 1e3),
@@ -126,22 +126,25 @@ def scenarios_table(rows) -> str:
     """The part verified with every scenario's values."""
     if not rows:
         return ""
+    shots = [BY_KEY[k] for k in rows[0].get("per_shot", {})]  # set per scenario
     lines = [
         "## Scenarios: the part verified with each scenario's values",
         "",
         "![every scenario](scenarios.png)",
         "",
-        "| scenario | weight | nrmse [%] | peak error [%] | nominal-only part: nrmse [%] "
-        "| limits |",
-        "|---|---:|---:|---:|---:|---|",
+        "| scenario | weight | "
+        + "".join(f"{p.label} (this shot) [{p.display}] | " for p in shots)
+        + "nrmse [%] | peak error [%] | nominal-only part: nrmse [%] | limits |",
+        "|---|---:|" + "---:|" * len(shots) + "---:|---:|---:|---|",
     ]
     for r in rows:
         m = r["verified"]
         ok = "ok" if not r["limit_violations"] else "; ".join(r["limit_violations"])
         alone = r.get("nominal_only_design_nrmse")
         alone = "-" if alone is None else f"{alone * 100:.2f}"
+        shot = "".join(f"{r['per_shot'][p.key] * p.factor:.4g} | " for p in shots)
         lines.append(
-            f"| {r['name']} | {r['weight']:g} | {m['nrmse'] * 100:.2f} | "
+            f"| {r['name']} | {r['weight']:g} | {shot}{m['nrmse'] * 100:.2f} | "
             f"{m['peak_error'] * 100:+.2f} | {alone} | {ok} |"
         )
     return "\n".join(lines) + "\n"

@@ -119,6 +119,8 @@ def _scenarios(r) -> dict:
             "predicted_nrmse": pred.get(v["name"]),
             "verified": v["metrics"],
             "limit_violations": v["limit_violations"],
+            # the free parameters set for this scenario alone (design.per_shot), SI
+            "per_shot": {k: v["params"][k] for k in r.problem.design.per_shot},
         }
         for v in r.scenarios
     ]

@@ -1,0 +1,284 @@
+"""The shared part for several scenarios in the reduced space (single shooting).
+
+The decision variables are only the part's spline coefficients c (the profile
+transcription's :class:`~shockopt.optimal.spline.StrokeSpline`, ln(h(s) / 1 mm))
+and, for ``design.robust: worst``, the epigraph variable z.  Every scenario is
+one CVODES integration of :func:`shockopt.physics.model.model_function` (the
+``smooth`` pad) over HORIZON x the longest target duration with the gap
+h = spline(s(t)).  Its quadratures are the fit (nrmse^2 against the scenario's
+own target, 0 after the target's end, as the verification counts it) and, for a
+path constraint (stroke, pressure, recoil travel) near its limit, the aggregate
+
+    KS_j = m_j + (1/rho) ln( (1/tau) int exp(rho (g_j - 1 - m_j)) dt ) <= 0,
+
+a smooth max of the scaled path value g_j over the event (m_j its maximum - 1 at
+the start keeps the integral ~1; tau = KS_TAU x the horizon makes it
+conservative for peaks wider than tau).  Gradients are CVODES adjoints; the NLP
+(41 variables, one row per scenario and active path) is solved by CasADi's SQP
+with a BFGS Hessian.  The free static parameters stay at the given values.
+
+Why (issue 9): collocating nine events with one shared part let IPOPT exploit
+the collocation error (predicted 4.3 %, simulated 5.2 %) and the Lagrangian's
+indefinite curvature made it crawl for hundreds of iterations; here the
+optimizer sees the integrator's own error-controlled events, so the prediction
+is the simulation up to the pad's 5 kN rounding and CVODES's tolerance.  It
+starts from a converged part (the profile transcription's nominal design).
+"""
+
+from __future__ import annotations
+
+import time
+
+import casadi as ca
+import numpy as np
+
+from shockopt.optimal.base import (
+    Guess,
+    OcpResult,
+    signals_on,
+    solver_fields,
+    stack_rows,
+    violations_by_name,
+)
+from shockopt.optimal.formulation import Formulation
+from shockopt.optimal.profile import PATHS, SMOOTHING, part_rows, roughness
+from shockopt.optimal.spline import H_SCALE, StrokeSpline
+from shockopt.physics.model import NX, initial_state, model_function, stroke
+from shockopt.physics.parameters import NP, PARAM_NAMES
+
+HORIZON = 2.0  # x the longest target duration (1.2 cut a 15 ms event of soft oil)
+KS_RHO = 200.0  # a plateau at its maximum is held about ln(horizon / tau) / rho low
+KS_TAU = 1e-3
+# exp(rho (g - 1 - m)) overflowed (NaN rows) at a trial step with 2.4x the pressure: the
+# exponent is capped; such a step still reads as violated by more than KS_CLIP
+KS_CLIP = 3.0
+# a path far below its start (20 % lower: an integral ~1e-17) reads as CVODES's absolute
+# error, which can be < 0 (NaN rows): the integral is floored, the row is then inactive
+KS_FLOOR = 1e-30
+PATH_MARGIN = 0.2  # paths this far below their limits at the start: checked, not rows
+TARGET_SAMPLES = 4001  # the target as a piecewise-linear table of the time
+OUTPUT_SAMPLES = 1201  # the result's trajectories
+# CVODES in the optimization (the verification runs at simulation.rtol / atol); its
+# adjoint failed (TOO_MUCH_WORK) from forward states interpolated between checkpoints,
+# so every step is a checkpoint and the run has ADJOINT_CHUNKS output intervals
+RTOL, ATOL = 1e-5, 1e-8
+ADJOINT_CHUNKS = 20
+# SQP with a BFGS Hessian and CasADi's own QP solver.  IPOPT with a limited-memory
+# Hessian jumped far from the start (steps of 2 in ln h) and lost the epigraph.
+SQP_OPTIONS = {
+    "hessian_approximation": "limited-memory",
+    "qpsol": "qrqp",
+    "qpsol_options": {"print_iter": False, "print_header": False, "error_on_fail": False},
+    "tol_pr": 1e-7,  # the rows are scaled (limits 1)
+    # the fits are nrmse^2 ~ 3e-3: at 1e-4 a 1 % change of the gap anywhere changes
+    # them by < 1e-6 (0.05 %); below it the steps chase CVODES's gradient error
+    "tol_du": 1e-4,
+    "print_time": False,
+}
+SQP_MAX_ITER = 150
+# worst case: z + WORST_TIEBREAK x the mean, so that the scenarios below the worst (the
+# nominal among them) are not left anywhere under it
+WORST_TIEBREAK = 0.1
+
+
+class ProfileShooting:
+    """One shared spline h(s), one CVODES event per scenario."""
+
+    def __init__(self, formulation: Formulation, solver):
+        self.formulation, self.solver = formulation, solver
+        durations = [sc.problem.curve.duration for sc in formulation.scenarios]
+        self.horizon = max(solver.horizon, HORIZON) * max(durations)
+        d = formulation.problem.design
+        self.spline = StrokeSpline(solver.profile_knots, d.stroke_limit)
+        self.ln_bounds = (np.log(d.gap_min / H_SCALE), np.log(d.gap_max / H_SCALE))
+        self.worst = len(formulation.scenarios) > 1 and d.robust == "worst"
+        self.grid_tau = np.linspace(0.0, 1.0, OUTPUT_SAMPLES)
+        self._cache = {}
+        self.per_shot = [k for k in formulation.free if k in d.per_shot]
+        self.shared = [k for k in formulation.free if k not in d.per_shot]
+        Psx = ca.SX.sym("P", len(formulation.free))
+        self._pfun = [ca.Function("p", [Psx], [formulation.params(Psx, sc)])
+                      for sc in formulation.scenarios]  # fmt: skip
+
+    # ------------------------------------------------------------------ events
+    def _integrator(self, i: int, grid: bool):
+        """(integrator, path values) of scenario i's event: the integrator's p is
+        [c, model parameters, KS shifts m], its quadratures [fit, KS sums] at the
+        end of each chunk, or (``grid``) its states at OUTPUT_SAMPLES times."""
+        sc = self.formulation.scenarios[i]
+        key = (id(sc.problem.curve), grid)
+        if key not in self._cache:
+            self._cache[key] = _event_integrator(self, sc.problem, grid)
+        return self._cache[key]
+
+    def _param_vector(self, i, P) -> np.ndarray:
+        return np.asarray(self._pfun[i](P)).ravel()
+
+    def _scaled(self, Ps, Pi):
+        """The scaled free parameters in the formulation's order from the shared ones
+        and one scenario's own (``design.per_shot``)."""
+        parts = {k: Ps[j] for j, k in enumerate(self.shared)}
+        parts.update({k: Pi[j] for j, k in enumerate(self.per_shot)})
+        return ca.vertcat(*[parts[k] for k in self.formulation.free])
+
+    def _event(self, i, c, p):
+        """Scenario i's states (OUTPUT_SAMPLES, NX) and path values (len(PATHS), ...)
+        on the output grid for the coefficients c."""
+        F, path = self._integrator(i, True)
+        x0 = np.append(initial_state(p[PARAM_NAMES.index("V0")]), 0.0)
+        xf = np.asarray(F(x0=x0, p=np.concatenate([c, p, np.zeros(len(PATHS))]))["xf"]).T
+        x = np.vstack([x0[None, :NX], xf[:, :NX]])
+        return x, np.asarray(path(x.T, c, p))
+
+    def _start(self, P, c0):
+        """Per scenario the path maxima - 1 at c0 and the scaled free parameters P."""
+        return [self._event(i, c0, self._param_vector(i, P))[1].max(axis=1) - 1.0
+                for i in range(len(self.formulation.scenarios))]  # fmt: skip
+
+    # ------------------------------------------------------------------ NLP
+    def _nlp(self, start, active):
+        """Per scenario its fit and the aggregates of its ``active`` paths
+        {(scenario, path index)}; the objective; (nlp, names, lbg, ubg, fits)."""
+        f, n, S = self.formulation, self.spline.n, len(self.formulation.scenarios)
+        c, fits, rows = ca.MX.sym("c", n), [], []
+        Ps, Pi = ca.MX.sym("Ps", len(self.shared)), ca.MX.sym("Pi", len(self.per_shot), S)
+        for i, shift in enumerate(start):
+            p = self._pfun[i](self._scaled(Ps, Pi[:, i]))
+            x0 = ca.vertcat(initial_state(p[PARAM_NAMES.index("V0")]), 0.0)
+            js = [j for j in range(len(PATHS)) if (i, j) in active]
+            F = self._integrator(i, False)[0]
+            qf = F(x0=x0, p=ca.vertcat(c, p, shift))["qf"][[0, *[1 + j for j in js]], -1]
+            fits.append(qf[0])
+            rows += [(PATHS[j], shift[j] + ca.log(ca.fmax(qf[1 + k], KS_FLOOR)) / KS_RHO,
+                      -np.inf, 0.0)
+                     for k, j in enumerate(js)]  # fmt: skip
+        wsum = sum(sc.weight for sc in f.scenarios)
+        J = sum(sc.weight * fi for sc, fi in zip(f.scenarios, fits, strict=True)) / wsum
+        w = ca.vertcat(c, Ps, ca.vec(Pi))
+        if self.worst:
+            z = ca.MX.sym("z")
+            rows += [("worst-case bound", z - fi, 0.0, np.inf) for fi in fits]
+            J, w = z + WORST_TIEBREAK * J, ca.vertcat(w, z)
+        rows += part_rows(self.spline, f.problem.design, c)
+        # unscaled (nrmse^2 ~ 3e-3): BFGS starts from the identity, which keeps the first
+        # steps short; scaled to ~1, the first step left the start by 1.8 in ln h
+        J = J + f.regularization * SMOOTHING * roughness(c)
+        g, names, lbg, ubg = stack_rows(rows)
+        nlp = {"x": w, "f": J, "g": g}
+        return nlp, names, lbg, ubg, ca.Function("fits", [w], [ca.vertcat(*fits)])
+
+    # ------------------------------------------------------------------ solve
+    def solve(self, guess: Guess, verbose: bool = False) -> OcpResult:
+        """From the part guess.profile and the free parameters guess.params (every
+        scenario's ``design.per_shot`` ones start there too).  A path more than
+        PATH_MARGIN below its limit at the start is left out of the NLP (each aggregate
+        is one more adjoint sweep); should it pass its limit at the solution, the NLP is
+        solved again with it."""
+        f, S = self.formulation, len(self.formulation.scenarios)
+        P = np.array([f.scaled(name, guess.params[name]) for name in f.free])
+        c, t0, iters = self.spline.fit(*guess.profile, *self.ln_bounds), time.perf_counter(), 0
+        start = self._start(P, c)
+        active = {(i, j) for i, m in enumerate(start) for j in range(len(PATHS))
+                  if m[j] > -PATH_MARGIN}  # fmt: skip
+        Ps = np.array([P[f.free.index(k)] for k in self.shared])
+        Pi = np.tile([P[f.free.index(k)] for k in self.per_shot], (S, 1)).T
+        for _ in range(len(PATHS) + 1):
+            fields, (c, Ps, Pi) = self._sqp(start, active, (c, Ps, Pi), verbose)
+            iters += fields["iterations"]
+            fields.update(iterations=iters, solve_time_s=time.perf_counter() - t0)
+            Pv = [np.asarray(ca.evalf(self._scaled(Ps, Pi[:, i]))).ravel() for i in range(S)]
+            late = {
+                (i, j)
+                for i in range(S)
+                for j in range(len(PATHS))
+                if (i, j) not in active
+                and self._event(i, c, self._param_vector(i, Pv[i]))[1][j].max() > 1.0
+            }
+            if fields["status"] != "converged" or not late:
+                break
+            active |= late
+        return self._result(fields, c, Pv)
+
+    def _sqp(self, start, active, w_start, verbose):
+        """One SQP solve from (c, Ps, Pi): (OcpResult fields, (c, Ps, Pi))."""
+        nlp, names, lbg, ubg, fit_fun = self._nlp(start, active)
+        c0, Ps0, Pi0 = w_start
+        lo, hi = self.ln_bounds
+        n, nP = self.spline.n, Ps0.size + Pi0.size
+        w0 = np.concatenate([c0, Ps0, Pi0.ravel(order="F")])
+        lbx = np.concatenate([np.full(n, lo), np.zeros(nP)])
+        ubx = np.concatenate([np.full(n, hi), np.ones(nP)])
+        if self.worst:
+            w0 = np.append(w0, 0.0)
+            w0[-1] = float(np.max(np.asarray(fit_fun(w0)))) * (1 + 1e-6)
+            lbx, ubx = np.append(lbx, 0.0), np.append(ubx, np.inf)
+        opts = {**SQP_OPTIONS, "max_iter": min(self.solver.max_iter, SQP_MAX_ITER),
+                "print_iteration": bool(verbose), "print_header": bool(verbose),
+                "print_status": bool(verbose)}  # fmt: skip
+        t0 = time.perf_counter()
+        solver = ca.nlpsol("shock_shooting", "sqpmethod", nlp, opts)
+        sol = solver(x0=w0, lbx=lbx, ubx=ubx, lbg=lbg, ubg=ubg)
+        st = solver.stats()
+        if st.get("return_status") == "User_Requested_Stop":
+            raise KeyboardInterrupt  # CasADi turned Ctrl-C into a solver status
+        w, g = np.asarray(sol["x"]).ravel(), np.asarray(sol["g"]).ravel()
+        viol = violations_by_name(names, lbg, ubg, g, w, lbx, ubx, PATHS)
+        w = np.clip(w, lbx, ubx)  # the QP may leave the bounds by ~1e-12
+        Pi = w[n + Ps0.size : n + nP].reshape(Pi0.shape, order="F")
+        return solver_fields(sol, st, time.perf_counter() - t0, viol), (
+            w[:n],
+            w[n : n + Ps0.size],
+            Pi,
+        )
+
+    def _result(self, fields, c, Pv) -> OcpResult:
+        """Every scenario's event on the output grid and its free parameters (SI); the
+        nominal scenario's as the main ones."""
+        f, scen = self.formulation, []
+        t = self.grid_tau * self.horizon
+        for i, sc in enumerate(f.scenarios):
+            p = self._param_vector(i, Pv[i])
+            x = self._event(i, c, p)[0]
+            h = self.spline.gap(stroke(x), c)
+            F_n, F_DM, dp, F_res = signals_on(f.problem.model.damping_law, "smooth", x, h, p)
+            Ft = sc.problem.curve.force(t)
+            fit = np.sqrt(np.trapezoid(({"F_n": F_n, "F_DM": F_DM}[f.tracked] - Ft) ** 2, t)
+                          / sc.problem.curve.duration) / sc.problem.curve.peak  # fmt: skip
+            scen.append({
+                "name": sc.name, "weight": sc.weight, "fit_nrmse": float(fit), "t": t,
+                "x": x, "h": h, "F_n": F_n, "F_DM": F_DM, "dp": dp, "F_res": F_res,
+                "param_vector": p,
+                "params": {k: float(f.bound(k, Pv[i][j])) for j, k in enumerate(f.free)},
+            })  # fmt: skip
+        ref, s_part = scen[f.nominal_index() or 0], self.spline.samples(50)
+        return OcpResult(
+            **fields, fit_nrmse=ref["fit_nrmse"], t=t, x=ref["x"], h=ref["h"],
+            u=np.diff(ref["h"]) / np.diff(t), F_n=ref["F_n"], F_DM=ref["F_DM"],
+            dp=ref["dp"], F_res=ref["F_res"], params=dict(ref["params"]),
+            param_vector=ref["param_vector"], profile=(s_part, self.spline.gap(s_part, c)),
+            scenarios=scen,
+        )  # fmt: skip
+
+
+def _event_integrator(tr: ProfileShooting, problem, grid: bool):
+    """CVODES over [0, horizon] for one target (see the module docstring)."""
+    f, curve, H = tr.formulation, problem.curve, tr.horizon
+    x, tau = ca.SX.sym("x", NX), ca.SX.sym("t")
+    c, p = ca.SX.sym("c", tr.spline.n), ca.SX.sym("p", NP)
+    h = ca.exp(tr.spline.window_value(stroke(x), c, 0)) * H_SCALE  # every coefficient
+    xdot, F_n, F_DM, dp, _, V = model_function(problem.model.damping_law, "smooth")(x, h, p)
+    out = {"F_n": F_n, "F_DM": F_DM, "dp": dp, "V": V}
+    tt = np.linspace(0.0, H, TARGET_SAMPLES)
+    target = ca.interpolant("target", "linear", [tt], curve.force(tt))  # 0 after its end
+    fit = ((out[f.tracked] - target(tau)) / curve.peak) ** 2 / curve.duration
+    values = f.path_values(x, 0.0, H, out)
+    g = ca.vertcat(*[values[name] for name in PATHS])
+    shift = ca.SX.sym("shift", len(PATHS))
+    ks = ca.exp(KS_RHO * ca.fmin(g - 1 - shift, KS_CLIP)) / (KS_TAU * H)
+    dae = {"x": ca.vertcat(x, tau), "p": ca.vertcat(c, p, shift), "ode": ca.vertcat(xdot, 1),
+           "quad": ca.vertcat(fit, ks)}  # fmt: skip
+    opts = {"abstol": ATOL, "reltol": RTOL, "max_num_steps": 200000, "steps_per_checkpoint": 1,
+            "quad_err_con": True, "show_eval_warnings": False}  # fmt: skip
+    out_t = (tr.grid_tau[1:] if grid else np.linspace(0, 1, ADJOINT_CHUNKS + 1)[1:]) * H
+    path = ca.Function("path", [x, c, p], [g]).map(len(tr.grid_tau))
+    return ca.integrator("shock_shooting_event", "cvodes", dae, 0.0, out_t.tolist(), opts), path

@@ -1,0 +1,139 @@
+"""The reduced-space (single-shooting) design of one part for several scenarios."""
+
+from __future__ import annotations
+
+import json
+
+import casadi as ca
+import numpy as np
+import pytest
+
+from shockopt.config.schema import Problem, ProblemError, load_problem
+from shockopt.jobs.design import design, verify_profile
+from shockopt.optimal.formulation import Formulation
+from shockopt.optimal.profile import PATHS
+from shockopt.optimal.shooting import KS_RHO, KS_TAU, ProfileShooting
+from shockopt.physics.shaft import Profile
+from shockopt.simulation.metrics import nrmse
+from shockopt.simulation.simulate import Gap, simulate
+
+TAPER = (np.array([0.0, 0.02, 0.1]), np.array([2.0e-3, 1.2e-3, 1.0e-3]))  # a plain part
+
+
+@pytest.fixture(scope="module")
+def shooting():
+    pr = Problem(solver={"transcription": "profile"})
+    tr = ProfileShooting(Formulation.of(pr), pr.solver)
+    c = tr.spline.fit(*TAPER, *tr.ln_bounds)
+    start = tr._start(np.array([]), c)
+    return pr, tr, c, start
+
+
+def test_adjoint_gradients_match_central_differences(monkeypatch):
+    """The CVODES adjoint (chunked, every step a checkpoint) of the fit and of the
+    pressure aggregate against central differences along three directions, both at
+    tight tolerances (at the optimizer's rtol 1e-5 the differences are noise)."""
+    import shockopt.optimal.shooting as shooting_module
+
+    monkeypatch.setattr(shooting_module, "RTOL", 1e-10)
+    monkeypatch.setattr(shooting_module, "ATOL", 1e-13)
+    pr = Problem(solver={"transcription": "profile"})
+    tr = ProfileShooting(Formulation.of(pr), pr.solver)
+    c = tr.spline.fit(*TAPER, *tr.ln_bounds)
+    nlp, *_ = tr._nlp(tr._start(np.array([]), c), {(0, PATHS.index("pressure"))})
+    outs = ca.Function("o", [nlp["x"]], [ca.vertcat(nlp["f"], nlp["g"][0])])
+    w = ca.MX.sym("w", nlp["x"].numel())
+    J = np.asarray(ca.Function("J", [w], [ca.jacobian(outs(w), w)])(c))
+    rng = np.random.default_rng(1)
+    for d in (rng.standard_normal(c.size), np.eye(c.size)[5], np.eye(c.size)[20]):
+        eps = 1e-3
+        fd = (np.asarray(outs(c + eps * d)) - np.asarray(outs(c - eps * d))).ravel() / (2 * eps)
+        assert np.allclose(J @ d, fd, rtol=1e-3, atol=1e-3 * np.abs(J).max(axis=1))
+
+
+def test_the_prediction_is_the_simulation(shooting):
+    """The fit the optimizer sees is the verified nrmse of the same part (smooth pad,
+    CVODES at rtol 1e-5, against the simulator's unilateral pad at 1e-8)."""
+    pr, tr, c, start = shooting
+    fits = tr._nlp(start, set())[4]
+    predicted = float(np.sqrt(np.asarray(fits(c)).ravel()[0]))
+    s = tr.spline.samples(50)
+    verified = verify_profile(pr, Profile(s, tr.spline.gap(s, c), 0.0)).metrics["nrmse"]
+    assert abs(predicted - verified) <= 5e-4
+
+
+def test_the_path_aggregate_bounds_the_maximum(shooting):
+    """KS_j >= max g_j - 1 (conservative for peaks wider than tau) and exceeds it by at
+    most ln(horizon / tau) / rho (a plateau over the whole horizon)."""
+    pr, tr, c, start = shooting
+    nlp, names, *_ = tr._nlp(start, {(0, j) for j in range(len(PATHS))})
+    ks = np.asarray(ca.Function("g", [nlp["x"]], [nlp["g"]])(c)).ravel()[: len(PATHS)]
+    top = tr._event(0, c, tr._param_vector(0, np.array([])))[1].max(axis=1) - 1
+    assert np.all(ks >= top - 1e-3)
+    assert np.all(ks <= top + np.log(1 / KS_TAU) / KS_RHO + 1e-3)
+
+
+def test_worst_case_is_active_on_two_scenarios_and_beats_the_nominal_part():
+    """Oil 10 % thinner and thicker: at the worst-case optimum both scenarios are at
+    the bound (otherwise the epigraph is not working), the worst is lower than the
+    nominal-only part's on the same scenarios, and every prediction is verified."""
+    pr = Problem(
+        solver={"transcription": "profile"},
+        design={"robust": "worst"},
+        scenarios={"grid": {"consistency": [0.9, 1.1]}},
+    )
+    r = design(pr, baseline=False)
+    assert r.status == "converged", r.message
+    pred = sorted(sc["fit_nrmse"] for sc in r.ocp.scenarios)
+    assert pred[-1] - pred[-2] <= 1e-3 * pred[-1]
+    worst = max(v["metrics"]["nrmse"] for v in r.scenarios)
+    assert worst < max(v["metrics"]["nrmse"] for v in r.nominal_only) - 1e-3
+    by = {sc["name"]: sc["fit_nrmse"] for sc in r.ocp.scenarios}
+    for v in r.scenarios:
+        assert abs(v["metrics"]["nrmse"] - by[v["name"]]) <= 1e-3
+
+
+@pytest.mark.parametrize(
+    "text, needle",
+    [
+        (
+            "solver: {transcription: profile}\ndesign: {per_shot: [impact_velocity]}\n"
+            "scenarios: {grid: {consistency: [0.9, 1.1]}}\n",
+            "must also be in design.free",
+        ),
+        (
+            "solver: {transcription: profile}\ndesign: {per_shot: [impact_velocity], "
+            "free: {impact_velocity: {min: 14 m/s, max: 16 m/s}}}\n",
+            "needs a scenarios: block",
+        ),
+        ("design: {per_shot: [moving_mass]}\n", "design.per_shot"),
+    ],
+)
+def test_bad_per_shot_parameters_are_refused(tmp_path, text, needle):
+    path = tmp_path / "p.yaml"
+    path.write_text(text)
+    with pytest.raises(ProblemError) as e:
+        load_problem(path)
+    assert str(path) in str(e.value) and needle in str(e.value)
+
+
+@pytest.mark.slow
+def test_robust_yaml_holds_nine_scenarios_from_its_exported_part(tmp_path):
+    """problems/robust.yaml (about 2 min): the exported profile.csv, simulated with every
+    scenario's values and its impact velocity from summary.json, gives a worst scenario
+    of at most 6.0 % and the nominal at most 4.4 % (issue 9); two scenarios share the
+    worst."""
+    pr = load_problem("problems/robust.yaml")
+    r = design(pr, baseline=False)
+    assert r.status == "converged", r.message
+    out = r.save(tmp_path / "robust")
+    table = np.genfromtxt(out / "profile.csv", delimiter=",", names=True)
+    rows = json.loads((out / "summary.json").read_text())["scenarios"]
+    fits = {}
+    for (name, _, p), row in zip(pr.scenario_list(), rows, strict=True):
+        p = p.with_model(impact_velocity=row["per_shot"]["impact_velocity"])
+        sim = simulate(p, Gap.profile(table["stroke_m"], table["gap_m"]))
+        fits[name] = nrmse(p.curve, sim.t, sim.F_n)
+    top = sorted(fits.values())
+    assert top[-1] <= 0.060 and fits["K x1 k_p x1"] <= 0.044
+    assert top[-1] - top[-2] <= 5e-4
