@@ -93,6 +93,21 @@ def test_worst_case_is_active_on_two_scenarios_and_beats_the_nominal_part():
         assert abs(v["metrics"]["nrmse"] - by[v["name"]]) <= 1e-3
 
 
+def test_a_shooting_solve_that_stops_early_is_a_failure_with_its_diagnosis(shooting):
+    """Three SQP iterations from a plain part: reported as failed, with the solver's own
+    status and iterations, never as a result."""
+    from shockopt.jobs.design import diagnosis
+    from shockopt.optimal.base import Guess
+
+    pr, *_ = shooting
+    pr = pr.model_copy(update={"solver": pr.solver.model_copy(update={"max_iter": 3})})
+    tr = ProfileShooting(Formulation.of(pr), pr.solver)
+    res = tr.solve(Guess(None, None, None, {}, TAPER))
+    assert res.status == "failed" and res.iterations == 3
+    text = diagnosis(res)
+    assert "SQP" in text and "Maximum_Iterations_Exceeded" in text and "3 iterations" in text
+
+
 @pytest.mark.parametrize(
     "text, needle",
     [

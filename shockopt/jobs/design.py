@@ -254,7 +254,7 @@ def diagnosis(res: OcpResult) -> str:
     if res.dual_infeasibility is not None:
         dual = f"; optimality (dual infeasibility) {res.dual_infeasibility:.3g}"
     return (
-        f"IPOPT did not converge: {res.return_status} after {res.iterations} iterations "
+        f"{res.solver} did not converge: {res.return_status} after {res.iterations} iterations "
         f"({res.solve_time_s:.2f} s); largest constraint violations (scaled): {worst}{dual}"
     )
 

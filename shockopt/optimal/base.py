@@ -72,6 +72,7 @@ class OcpResult:
     profile: tuple | None = None
     scenarios: list = field(default_factory=list)
     dual_infeasibility: float | None = None  # IPOPT's last (unscaled) inf_du
+    solver: str = "IPOPT"  # which NLP solver gave it (the diagnosis names it)
 
 
 class Transcription:

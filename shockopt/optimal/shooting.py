@@ -252,7 +252,8 @@ class ProfileShooting:
             })  # fmt: skip
         ref, s_part = scen[f.nominal_index() or 0], self.spline.samples(50)
         return OcpResult(
-            **fields, fit_nrmse=ref["fit_nrmse"], t=t, x=ref["x"], h=ref["h"],
+            **fields, solver="CasADi SQP (sqpmethod, BFGS)", fit_nrmse=ref["fit_nrmse"],
+            t=t, x=ref["x"], h=ref["h"],
             u=np.diff(ref["h"]) / np.diff(t), F_n=ref["F_n"], F_DM=ref["F_DM"],
             dp=ref["dp"], F_res=ref["F_res"], params=dict(ref["params"]),
             param_vector=ref["param_vector"], profile=(s_part, self.spline.gap(s_part, c)),

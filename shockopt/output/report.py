@@ -44,7 +44,8 @@ def describe_problem(problem: Problem) -> str:
     if d.free:
         lines.append("free parameters:")
         for name, b in d.free.items():
-            lines.append(f"  {name:<34} {display(name, b.min)} .. {display(name, b.max)}")
+            each = " (set for every scenario)" if name in d.per_shot else ""
+            lines.append(f"  {name:<34} {display(name, b.min)} .. {display(name, b.max)}{each}")
     s = problem.solver
     lines.append(
         f"solver: {s.transcription} transcription, {s.scheme} degree {s.degree}, "
@@ -54,7 +55,8 @@ def describe_problem(problem: Problem) -> str:
     if s.transcription == "profile":
         lines.append(f"  profile: {s.profile_knots} B-spline coefficients, horizon {s.horizon:g} x")
     if problem.scenarios is not None:
-        lines.append(f"scenarios ({d.robust} of their fits; one shared part):")
+        how = f"{d.robust} of their fits; one shared part, solved by single shooting"
+        lines.append(f"scenarios ({how}):")
         for name, weight, changes, target in problem.scenarios.expand(problem.model):
             what = ", ".join(f"{k} {display(k, v)}" for k, v in changes.items()) or "as above"
             own = f", own target {target.kind}" if target is not None else ""
