@@ -48,3 +48,21 @@ def test_shipped_design_reverifies(folder, problem_file):
     assert again["ended_by"] == shipped["ended_by"] != "stroke_limit"
     # the whole pulse: the run went on past the target's end until the muzzle unloaded
     assert sim.t[-1] >= problem.curve.duration and sim.F_n[-1] <= 0.01 * problem.curve.peak
+
+
+def test_shipped_robust_design_reverifies_in_every_scenario():
+    """results/robust/design: its profile.csv, simulated with every scenario's values and
+    that scenario's impact velocity (design.per_shot) from summary.json, gives the
+    nrmse its summary reports for that scenario, and holds the issue's bounds."""
+    folder = ROOT / "results/robust/design"
+    summary = json.loads((folder / "summary.json").read_text())
+    problem = load_problem(ROOT / "problems/robust.yaml")
+    data = np.loadtxt(folder / "profile.csv", delimiter=",", skiprows=1)
+    rows = {row["name"]: row for row in summary["scenarios"]}
+    fits = {}
+    for name, _, p in problem.scenario_list():
+        p = p.with_model(**rows[name]["per_shot"])
+        sim = simulate(p, Gap.profile(data[:, 0], data[:, 1]))
+        fits[name] = simulation_metrics(p, sim)["nrmse"]
+        assert abs(fits[name] - rows[name]["verified"]["nrmse"]) <= 1e-3
+    assert max(fits.values()) <= 0.060 and fits["K x1 k_p x1"] <= 0.044

@@ -112,12 +112,19 @@ def transcription_text(problem) -> str:
     """One line on how the NLP was transcribed."""
     s = problem.solver
     if s.transcription == "profile":
-        return (
+        text = (
             f"Profile transcription: ln h(s) a cubic B-spline of {s.profile_knots} coefficients "
             f"over the whole stroke; Radau collocation ({s.scheme} degree {s.degree}, "
             f"{s.intervals} intervals graded towards the start) over {s.horizon:g} x the "
             "target's duration; IPOPT (MUMPS), exact Hessian."
         )
+        if problem.scenarios is not None:
+            text += (
+                " That for the nominal values alone; the part shared by the scenarios then by "
+                "single shooting from it: the same spline, every scenario one CVODES run with "
+                "adjoint gradients, CasADi's SQP with a BFGS Hessian."
+            )
+        return text
     return (
         f"Direct collocation of h(t), {s.scheme} degree {s.degree}, {s.intervals} intervals "
         f"over {problem.curve.duration * 1e3:g} ms; IPOPT (MUMPS), exact Hessian."
@@ -221,13 +228,22 @@ def mismatch_analysis(problem, t, F) -> str:
     return "\n".join(lines)
 
 
+def pad_assumption(problem) -> str:
+    """How the optimizer models the pad (the time and the profile transcription differ)."""
+    if problem.solver.transcription == "profile":
+        return "In the optimizer the pad force is max(0, k d + c d') rounded over 5 kN"
+    return "In the optimizer the pad stays in contact (its force is constrained >= 0)"
+
+
 def active_constraints(problem, res) -> str:
     d = problem.design
     s = stroke(res.x)
     items = [
         ("gap at its minimum", np.mean(res.h <= d.gap_min * 1.001)),
         ("gap at its maximum", np.mean(res.h >= d.gap_max * 0.999)),
-        ("gap rate at its limit", np.mean(np.abs(res.u) >= 0.999 * d.gap_rate_limit)),
+        ("gap rate at its limit", np.mean(np.abs(res.u) >= 0.999 * d.gap_rate_limit))
+        if problem.solver.transcription == "time"  # a part has a taper limit, not a rate limit
+        else ("gap rate at its limit", 0.0),
         ("stroke at its limit", np.mean(s >= 0.999 * d.stroke_limit)),
         ("pressure at its limit", np.mean(res.dp >= 0.999 * d.pressure_limit)),
         ("pad force at zero (about to lift off)", np.mean(res.F_n <= 1e-4 * problem.curve.peak)),
@@ -241,6 +257,8 @@ def active_constraints(problem, res) -> str:
             where = "at its lower bound"
         elif v >= b.max - tol:
             where = "at its upper bound"
+        if name in d.per_shot:
+            where += " (the nominal scenario's; every shot's is in the scenario table)"
         lines.append(
             f"- free parameter {name} = {display(name, v)}: {where} "
             f"[{display(name, b.min)}, {display(name, b.max)}]"
@@ -318,7 +336,7 @@ Status: **{summary["status"]}**. Problem file: `{problem.source}`.
   of about 2 in force (model.md), so a gap designed with one law is not valid for the other.
 - Smooth V^n: V (V^2 + v_eps^2)^((n-1)/2), v_eps = {m.speed_smoothing:g} m/s, in the optimizer
   and the simulator alike.
-- In the optimizer the pad stays in contact (its force is constrained >= 0) and the cannon's
+- {pad_assumption(problem)} and the cannon's
   start from rest is smoothed over 1 mm/s; the verification simulates the unilateral pad and
   the exact stick/slip of the recoil resistance, eqs. (5), (8), (9).
 - The verified event runs through the target's {problem.curve.duration * 1e3:g} ms and on
