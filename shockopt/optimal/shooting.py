@@ -74,6 +74,9 @@ SQP_OPTIONS = {
     # them by < 1e-6 (0.05 %); below it the steps chase CVODES's gradient error
     "tol_du": 1e-4,
     "print_time": False,
+    # a trial step whose KS integral is not finite is refused by the line search; CasADi
+    # would print "NaN detected" for it on the user's terminal
+    "show_eval_warnings": False,
 }
 SQP_MAX_ITER = 150
 # worst case: z + WORST_TIEBREAK x the mean, so that the scenarios below the worst (the
