@@ -62,6 +62,25 @@ def test_the_prediction_is_the_simulation(shooting):
     assert abs(predicted - verified) <= 5e-4
 
 
+def test_each_scenario_is_fitted_to_its_own_target():
+    """Two cases, one with its own (half-sine) target: each predicted fit is the verified
+    nrmse against that scenario's own target (and they differ)."""
+    pr = Problem(
+        solver={"transcription": "profile"},
+        scenarios={"cases": [{"name": "breech"}, {"name": "sine", "target": {
+            "kind": "half_sine", "peak": "9 MN", "duration": "10 ms"}}]},
+    )  # fmt: skip
+    tr = ProfileShooting(Formulation.of(pr), pr.solver)
+    c = tr.spline.fit(*TAPER, *tr.ln_bounds)
+    fits = tr._nlp(tr._start(np.array([]), c), set())[4]  # of (c, z): worst case
+    predicted = np.sqrt(np.asarray(fits(np.append(c, 0.0))).ravel())
+    s = tr.spline.samples(50)
+    part = Profile(s, tr.spline.gap(s, c), 0.0)
+    verified = [verify_profile(p, part).metrics["nrmse"] for _, _, p in pr.scenario_list()]
+    assert np.allclose(predicted, verified, atol=5e-4)
+    assert abs(verified[0] - verified[1]) > 1e-2
+
+
 def test_the_path_aggregate_bounds_the_maximum(shooting):
     """KS_j >= max g_j - 1 (conservative for peaks wider than tau) and exceeds it by at
     most ln(horizon / tau) / rho (a plateau over the whole horizon)."""

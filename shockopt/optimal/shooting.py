@@ -109,7 +109,9 @@ class ProfileShooting:
         [c, model parameters, KS shifts m], its quadratures [fit, KS sums] at the
         end of each chunk, or (``grid``) its states at OUTPUT_SAMPLES times."""
         sc = self.formulation.scenarios[i]
-        key = (id(sc.problem.curve), grid)
+        # the target spec object itself (the scenarios of a grid share the problem's; a
+        # case with its own target has its own); problem.curve is built anew at each call
+        key = (id(sc.problem.target), sc.problem.model.damping_law, grid)
         if key not in self._cache:
             self._cache[key] = _event_integrator(self, sc.problem, grid)
         return self._cache[key]
