@@ -28,6 +28,8 @@ import time
 from dataclasses import dataclass, field
 from pathlib import Path
 
+import numpy as np
+
 from shockopt.config.schema import Problem
 from shockopt.errors import Failure
 from shockopt.optimal.attainability import Check, check_target
@@ -219,8 +221,13 @@ def part_of(problem: Problem, res: OcpResult) -> Profile:
     lim = problem.design.stroke_limit
     if res.profile is None:
         return machined_profile(stroke(res.x), res.h, lim)
-    reached = max(float(stroke(sc["x"]).max()) for sc in res.scenarios)
-    return Profile(*res.profile, reached_m=min(reached, lim))
+    reached = min(max(float(stroke(sc["x"]).max()) for sc in res.scenarios), lim)
+    s, h = res.profile
+    # beyond every designed event the spline only follows the smoothing term (on
+    # robust.yaml it fell to 0.25 mm, which a shot stroking further would meet): the
+    # completion rule of the h(t) designs, the gap reached held to the stroke limit
+    held = np.where(s > reached, np.interp(reached, s, h), h)
+    return Profile(s, held, reached_m=reached)
 
 
 def verify_scenarios(problem: Problem, prof: Profile, params) -> list[dict]:

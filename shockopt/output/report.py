@@ -164,18 +164,12 @@ def completion_note(problem, prof) -> str:
     lim = problem.design.stroke_limit
     if prof.reached_m >= lim * (1 - 1e-9):
         return "The nominal event uses the whole stroke."
-    if problem.solver.transcription == "profile":
-        return (
-            f"The designed events stroke to {prof.reached_m * 1e3:.2f} mm. From there to the "
-            f"stroke limit {lim * 1e3:g} mm the part is the optimized spline continued "
-            "smoothly (decided by the smoothing term, not by any force): it is not exercised "
-            "by the designed events and its fit is not verified."
-        )
+    events = "designed events" if problem.solver.transcription == "profile" else "nominal event"
     return (
-        f"The nominal event strokes to {prof.reached_m * 1e3:.2f} mm. From there to the stroke "
+        f"The {events} stroke to {prof.reached_m * 1e3:.2f} mm. From there to the stroke "
         f"limit {lim * 1e3:g} mm the shaft continues at the gap reached, "
         f"{prof.gap_m[-1] * 1e3:.4f} mm (a cylindrical land): the completion rule of shockopt; "
-        "that part is not exercised by the nominal event and its fit is not verified."
+        f"that part is not exercised by the {events} and its fit is not verified."
     )
 
 

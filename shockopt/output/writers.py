@@ -61,14 +61,14 @@ def gap_columns(t, h):
     return {"time_s": t, "gap_m": h}
 
 
-def _profile_lines(prof, held: bool = True):
-    """The exercised part of the profile solid, the rest to the stroke limit dashed:
-    the gap held (completion rule) or the optimized spline (``held=False``)."""
+def _profile_lines(prof):
+    """The exercised part of the profile solid, the rest to the stroke limit dashed (the
+    gap held: the completion rule)."""
     s, h, r = prof.stroke_m, prof.gap_m, prof.reached_m
     used = s <= r
     lines = [("core-shaft profile h(s), exercised by the event", s[used] * MM, h[used] * MM, "-")]
     if not used.all():
-        rest = "gap held" if held else "optimized, decided by smoothness"
+        rest = "gap held"
         s_rest = np.concatenate([s[used][-1:], s[~used]])
         h_rest = np.concatenate([h[used][-1:], h[~used]])
         lines.append(
@@ -112,7 +112,7 @@ def _design_plots(tmp: Path, problem, res, ver, rev) -> None:
             {
                 "xlabel": "Stroke s [mm]",
                 "ylabel": "Gap h [mm]",
-                "lines": _profile_lines(ver.profile, held=not profile_design),
+                "lines": _profile_lines(ver.profile),
                 "legend": True,
             },
         ],
