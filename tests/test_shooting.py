@@ -113,8 +113,9 @@ def test_worst_case_is_active_on_two_scenarios_and_beats_the_nominal_part():
 
 
 def test_a_shooting_solve_that_stops_early_is_a_failure_with_its_diagnosis(shooting):
-    """Three SQP iterations from a plain part: reported as failed, with the solver's own
-    status and iterations, never as a result."""
+    """Three SQP iterations per attempt from a plain part (scaled, then unscaled from
+    where it stopped): reported as failed, with the solver's own status and all six
+    iterations, never as a result."""
     from shockopt.jobs.design import diagnosis
     from shockopt.optimal.base import Guess
 
@@ -122,9 +123,9 @@ def test_a_shooting_solve_that_stops_early_is_a_failure_with_its_diagnosis(shoot
     pr = pr.model_copy(update={"solver": pr.solver.model_copy(update={"max_iter": 3})})
     tr = ProfileShooting(Formulation.of(pr), pr.solver)
     res = tr.solve(Guess(None, None, None, {}, TAPER))
-    assert res.status == "failed" and res.iterations == 3
+    assert res.status == "failed" and res.iterations == 6
     text = diagnosis(res)
-    assert "SQP" in text and "Maximum_Iterations_Exceeded" in text and "3 iterations" in text
+    assert "SQP" in text and "Maximum_Iterations_Exceeded" in text and "6 iterations" in text
 
 
 @pytest.mark.parametrize(

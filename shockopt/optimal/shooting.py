@@ -79,6 +79,11 @@ SQP_OPTIONS = {
     "show_eval_warnings": False,
 }
 SQP_MAX_ITER = 150
+# BFGS starts from the identity: with the fits x SQP_SCALE its first steps are of a useful
+# size (robust.yaml: 38 iterations instead of 96; K x3: 19 instead of 50); x10 and x20
+# stalled there once ("search direction too small"), so a solve that does not converge
+# scaled goes on unscaled from where it stopped (the same tolerance on the unscaled fits)
+SQP_SCALE = 30.0
 # worst case: z + WORST_TIEBREAK x the mean, so that the scenarios below the worst (the
 # nominal among them) are not left anywhere under it
 WORST_TIEBREAK = 0.1
@@ -141,7 +146,7 @@ class ProfileShooting:
                 for i in range(len(self.formulation.scenarios))]  # fmt: skip
 
     # ------------------------------------------------------------------ NLP
-    def _nlp(self, start, active):
+    def _nlp(self, start, active, scale=1.0):
         """Per scenario its fit and the aggregates of its ``active`` paths
         {(scenario, path index)}; the objective; (nlp, names, lbg, ubg, fits)."""
         f, n, S = self.formulation, self.spline.n, len(self.formulation.scenarios)
@@ -153,7 +158,7 @@ class ProfileShooting:
             js = [j for j in range(len(PATHS)) if (i, j) in active]
             F = self._integrator(i, False)[0]
             qf = F(x0=x0, p=ca.vertcat(c, p, shift))["qf"][[0, *[1 + j for j in js]], -1]
-            fits.append(qf[0])
+            fits.append(qf[0] * scale)
             rows += [(PATHS[j], shift[j] + ca.log(ca.fmax(qf[1 + k], KS_FLOOR)) / KS_RHO,
                       -np.inf, 0.0)
                      for k, j in enumerate(js)]  # fmt: skip
@@ -167,10 +172,10 @@ class ProfileShooting:
         rows += part_rows(self.spline, f.problem.design, c)
         # unscaled (nrmse^2 ~ 3e-3): BFGS starts from the identity, which keeps the first
         # steps short; scaled to ~1, the first step left the start by 1.8 in ln h
-        J = J + f.regularization * SMOOTHING * roughness(c)
+        J = J + scale * f.regularization * SMOOTHING * roughness(c)
         g, names, lbg, ubg = stack_rows(rows)
         nlp = {"x": w, "f": J, "g": g}
-        return nlp, names, lbg, ubg, ca.Function("fits", [w], [ca.vertcat(*fits)])
+        return nlp, names, lbg, ubg, ca.Function("fits", [w], [ca.vertcat(*fits) / scale])
 
     # ------------------------------------------------------------------ solve
     def solve(self, guess: Guess, verbose: bool = False) -> OcpResult:
@@ -188,7 +193,12 @@ class ProfileShooting:
         Ps = np.array([P[f.free.index(k)] for k in self.shared])
         Pi = np.tile([P[f.free.index(k)] for k in self.per_shot], (S, 1)).T
         for _ in range(len(PATHS) + 1):
-            fields, (c, Ps, Pi) = self._sqp(start, active, (c, Ps, Pi), verbose)
+            fields, w = self._sqp(start, active, (c, Ps, Pi), verbose, SQP_SCALE)
+            if fields["status"] != "converged":  # the scaled start can stall: go on unscaled
+                n_fast = fields["iterations"]
+                fields, w = self._sqp(start, active, w, verbose, 1.0)
+                fields["iterations"] += n_fast
+            c, Ps, Pi = w
             iters += fields["iterations"]
             fields.update(iterations=iters, solve_time_s=time.perf_counter() - t0)
             Pv = [np.asarray(ca.evalf(self._scaled(Ps, Pi[:, i]))).ravel() for i in range(S)]
@@ -204,9 +214,9 @@ class ProfileShooting:
             active |= late
         return self._result(fields, c, Pv)
 
-    def _sqp(self, start, active, w_start, verbose):
+    def _sqp(self, start, active, w_start, verbose, scale):
         """One SQP solve from (c, Ps, Pi): (OcpResult fields, (c, Ps, Pi))."""
-        nlp, names, lbg, ubg, fit_fun = self._nlp(start, active)
+        nlp, names, lbg, ubg, fit_fun = self._nlp(start, active, scale)
         c0, Ps0, Pi0 = w_start
         lo, hi = self.ln_bounds
         n, nP = self.spline.n, Ps0.size + Pi0.size
@@ -215,9 +225,10 @@ class ProfileShooting:
         ubx = np.concatenate([np.full(n, hi), np.ones(nP)])
         if self.worst:
             w0 = np.append(w0, 0.0)
-            w0[-1] = float(np.max(np.asarray(fit_fun(w0)))) * (1 + 1e-6)
+            w0[-1] = scale * float(np.max(np.asarray(fit_fun(w0)))) * (1 + 1e-6)
             lbx, ubx = np.append(lbx, 0.0), np.append(ubx, np.inf)
-        opts = {**SQP_OPTIONS, "max_iter": min(self.solver.max_iter, SQP_MAX_ITER),
+        opts = {**SQP_OPTIONS, "tol_du": SQP_OPTIONS["tol_du"] * scale,
+                "max_iter": min(self.solver.max_iter, SQP_MAX_ITER),
                 "print_iteration": bool(verbose), "print_header": bool(verbose),
                 "print_status": bool(verbose)}  # fmt: skip
         t0 = time.perf_counter()
