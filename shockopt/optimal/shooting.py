@@ -14,8 +14,9 @@ path constraint (stroke, pressure, recoil travel) near its limit, the aggregate
 a smooth max of the scaled path value g_j over the event (m_j its maximum - 1 at
 the start keeps the integral ~1; tau = KS_TAU x the horizon makes it
 conservative for peaks wider than tau).  Gradients are CVODES adjoints; the NLP
-(41 variables, one row per scenario and active path) is solved by CasADi's SQP
-with a BFGS Hessian.  The free static parameters stay at the given values.
+(41 variables, plus the free parameters, one row per scenario and active path) is
+solved by CasADi's SQP with a BFGS Hessian.  Free static parameters are variables
+too: shared by all scenarios, or one per scenario for ``design.per_shot``.
 
 Why (issue 9): collocating nine events with one shared part let IPOPT exploit
 the collocation error (predicted 4.3 %, simulated 5.2 %) and the Lagrangian's
@@ -141,7 +142,7 @@ class ProfileShooting:
         return x, np.asarray(path(x.T, c, p))
 
     def _start(self, P, c0):
-        """Per scenario the path maxima - 1 at c0 and the scaled free parameters P."""
+        """Per scenario the path maxima - 1 at c0, with the scaled free parameters P."""
         return [self._event(i, c0, self._param_vector(i, P))[1].max(axis=1) - 1.0
                 for i in range(len(self.formulation.scenarios))]  # fmt: skip
 
@@ -170,8 +171,7 @@ class ProfileShooting:
             rows += [("worst-case bound", z - fi, 0.0, np.inf) for fi in fits]
             J, w = z + WORST_TIEBREAK * J, ca.vertcat(w, z)
         rows += part_rows(self.spline, f.problem.design, c)
-        # unscaled (nrmse^2 ~ 3e-3): BFGS starts from the identity, which keeps the first
-        # steps short; scaled to ~1, the first step left the start by 1.8 in ln h
+        # scale: see SQP_SCALE (to ~1 instead, the first step left the start by 1.8 in ln h)
         J = J + scale * f.regularization * SMOOTHING * roughness(c)
         g, names, lbg, ubg = stack_rows(rows)
         nlp = {"x": w, "f": J, "g": g}
@@ -202,17 +202,13 @@ class ProfileShooting:
             iters += fields["iterations"]
             fields.update(iterations=iters, solve_time_s=time.perf_counter() - t0)
             Pv = [np.asarray(ca.evalf(self._scaled(Ps, Pi[:, i]))).ravel() for i in range(S)]
-            late = {
-                (i, j)
-                for i in range(S)
-                for j in range(len(PATHS))
-                if (i, j) not in active
-                and self._event(i, c, self._param_vector(i, Pv[i]))[1][j].max() > 1.0
-            }
+            events = [self._event(i, c, self._param_vector(i, Pv[i])) for i in range(S)]
+            late = {(i, j) for i in range(S) for j in range(len(PATHS))
+                    if (i, j) not in active and events[i][1][j].max() > 1.0}  # fmt: skip
             if fields["status"] != "converged" or not late:
                 break
             active |= late
-        return self._result(fields, c, Pv)
+        return self._result(fields, c, Pv, [x for x, _ in events])
 
     def _sqp(self, start, active, w_start, verbose, scale):
         """One SQP solve from (c, Ps, Pi): (OcpResult fields, (c, Ps, Pi))."""
@@ -247,14 +243,13 @@ class ProfileShooting:
             Pi,
         )
 
-    def _result(self, fields, c, Pv) -> OcpResult:
-        """Every scenario's event on the output grid and its free parameters (SI); the
-        nominal scenario's as the main ones."""
+    def _result(self, fields, c, Pv, xs) -> OcpResult:
+        """Every scenario's event (states xs on the output grid) and its free parameters
+        (SI); the nominal scenario's as the main ones."""
         f, scen = self.formulation, []
         t = self.grid_tau * self.horizon
         for i, sc in enumerate(f.scenarios):
-            p = self._param_vector(i, Pv[i])
-            x = self._event(i, c, p)[0]
+            p, x = self._param_vector(i, Pv[i]), xs[i]
             h = self.spline.gap(stroke(x), c)
             F_n, F_DM, dp, F_res = signals_on(f.problem.model.damping_law, "smooth", x, h, p)
             Ft = sc.problem.curve.force(t)

@@ -164,9 +164,10 @@ def completion_note(problem, prof) -> str:
     lim = problem.design.stroke_limit
     if prof.reached_m >= lim * (1 - 1e-9):
         return "The nominal event uses the whole stroke."
-    events = "designed events" if problem.solver.transcription == "profile" else "nominal event"
+    profile = problem.solver.transcription == "profile"
+    events, verb = ("designed events", "stroke") if profile else ("nominal event", "strokes")
     return (
-        f"The {events} stroke to {prof.reached_m * 1e3:.2f} mm. From there to the stroke "
+        f"The {events} {verb} to {prof.reached_m * 1e3:.2f} mm. From there to the stroke "
         f"limit {lim * 1e3:g} mm the shaft continues at the gap reached, "
         f"{prof.gap_m[-1] * 1e3:.4f} mm (a cylindrical land): the completion rule of shockopt; "
         f"that part is not exercised by the {events} and its fit is not verified."
@@ -232,12 +233,13 @@ def pad_assumption(problem) -> str:
 def active_constraints(problem, res) -> str:
     d = problem.design
     s = stroke(res.x)
+    rate_at_limit = 0.0  # a part (profile transcription) has a taper limit, not a rate limit
+    if problem.solver.transcription == "time":
+        rate_at_limit = np.mean(np.abs(res.u) >= 0.999 * d.gap_rate_limit)
     items = [
         ("gap at its minimum", np.mean(res.h <= d.gap_min * 1.001)),
         ("gap at its maximum", np.mean(res.h >= d.gap_max * 0.999)),
-        ("gap rate at its limit", np.mean(np.abs(res.u) >= 0.999 * d.gap_rate_limit))
-        if problem.solver.transcription == "time"  # a part has a taper limit, not a rate limit
-        else ("gap rate at its limit", 0.0),
+        ("gap rate at its limit", rate_at_limit),
         ("stroke at its limit", np.mean(s >= 0.999 * d.stroke_limit)),
         ("pressure at its limit", np.mean(res.dp >= 0.999 * d.pressure_limit)),
         ("pad force at zero (about to lift off)", np.mean(res.F_n <= 1e-4 * problem.curve.peak)),
