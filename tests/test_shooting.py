@@ -40,9 +40,11 @@ def test_adjoint_gradients_match_central_differences(monkeypatch):
     pr = Problem(solver={"transcription": "profile"})
     tr = ProfileShooting(Formulation.of(pr), pr.solver)
     c = tr.spline.fit(*TAPER, *tr.ln_bounds)
-    nlp, *_ = tr._nlp(tr._start(np.array([]), c), {(0, PATHS.index("pressure"))})
-    outs = ca.Function("o", [nlp["x"]], [ca.vertcat(nlp["f"], nlp["g"][0])])
-    w = ca.MX.sym("w", nlp["x"].numel())
+    nlp, names, _, _, fits = tr._nlp(tr._start(np.array([]), c), {(0, PATHS.index("pressure"))})
+    assert names[0] == ("pressure", 1)  # the first row; the variables are (c, t)
+    row = ca.Function("g", [nlp["x"]], [nlp["g"][0]])
+    w = ca.MX.sym("w", c.size)
+    outs = ca.Function("o", [w], [ca.vertcat(fits(w), row(ca.vertcat(w, 0.0)))])
     J = np.asarray(ca.Function("J", [w], [ca.jacobian(outs(w), w)])(c))
     rng = np.random.default_rng(1)
     for d in (rng.standard_normal(c.size), np.eye(c.size)[5], np.eye(c.size)[20]):
@@ -72,8 +74,8 @@ def test_each_scenario_is_fitted_to_its_own_target():
     )  # fmt: skip
     tr = ProfileShooting(Formulation.of(pr), pr.solver)
     c = tr.spline.fit(*TAPER, *tr.ln_bounds)
-    fits = tr._nlp(tr._start(np.array([]), c), set())[4]  # of (c, z): worst case
-    predicted = np.sqrt(np.asarray(fits(np.append(c, 0.0))).ravel())
+    fits = tr._nlp(tr._start(np.array([]), c), set())[4]  # of the part (no free values)
+    predicted = np.sqrt(np.asarray(fits(c)).ravel())
     s = tr.spline.samples(50)
     part = Profile(s, tr.spline.gap(s, c), 0.0)
     verified = [verify_profile(p, part).metrics["nrmse"] for _, _, p in pr.scenario_list()]
@@ -86,7 +88,9 @@ def test_the_path_aggregate_bounds_the_maximum(shooting):
     most ln(horizon / tau) / rho (a plateau over the whole horizon)."""
     pr, tr, c, start = shooting
     nlp, names, *_ = tr._nlp(start, {(0, j) for j in range(len(PATHS))})
-    ks = np.asarray(ca.Function("g", [nlp["x"]], [nlp["g"]])(c)).ravel()[: len(PATHS)]
+    assert [name for name, _ in names[: len(PATHS)]] == list(PATHS)
+    g = ca.Function("g", [nlp["x"]], [nlp["g"]])
+    ks = np.asarray(g(np.append(c, 0.0))).ravel()[: len(PATHS)]  # variables (c, t)
     top = tr._event(0, c, tr._param_vector(0, np.array([])))[1].max(axis=1) - 1
     assert np.all(ks >= top - 1e-3)
     assert np.all(ks <= top + np.log(1 / KS_TAU) / KS_RHO + 1e-3)

@@ -14,8 +14,9 @@ path constraint (stroke, pressure, recoil travel) near its limit, the aggregate
 a smooth max of the scaled path value g_j over the event (m_j its maximum - 1 at
 the start keeps the integral ~1; tau = KS_TAU x the horizon makes it
 conservative for peaks wider than tau).  Gradients are CVODES adjoints; the NLP
-(41 variables, plus the free parameters, one row per scenario and active path) is
-solved by CasADi's SQP with a BFGS Hessian.  Free static parameters are variables
+(the coefficients, the free parameters, the bounds t on the mean fit and z on
+every fit; a row per bound and per active path) is solved by CasADi's SQP with a
+BFGS Hessian.  Free static parameters are variables
 too: shared by all scenarios, or one per scenario for ``design.per_shot``.
 
 Why (issue 9): collocating nine events with one shared part let IPOPT exploit
@@ -57,13 +58,20 @@ KS_CLIP = 3.0
 # error, which can be < 0 (NaN rows): the integral is floored, the row is then inactive
 KS_FLOOR = 1e-30
 PATH_MARGIN = 0.2  # paths this far below their limits at the start: checked, not rows
-TARGET_SAMPLES = 4001  # the target as a piecewise-linear table of the time
+# the target over its duration as a cubic spline of the time: a piecewise-linear table
+# (4001 samples) put a kink into the adjoint's forcing at every sample, and the backward
+# sweep took 2021 steps against the forward's 266 (892 as a spline; the adjoint 2x cheaper)
+TARGET_SAMPLES = 4001
 OUTPUT_SAMPLES = 1201  # the result's trajectories
 # CVODES in the optimization (the verification runs at simulation.rtol / atol); its
 # adjoint failed (TOO_MUCH_WORK) from forward states interpolated between checkpoints,
 # so every step is a checkpoint and the run has ADJOINT_CHUNKS output intervals
 RTOL, ATOL = 1e-5, 1e-8
 ADJOINT_CHUNKS = 20
+# the adjoint (backward) sweep: its parameter quadratures (the gradient) out of the step
+# control and an absolute tolerance ADJOINT_ATOL x ATOL on its states make it 1.5x cheaper
+# at the same error against a tight-tolerance adjoint (fit 0.3 %, pressure aggregate 3 %)
+ADJOINT_ATOL = 100.0
 # SQP with a BFGS Hessian and CasADi's own QP solver.  IPOPT with a limited-memory
 # Hessian jumped far from the start (steps of 2 in ln h) and lost the epigraph.
 SQP_OPTIONS = {
@@ -149,7 +157,15 @@ class ProfileShooting:
     # ------------------------------------------------------------------ NLP
     def _nlp(self, start, active, scale=1.0):
         """Per scenario its fit and the aggregates of its ``active`` paths
-        {(scenario, path index)}; the objective; (nlp, names, lbg, ubg, fits)."""
+        {(scenario, path index)}; (nlp, names, lbg, ubg, fits), fits the unscaled fits
+        as a function of (c, Ps, vec(Pi)).
+
+        The objective is linear: the weighted mean of the fits is bounded by a variable
+        t (and, for the worst case, each fit by z).  CasADi computes the objective's
+        gradient and the rows' Jacobian in separate adjoint sweeps, and a sweep costs
+        about the same for one direction as for three: with the fits in the objective
+        every event was swept twice (1.2 s a Jacobian on robust.yaml instead of 0.7).
+        Lifting each fit by an equality instead tripled the SQP's iterations."""
         f, n, S = self.formulation, self.spline.n, len(self.formulation.scenarios)
         c, fits, rows = ca.MX.sym("c", n), [], []
         Ps, Pi = ca.MX.sym("Ps", len(self.shared)), ca.MX.sym("Pi", len(self.per_shot), S)
@@ -163,19 +179,21 @@ class ProfileShooting:
             rows += [(PATHS[j], shift[j] + ca.log(ca.fmax(qf[1 + k], KS_FLOOR)) / KS_RHO,
                       -np.inf, 0.0)
                      for k, j in enumerate(js)]  # fmt: skip
-        wsum = sum(sc.weight for sc in f.scenarios)
-        J = sum(sc.weight * fi for sc, fi in zip(f.scenarios, fits, strict=True)) / wsum
-        w = ca.vertcat(c, Ps, ca.vec(Pi))
+        weights = np.array([sc.weight for sc in f.scenarios])
+        mean = ca.dot(weights / weights.sum(), ca.vertcat(*fits))
+        v, t = ca.vertcat(c, Ps, ca.vec(Pi)), ca.MX.sym("t")
+        rows.append(("mean-fit bound", t - mean, 0.0, np.inf))
+        J, w = t, ca.vertcat(v, t)
         if self.worst:
             z = ca.MX.sym("z")
             rows += [("worst-case bound", z - fi, 0.0, np.inf) for fi in fits]
-            J, w = z + WORST_TIEBREAK * J, ca.vertcat(w, z)
+            J, w = z + WORST_TIEBREAK * t, ca.vertcat(w, z)
         rows += part_rows(self.spline, f.problem.design, c)
         # scale: see SQP_SCALE (to ~1 instead, the first step left the start by 1.8 in ln h)
         J = J + scale * f.regularization * SMOOTHING * roughness(c)
         g, names, lbg, ubg = stack_rows(rows)
         nlp = {"x": w, "f": J, "g": g}
-        return nlp, names, lbg, ubg, ca.Function("fits", [w], [ca.vertcat(*fits) / scale])
+        return nlp, names, lbg, ubg, ca.Function("fits", [v], [ca.vertcat(*fits) / scale])
 
     # ------------------------------------------------------------------ solve
     def solve(self, guess: Guess, verbose: bool = False) -> OcpResult:
@@ -216,12 +234,14 @@ class ProfileShooting:
         c0, Ps0, Pi0 = w_start
         lo, hi = self.ln_bounds
         n, nP = self.spline.n, Ps0.size + Pi0.size
-        w0 = np.concatenate([c0, Ps0, Pi0.ravel(order="F")])
-        lbx = np.concatenate([np.full(n, lo), np.zeros(nP)])
-        ubx = np.concatenate([np.full(n, hi), np.ones(nP)])
+        v0 = np.concatenate([c0, Ps0, Pi0.ravel(order="F")])
+        fits0 = scale * np.asarray(fit_fun(v0)).ravel()
+        weights = np.array([sc.weight for sc in self.formulation.scenarios])
+        w0 = np.append(v0, (weights @ fits0) / weights.sum() * (1 + 1e-6))  # t
+        lbx = np.concatenate([np.full(n, lo), np.zeros(nP + 1)])
+        ubx = np.concatenate([np.full(n, hi), np.ones(nP), [np.inf]])
         if self.worst:
-            w0 = np.append(w0, 0.0)
-            w0[-1] = scale * float(np.max(np.asarray(fit_fun(w0)))) * (1 + 1e-6)
+            w0 = np.append(w0, fits0.max() * (1 + 1e-6))
             lbx, ubx = np.append(lbx, 0.0), np.append(ubx, np.inf)
         opts = {**SQP_OPTIONS, "tol_du": SQP_OPTIONS["tol_du"] * scale,
                 "max_iter": min(self.solver.max_iter, SQP_MAX_ITER),
@@ -280,17 +300,25 @@ def _event_integrator(tr: ProfileShooting, problem, grid: bool):
     h = ca.exp(tr.spline.window_value(stroke(x), c, 0)) * H_SCALE  # every coefficient
     xdot, F_n, F_DM, dp, _, V = model_function(problem.model.damping_law, "smooth")(x, h, p)
     out = {"F_n": F_n, "F_DM": F_DM, "dp": dp, "V": V}
-    tt = np.linspace(0.0, H, TARGET_SAMPLES)
-    target = ca.interpolant("target", "linear", [tt], curve.force(tt))  # 0 after its end
-    fit = ((out[f.tracked] - target(tau)) / curve.peak) ** 2 / curve.duration
+    tt = np.linspace(0.0, curve.duration, TARGET_SAMPLES)
+    table = ca.interpolant("target", "bspline", [tt], curve.force(tt))
+    target = ca.if_else(tau <= curve.duration, table(tau), 0.0)  # 0 after its end
+    fit = ((out[f.tracked] - target) / curve.peak) ** 2 / curve.duration
     values = f.path_values(x, 0.0, H, out)
     g = ca.vertcat(*[values[name] for name in PATHS])
     shift = ca.SX.sym("shift", len(PATHS))
     ks = ca.exp(KS_RHO * ca.fmin(g - 1 - shift, KS_CLIP)) / (KS_TAU * H)
     dae = {"x": ca.vertcat(x, tau), "p": ca.vertcat(c, p, shift), "ode": ca.vertcat(xdot, 1),
            "quad": ca.vertcat(fit, ks)}  # fmt: skip
-    opts = {"abstol": ATOL, "reltol": RTOL, "max_num_steps": 200000, "steps_per_checkpoint": 1,
-            "quad_err_con": True, "show_eval_warnings": False}  # fmt: skip
+    opts = {
+        "abstol": ATOL,
+        "reltol": RTOL,
+        "max_num_steps": 200000,
+        "steps_per_checkpoint": 1,
+        "quad_err_con": True,
+        "show_eval_warnings": False,
+        "augmented_options": {"quad_err_con": False, "abstol": ADJOINT_ATOL * ATOL},
+    }
     out_t = (tr.grid_tau[1:] if grid else np.linspace(0, 1, ADJOINT_CHUNKS + 1)[1:]) * H
     path = ca.Function("path", [x, c, p], [g]).map(len(tr.grid_tau))
     return ca.integrator("shock_shooting_event", "cvodes", dae, 0.0, out_t.tolist(), opts), path

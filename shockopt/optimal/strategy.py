@@ -11,7 +11,8 @@
    the guess.
 3. Staging: with free static parameters, first with them fixed at the problem's
    values (clipped into their bounds), then free from that solution.
-4. Scenarios: the part for the problem's own values alone (1.-3.), then the part
+4. Scenarios: the part for the problem's own values alone (1.-3., the free static
+   parameters then freed by shooting that event), then the part
    shared by every scenario from it in the reduced space
    (:class:`~shockopt.optimal.shooting.ProfileShooting`).
 
@@ -100,6 +101,17 @@ def continue_from(tr: Transcription, res: OcpResult, params=None) -> Guess:
     return resample_guess(tr, res.t, res.x, res.h, params, T=res.t[-1])
 
 
+def held_at_start(problem: Problem) -> tuple[Problem, dict]:
+    """(the problem with its free static parameters fixed at their values clipped into
+    their bounds, those values); the problem itself without free parameters."""
+    free = problem.design.free
+    if not free:
+        return problem, {}
+    start = {k: float(np.clip(getattr(problem.model, k), b.min, b.max)) for k, b in free.items()}
+    fixed = with_params(problem, start)
+    return fixed.model_copy(update={"design": fixed.design.model_copy(update={"free": {}})}), start
+
+
 def solve_optimal(problem: Problem, verbose: bool = False) -> tuple[OcpResult, dict]:
     """Solve, in stages when static parameters are free, and with scenarios first for the
     problem's own values alone.  Returns (result, info)."""
@@ -107,14 +119,7 @@ def solve_optimal(problem: Problem, verbose: bool = False) -> tuple[OcpResult, d
         return _solve_scenarios(problem, verbose)
     info = {"stages": []}
     free = problem.design.free
-    staged, start = problem, {}
-    if free:
-        # Stage 1: the static parameters fixed at their values, clipped into bounds.
-        start = {
-            k: float(np.clip(getattr(problem.model, k), b.min, b.max)) for k, b in free.items()
-        }
-        staged = with_params(problem, start)
-        staged = staged.model_copy(update={"design": staged.design.model_copy(update={"free": {}})})
+    staged, start = held_at_start(problem)  # stage 1 when parameters are free
     holder = {}
 
     def first_guess(tr):
@@ -193,16 +198,26 @@ def _stage(name, r: OcpResult) -> dict:
 
 
 def _solve_scenarios(problem: Problem, verbose: bool) -> tuple[OcpResult, dict]:
-    """The part for the nominal values alone (profile transcription), then shared by
-    every scenario from it in the reduced space (:mod:`shockopt.optimal.shooting`).
-    ``info['nominal_only']`` keeps the first result (the comparison of the report)."""
-    res0, info = solve_optimal(problem.nominal(), verbose)
+    """The part for the nominal values alone, then shared by every scenario from it in
+    the reduced space (:mod:`shockopt.optimal.shooting`).  The nominal part is the
+    profile transcription's with the free parameters fixed (1.-3.); with free ones, they
+    are then freed by shooting that one event (4.2 s of collocation stages on
+    robust.yaml, against under a second).  ``info['nominal_only']`` keeps the nominal
+    part (the comparison of the report)."""
+    nominal = problem.nominal()
+    fixed, start = held_at_start(nominal)
+    res0, info = solve_optimal(fixed, verbose)
     for st in info["stages"]:
         st["stage"] = f"nominal values only: {st['stage']}"
+    if start and res0.status == "converged":
+        tr0 = ProfileShooting(Formulation.of(nominal), problem.solver)
+        res0 = tr0.solve(Guess(None, None, None, start, res0.profile), verbose)
+        info["stages"].append(_stage("nominal values only: with the static parameters, "
+                                     "single shooting", res0))  # fmt: skip
     info["nominal_only"] = res0
     f = Formulation.of(problem)
     if res0.status != "converged" or (len(f.scenarios) == 1 and f.nominal_index() == 0):
-        return res0, info  # one scenario with the problem's own values: that design
+        return _with_totals(res0, info)  # one scenario with the problem's own values
     tr = ProfileShooting(f, problem.solver)
     res = tr.solve(Guess(None, None, None, dict(res0.params), res0.profile), verbose)
     n, how = len(f.scenarios), problem.design.robust
