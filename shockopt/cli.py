@@ -178,6 +178,8 @@ def _print_design(r, where: Path) -> int:
             f"{res.solve_time_s:.2f} s; predicted nrmse {res.fit_nrmse * 100:.2f} %"
         )
         _print_metrics("verified (h(s) simulated)", ver.metrics, where)
+        if r.info.get("fallback"):
+            print(f"fallback: {r.info['fallback']}")
         if r.scenarios:
             worst = max(r.scenarios, key=lambda v: v["metrics"]["nrmse"])
             print(f"worst scenario, verified: {worst['name']}, nrmse "

@@ -28,14 +28,12 @@ import time
 from dataclasses import dataclass, field
 from pathlib import Path
 
-import numpy as np
-
 from shockopt.config.schema import Problem
 from shockopt.errors import Failure
 from shockopt.optimal.attainability import Check, check_target
 from shockopt.optimal.base import OcpResult
+from shockopt.optimal.candidates import part_of
 from shockopt.optimal.strategy import solve_optimal, with_params
-from shockopt.physics.model import stroke
 from shockopt.physics.parameters import free_key
 from shockopt.physics.shaft import Profile, machined_profile
 from shockopt.reverse import ReverseDesign, reverse_design
@@ -190,7 +188,7 @@ def _optimal(problem: Problem, baseline: bool) -> DesignResult:
         return DesignResult(problem, "optimal", "unattainable", msg, checks)
     res, info = solve_optimal(problem)
     if res.status != "converged":
-        return DesignResult(problem, "optimal", "failed", diagnosis(res), checks, res, info)
+        return DesignResult(problem, "optimal", "failed", diagnosis(res, info), checks, res, info)
     result = DesignResult(problem, "optimal", "converged", "", checks, res, info)
     if baseline:
         result.reverse = reverse_design(problem)
@@ -213,21 +211,6 @@ def _verify_or_fail(result: DesignResult) -> None:
 def verify(problem: Problem, res: OcpResult) -> Verified:
     """Simulate the full model with the machined core-shaft profile h(s) (not h(t))."""
     return verify_profile(with_params(problem, res.params), part_of(problem, res))
-
-
-def part_of(problem: Problem, res: OcpResult) -> Profile:
-    """The part of a solution: the optimized spline itself (profile transcription, reached
-    as deep as its deepest scenario) or h(t) mapped through s(t) and completed."""
-    lim = problem.design.stroke_limit
-    if res.profile is None:
-        return machined_profile(stroke(res.x), res.h, lim)
-    reached = min(max(float(stroke(sc["x"]).max()) for sc in res.scenarios), lim)
-    s, h = res.profile
-    # beyond every designed event the spline only follows the smoothing term (on
-    # robust.yaml it fell to 0.25 mm, which a shot stroking further would meet): the
-    # completion rule of the h(t) designs, the gap reached held to the stroke limit
-    held = np.where(s > reached, np.interp(reached, s, h), h)
-    return Profile(s, held, reached_m=reached)
 
 
 def verify_scenarios(problem: Problem, prof: Profile, params) -> list[dict]:
@@ -255,15 +238,37 @@ def verify_profile(problem: Problem, prof: Profile) -> Verified:
     return Verified(sim, prof, sim.metrics)
 
 
-def diagnosis(res: OcpResult) -> str:
+def diagnosis(res: OcpResult, info: dict | None = None) -> str:
+    """Why a solve is not a result: the solver, its status and iterations, whether it
+    stalled (with the objective and infeasibility over its last iterations), the
+    largest violations, and every other stage of ``info`` that was tried."""
     worst = ", ".join(f"{n} by {v:.3g}" for n, v in res.violations[:4]) or "none"
     dual = ""
     if res.dual_infeasibility is not None:
         dual = f"; optimality (dual infeasibility) {res.dual_infeasibility:.3g}"
-    return (
+    text = (
         f"{res.solver} did not converge: {res.return_status} after {res.iterations} iterations "
-        f"({res.solve_time_s:.2f} s); largest constraint violations (scaled): {worst}{dual}"
+        f"({res.solve_time_s:.2f} s){_trend_text(res.progress, res.trend)}; largest "
+        f"constraint violations (scaled): {worst}{dual}"
     )
+    stages = (info or {}).get("stages", [])
+    if len(stages) > 1:
+        tried = "; ".join(
+            f"{st['stage']}: {st['status']}"
+            + (f" (verified {st['verified_nrmse']:.2%})" if st.get("verified_nrmse") else "")
+            + (f", {st['progress']}" if st["status"] != "converged" and st.get("progress") else "")
+            for st in stages
+        )
+        text += f". Stages tried: {tried}"
+    return text
+
+
+def _trend_text(progress: str, trend: dict) -> str:
+    if progress not in ("stalled", "progressing") or not trend:
+        return ""
+    (i0, i1), (o0, o1), (p0, p1) = (v[-2:] for v in trend.values())
+    return (f", {progress}: from iteration {i0} to {i1} the objective went {o0:.4g} -> "
+            f"{o1:.4g} and the infeasibility {p0:.3g} -> {p1:.3g}")  # fmt: skip
 
 
 __all__ = ["DesignResult", "Verified", "design", "free_key"]

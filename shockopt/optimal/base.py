@@ -15,8 +15,9 @@ Required
 ``grid_tau``
     The normalized times t / T in [0, 1] at which a :class:`Guess` gives the
     states and the gap (the transcription's own grid).
-``solve(guess, verbose=False) -> OcpResult``
-    Solve from a guess on that grid.  Never raise on non-convergence: return
+``solve(guess, verbose=False, max_iter=None) -> OcpResult``
+    Solve from a guess on that grid, at most ``max_iter`` iterations (default:
+    ``solver.max_iter``).  Never raise on non-convergence: return
     ``status='failed'`` with IPOPT's return status, the iterations and the
     largest constraint violations by constraint name.  A solve that IPOPT stops
     because of Ctrl-C raises KeyboardInterrupt.
@@ -73,6 +74,13 @@ class OcpResult:
     scenarios: list = field(default_factory=list)
     dual_infeasibility: float | None = None  # IPOPT's last (unscaled) inf_du
     solver: str = "IPOPT"  # which NLP solver gave it (the diagnosis names it)
+    # the objective and the infeasibility at the start, 1/4, 1/2, 3/4 and the end of its
+    # iterations, and what they say: converged | progressing | stalled | failed
+    trend: dict = field(default_factory=dict)
+    progress: str = ""
+    # its part simulated (set by the solve strategy): the fit, and whether the limits hold
+    verified_nrmse: float | None = None
+    verified_limits_ok: bool | None = None
 
 
 class Transcription:
@@ -84,7 +92,7 @@ class Transcription:
     def __init__(self, formulation: Formulation, solver) -> None:
         raise NotImplementedError
 
-    def solve(self, guess: Guess, verbose: bool = False) -> OcpResult:
+    def solve(self, guess: Guess, verbose: bool = False, max_iter: int | None = None) -> OcpResult:
         raise NotImplementedError
 
 
@@ -129,15 +137,52 @@ def solver_fields(sol, stats: dict, elapsed: float, violations: list) -> dict:
     constraint is violated by more than 1e-6 (scaled)."""
     ok = bool(stats.get("success")) and (not violations or violations[0][1] < 1e-6)
     inf_du = stats.get("iterations", {}).get("inf_du") or [None]
+    trend = iteration_trend(stats)
+    return_status = str(stats.get("return_status"))
     return {
         "dual_infeasibility": None if inf_du[-1] is None else float(inf_du[-1]),
         "status": "converged" if ok else "failed",
-        "return_status": str(stats.get("return_status")),
+        "return_status": return_status,
         "iterations": int(stats.get("iter_count", -1)),
         "solve_time_s": elapsed,
         "objective": float(sol["f"]),
         "violations": violations,
+        "trend": trend,
+        "progress": "converged" if ok else progress_of(return_status, trend),
     }
+
+
+def iteration_trend(stats: dict) -> dict:
+    """The objective and the primal infeasibility at the start, 1/4, 1/2, 3/4 and the
+    end of the solver's iterations (CasADi's ``stats()['iterations']``)."""
+    it = stats.get("iterations") or {}
+    obj, inf = list(it.get("obj") or []), list(it.get("inf_pr") or [])
+    n = min(len(obj), len(inf))
+    if n == 0:
+        return {}
+    at = sorted({0, n // 4, n // 2, (3 * n) // 4, n - 1})
+    return {"iteration": at, "objective": [float(obj[i]) for i in at],
+            "inf_pr": [float(inf[i]) for i in at]}  # fmt: skip
+
+
+#: a solve stopped by its iteration limit is progressing when, over its last quarter,
+#: the infeasibility fell by PROGRESS_INFEASIBILITY x, or the objective by PROGRESS_OBJECTIVE
+#: (relative) without the infeasibility growing
+PROGRESS_INFEASIBILITY = 2.0
+PROGRESS_OBJECTIVE = 1e-3
+
+
+def progress_of(return_status: str, trend: dict) -> str:
+    """'progressing' or 'stalled' for a solve its iteration limit stopped; 'failed' for
+    any other stop (restoration failed, infeasible, an evaluation error)."""
+    if not return_status.startswith("Maximum_") or len(trend.get("objective", [])) < 2:
+        return "failed"
+    o0, o1 = trend["objective"][-2:]
+    i0, i1 = trend["inf_pr"][-2:]
+    lower = o0 - o1 >= PROGRESS_OBJECTIVE * abs(o0) and i1 <= max(i0, 1e-6)
+    if i1 * PROGRESS_INFEASIBILITY <= i0 or lower:
+        return "progressing"
+    return "stalled"
 
 
 def stack_rows(rows):

@@ -203,18 +203,19 @@ class TimeCollocation(Transcription):
             P.append((guess.t[-1] - lo) / (hi - lo))
         return np.concatenate([Xk.ravel(order="F"), Xc.ravel(order="F"), U, Z[-1], P])
 
-    def solve(self, guess: Guess, verbose: bool = False) -> OcpResult:
+    def solve(self, guess: Guess, verbose: bool = False, max_iter: int | None = None) -> OcpResult:
         s = self.solver
         opts = {
             **IPOPT_DEFAULTS,
             "ipopt.print_level": 5 if verbose else 0,
-            "ipopt.max_iter": s.max_iter,
+            "ipopt.max_iter": max_iter or s.max_iter,
             "ipopt.tol": s.tol,
         }
         opts.update({f"ipopt.{k}": v for k, v in s.ipopt.items()})
-        if verbose not in self._solvers:  # built once per transcription, reused by every start
-            self._solvers[verbose] = ca.nlpsol("shock_ocp", "ipopt", self.nlp, opts)
-        solver = self._solvers[verbose]
+        key = (verbose, opts["ipopt.max_iter"])
+        if key not in self._solvers:  # built once per transcription, reused by every start
+            self._solvers[key] = ca.nlpsol("shock_ocp", "ipopt", self.nlp, opts)
+        solver = self._solvers[key]
         t0 = time.perf_counter()
         sol = solver(
             x0=self.pack(guess), p=self.Ft, lbx=self.lbx, ubx=self.ubx, lbg=self.lbg, ubg=self.ubg

@@ -270,12 +270,12 @@ class ProfileCollocation(Transcription):
             w[start + self.S * N] = q[:, -1].max()
         return w
 
-    def solve(self, guess: Guess, verbose: bool = False) -> OcpResult:
+    def solve(self, guess: Guess, verbose: bool = False, max_iter: int | None = None) -> OcpResult:
         windows = self.windows_for(guess.x)
         t0, iters = time.perf_counter(), 0
         for _ in range(MAX_REWINDOW):
             built = self._build(windows)
-            sol, st = self._ipopt(built, self.pack(built, guess), verbose)
+            sol, st = self._ipopt(built, self.pack(built, guess), verbose, max_iter)
             iters += int(st.get("iter_count", 0))
             res = self._result(built, sol, st, time.perf_counter() - t0)
             res.iterations = iters
@@ -287,14 +287,15 @@ class ProfileCollocation(Transcription):
                           res.profile)  # fmt: skip
         return res
 
-    def _ipopt(self, built, w0, verbose):
+    def _ipopt(self, built, w0, verbose, max_iter=None):
         s = self.solver
         opts = {**IPOPT_DEFAULTS, **IPOPT_PROFILE, "ipopt.print_level": 5 if verbose else 0,
-                "ipopt.max_iter": s.max_iter, "ipopt.tol": s.tol}  # fmt: skip
+                "ipopt.max_iter": max_iter or s.max_iter, "ipopt.tol": s.tol}  # fmt: skip
         opts.update({f"ipopt.{k}": v for k, v in s.ipopt.items()})
-        if verbose not in built["solvers"]:
-            built["solvers"][verbose] = ca.nlpsol("shock_profile", "ipopt", built["nlp"], opts)
-        solver = built["solvers"][verbose]
+        key = (verbose, opts["ipopt.max_iter"])
+        if key not in built["solvers"]:
+            built["solvers"][key] = ca.nlpsol("shock_profile", "ipopt", built["nlp"], opts)
+        solver = built["solvers"][key]
         lbx, ubx = self._variable_bounds(built)
         sol = solver(x0=w0, lbx=lbx, ubx=ubx, lbg=built["lbg"], ubg=built["ubg"])
         st = solver.stats()

@@ -7,8 +7,13 @@
    method's) profile.
 2. Mesh continuation: first on ``solver.coarse_fraction`` of the intervals, then
    on the full mesh from the coarse gap schedule (or profile) re-simulated (a
-   dynamically consistent start); if the coarse level fails, the full mesh from
-   the guess.
+   dynamically consistent start).  When that fails, or its part verifies worse
+   than the coarse one's (a poor local optimum), the full mesh from the guess,
+   then from the reverse method's start.  IPOPT runs at most RESTART_ITER
+   iterations at a time and is restarted from its last iterate while progressing.  Every stage is
+   kept in ``info``; the result is the best-verified converged fine solution, or
+   the converged coarse one (``info['fallback']``), never a failure when a stage
+   converged.
 3. Staging: with free static parameters, first with them fixed at the problem's
    values (clipped into their bounds), then free from that solution.
 4. Scenarios: the part for the problem's own values alone (1.-3., the free static
@@ -25,6 +30,7 @@ import numpy as np
 
 from shockopt.config.schema import Problem
 from shockopt.optimal.base import Guess, OcpResult, Transcription, resample_guess, states_on
+from shockopt.optimal.candidates import verified_fit
 from shockopt.optimal.formulation import Formulation
 from shockopt.optimal.profile import ProfileCollocation
 from shockopt.optimal.shooting import ProfileShooting
@@ -126,13 +132,21 @@ def solve_optimal(problem: Problem, verbose: bool = False) -> tuple[OcpResult, d
         guess, holder["how"] = initial_guess(staged, tr)
         return guess
 
-    res = solve_on_mesh(staged, first_guess, info, "gap only" if free else "gap", verbose)
+    starts = [("", first_guess)]
+    if problem.solver.initial_guess != "reverse":
+        reverse = staged.model_copy(
+            update={"solver": staged.solver.model_copy(update={"initial_guess": "reverse"})}
+        )
+        starts.append(
+            (" from the reverse method's start", lambda tr: initial_guess(reverse, tr)[0])
+        )
+    res = solve_on_mesh(staged, starts, info, "gap only" if free else "gap", verbose)
     info["initial_guess"] = holder["how"]
     if free and res.status == "converged":
         prev = res
         res = solve_on_mesh(
             with_params(problem, start),
-            lambda tr: continue_from(tr, prev, start),
+            [("", lambda tr: continue_from(tr, prev, start))],
             info,
             "gap and static parameters",
             verbose,
@@ -147,23 +161,98 @@ def _with_totals(res: OcpResult, info: dict) -> tuple[OcpResult, dict]:
     return res, info
 
 
-def solve_on_mesh(problem: Problem, guess_fn, info, name, verbose=False) -> OcpResult:
-    """Solve on the problem's mesh, first on a coarser one (mesh continuation)."""
+#: a finer mesh's optimum whose part verifies worse than the coarse one's by more than
+#: this (nrmse) is taken for a poor local optimum: the fine mesh is solved from the next start
+WORSE_THAN_COARSE = 1e-3
+
+
+def solve_on_mesh(problem: Problem, starts, info, name, verbose=False) -> OcpResult:
+    """Solve on the problem's mesh, first on a coarser one (mesh continuation), keeping
+    the best converged stage.  ``starts``: [(label, guess function of a transcription)].
+
+    The fine mesh is solved from the coarse solution, then (when that fails, or its part
+    verifies worse than the coarse one's) from each start in turn (:func:`_attempt`).  The
+    result is the converged fine solution whose part verifies best (holding the limits
+    first); when none converged, the converged coarse one (``info['fallback']`` says so);
+    else the last failure."""
     s = problem.solver
     coarse_n = max(10, round(s.coarse_fraction * s.intervals))
+    tr, rc, fine = transcribe(problem), None, []
     if s.continuation and coarse_n < s.intervals:
         coarse = problem.model_copy(update={"solver": s.model_copy(update={"intervals": coarse_n})})
         trc = transcribe(coarse)
-        rc = trc.solve(guess_fn(trc), verbose=verbose)
-        info["stages"].append(_stage(f"{name}, coarse mesh ({coarse_n} intervals)", rc))
+        rc = _attempt(
+            problem,
+            trc,
+            starts[0][1](trc),
+            info,
+            f"{name}, coarse mesh ({coarse_n} intervals)",
+            verbose,
+        )
         if rc.status == "converged":
-            tr = transcribe(problem)
-            res = tr.solve(refine_guess(problem, tr, rc), verbose=verbose)
-            info["stages"].append(_stage(f"{name}, {s.intervals} intervals", res))
-            return res
-    tr = transcribe(problem)
-    res = tr.solve(guess_fn(tr), verbose=verbose)
-    info["stages"].append(_stage(f"{name}, {s.intervals} intervals", res))
+            fine.append((" from the coarse solution", lambda tr: refine_guess(problem, tr, rc)))
+    fine += [(label or "", fn) for label, fn in starts]
+    best, last = None, None
+    for label, fn in fine:
+        last = _attempt(
+            problem, tr, fn(tr), info, f"{name}, {s.intervals} intervals{label}", verbose
+        )
+        if last.status == "converged" and (best is None or _rank(last) < _rank(best)):
+            best = last
+        if best is not None and _good_enough(best, rc):
+            break
+    if best is None and rc is not None and rc.status == "converged":
+        found = "no start converged" if best is None else f"the best verifies at {_fit(best):.2%}"
+        info["fallback"] = (
+            f"{name}: the {coarse_n}-interval solution is the design ({s.intervals} "
+            f"intervals: {found})"
+        )
+        best = rc
+    return best or last
+
+
+def _fit(res: OcpResult) -> float:
+    return np.inf if res.verified_nrmse is None else res.verified_nrmse
+
+
+def _rank(res: OcpResult) -> tuple:
+    """Parts that hold every limit first, then by the verified fit."""
+    return (not res.verified_limits_ok, _fit(res))
+
+
+def _good_enough(best: OcpResult, rc: OcpResult | None) -> bool:
+    """No other start is needed: there is no converged coarse solution to compare with,
+    or the fine part is not worse than the coarse one's (fit, and its limits)."""
+    if rc is None or rc.status != "converged":
+        return True
+    worse_limits = rc.verified_limits_ok and not best.verified_limits_ok
+    return not worse_limits and _fit(best) <= _fit(rc) + WORSE_THAN_COARSE
+
+
+#: IPOPT runs at most this many iterations at a time; a run its limit stopped while still
+#: progressing is restarted from its last iterate (a fresh barrier parameter), within
+#: ``solver.max_iter`` for the start.  Measured: the 400-interval reference's fine stage
+#: did not converge in 500 iterations, converged in 342 restarted after 270 and in 395
+#: restarted every 150; its 160-interval coarse stage converged in 258 and stalled when
+#: restarted after 150; a sawtooth target's 100-interval stage stopped at 500 and
+#: converged 25 iterations after a restart
+RESTART_ITER = 300
+
+
+def _attempt(problem, tr, guess, info, name, verbose) -> OcpResult:
+    """One start, one stage of ``info`` (with its restarts, see RESTART_ITER).  A
+    converged one is verified (its part simulated)."""
+    budget = problem.solver.max_iter
+    res = tr.solve(guess, verbose=verbose, max_iter=min(budget, RESTART_ITER))
+    used, elapsed, restarts = res.iterations, res.solve_time_s, 0
+    while res.progress == "progressing" and used < budget:
+        more = min(budget - used, RESTART_ITER)
+        res = tr.solve(continue_from(tr, res), verbose=verbose, max_iter=more)
+        used, elapsed, restarts = used + res.iterations, elapsed + res.solve_time_s, restarts + 1
+    res.iterations, res.solve_time_s = used, elapsed
+    if res.status == "converged":
+        res.verified_nrmse, res.verified_limits_ok = verified_fit(problem, res)
+    info["stages"].append({**_stage(name, res), "restarts": restarts})
     return res
 
 
@@ -191,9 +280,13 @@ def _stage(name, r: OcpResult) -> dict:
         "stage": name,
         "status": r.status,
         "return_status": r.return_status,
+        "progress": r.progress,
         "iterations": r.iterations,
         "solve_time_s": r.solve_time_s,
         "fit_nrmse": r.fit_nrmse,
+        "verified_nrmse": r.verified_nrmse,
+        "verified_limits_ok": r.verified_limits_ok,
+        "trend": r.trend,
     }
 
 

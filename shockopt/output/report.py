@@ -295,6 +295,19 @@ def rise_limit_note(problem, params, t, F) -> str:
     return " ".join(lines)
 
 
+def _stage_line(s: dict) -> str:
+    """One solver stage: status (and whether it stalled), iterations, time, the
+    predicted fit and, when converged, its part's verified fit."""
+    status = s["return_status"]
+    if s["status"] != "converged" and s.get("progress"):
+        status += f" ({s['progress']})"
+    line = (f"- {s['stage']}: {status}, {s['iterations']} iterations, "
+            f"{s['solve_time_s']:.2f} s, fit nrmse {s['fit_nrmse'] * 100:.2f} %")  # fmt: skip
+    if s.get("verified_nrmse") is not None:
+        line += f" (its part verified: {s['verified_nrmse'] * 100:.2f} %)"
+    return line
+
+
 def design_report(problem, summary, res, ver, rd, rev) -> str:
     m = problem.model
     pred, verf = summary["predicted"], summary["verified"]
@@ -307,11 +320,9 @@ def design_report(problem, summary, res, ver, rd, rev) -> str:
         f"- {c['name']}: {'ok' if c['ok'] else 'FAILS'}: {c['detail']}"
         for c in summary["attainability"]
     )
-    stages = "\n".join(
-        f"- {s['stage']}: {s['return_status']}, {s['iterations']} iterations, "
-        f"{s['solve_time_s']:.2f} s, fit nrmse {s['fit_nrmse'] * 100:.2f} %"
-        for s in summary["stages"]
-    )
+    stages = "\n".join(_stage_line(s) for s in summary["stages"])
+    if summary.get("fallback"):
+        stages += f"\n- **Fallback**: {summary['fallback']}."
     return f"""# Design report: {problem.name}
 
 Status: **{summary["status"]}**. Problem file: `{problem.source}`.

@@ -29,6 +29,7 @@ def _failure(r) -> dict:
                 "constraint_violations": dict(r.ocp.violations),
                 "dual_infeasibility": r.ocp.dual_infeasibility,
                 "stages": r.info["stages"],
+                "fallback": r.info.get("fallback"),
             }
         )
     return out
@@ -90,6 +91,7 @@ def _optimal(r) -> dict:
         },
         "initial_guess": r.info["initial_guess"],
         "stages": r.info["stages"],
+        "fallback": r.info.get("fallback"),
         "free_parameters": {free_key(k): v for k, v in res.params.items()},
         "predicted": predicted_metrics(p, res),
         **_verified(r),

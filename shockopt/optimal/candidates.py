@@ -1,0 +1,49 @@
+"""A stage's solution as the part that would be machined, and what that part does.
+
+The solve strategy compares its stages (coarse and fine meshes, other starts) by the
+verified fit of their parts -- an independent simulation of h(s) -- and not by the
+collocation's own prediction, which on a coarse mesh is off by its discretization
+error (issue 10: keep the best converged stage, detect a poor local optimum).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from shockopt.config.schema import Problem
+from shockopt.optimal.base import OcpResult
+from shockopt.physics.model import stroke
+from shockopt.physics.parameters import apply_free
+from shockopt.physics.shaft import Profile, machined_profile
+from shockopt.simulation.limits import violations
+from shockopt.simulation.metrics import simulation_metrics
+from shockopt.simulation.simulate import Gap, SimulationError, simulate
+
+
+def part_of(problem: Problem, res: OcpResult) -> Profile:
+    """The part of a solution: the optimized spline itself (profile transcription, reached
+    as deep as its deepest scenario) or h(t) mapped through s(t) and completed."""
+    lim = problem.design.stroke_limit
+    if res.profile is None:
+        return machined_profile(stroke(res.x), res.h, lim)
+    reached = min(max(float(stroke(sc["x"]).max()) for sc in res.scenarios), lim)
+    s, h = res.profile
+    # beyond every designed event the spline only follows the smoothing term (on
+    # robust.yaml it fell to 0.25 mm, which a shot stroking further would meet): the
+    # completion rule of the h(t) designs, the gap reached held to the stroke limit
+    held = np.where(s > reached, np.interp(reached, s, h), h)
+    return Profile(s, held, reached_m=reached)
+
+
+def verified_fit(problem: Problem, res: OcpResult) -> tuple[float | None, bool | None]:
+    """(nrmse, whether every limit holds) of the solution's part simulated with the
+    problem's values and the solution's free parameters; (None, None) when it cannot
+    be simulated."""
+    values = apply_free(res.params, problem.model.shock_mass)
+    try:
+        pv = problem.with_model(**values)
+        sim = simulate(pv, Gap.profile(*part_of(problem, res).as_table()))
+    except (SimulationError, ValueError):
+        return None, None
+    ok = not violations(sim.summary["limits"])
+    return float(simulation_metrics(pv, sim)["nrmse"]), ok

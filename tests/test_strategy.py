@@ -1,0 +1,82 @@
+"""The solve strategy (issue 10): no converged stage is lost, a stalled solve is named,
+one still progressing goes on, a finer mesh is not worse than the coarser one."""
+
+from __future__ import annotations
+
+import pytest
+from hypothesis import given
+from hypothesis import strategies as st
+
+from shockopt.config.schema import Problem
+from shockopt.jobs.design import design, diagnosis
+from shockopt.optimal.base import PROGRESS_INFEASIBILITY, PROGRESS_OBJECTIVE, progress_of
+from shockopt.optimal.strategy import RESTART_ITER
+
+
+def trend(objective, inf_pr):
+    return {"iteration": [0, 100], "objective": list(objective), "inf_pr": list(inf_pr)}
+
+
+@given(
+    o=st.floats(1e-4, 1e2),
+    i=st.floats(1e-10, 1e2),
+    do=st.floats(-0.5, 0.5),
+    di=st.floats(1e-3, 1e3),
+)
+def test_progress_is_read_from_the_last_quarter_of_the_iterations(o, i, do, di):
+    """Stopped by its iteration limit: progressing when the infeasibility fell by the
+    factor, or the objective fell by the fraction without the infeasibility growing;
+    stalled otherwise.  Any other stop is a failure, whatever the trend."""
+    t = trend([o, o * (1 - do)], [i, i * di])
+    fell = i * di * PROGRESS_INFEASIBILITY <= i
+    lower = o * do >= PROGRESS_OBJECTIVE * o and i * di <= max(i, 1e-6)
+    expected = "progressing" if fell or lower else "stalled"
+    assert progress_of("Maximum_Iterations_Exceeded", t) == expected
+    assert progress_of("Restoration_Failed", t) == "failed"
+
+
+SAWTOOTH = {"kind": "terminal_peak_sawtooth", "peak": "7.8 MN", "rise_time": "6 ms",
+            "fall_time": "1 ms"}  # fmt: skip
+
+
+def test_a_solve_stopped_while_progressing_goes_on_from_where_it_stopped():
+    """The terminal-peak sawtooth (issue 10: its 100-interval stage hit the iteration
+    limit after 525 iterations): the fine mesh from the coarse solution stops after
+    RESTART_ITER iterations while its infeasibility or objective still falls, goes on from
+    its last iterate with a fresh barrier parameter, and converges; that is the design."""
+    r = design(Problem(target=SAWTOOTH), baseline=False)
+    coarse, fine = r.info["stages"][:2]
+    assert coarse["status"] == "converged" and coarse["verified_nrmse"] is not None
+    assert "from the coarse solution" in fine["stage"] and fine["restarts"] >= 1
+    assert fine["status"] == "converged" and fine["iterations"] > RESTART_ITER
+    assert r.ocp.status == "converged" and r.ocp.verified_nrmse == fine["verified_nrmse"]
+    assert "fallback" not in r.info
+
+
+@pytest.mark.slow
+def test_a_fine_mesh_that_fails_keeps_the_converged_coarse_design():
+    """400 intervals, 270 iterations a start (about 70 s): the 160-interval coarse mesh
+    converges, the fine one from no start.  The design is the coarse one and says so; its
+    verification is that stage's."""
+    r = design(Problem(solver={"intervals": 400, "max_iter": 270}), baseline=False)
+    stages = r.info["stages"]
+    assert r.ocp.status == "converged" and r.status != "failed"
+    assert "160-interval solution is the design" in r.info["fallback"]
+    done = [s for s in stages if s["status"] == "converged"]
+    assert len(done) == 1 and "coarse mesh (160 intervals)" in done[0]["stage"]
+    assert abs(r.verified.metrics["nrmse"] - done[0]["verified_nrmse"]) < 1e-9
+    assert any("reverse method's start" in s["stage"] for s in stages)
+
+
+def test_a_failure_names_every_stage_and_how_the_last_one_ended():
+    """Five iterations a solve: nothing converges.  The result is a failure whose message
+    names the solver's status, whether the last solve stalled or was still progressing
+    (with its objective and infeasibility trend), and every stage tried."""
+    r = design(Problem(solver={"max_iter": 5}), baseline=False)
+    assert r.status == "failed" and r.ocp.status == "failed"
+    assert r.ocp.progress in ("stalled", "progressing")
+    text = r.message
+    assert "Maximum_Iterations_Exceeded" in text and f", {r.ocp.progress}: from iteration" in text
+    assert "Stages tried" in text and "coarse mesh (40 intervals): failed" in text
+    assert "reverse method's start: failed" in text
+    assert r.message == diagnosis(r.ocp, r.info)
