@@ -3,11 +3,13 @@ one still progressing goes on, a finer mesh is not worse than the coarser one.""
 
 from __future__ import annotations
 
+from pathlib import Path
+
 import pytest
 from hypothesis import given
 from hypothesis import strategies as st
 
-from shockopt.config.schema import Problem
+from shockopt.config.schema import Problem, load_problem
 from shockopt.jobs.design import design, diagnosis
 from shockopt.optimal.base import PROGRESS_INFEASIBILITY, PROGRESS_OBJECTIVE, progress_of
 from shockopt.optimal.strategy import RESTART_ITER
@@ -35,16 +37,17 @@ def test_progress_is_read_from_the_last_quarter_of_the_iterations(o, i, do, di):
     assert progress_of("Restoration_Failed", t) == "failed"
 
 
-SAWTOOTH = {"kind": "terminal_peak_sawtooth", "peak": "7.8 MN", "rise_time": "6 ms",
-            "fall_time": "1 ms"}  # fmt: skip
+@pytest.fixture(scope="module")
+def sawtooth_design():
+    return designed("sawtooth")
 
 
-def test_a_solve_stopped_while_progressing_goes_on_from_where_it_stopped():
+def test_a_solve_stopped_while_progressing_goes_on_from_where_it_stopped(sawtooth_design):
     """The terminal-peak sawtooth (issue 10: its 100-interval stage hit the iteration
     limit after 525 iterations): the fine mesh from the coarse solution stops after
     RESTART_ITER iterations while its infeasibility or objective still falls, goes on from
     its last iterate with a fresh barrier parameter, and converges; that is the design."""
-    r = design(Problem(target=SAWTOOTH), baseline=False)
+    r = sawtooth_design
     coarse, fine = r.info["stages"][:2]
     assert coarse["status"] == "converged" and coarse["verified_nrmse"] is not None
     assert "from the coarse solution" in fine["stage"] and fine["restarts"] >= 1
@@ -80,3 +83,43 @@ def test_a_failure_names_every_stage_and_how_the_last_one_ended():
     assert "Stages tried" in text and "coarse mesh (40 intervals): failed" in text
     assert "reverse method's start: failed" in text
     assert r.message == diagnosis(r.ocp, r.info)
+
+
+TARGETS = Path(__file__).resolve().parent.parent / "problems" / "targets"
+
+
+def designed(kind: str, intervals: int = 100):
+    """The kind's problem file of problems/targets/ (the reference for 'breech')."""
+    pr = Problem() if kind == "breech" else load_problem(TARGETS / f"{kind}.yaml")
+    pr = pr.model_copy(update={"solver": pr.solver.model_copy(update={"intervals": intervals})})
+    return design(pr, baseline=False)
+
+
+@pytest.mark.parametrize("kind", ["breech", "half_sine", "sawtooth", "trapezoid", "noisy_csv"])
+def test_every_target_kind_converges_at_the_default_mesh(kind, request):
+    """Each built-in target kind and a noisy measured CSV, at the reference values with
+    the reference's impulse: the optimizer converges at 100 intervals (whether the part
+    then holds every limit is the verification's verdict, not the solver's)."""
+    r = request.getfixturevalue("sawtooth_design") if kind == "sawtooth" else designed(kind)
+    assert r.ocp is not None and r.ocp.status == "converged", r.message
+    assert r.verified is not None and r.ocp.verified_nrmse == pytest.approx(
+        r.verified.metrics["nrmse"], abs=1e-9
+    )
+
+
+@pytest.mark.parametrize(
+    "kind",
+    [
+        "breech",
+        "noisy_csv",
+        pytest.param("double_exp", marks=pytest.mark.xfail(strict=True, reason=(
+            "the time transcription's h(t) on 200 intervals predicts 10.1 % and its part "
+            "verifies at 14.2 % (10.9 % on 100): the profile transcription does not have "
+            "this gap (issue 10)"))),
+    ],
+)  # fmt: skip
+def test_a_finer_mesh_is_not_worse(kind):
+    """200 intervals verify no more than 0.1 point worse than 100."""
+    coarse, fine = designed(kind, 100), designed(kind, 200)
+    assert coarse.ocp.status == fine.ocp.status == "converged"
+    assert fine.verified.metrics["nrmse"] <= coarse.verified.metrics["nrmse"] + 1e-3
