@@ -113,9 +113,9 @@ def test_every_target_kind_converges_at_the_default_mesh(kind, request):
         "breech",
         "noisy_csv",
         pytest.param("double_exp", marks=pytest.mark.xfail(strict=True, reason=(
-            "the time transcription's h(t) on 200 intervals predicts 10.1 % and its part "
-            "verifies at 14.2 % (10.9 % on 100): the profile transcription does not have "
-            "this gap (issue 10)"))),
+            "on 200 intervals the time transcription's event ends at T = 10 ms with V = 0 "
+            "and the pad still loaded; the verified event goes on into a second 1.4 MN "
+            "pulse (10-16 ms): 14.2 % verified against 10.1 % predicted (10.9 % on 100)"))),
     ],
 )  # fmt: skip
 def test_a_finer_mesh_is_not_worse(kind):
