@@ -202,10 +202,9 @@ def solve_on_mesh(problem: Problem, starts, info, name, verbose=False) -> OcpRes
         if best is not None and _good_enough(best, rc):
             break
     if best is None and rc is not None and rc.status == "converged":
-        found = "no start converged" if best is None else f"the best verifies at {_fit(best):.2%}"
         info["fallback"] = (
-            f"{name}: the {coarse_n}-interval solution is the design ({s.intervals} "
-            f"intervals: {found})"
+            f"{name}: the {coarse_n}-interval solution is the design (on {s.intervals} "
+            "intervals no start converged)"
         )
         best = rc
     return best or last
@@ -232,9 +231,9 @@ def _good_enough(best: OcpResult, rc: OcpResult | None) -> bool:
 #: IPOPT runs at most this many iterations at a time; a run its limit stopped while still
 #: progressing is restarted from its last iterate (a fresh barrier parameter), within
 #: ``solver.max_iter`` for the start.  Measured: the 400-interval reference's fine stage
-#: did not converge in 500 iterations, converged in 342 restarted after 270 and in 395
-#: restarted every 150; its 160-interval coarse stage converged in 258 and stalled when
-#: restarted after 150; a sawtooth target's 100-interval stage stopped at 500 and
+#: did not converge in 500 iterations; restarted after 300 it converged in 375 (after 270:
+#: 342, every 150: 395); its 160-interval coarse stage converged in 258 and stalled when
+#: restarted every 150; a sawtooth target's 100-interval stage stopped at 500 and
 #: converged 25 iterations after a restart
 RESTART_ITER = 300
 
