@@ -135,8 +135,8 @@ CONSTRAINTS = [
     ("gap_rate", {"gap_rate_limit": 1.0}, lambda r, p: np.abs(np.diff(r.h) / np.diff(r.t)).max()),
     (
         "final_cannon_velocity",
-        {"final_cannon_velocity": 10.8},
-        lambda r, p: state(r.x[-1], "v1") / 10.8,
+        {"final_cannon_velocity": 11.1},
+        lambda r, p: state(r.x[-1], "v1") / 11.1,
     ),
 ]
 
@@ -153,7 +153,7 @@ def test_constraint_is_active_and_holds(ref, name, change, ratio):
         assert np.abs(np.diff(free.h) / np.diff(free.t)).max() > 1.0  # binding
     elif name == "final_cannon_velocity":
         assert value == pytest.approx(1.0, abs=1e-8)
-        assert abs(state(free.x[-1], "v1") - 10.8) > 0.05  # binding
+        assert abs(state(free.x[-1], "v1") - 11.1) > 0.05  # binding
     else:
         assert value <= 1.0 + 1e-6 and value >= 0.999
         assert ratio(free, ref) > 1.0  # the unconstrained optimum violates it

@@ -12,7 +12,6 @@ from hypothesis import strategies as st
 from shockopt.config.schema import Problem, load_problem
 from shockopt.jobs.design import design, diagnosis
 from shockopt.optimal.base import PROGRESS_INFEASIBILITY, PROGRESS_OBJECTIVE, progress_of
-from shockopt.optimal.strategy import RESTART_ITER
 
 
 def trend(objective, inf_pr):
@@ -42,26 +41,45 @@ def sawtooth_design():
     return designed("sawtooth")
 
 
-def test_a_solve_stopped_while_progressing_goes_on_from_where_it_stopped(sawtooth_design):
-    """The terminal-peak sawtooth (issue 10: its 100-interval stage hit the iteration
-    limit after 525 iterations): the fine mesh from the coarse solution stops after
-    RESTART_ITER iterations while its infeasibility or objective still falls, goes on from
-    its last iterate with a fresh barrier parameter, and converges; that is the design."""
+def test_a_fine_mesh_that_fails_from_the_coarse_solution_is_solved_from_the_guess(
+    sawtooth_design,
+):
+    """The terminal-peak sawtooth (issue 10: its 100-interval stage started from the
+    converged coarse solution hit the iteration limit, and the design failed): that start
+    still fails, but the design goes on and solves the fine mesh from the initial guess,
+    which converges; that is the design."""
     r = sawtooth_design
-    coarse, fine = r.info["stages"][:2]
+    coarse, first, second = r.info["stages"][:3]
     assert coarse["status"] == "converged" and coarse["verified_nrmse"] is not None
-    assert "from the coarse solution" in fine["stage"] and fine["restarts"] >= 1
-    assert fine["status"] == "converged" and fine["iterations"] > RESTART_ITER
-    assert r.ocp.status == "converged" and r.ocp.verified_nrmse == fine["verified_nrmse"]
+    assert "from the coarse solution" in first["stage"] and first["status"] == "failed"
+    assert first["progress"] in ("stalled", "progressing") and first["trend"]["objective"]
+    assert second["stage"] == "gap, 100 intervals" and second["status"] == "converged"
+    assert r.ocp.status == "converged" and r.ocp.verified_nrmse == second["verified_nrmse"]
     assert "fallback" not in r.info
+
+
+def test_a_solve_stopped_while_progressing_goes_on_from_where_it_stopped(monkeypatch):
+    """IPOPT cut into runs of 40 iterations on the reference: the fine mesh (about 50
+    iterations from the coarse solution) is stopped while its infeasibility or objective
+    still falls, goes on from its last iterate with a fresh barrier parameter, and
+    converges to the reference's optimum.  (Runs of 15 stalled: the restarts can cost,
+    which is why RESTART_ITER is 300.)"""
+    import shockopt.optimal.strategy as strategy
+
+    monkeypatch.setattr(strategy, "RESTART_ITER", 40)
+    r = design(Problem(), baseline=False)
+    fine = r.info["stages"][1]
+    assert "from the coarse solution" in fine["stage"] and fine["restarts"] >= 1
+    assert fine["status"] == "converged" and fine["iterations"] > 40
+    assert r.verified.metrics["nrmse"] == pytest.approx(0.0424, abs=5e-4)
 
 
 @pytest.mark.slow
 def test_a_fine_mesh_that_fails_keeps_the_converged_coarse_design():
-    """400 intervals, 270 iterations a start (about 70 s): the 160-interval coarse mesh
-    converges, the fine one from no start.  The design is the coarse one and says so; its
-    verification is that stage's."""
-    r = design(Problem(solver={"intervals": 400, "max_iter": 270}), baseline=False)
+    """400 intervals, 150 iterations a start (about a minute): the 160-interval coarse
+    mesh converges (133), the fine one (192 from the coarse solution) from no start.  The
+    design is the coarse one and says so; its verification is that stage's."""
+    r = design(Problem(solver={"intervals": 400, "max_iter": 150}), baseline=False)
     stages = r.info["stages"]
     assert r.ocp.status == "converged" and r.status != "failed"
     assert "160-interval solution is the design" in r.info["fallback"]
@@ -112,10 +130,9 @@ def test_every_target_kind_converges_at_the_default_mesh(kind, request):
     [
         "breech",
         "noisy_csv",
-        pytest.param("double_exp", marks=pytest.mark.xfail(strict=True, reason=(
-            "on 200 intervals the time transcription's event ends at T = 10 ms with V = 0 "
-            "and the pad still loaded; the verified event goes on into a second 1.4 MN "
-            "pulse (10-16 ms): 14.2 % verified against 10.1 % predicted (10.9 % on 100)"))),
+        # without the pad-unloading terminal row: 10.9 % on 100, 14.2 % verified on 200
+        # (10.1 % predicted), its event going on into a second pulse after T
+        "double_exp",
     ],
 )  # fmt: skip
 def test_a_finer_mesh_is_not_worse(kind):

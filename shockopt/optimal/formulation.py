@@ -147,12 +147,20 @@ class Formulation:
         """The scaled gap-rate constraint value: dh/dt / rate limit, dh/dt = dh/dtau / T."""
         return dh_dtau / (T * self.problem.design.gap_rate_limit)
 
-    def terminal(self, x_end) -> list[tuple[str, object, float, float]]:
-        """(name, scaled expression, lower, upper) at t = T."""
+    def terminal(self, x_end, unloading: bool = True) -> list[tuple[str, object, float, float]]:
+        """(name, scaled expression, lower, upper) at t = T; ``unloading``: the pad
+        unloads after T (the time transcription, whose T is the target's end)."""
         pr, d = self.problem, self.problem.design
         rows = [("final closing speed", closing_speed(x_end) / pr.model.impact_velocity, 0, 0)]
         if d.final_cannon_velocity is not None:
             v1 = state(x_end, "v1") - d.final_cannon_velocity
             rows.append(("final cannon velocity", v1, 0.0, 0.0))
         rows.append(("final stroke", stroke(x_end) / d.stroke_limit, -INF, 1.0))
+        # the pad unloads after T: the cannon is not slower than the moving block.  Without
+        # it an event could end with the shock mass still faster than the cannon, and the
+        # verified event went on into a second pulse (issue 10: a double exponential, 10.1 %
+        # predicted, 14.2 % verified with a 1.4 MN pulse between 10 and 16 ms)
+        if unloading:
+            v_rel = (state(x_end, "v1") - state(x_end, "v2")) / pr.model.impact_velocity
+            rows.append(("final pad unloading", v_rel, 0.0, INF))
         return rows

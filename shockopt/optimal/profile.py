@@ -174,7 +174,10 @@ class ProfileCollocation(Transcription):
         )  # fmt: skip
         fit = fit * H / curve.duration  # nrmse^2 over the target's duration
         x0 = initial_state(p[PARAM_NAMES.index("V0")])
-        _, *terminal = f.terminal(XN * SCALES)  # not V(T) = 0: see the module docstring
+        # not V(T) = 0: see the module docstring; nor the pad unloading at the horizon's
+        # end (1.2 x the target's duration, after it): it changed the nominal part that
+        # robust.yaml's shooting starts from, and that took 53 SQP iterations instead of 14
+        _, *terminal = f.terminal(XN * SCALES, unloading=False)
         lo, hi = self.spline.window_strokes(k0, W)
         lim = f.problem.design.stroke_limit
         rows = [
