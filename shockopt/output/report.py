@@ -301,6 +301,8 @@ def _stage_line(s: dict) -> str:
     status = s["return_status"]
     if s["status"] != "converged" and s.get("progress"):
         status += f" ({s['progress']})"
+    if s.get("restarts"):
+        status += f", restarted {s['restarts']}x from its last iterate"
     line = (f"- {s['stage']}: {status}, {s['iterations']} iterations, "
             f"{s['solve_time_s']:.2f} s, fit nrmse {s['fit_nrmse'] * 100:.2f} %")  # fmt: skip
     if s.get("verified_nrmse") is not None:
