@@ -32,13 +32,12 @@ from shockopt.config.schema import Problem
 from shockopt.errors import Failure
 from shockopt.optimal.attainability import Check, check_target
 from shockopt.optimal.base import OcpResult
-from shockopt.optimal.candidates import part_of
-from shockopt.optimal.strategy import solve_optimal, with_params
+from shockopt.optimal.candidates import part_of, simulate_part, with_params
+from shockopt.optimal.strategy import solve_optimal
 from shockopt.physics.parameters import free_key
 from shockopt.physics.shaft import Profile, machined_profile
 from shockopt.reverse import ReverseDesign, reverse_design
-from shockopt.simulation.metrics import simulation_metrics
-from shockopt.simulation.simulate import Gap, SimulationError, simulate
+from shockopt.simulation.simulate import SimulationError
 from shockopt.simulation.trajectory import Trajectory
 
 
@@ -233,8 +232,7 @@ def verify_reverse(problem: Problem, rd: ReverseDesign) -> Verified:
 def verify_profile(problem: Problem, prof: Profile) -> Verified:
     """Simulate the profile h(s) with the problem's values, the whole pulse until the
     muzzle is unloaded; metrics against its target."""
-    sim = simulate(problem, Gap.profile(*prof.as_table()))
-    sim.metrics = simulation_metrics(problem, sim)
+    sim = simulate_part(problem, prof)
     return Verified(sim, prof, sim.metrics)
 
 

@@ -15,7 +15,6 @@ from shockopt.optimal.base import OcpResult
 from shockopt.physics.model import stroke
 from shockopt.physics.parameters import apply_free
 from shockopt.physics.shaft import Profile, machined_profile
-from shockopt.simulation.limits import violations
 from shockopt.simulation.metrics import simulation_metrics
 from shockopt.simulation.simulate import Gap, SimulationError, simulate
 
@@ -35,15 +34,25 @@ def part_of(problem: Problem, res: OcpResult) -> Profile:
     return Profile(s, held, reached_m=reached)
 
 
+def with_params(problem: Problem, params: dict) -> Problem:
+    """The problem with the free parameters' values (SI) set in its model."""
+    return problem.with_model(**apply_free(params, problem.model.shock_mass))
+
+
+def simulate_part(problem: Problem, prof: Profile):
+    """The part h(s) simulated with the problem's values, the whole pulse until the
+    muzzle is unloaded; ``sim.metrics`` its match with the target."""
+    sim = simulate(problem, Gap.profile(*prof.as_table()))
+    sim.metrics = simulation_metrics(problem, sim)
+    return sim
+
+
 def verified_fit(problem: Problem, res: OcpResult) -> tuple[float | None, bool | None]:
     """(nrmse, whether every limit holds) of the solution's part simulated with the
     problem's values and the solution's free parameters; (None, None) when it cannot
     be simulated."""
-    values = apply_free(res.params, problem.model.shock_mass)
     try:
-        pv = problem.with_model(**values)
-        sim = simulate(pv, Gap.profile(*part_of(problem, res).as_table()))
+        sim = simulate_part(with_params(problem, res.params), part_of(problem, res))
     except (SimulationError, ValueError):
         return None, None
-    ok = not violations(sim.summary["limits"])
-    return float(simulation_metrics(pv, sim)["nrmse"]), ok
+    return float(sim.metrics["nrmse"]), not sim.summary["limit_violations"]

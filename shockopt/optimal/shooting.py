@@ -110,6 +110,8 @@ class ProfileShooting:
         self.ln_bounds = (np.log(d.gap_min / H_SCALE), np.log(d.gap_max / H_SCALE))
         self.worst = len(formulation.scenarios) > 1 and d.robust == "worst"
         self.grid_tau = np.linspace(0.0, 1.0, OUTPUT_SAMPLES)
+        weights = np.array([sc.weight for sc in formulation.scenarios])
+        self.weights = weights / weights.sum()  # of the mean fit
         self._cache = {}
         self.per_shot = [k for k in formulation.free if k in d.per_shot]
         self.shared = [k for k in formulation.free if k not in d.per_shot]
@@ -179,8 +181,7 @@ class ProfileShooting:
             rows += [(PATHS[j], shift[j] + ca.log(ca.fmax(qf[1 + k], KS_FLOOR)) / KS_RHO,
                       -np.inf, 0.0)
                      for k, j in enumerate(js)]  # fmt: skip
-        weights = np.array([sc.weight for sc in f.scenarios])
-        mean = ca.dot(weights / weights.sum(), ca.vertcat(*fits))
+        mean = ca.dot(self.weights, ca.vertcat(*fits))
         v, t = ca.vertcat(c, Ps, ca.vec(Pi)), ca.MX.sym("t")
         rows.append(("mean-fit bound", t - mean, 0.0, np.inf))
         J, w = t, ca.vertcat(v, t)
@@ -236,8 +237,7 @@ class ProfileShooting:
         n, nP = self.spline.n, Ps0.size + Pi0.size
         v0 = np.concatenate([c0, Ps0, Pi0.ravel(order="F")])
         fits0 = scale * np.asarray(fit_fun(v0)).ravel()
-        weights = np.array([sc.weight for sc in self.formulation.scenarios])
-        w0 = np.append(v0, (weights @ fits0) / weights.sum() * (1 + 1e-6))  # t
+        w0 = np.append(v0, (self.weights @ fits0) * (1 + 1e-6))  # t
         lbx = np.concatenate([np.full(n, lo), np.zeros(nP + 1)])
         ubx = np.concatenate([np.full(n, hi), np.ones(nP), [np.inf]])
         if self.worst:

@@ -10,10 +10,10 @@
    dynamically consistent start).  When that fails, or its part verifies worse
    than the coarse one's (a poor local optimum), the full mesh from the guess,
    then from the reverse method's start.  IPOPT runs at most RESTART_ITER
-   iterations at a time and is restarted from its last iterate while progressing.  Every stage is
-   kept in ``info``; the result is the best-verified converged fine solution, or
-   the converged coarse one (``info['fallback']``), never a failure when a stage
-   converged.
+   iterations at a time and is restarted from its last iterate while progressing.
+   Every stage is kept in ``info``; the result is the best-verified converged fine
+   solution, or the converged coarse one (``info['fallback']``), never a failure
+   when a stage converged.
 3. Staging: with free static parameters, first with them fixed at the problem's
    values (clipped into their bounds), then free from that solution.
 4. Scenarios: the part for the problem's own values alone (1.-3., the free static
@@ -30,19 +30,13 @@ import numpy as np
 
 from shockopt.config.schema import Problem
 from shockopt.optimal.base import Guess, OcpResult, Transcription, resample_guess, states_on
-from shockopt.optimal.candidates import verified_fit
+from shockopt.optimal.candidates import verified_fit, with_params
 from shockopt.optimal.formulation import Formulation
 from shockopt.optimal.profile import ProfileCollocation
 from shockopt.optimal.shooting import ProfileShooting
 from shockopt.optimal.transcriptions import transcribe
-from shockopt.physics.parameters import apply_free
 from shockopt.physics.shaft import machined_profile, strictly_increasing
 from shockopt.simulation.simulate import Gap, SimulationError, simulate
-
-
-def with_params(problem: Problem, params: dict) -> Problem:
-    """The problem with the free parameters' values (SI) set in its model."""
-    return problem.with_model(**apply_free(params, problem.model.shock_mass))
 
 
 def duration_matched_gap(problem: Problem) -> float:
@@ -191,7 +185,7 @@ def solve_on_mesh(problem: Problem, starts, info, name, verbose=False) -> OcpRes
         )
         if rc.status == "converged":
             fine.append((" from the coarse solution", lambda tr: refine_guess(problem, tr, rc)))
-    fine += [(label or "", fn) for label, fn in starts]
+    fine += starts
     best, last = None, None
     for label, fn in fine:
         last = _attempt(

@@ -68,11 +68,10 @@ def _profile_lines(prof):
     used = s <= r
     lines = [("core-shaft profile h(s), exercised by the event", s[used] * MM, h[used] * MM, "-")]
     if not used.all():
-        rest = "gap held"
         s_rest = np.concatenate([s[used][-1:], s[~used]])
         h_rest = np.concatenate([h[used][-1:], h[~used]])
         lines.append(
-            (f"to the stroke limit ({rest}, not exercised)", s_rest * MM, h_rest * MM, "--")
+            ("to the stroke limit (gap held, not exercised)", s_rest * MM, h_rest * MM, "--")
         )
     return lines
 
