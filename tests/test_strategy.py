@@ -29,8 +29,9 @@ def test_progress_is_read_from_the_last_quarter_of_the_iterations(o, i, do, di):
     factor, or the objective fell by the fraction without the infeasibility growing;
     stalled otherwise.  Any other stop is a failure, whatever the trend."""
     t = trend([o, o * (1 - do)], [i, i * di])
-    fell = i * di * PROGRESS_INFEASIBILITY <= i
-    lower = o * do >= PROGRESS_OBJECTIVE * o and i * di <= max(i, 1e-6)
+    (o0, o1), (i0, i1) = t["objective"], t["inf_pr"]  # as stored (o * do rounds otherwise)
+    fell = i1 * PROGRESS_INFEASIBILITY <= i0
+    lower = o0 - o1 >= PROGRESS_OBJECTIVE * o0 and i1 <= max(i0, 1e-6)
     expected = "progressing" if fell or lower else "stalled"
     assert progress_of("Maximum_Iterations_Exceeded", t) == expected
     assert progress_of("Restoration_Failed", t) == "failed"
