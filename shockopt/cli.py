@@ -180,6 +180,10 @@ def _print_design(r, where: Path) -> int:
         _print_metrics("verified (h(s) simulated)", ver.metrics, where)
         if r.info.get("fallback"):
             print(f"fallback: {r.info['fallback']}")
+        mesh = r.info.get("mesh")
+        if mesh and mesh["final_intervals"] != mesh["initial_intervals"]:
+            print(f"mesh refined: {mesh['initial_intervals']} -> {mesh['final_intervals']} "
+                  f"intervals ({mesh['ended']})")  # fmt: skip
         if r.scenarios:
             worst = max(r.scenarios, key=lambda v: v["metrics"]["nrmse"])
             print(f"worst scenario, verified: {worst['name']}, nrmse "

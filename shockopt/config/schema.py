@@ -418,6 +418,12 @@ class SolverSpec(_Strict):
     continuation: Bool = True
     coarse_fraction: Real = Field(0.4, gt=0, lt=1)
     initial_gap: Q("m", gt=0) | None = None  # constant start; default: match the duration
+    # error-controlled mesh refinement (time transcription, shockopt.optimal.mesh): from
+    # the intervals above, refine until the part's predicted and verified force differ by
+    # at most mesh_tolerance (RMS over the predicted span, fraction of the target's peak)
+    mesh_tolerance: Q("", gt=0, lt=0.1) = 1e-3
+    refine_passes: Int = Field(4, ge=0, le=20)  # 0: no refinement
+    max_intervals: Int = Field(1600, ge=10, le=20000)
     # any IPOPT option; checked against IPOPT itself when the file is read
     ipopt: dict[str, Int | Real | str] = Field(default_factory=dict)
 

@@ -78,9 +78,12 @@ class OcpResult:
     # iterations, and what they say: converged | progressing | stalled | failed
     trend: dict = field(default_factory=dict)
     progress: str = ""
-    # its part simulated (set by the solve strategy): the fit, and whether the limits hold
+    # its part simulated (set by the solve strategy): the fit, whether the limits hold,
+    # and the RMS difference of the predicted and the verified force (fraction of peak)
     verified_nrmse: float | None = None
     verified_limits_ok: bool | None = None
+    verified_pv: float | None = None
+    mesh: np.ndarray | None = None  # the time transcription's interval bounds, t / T
 
 
 class Transcription:

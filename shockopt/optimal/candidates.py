@@ -15,7 +15,7 @@ from shockopt.optimal.base import OcpResult
 from shockopt.physics.model import stroke
 from shockopt.physics.parameters import apply_free
 from shockopt.physics.shaft import Profile, machined_profile
-from shockopt.simulation.metrics import simulation_metrics
+from shockopt.simulation.metrics import prediction_difference, simulation_metrics
 from shockopt.simulation.simulate import Gap, SimulationError, simulate
 
 
@@ -47,12 +47,17 @@ def simulate_part(problem: Problem, prof: Profile):
     return sim
 
 
-def verified_fit(problem: Problem, res: OcpResult) -> tuple[float | None, bool | None]:
-    """(nrmse, whether every limit holds) of the solution's part simulated with the
-    problem's values and the solution's free parameters; (None, None) when it cannot
-    be simulated."""
+def verify(problem: Problem, res: OcpResult) -> Profile | None:
+    """Simulate the solution's part with the problem's values and the solution's free
+    parameters, and set its ``verified_*`` fields: the fit, whether every limit holds,
+    and the RMS difference of the predicted and the verified force over the predicted
+    span (all None when it cannot be simulated).  Returns the part."""
     try:
-        sim = simulate_part(with_params(problem, res.params), part_of(problem, res))
+        part = part_of(problem, res)
+        sim = simulate_part(with_params(problem, res.params), part)
     except (SimulationError, ValueError):
-        return None, None
-    return float(sim.metrics["nrmse"]), not sim.summary["limit_violations"]
+        return None
+    res.verified_nrmse = float(sim.metrics["nrmse"])
+    res.verified_limits_ok = not sim.summary["limit_violations"]
+    res.verified_pv = prediction_difference(problem.curve, res.t, res.F_n, sim)
+    return part

@@ -67,23 +67,36 @@ IPOPT_DEFAULTS = {
 class TimeCollocation(Transcription):
     """The collocation NLP for one formulation; build once, solve from any guess."""
 
-    def __init__(self, formulation: Formulation, solver):
+    def __init__(self, formulation: Formulation, solver, mesh=None):
+        """``mesh``: the interval bounds in t / T, from 0 to 1 (default: ``solver.intervals``
+        equal intervals; :mod:`shockopt.optimal.mesh` refines it)."""
         if len(formulation.scenarios) != 1:
             raise NotImplementedError("the time-domain transcription handles one scenario")
         self.formulation, self.solver = formulation, solver
-        self.N, self.deg = solver.intervals, solver.degree
+        N = solver.intervals if mesh is None else len(mesh) - 1
+        self.mesh = np.arange(N + 1) / N if mesh is None else np.asarray(mesh, float)
+        # equal intervals: exactly 1 / N (the solve is sensitive to the last bit, see below)
+        self.dtau = np.full(N, 1.0 / N) if mesh is None else np.diff(self.mesh)
+        self.N, self.deg, self.refined = N, solver.degree, mesh is not None
         tau = ca.collocation_points(self.deg, solver.scheme)
         self.tau = np.array([0.0, *tau])
         self.C, self.D, self.B = collocation_coefficients(self.tau)
-        k = np.arange(self.N)[:, None]
-        self.grid_tau = np.append(((k + self.tau[None, :]) / self.N).ravel(), 1.0)
+        self.grid_tau = np.append(self.points().ravel(), 1.0)
         self._solvers = {}
         self._build()
+
+    def points(self) -> np.ndarray:
+        """(N, deg + 1): t / T of every interval's start and collocation points."""
+        if not self.refined:
+            return (np.arange(self.N)[:, None] + self.tau[None, :]) / self.N
+        return self.mesh[:-1, None] + self.tau[None, :] * self.dtau[:, None]
 
     # ------------------------------------------------------------------ build
     def _interval(self) -> ca.Function:
         """One interval: collocation equations, end state, quadratures, path values."""
-        f, deg, dtau = self.formulation, self.deg, 1.0 / self.N
+        f, deg, width = self.formulation, self.deg, ca.SX.sym("dtau")  # its width in t / T
+        # equal intervals: the width as the constant it is (the same graph, the same path)
+        dtau = width if self.refined else 1.0 / self.N
         model = model_function(f.problem.model.damping_law, "contact")
         Xk, Xc = ca.SX.sym("Xk", NZ), ca.SX.sym("Xc", NZ, deg)
         U, P = ca.SX.sym("U"), ca.SX.sym("P", len(f.free))
@@ -105,7 +118,7 @@ class TimeCollocation(Transcription):
         rate_start = f.gap_rate(ca.exp(Xk[NX]) * H_SCALE * LN_RATE * U, T)
         return ca.Function(
             "interval",
-            [Xk, Xc, U, P, Ft, T],
+            [Xk, Xc, U, P, Ft, T, width],
             [
                 ca.vertcat(*eqs),
                 ca.mtimes(Z, ca.DM(self.D)),
@@ -120,7 +133,7 @@ class TimeCollocation(Transcription):
         """(Tm, Ts, parameter symbol, target at the points, tail of the fit after T)."""
         f, deg, N = self.formulation, self.deg, self.N
         curve, D = f.problem.curve, f.problem.curve.duration
-        t_unit = (np.arange(N)[None, :] + self.tau[1:, None]) / N  # (deg, N), t / T
+        t_unit = self.points()[:, 1:].T  # (deg, N), t / T
         if not f.free_end_time:
             self.Ft = curve.force(t_unit * D).ravel(order="F")
             Ft_all = ca.MX.sym("Ft", deg, N)
@@ -139,7 +152,9 @@ class TimeCollocation(Transcription):
         Xk, Xc = ca.MX.sym("Xk", NZ, N), ca.MX.sym("Xc", NZ, deg * N)
         U, XN, P = ca.MX.sym("U", 1, N), ca.MX.sym("XN", NZ), ca.MX.sym("P", nf)
         Tm, Ts, p_sym, Ft_all, tail = self._target()
-        eqs, x_end, fit, reg, path, rate0 = self._interval().map(N)(Xk, Xc, U, P, Ft_all, Tm)
+        eqs, x_end, fit, reg, path, rate0 = self._interval().map(N)(
+            Xk, Xc, U, P, Ft_all, Tm, ca.DM(self.dtau).T
+        )
         # nrmse^2 over the target's duration D: the event's [0, T] and the tail after T
         D = f.problem.curve.duration
         fit_total = ca.sum2(fit) * Tm / D + tail
@@ -196,7 +211,7 @@ class TimeCollocation(Transcription):
         Z[idx, NX] = lnh[:-1, None] + self.tau[None, :] * np.diff(lnh)[:, None]
         Xk = Z[idx[:, 0]].T
         Xc = np.concatenate([Z[idx[k, 1:]].T for k in range(N)], axis=1)
-        U = np.diff(lnh) * N / LN_RATE
+        U = np.diff(lnh) / self.dtau / LN_RATE if self.refined else np.diff(lnh) * N / LN_RATE
         P = [f.scaled(name, guess.params[name]) for name in f.free]
         if f.free_end_time:
             lo, hi = f.T_bounds
@@ -263,7 +278,7 @@ class TimeCollocation(Transcription):
             t=t,
             x=x,
             h=h,
-            u=np.interp((np.arange(self.N) + 0.5) * T / self.N, t, h) * LN_RATE * U / T,
+            u=np.interp((self.mesh[:-1] + self.dtau / 2) * T, t, h) * LN_RATE * U / T,
             F_n=F_n,
             F_DM=F_DM,
             dp=dp,

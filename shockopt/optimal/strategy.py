@@ -30,8 +30,10 @@ import numpy as np
 
 from shockopt.config.schema import Problem
 from shockopt.optimal.base import Guess, OcpResult, Transcription, resample_guess, states_on
-from shockopt.optimal.candidates import verified_fit, with_params
+from shockopt.optimal.candidates import part_of, verify, with_params
+from shockopt.optimal.collocation import TimeCollocation
 from shockopt.optimal.formulation import Formulation
+from shockopt.optimal.mesh import interval_errors, refined_mesh
 from shockopt.optimal.profile import ProfileCollocation
 from shockopt.optimal.shooting import ProfileShooting
 from shockopt.optimal.transcriptions import transcribe
@@ -195,6 +197,8 @@ def solve_on_mesh(problem: Problem, starts, info, name, verbose=False) -> OcpRes
             best = last
         if best is not None and _good_enough(best, rc):
             break
+    if best is not None:
+        return refine(problem, tr, best, info, name, verbose)
     if best is None and rc is not None and rc.status == "converged":
         info["fallback"] = (
             f"{name}: the {coarse_n}-interval solution is the design (on {s.intervals} "
@@ -243,10 +247,63 @@ def _attempt(problem, tr, guess, info, name, verbose) -> OcpResult:
         res = tr.solve(continue_from(tr, res), verbose=verbose, max_iter=more)
         used, elapsed, restarts = used + res.iterations, elapsed + res.solve_time_s, restarts + 1
     res.iterations, res.solve_time_s = used, elapsed
+    res.mesh = getattr(tr, "mesh", None)
     if res.status == "converged":
-        res.verified_nrmse, res.verified_limits_ok = verified_fit(problem, res)
+        verify(problem, res)
     info["stages"].append({**_stage(name, res), "restarts": restarts})
     return res
+
+
+#: a refinement pass splits the intervals whose error is within this factor of the
+#: largest, or within (tolerance / predicted-vs-verified) of it when that is smaller
+REFINE_FRACTION = 0.25
+
+
+def refine(problem: Problem, tr, res: OcpResult, info: dict, name: str, verbose=False):
+    """Error-controlled mesh refinement (:mod:`shockopt.optimal.mesh`) of a converged
+    time-transcription solution, pass by pass, until its part's predicted-vs-verified
+    difference is within ``solver.mesh_tolerance``.  A pass's solution is kept only
+    when it converged, holds the limits the previous one held, verifies no worse than
+    it by WORSE_THAN_COARSE and predicts better; else the refinement stops there.
+    ``info['mesh']`` says how it ended."""
+    s = problem.solver
+    if not isinstance(tr, TimeCollocation) or res.status != "converged":
+        return res
+    mesh = info["mesh"] = {"tolerance": s.mesh_tolerance, "initial_intervals": tr.N}
+    for k in range(1, s.refine_passes + 1):
+        pv = res.verified_pv
+        if pv is None or pv <= s.mesh_tolerance:
+            mesh["ended"] = "within the tolerance" if pv is not None else "not verified"
+            break
+        errors = interval_errors(tr, res, part_of(problem, res))
+        local = errors.max() * min(REFINE_FRACTION, s.mesh_tolerance / pv)
+        new = refined_mesh(tr.mesh, errors, local, tr.deg)
+        if len(new) - 1 > s.max_intervals:
+            mesh["ended"] = f"{len(new) - 1} intervals would exceed solver.max_intervals"
+            break
+        trk = TimeCollocation(tr.formulation, s, new)
+        label = f"{name}, refined mesh {k} ({trk.N} intervals)"
+        rk = _attempt(problem, trk, refine_guess(problem, trk, res), info, label, verbose)
+        if not _improves(rk, res):
+            mesh["ended"] = f"refinement {k} did not improve the prediction; the previous is kept"
+            break
+        tr, res = trk, rk
+    else:
+        mesh["ended"] = "solver.refine_passes reached" if s.refine_passes else "no refinement"
+    mesh.update(final_intervals=tr.N, predicted_vs_verified=res.verified_pv)
+    return res
+
+
+def _improves(new: OcpResult, old: OcpResult) -> bool:
+    """A refined solution replaces the previous one: see :func:`refine`."""
+    if new.status != "converged" or new.verified_pv is None:
+        return False
+    worse_limits = old.verified_limits_ok and not new.verified_limits_ok
+    return (
+        not worse_limits
+        and _fit(new) <= _fit(old) + WORSE_THAN_COARSE
+        and new.verified_pv < old.verified_pv
+    )
 
 
 def refine_guess(problem: Problem, tr: Transcription, rc: OcpResult):
@@ -279,6 +336,8 @@ def _stage(name, r: OcpResult) -> dict:
         "fit_nrmse": r.fit_nrmse,
         "verified_nrmse": r.verified_nrmse,
         "verified_limits_ok": r.verified_limits_ok,
+        "predicted_vs_verified": r.verified_pv,
+        "intervals": None if r.mesh is None else len(r.mesh) - 1,
         "trend": r.trend,
     }
 

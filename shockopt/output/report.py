@@ -306,8 +306,24 @@ def _stage_line(s: dict) -> str:
     line = (f"- {s['stage']}: {status}, {s['iterations']} iterations, "
             f"{s['solve_time_s']:.2f} s, fit nrmse {s['fit_nrmse'] * 100:.2f} %")  # fmt: skip
     if s.get("verified_nrmse") is not None:
-        line += f" (its part verified: {s['verified_nrmse'] * 100:.2f} %)"
+        line += f" (its part verified: {s['verified_nrmse'] * 100:.2f} %"
+        if s.get("predicted_vs_verified") is not None:
+            line += f", predicted vs verified {s['predicted_vs_verified'] * 100:.3f} %"
+        line += ")"
     return line
+
+
+def refinement_text(mesh: dict | None) -> str:
+    """One sentence on the mesh refinement, empty without one."""
+    if not mesh:
+        return ""
+    pv = mesh.get("predicted_vs_verified")
+    pv = "not verified" if pv is None else f"{pv * 100:.3f} %"
+    return (
+        f" Mesh refinement to a predicted-vs-verified difference of at most "
+        f"{mesh['tolerance'] * 100:g} % of the peak: {mesh['initial_intervals']} -> "
+        f"{mesh['final_intervals']} intervals, {pv} ({mesh['ended']})."
+    )
 
 
 def design_report(problem, summary, res, ver, rd, rev) -> str:
@@ -366,7 +382,7 @@ Status: **{summary["status"]}**. Problem file: `{problem.source}`.
 
 ## Solver
 
-- {transcription_text(problem)}
+- {transcription_text(problem)}{refinement_text(summary["mesh"].get("refinement"))}
 - Initial guess: {summary["initial_guess"]}.
 {stages}
 - Total: {summary["iterations"]} iterations, {summary["solve_time_s"]:.2f} s,

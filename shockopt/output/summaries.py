@@ -2,9 +2,11 @@
 
 from __future__ import annotations
 
+import numpy as np
+
 from shockopt.physics.model import stroke
 from shockopt.physics.parameters import free_key
-from shockopt.simulation.metrics import match_metrics, rms_difference
+from shockopt.simulation.metrics import match_metrics, prediction_difference
 
 
 def design_summary(r) -> dict:
@@ -88,6 +90,10 @@ def _optimal(r) -> dict:
             "scheme": p.solver.scheme,
             "degree": p.solver.degree,
             "intervals": p.solver.intervals,
+            # the refinement (time transcription): tolerance, initial and final
+            # intervals, the final predicted-vs-verified difference, how it ended
+            "refinement": r.info.get("mesh"),
+            "final_interval_bounds": None if res.mesh is None else np.asarray(res.mesh).tolist(),
         },
         "initial_guess": r.info["initial_guess"],
         "stages": r.info["stages"],
@@ -147,7 +153,7 @@ def predicted_metrics(problem, res) -> dict:
 
 
 def predicted_vs_verified(problem, res, ver) -> float:
-    """RMS difference over the predicted span [0, T]: the collocation knows nothing after
-    its end time (the verified tail after T is in the verified nrmse)."""
-    sim = ver.trajectory
-    return rms_difference(problem.curve, (res.t, res.F_n), (sim.t, sim.F_n), span=float(res.t[-1]))
+    """RMS difference over the predicted span (:func:`prediction_difference`): the
+    collocation knows nothing after its end time (the verified tail after T is in the
+    verified nrmse)."""
+    return prediction_difference(problem.curve, res.t, res.F_n, ver.trajectory)

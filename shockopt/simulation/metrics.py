@@ -64,6 +64,21 @@ def rms_difference(curve: TargetCurve, a: tuple, b: tuple, span: float | None = 
     return float(np.sqrt(np.trapezoid(e**2, tg) / curve.duration) / curve.peak)
 
 
+def prediction_difference(curve: TargetCurve, t, F, sim) -> float:
+    """How far a prediction (t, F) on [0, T] is from the verified run ``sim``: the RMS
+    difference over (t_1, T], t_1 the run's first sample after impact.
+
+    At impact the pad force jumps from 0 to c_p V0.  The collocation has the jump at
+    t = 0, the simulation's record at its first sample; interpolated from the record's
+    0 at t = 0 the verified force lags by one output step, which alone made 0.14 % of
+    the peak at every mesh (so no mesh refinement could go below it)."""
+    a, b = (np.asarray(t), np.asarray(F)), (np.asarray(sim.t), np.asarray(sim.F_n))
+    tg = compare_grid(curve, a[0], b[0])
+    tg = tg[(tg >= b[0][1]) & (tg <= a[0][-1])]
+    e = _on(tg, *a) - _on(tg, *b)
+    return float(np.sqrt(np.trapezoid(e**2, tg) / curve.duration) / curve.peak)
+
+
 def match_metrics(curve: TargetCurve, t, F, threshold: float, max_stroke, min_gap) -> dict:
     """The metrics written under `predicted` and `verified` in summary.json."""
     t = np.asarray(t, dtype=float)

@@ -1,0 +1,132 @@
+"""Error-controlled mesh refinement (issue 10): the error estimate finds the interval
+whose dynamics are off, the split keeps every bound, and the refined design's predicted
+and verified force agree within the tolerance."""
+
+from __future__ import annotations
+
+import casadi as ca
+import numpy as np
+import pytest
+from hypothesis import given
+from hypothesis import strategies as st
+
+from shockopt.config.schema import Problem
+from shockopt.jobs.design import design
+from shockopt.optimal.candidates import part_of
+from shockopt.optimal.collocation import TimeCollocation
+from shockopt.optimal.mesh import MAX_SPLIT, interval_errors, refined_mesh
+from shockopt.optimal.strategy import initial_guess
+from shockopt.optimal.transcriptions import transcribe
+from shockopt.physics.model import INDEX
+
+
+@given(
+    widths=st.lists(st.floats(0.01, 1.0), min_size=1, max_size=30),
+    errors=st.data(),
+    degree=st.integers(1, 5),
+)
+def test_a_refined_mesh_splits_exactly_the_intervals_above_the_tolerance(widths, errors, degree):
+    mesh = np.append(0.0, np.cumsum(widths) / np.sum(widths))
+    mesh[-1] = 1.0
+    e = np.array(errors.draw(st.lists(st.floats(0, 1e3), min_size=len(widths),
+                                      max_size=len(widths))))  # fmt: skip
+    tol = 1.0
+    new = refined_mesh(mesh, e, tol, degree)
+    if not (e > tol).any():
+        assert new is None
+        return
+    assert new[0] == 0.0 and new[-1] == 1.0 and np.all(np.diff(new) > 0)
+    assert np.all(np.isin(mesh, new))  # every old bound stays
+    for a, b, ek in zip(mesh[:-1], mesh[1:], e, strict=True):
+        inside = new[(new > a) & (new < b)]
+        parts = len(inside) + 1
+        if ek <= tol:
+            assert parts == 1
+        else:
+            # equal parts, as many as error ~ width^(degree + 1) asks, 2 to MAX_SPLIT
+            want = int(np.clip(np.ceil((ek / tol) ** (1 / (degree + 1))), 2, MAX_SPLIT))
+            assert parts == want
+            assert np.allclose(np.diff(np.concatenate([[a], inside, [b]])), (b - a) / parts)
+
+
+@pytest.fixture(scope="module")
+def solved():
+    """The reference on 40 intervals, solved from the default guess."""
+    pr = Problem(solver={"intervals": 40})
+    tr = transcribe(pr)
+    res = tr.solve(initial_guess(pr, tr)[0])
+    assert res.status == "converged"
+    return pr, tr, res
+
+
+def test_the_error_estimate_points_at_an_interval_whose_dynamics_are_off(solved):
+    """Compress the pad by 20 um more at one interval's start: its re-integration then
+    starts from a state the collocation did not have, and its force differs by about
+    k_p x 20 um at the first points.  That interval's error becomes the largest, the
+    others do not change."""
+    pr, tr, res = solved
+    part = part_of(pr, res)
+    base = interval_errors(tr, res, part)
+    k, shift = 12, 20e-6
+    start = k * tr.deg  # Radau: an interval's start is the previous one's last point
+    assert res.t[start] == pytest.approx(tr.mesh[k] * res.t[-1], rel=1e-12)
+    x = res.x.copy()
+    x[start, INDEX["x2"]] += shift
+    bumped = interval_errors(tr, type(res)(**{**res.__dict__, "x": x}), part)
+    assert int(np.argmax(bumped)) == k
+    expected = pr.model.pad_stiffness * shift / tr.formulation.F_ref
+    assert bumped[k] == pytest.approx(expected, rel=0.5)
+    others = np.delete(np.arange(tr.N), k)
+    assert np.allclose(bumped[others], base[others], atol=1e-12)
+
+
+def test_the_error_estimate_falls_with_the_interval_width(solved):
+    """Equal intervals 40 -> 100: the largest error falls at least as width^2 (Radau
+    degree 3 is of higher order; measured 0.027 % -> 0.001 %)."""
+    pr, tr, res = solved
+    fine = Problem(solver={"intervals": 100})
+    trf = transcribe(fine)
+    rf = trf.solve(initial_guess(fine, trf)[0])
+    e40, e100 = (
+        interval_errors(tr, res, part_of(pr, res)),
+        interval_errors(trf, rf, part_of(fine, rf)),
+    )
+    assert e100.max() < e40.max() / 2.5**2
+
+
+def test_a_refined_transcription_on_equal_bounds_is_the_uniform_one(solved):
+    """The mesh given explicitly as 40 equal intervals is the same NLP: objective and
+    constraints agree at the same point (to rounding; the uniform one keeps its width
+    as a constant, the refined one as a parameter of the interval function)."""
+    pr, tr, res = solved
+    trm = TimeCollocation(tr.formulation, pr.solver, np.linspace(0, 1, 41))
+    w = tr.pack(initial_guess(pr, tr)[0])
+    assert np.allclose(trm.pack(initial_guess(pr, trm)[0]), w, rtol=1e-12, atol=1e-12)
+    both = [ca.Function("nlp", [t.nlp["x"], t.nlp["p"]], [t.nlp["f"], t.nlp["g"]])
+            for t in (tr, trm)]  # fmt: skip
+    (f0, g0), (f1, g1) = (fn(w, t.Ft) for fn, t in zip(both, (tr, trm), strict=True))
+    assert float(f1) == pytest.approx(float(f0), rel=1e-10)
+    np.testing.assert_allclose(np.asarray(g1), np.asarray(g0), rtol=1e-9, atol=1e-9)
+
+
+def test_refinement_brings_the_prediction_within_the_tolerance():
+    """The reference from 40 intervals with a tolerance of 0.05 % of the peak: on 40 its
+    part's verified force differs from the predicted by 0.13 %; the refinement splits
+    where the error is, ends within the tolerance on fewer intervals than a uniform
+    mesh that reaches it (100: 0.013 %), and the design's own summary says the same
+    (its verification is a separate simulation)."""
+    r = design(Problem(solver={"intervals": 40, "mesh_tolerance": 5e-4}), baseline=False)
+    mesh = r.info["mesh"]
+    assert r.status == "converged" and mesh["ended"] == "within the tolerance"
+    assert 40 < mesh["final_intervals"] < 100
+    first = next(s for s in r.info["stages"] if s["stage"].startswith("gap, 40 intervals"))
+    assert first["predicted_vs_verified"] > 5e-4
+    assert r.ocp.verified_pv <= 5e-4 and len(r.ocp.mesh) == mesh["final_intervals"] + 1
+    assert r.summary()["predicted_vs_verified_nrmse"] == pytest.approx(r.ocp.verified_pv, rel=1e-6)
+    assert r.verified.metrics["nrmse"] <= first["verified_nrmse"] + 1e-3
+
+
+def test_no_refinement_when_switched_off():
+    r = design(Problem(solver={"intervals": 40, "refine_passes": 0}), baseline=False)
+    assert r.info["mesh"]["final_intervals"] == 40
+    assert r.info["mesh"]["ended"] == "no refinement"
