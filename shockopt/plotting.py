@@ -6,29 +6,29 @@ import contextlib
 import warnings
 from pathlib import Path
 
-import matplotlib
-
-matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
+import numpy as np
+from matplotlib.backends.backend_agg import FigureCanvasAgg
+from matplotlib.figure import Figure
 
 MS, MN, MM, MPA = 1e3, 1e-6, 1e3, 1e-6
 
 
 @contextlib.contextmanager
 def figure(path: Path, *args, dpi: int = 120, **kwargs):
-    """``plt.subplots(*args, **kwargs)`` saved as PNG at the end of the block; the figure
-    is closed whatever happens inside (no figure leaks on an error)."""
-    fig, axes = plt.subplots(*args, **kwargs)
-    try:
-        with warnings.catch_warnings():
-            # titles carry the user's names: a character the font lacks is drawn as a box
-            warnings.filterwarnings("ignore", message=r"Glyph \d+ .* missing from font")
-            yield fig, axes
-            fig.tight_layout()
-            fig.savefig(path, dpi=dpi)
-    finally:
-        plt.close(fig)
+    """``subplots(*args, **kwargs)`` of a new figure, saved as PNG at the end of the
+    block.  The figure is drawn by the Agg canvas alone, without pyplot (0.4 s of
+    imports, and no global figure registry to leak into on an error)."""
+    subplot_args = {k: kwargs.pop(k) for k in ("squeeze", "sharex") if k in kwargs}
+    fig = Figure(**kwargs)
+    FigureCanvasAgg(fig)
+    axes = fig.subplots(*args, **subplot_args)
+    with warnings.catch_warnings():
+        # titles carry the user's names: a character the font lacks is drawn as a box
+        warnings.filterwarnings("ignore", message=r"Glyph \d+ .* missing from font")
+        yield fig, axes
+        fig.tight_layout()
+        # zlib level 1: a third of the encoding time, files about 10 % larger
+        fig.savefig(path, dpi=dpi, pil_kwargs={"compress_level": 1})
 
 
 def _target_line(ax, curve, t_max):

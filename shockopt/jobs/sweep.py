@@ -245,13 +245,15 @@ def _write_rows(path, rows):
 
 
 def _plot(path, study, base, pts, results, rows):
-    from shockopt.plotting import figure, plt
+    from matplotlib import colormaps
+
+    from shockopt.plotting import figure
 
     with figure(path, figsize=(7, 4.2)) as (_, ax):
         c = base.curve  # the base problem's target, for reference
         t = np.linspace(0.0, c.duration, 1000)
         ax.plot(t * MS, c.force(t) * MN, "k--", lw=1.2, label=f"target of {base.name} (dashed)")
-        colors = plt.cm.viridis([i / max(1, len(pts) - 1) for i in range(len(pts))])
+        colors = colormaps["viridis"]([i / max(1, len(pts) - 1) for i in range(len(pts))])
         for c, r, row in zip(colors, results, rows, strict=True):
             label = row["label"] + ("" if not row["failed"] else f" ({row['ended_by']})")
             if r["t"] is not None:
