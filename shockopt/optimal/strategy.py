@@ -13,7 +13,10 @@
    iterations at a time and is restarted from its last iterate while progressing.
    Every stage is kept in ``info``; the result is the best-verified converged fine
    solution, or the converged coarse one (``info['fallback']``), never a failure
-   when a stage converged.
+   when a stage converged.  A coarse mesh above DIRECT_INTERVALS is itself solved
+   so.  The time transcription's result is then refined (:func:`refine`,
+   :mod:`shockopt.optimal.mesh`) until its predicted and verified force agree
+   within ``solver.mesh_tolerance``.
 3. Staging: with free static parameters, first with them fixed at the problem's
    values (clipped into their bounds), then free from that solution.
 4. Scenarios: the part for the problem's own values alone (1.-3., the free static
@@ -157,6 +160,12 @@ def _with_totals(res: OcpResult, info: dict) -> tuple[OcpResult, dict]:
     return res, info
 
 
+#: a coarse mesh above this many intervals is itself solved by continuation (800 ->
+#: 320 -> 128).  Measured on the reference at 800 intervals: 206 s for the whole design
+#: with the 320-interval stage from the guess, 153 s with it from 128 intervals (the
+#: 800-interval stage fails from every start either way; the 320 design is kept, 4.21 %)
+DIRECT_INTERVALS = 200
+
 #: a finer mesh's optimum whose part verifies worse than the coarse one's by more than
 #: this (nrmse) is taken for a poor local optimum: the fine mesh is solved from the next start
 WORSE_THAN_COARSE = 1e-3
@@ -176,15 +185,12 @@ def solve_on_mesh(problem: Problem, starts, info, name, verbose=False) -> OcpRes
     tr, rc, fine = transcribe(problem), None, []
     if s.continuation and coarse_n < s.intervals:
         coarse = problem.model_copy(update={"solver": s.model_copy(update={"intervals": coarse_n})})
-        trc = transcribe(coarse)
-        rc = _attempt(
-            problem,
-            trc,
-            starts[0][1](trc),
-            info,
-            f"{name}, coarse mesh ({coarse_n} intervals)",
-            verbose,
-        )
+        if coarse_n > DIRECT_INTERVALS:  # the coarse mesh by continuation too
+            rc = solve_on_mesh(coarse, starts[:1], info, name, verbose)
+        else:
+            trc = transcribe(coarse)
+            label = f"{name}, coarse mesh ({coarse_n} intervals)"
+            rc = _attempt(problem, trc, starts[0][1](trc), info, label, verbose)
         if rc.status == "converged":
             fine.append((" from the coarse solution", lambda tr: refine_guess(problem, tr, rc)))
     fine += starts
