@@ -4,9 +4,11 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 from scipy import integrate, optimize
 
-from shockopt.physics.model import coefficient, unpack, velocity_profile
+from shockopt.physics.model import coefficient, gap_for_coefficient, unpack, velocity_profile
 
 
 def quadrature_force(p_vec, h, V):
@@ -109,3 +111,22 @@ def test_velocity_profile_35_matches_finite_differences(ref, n):
     # second order, except that v ~ z^(1 + 1/n) at the mid-plane limits it to 1 + 1/n
     order = np.log2(errors[-2] / errors[-1])
     assert order > min(2.0, 1.0 + 1.0 / n) - 0.1
+
+
+@settings(deadline=None, max_examples=60)
+@given(
+    log_h=st.lists(st.floats(np.log(0.05e-3), np.log(8e-3)), min_size=1, max_size=40),
+    n=st.floats(0.5, 1.4),
+    law=st.sampled_from(["annular", "paper"]),
+)
+def test_the_gap_for_a_coefficient_inverts_the_law(ref, log_h, n, law):
+    """The reverse method's inversion of C(h): a gap inside the bounds comes back from its
+    own C; a coefficient beyond either bound's C gives that bound."""
+    p = ref.model.param_vector(n=n)
+    h_min, h_max = 0.1e-3, 5e-3
+    h = np.exp(np.array(log_h))
+    got = gap_for_coefficient(coefficient(h, p, law), p, law, h_min, h_max)
+    want = np.clip(h, h_min, h_max)
+    np.testing.assert_allclose(got, want, rtol=1e-9)
+    edges = gap_for_coefficient([np.inf, 0.0], p, law, h_min, h_max)
+    np.testing.assert_array_equal(edges, [h_min, h_max])

@@ -130,3 +130,23 @@ def test_no_refinement_when_switched_off():
     r = design(Problem(solver={"intervals": 40, "refine_passes": 0}), baseline=False)
     assert r.info["mesh"]["final_intervals"] == 40
     assert r.info["mesh"]["ended"] == "no refinement"
+
+
+def test_a_refined_solution_replaces_the_previous_only_when_better(solved):
+    """Kept: converged, limits held as before, verified no worse (0.1 point), predicted
+    better; otherwise the reason is named."""
+    from dataclasses import replace
+
+    from shockopt.optimal.strategy import _rejected
+
+    _, _, res = solved
+    old = replace(res, verified_nrmse=0.0420, verified_limits_ok=True, verified_pv=2e-3)
+    better = replace(old, verified_nrmse=0.0425, verified_pv=1e-3)
+    assert _rejected(better, old) is None
+    assert _rejected(replace(better, status="failed"), old) == "did not converge"
+    assert "breaks a limit" in _rejected(replace(better, verified_limits_ok=False), old)
+    assert "local optimum" in _rejected(replace(better, verified_nrmse=0.0431), old)
+    assert _rejected(replace(better, verified_pv=2e-3), old) == "did not predict better"
+    # a part that broke a limit before may be replaced by one that breaks one too
+    broke = replace(old, verified_limits_ok=False)
+    assert _rejected(replace(better, verified_limits_ok=False), broke) is None

@@ -270,7 +270,8 @@ def refine(problem: Problem, tr, res: OcpResult, info: dict, name: str, verbose=
     time-transcription solution, pass by pass, until its part's predicted-vs-verified
     difference is within ``solver.mesh_tolerance``.  A pass's solution is kept only
     when it converged, holds the limits the previous one held, verifies no worse than
-    it by WORSE_THAN_COARSE and predicts better; else the refinement stops there.
+    it by WORSE_THAN_COARSE and predicts better; else the refinement stops there
+    (:func:`_rejected` says why).
     ``info['mesh']`` says how it ended."""
     s = problem.solver
     if not isinstance(tr, TimeCollocation) or res.status != "converged":
@@ -290,8 +291,9 @@ def refine(problem: Problem, tr, res: OcpResult, info: dict, name: str, verbose=
         trk = TimeCollocation(tr.formulation, s, new)
         label = f"{name}, refined mesh {k} ({trk.N} intervals)"
         rk = _attempt(problem, trk, refine_guess(problem, trk, res), info, label, verbose)
-        if not _improves(rk, res):
-            mesh["ended"] = f"refinement {k} did not improve the prediction; the previous is kept"
+        why = _rejected(rk, res)
+        if why:
+            mesh["ended"] = f"refinement {k} {why}; the previous mesh's design is kept"
             break
         tr, res = trk, rk
     else:
@@ -300,16 +302,19 @@ def refine(problem: Problem, tr, res: OcpResult, info: dict, name: str, verbose=
     return res
 
 
-def _improves(new: OcpResult, old: OcpResult) -> bool:
-    """A refined solution replaces the previous one: see :func:`refine`."""
+def _rejected(new: OcpResult, old: OcpResult) -> str | None:
+    """Why a refined solution does not replace the previous one (see :func:`refine`);
+    None when it does."""
     if new.status != "converged" or new.verified_pv is None:
-        return False
-    worse_limits = old.verified_limits_ok and not new.verified_limits_ok
-    return (
-        not worse_limits
-        and _fit(new) <= _fit(old) + WORSE_THAN_COARSE
-        and new.verified_pv < old.verified_pv
-    )
+        return "did not converge" if new.status != "converged" else "could not be verified"
+    if old.verified_limits_ok and not new.verified_limits_ok:
+        return "breaks a limit the previous part held"
+    if _fit(new) > _fit(old) + WORSE_THAN_COARSE:
+        return (f"verified worse ({_fit(new):.2%} against {_fit(old):.2%}: another local "
+                "optimum)")  # fmt: skip
+    if new.verified_pv >= old.verified_pv:
+        return "did not predict better"
+    return None
 
 
 def refine_guess(problem: Problem, tr: Transcription, rc: OcpResult):

@@ -334,18 +334,38 @@ def coefficient(h, p_vec, law: str) -> np.ndarray:
 def gap_for_coefficient(C_target, p_vec, law: str, h_min: float, h_max: float) -> np.ndarray:
     """Invert C(h) = C_target for h in [h_min, h_max] (C falls monotonically in h).
 
-    Bisection in log h on arrays; a target outside [C(h_max), C(h_min)] returns
+    Regula falsi (Illinois) on ln C against ln h, bracketed, on arrays: C is close to
+    a power of h, so it converges in a few evaluations of C (60 bisection steps cost
+    0.3 s of every reference design).  A target outside [C(h_max), C(h_min)] returns
     the bound it lies beyond.
     """
     C_target = np.atleast_1d(np.asarray(C_target, dtype=float))
-    lo = np.full(C_target.shape, np.log(h_min))
-    hi = np.full(C_target.shape, np.log(h_max))
+    lo, hi = np.log(h_min), np.log(h_max)
+    c_lo, c_hi = (np.log(coefficient(np.exp(u), p_vec, law))[0] for u in (lo, hi))
+    with np.errstate(divide="ignore"):
+        target = np.log(C_target)
+    inside = (target < c_lo) & (target > c_hi)
+    out = np.where(target >= c_lo, h_min, h_max)
+    if not inside.any():
+        return out
+    y = target[inside]
+    a, b = np.full(y.shape, lo), np.full(y.shape, hi)
+    fa, fb = np.full(y.shape, c_lo) - y, np.full(y.shape, c_hi) - y  # fa > 0 > fb
+    side = np.zeros(y.shape)
     for _ in range(60):
-        mid = 0.5 * (lo + hi)
-        too_stiff = coefficient(np.exp(mid), p_vec, law) > C_target  # gap too small
-        lo = np.where(too_stiff, mid, lo)
-        hi = np.where(too_stiff, hi, mid)
-    return np.exp(0.5 * (lo + hi))
+        u = (a * fb - b * fa) / (fb - fa)
+        f = np.log(coefficient(np.exp(u), p_vec, law)) - y
+        left = f > 0  # the root is above u
+        a, fa = np.where(left, u, a), np.where(left, f, fa)
+        b, fb = np.where(left, b, u), np.where(left, fb, f)
+        # Illinois: halve the value at the end that stayed twice in a row
+        fb = np.where(left & (side > 0), fb / 2, fb)
+        fa = np.where(~left & (side < 0), fa / 2, fa)
+        side = np.where(left, 1.0, -1.0)
+        if np.all(np.abs(f) < 1e-13) or np.all(b - a < 1e-15):
+            break
+    out[inside] = np.exp(u)
+    return out
 
 
 def velocity_profile(z, h, dp, K, L, n):
