@@ -30,6 +30,7 @@ from pydantic import (
 from shockopt.config.textfiles import InputFileError
 from shockopt.config.textfiles import read_table as read_csv
 from shockopt.config.textfiles import read_yaml_mapping as _read_yaml
+from shockopt.config.tolerances import TolerancesSpec
 from shockopt.config.units import to_si
 from shockopt.physics import targets
 from shockopt.physics.parameters import BY_KEY, FREEABLE, PARAM_NAMES, PARAMETERS, apply_free
@@ -533,6 +534,7 @@ class Problem(_Strict):
     solver: SolverSpec = SolverSpec()
     simulation: SimulationSpec = SimulationSpec()
     scenarios: ScenariosSpec | None = None
+    tolerances: TolerancesSpec | None = None  # shockopt tolerance (config/tolerances.py)
     source: str = "<built-in reference problem>"
 
     @model_validator(mode="after")

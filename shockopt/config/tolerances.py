@@ -1,0 +1,112 @@
+"""The ``tolerances:`` block: the scatter a machined part meets, and what is accepted.
+
+Example::
+
+    tolerances:
+      samples: 2000
+      seed: 1
+      inputs:
+        consistency: {distribution: normal, rel_std: 5 %}     # oil batch / temperature
+        pad_stiffness: {distribution: uniform, rel_half_width: 10 %}
+        impact_velocity: {distribution: normal, std: 0.1 m/s}
+        gap_offset: {distribution: normal, std: 5 um}          # machining: the whole shaft
+        gap_waviness: {distribution: normal, std: 3 um, wavelength: 20 mm}
+      acceptance:
+        nrmse: 8 %
+        peak_error: 10 %            # |peak force / target peak - 1|
+        time_to_peak_error: 0.2 ms  # optional
+
+Every input is a model value (``model:`` key) or ``gap_offset`` (added to h(s)) or
+``gap_waviness`` (amplitude of a sine along the stroke of the given wavelength, its
+phase uniform).  A spread is absolute (``std``, ``half_width``, in the input's unit)
+or relative to the nominal value (``rel_std``, ``rel_half_width``, a fraction or %);
+the consistency K is relative only (its unit depends on n).
+"""
+
+from __future__ import annotations
+
+from typing import Annotated, Any, Literal
+
+from pydantic import BaseModel, BeforeValidator, ConfigDict, Field, Strict, field_validator
+
+from shockopt.config.units import short, to_si
+from shockopt.physics.parameters import BY_KEY, PARAMETERS
+
+GAP_INPUTS = ("gap_offset", "gap_waviness")
+TOLERANCE_INPUTS = tuple(p.key for p in PARAMETERS) + GAP_INPUTS
+
+
+def _q(unit: str, **limits):
+    return Annotated[float, BeforeValidator(lambda v: to_si(v, unit)), Field(**limits)]
+
+
+class _Strict(BaseModel):
+    model_config = ConfigDict(extra="forbid", frozen=True)
+
+
+class Spread(_Strict):
+    """One input's distribution; after validation ``std``/``half_width`` are SI and
+    ``relative`` says whether they are fractions of the nominal value."""
+
+    distribution: Literal["normal", "uniform"] = "normal"
+    std: Any = None
+    rel_std: Any = None
+    half_width: Any = None
+    rel_half_width: Any = None
+    wavelength: _q("m", gt=0) | None = None  # gap_waviness only
+    relative: bool = False  # set by the validator, not written in files
+    width: float = 0.0  # set by the validator: std (normal) or half width (uniform)
+
+
+class Acceptance(_Strict):
+    nrmse: _q("", gt=0) = 0.08
+    peak_error: _q("", gt=0) = 0.10
+    time_to_peak_error: _q("s", gt=0) | None = None
+
+
+class TolerancesSpec(_Strict):
+    samples: Annotated[int, Strict(), Field(ge=1, le=1_000_000)] = 2000
+    seed: Annotated[int, Strict(), Field(ge=0)] = 0
+    inputs: dict[str, Spread] = Field(default_factory=dict)
+    acceptance: Acceptance = Acceptance()
+
+    @field_validator("inputs")
+    @classmethod
+    def _inputs(cls, v: dict[str, Spread]):
+        out = {}
+        for key, spread in v.items():
+            if key not in TOLERANCE_INPUTS:
+                raise ValueError(
+                    f"{key}: not an input; allowed: {', '.join(TOLERANCE_INPUTS)}"
+                )
+            try:
+                out[key] = _resolved(key, spread)
+            except ValueError as e:
+                raise ValueError(f"{key}: {e}") from None
+        return out
+
+
+def _resolved(key: str, s: Spread) -> Spread:
+    """The spread with its width in SI (or as a fraction) and ``relative`` set."""
+    names = ("std", "rel_std") if s.distribution == "normal" else ("half_width", "rel_half_width")
+    other = ("half_width", "rel_half_width") if s.distribution == "normal" else ("std", "rel_std")
+    given = [n for n in names if getattr(s, n) is not None]
+    wrong = [n for n in other if getattr(s, n) is not None]
+    if wrong:
+        raise ValueError(f"{wrong[0]} is not a width of a {s.distribution} distribution "
+                         f"(use {' or '.join(names)})")  # fmt: skip
+    if len(given) != 1:
+        raise ValueError(f"give exactly one of {', '.join(names)}")
+    name = given[0]
+    relative = name.startswith("rel_")
+    if relative and key in GAP_INPUTS:
+        raise ValueError(f"{name}: the gap's error is absolute (use {names[0]}, e.g. 5 um)")
+    if not relative and key == "consistency":
+        raise ValueError(f"{name}: K's unit depends on n; give {names[1]} (e.g. 5 %)")
+    if (key == "gap_waviness") != (s.wavelength is not None):
+        raise ValueError("wavelength: needed by gap_waviness, and only by it")
+    unit = "" if relative else ("m" if key in GAP_INPUTS else BY_KEY[key].si)
+    width = to_si(getattr(s, name), unit)
+    if width < 0:
+        raise ValueError(f"{name}: must be >= 0, got {short(getattr(s, name))}")
+    return s.model_copy(update={"relative": relative, "width": width})
