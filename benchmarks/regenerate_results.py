@@ -10,6 +10,8 @@ Runs, through the command line exactly as a user would (user runs without
   shockopt design problems/codesign.yaml --out results/codesign/design
   shockopt design problems/robust.yaml --out results/robust/design
   shockopt sweep problems/studies/<study>.yaml --out results/studies/<study>
+  shockopt tolerance problems/tolerance.yaml --profile results/reference/design/profile.csv
+      --out results/reference/tolerance
 """
 
 from __future__ import annotations
@@ -42,3 +44,5 @@ if __name__ == "__main__":
     for study in sorted((ROOT / "problems" / "studies").glob("*.yaml")):
         out = f"results/studies/{study.stem}"
         run("sweep", str(study.relative_to(ROOT)), "--jobs", "2", "--out", out)
+    part = ("--profile", "results/reference/design/profile.csv")
+    run("tolerance", "problems/tolerance.yaml", *part, "--out", "results/reference/tolerance")

@@ -223,13 +223,7 @@ def cmd_sweep(args) -> int:
 
     study, base = load_study(args.study)
     out = _out(args, Path("shockopt-runs") / "studies" / study.name)
-    show = sys.stderr.isatty()
-
-    def bar(i, n):
-        if show:
-            done = "#" * int(30 * i / n)
-            print(f"\r[{done:<30}] {i}/{n}", end="" if i < n else "\n", file=sys.stderr, flush=True)
-
+    bar = _progress_bar()
     result = run_sweep(study, base, args.study, jobs=args.jobs, progress=bar)
     result.save(out)
     rows = result.rows
@@ -238,6 +232,69 @@ def cmd_sweep(args) -> int:
         if row["failed"]:
             print(f"  {row['label']}: {row['ended_by']} {row['error'] or ''}".rstrip())
     return EXIT_OK
+
+
+def cmd_tolerance(args) -> int:
+    from types import SimpleNamespace
+
+    from shockopt.config.schema import ProblemError
+    from shockopt.config.tolerances import TolerancesSpec
+    from shockopt.jobs.tolerance import run_tolerance
+    from shockopt.physics.shaft import Profile
+
+    problem = _load(args.problem)
+    if problem.tolerances is None:
+        raise ProblemError(f"{problem.source}: tolerances: no tolerances: block (see the "
+                           "README: inputs, acceptance, samples, seed)")  # fmt: skip
+    path = args.profile or str(Path("shockopt-runs") / problem.name / "design" / "profile.csv")
+    if args.profile is None and not Path(path).is_file():
+        raise ProblemError(f"--profile: no part given and {path} does not exist (run "
+                           "shockopt design first, or pass --profile FILE)")  # fmt: skip
+    gap = _gap_from_args(SimpleNamespace(gap=None, schedule=None, profile=path), problem)
+    s, h = gap.table[:, 0], gap.table[:, 1]
+    part = Profile(s, h, reached_m=float(s[-1]))
+    spec = problem.tolerances
+    update = {k: getattr(args, k) for k in ("samples", "seed") if getattr(args, k) is not None}
+    if update:
+        from pydantic import ValidationError
+
+        try:
+            spec = TolerancesSpec.model_validate(
+                {**spec.model_dump(exclude={"inputs"}), **update}
+            ).model_copy(update={"inputs": spec.inputs})
+        except ValidationError as e:
+            err = e.errors()[0]
+            raise ProblemError(f"--{err['loc'][0]}: {err['msg']}") from None
+        problem = problem.model_copy(update={"tolerances": spec})
+    out = _out(args, Path("shockopt-runs") / problem.name / "tolerance")
+    bar = _progress_bar()
+    result = run_tolerance(problem, part, args.workers, args.scheduler, progress=bar)
+    result.save(out)
+    summary = result.summary()
+    m = summary["metrics"].get("nrmse", {})
+    a = spec.acceptance
+    crit = f"nrmse <= {a.nrmse * 100:g} %, |peak error| <= {a.peak_error * 100:g} %"
+    if a.time_to_peak_error is not None:
+        crit += f", |time-to-peak error| <= {a.time_to_peak_error * 1e3:g} ms"
+    print(f"{problem.name}: {summary['samples']} samples, yield {summary['yield'] * 100:.1f} % "
+          f"({crit}); nrmse median "
+          f"{m.get('median', float('nan')) * 100:.2f} %, 95th percentile "
+          f"{m.get('p95', float('nan')) * 100:.2f} %; not simulated: "
+          f"{summary['not_simulated']}")  # fmt: skip
+    print(f"wrote {out}/")
+    return EXIT_OK
+
+
+def _progress_bar():
+    """A progress bar on stderr when it is a terminal, else nothing."""
+    show = sys.stderr.isatty()
+
+    def bar(i, n):
+        if show:
+            done = "#" * int(30 * i / n)
+            print(f"\r[{done:<30}] {i}/{n}", end="" if i < n else "\n", file=sys.stderr, flush=True)
+
+    return bar
 
 
 def _positive_int(text: str) -> int:
@@ -291,6 +348,17 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--out", help="output folder (default shockopt-runs/studies/<study>)")
     p.add_argument("--jobs", type=_positive_int, default=1, help="parallel processes (default 1)")
     p.set_defaults(func=cmd_sweep)
+
+    p = sub.add_parser("tolerance", help="Monte Carlo of a part over the tolerances: block")
+    p.add_argument("problem", help="problem YAML file with a tolerances: block")
+    p.add_argument("--profile", help="the part: CSV with columns stroke_m, gap_m "
+                   "(default shockopt-runs/<problem>/design/profile.csv)")  # fmt: skip
+    p.add_argument("--samples", type=_positive_int, help="override tolerances.samples")
+    p.add_argument("--seed", type=int, help="override tolerances.seed")
+    p.add_argument("--workers", type=_positive_int, help="local Dask workers (default: cores)")
+    p.add_argument("--scheduler", help="address of a running Dask scheduler to use instead")
+    p.add_argument("--out", help="output folder (default shockopt-runs/<problem>/tolerance)")
+    p.set_defaults(func=cmd_tolerance)
     return ap
 
 

@@ -161,3 +161,43 @@ def test_leftovers_of_a_dead_run_are_cleaned_and_a_lost_result_restored(tmp_path
 
     clean_leftovers(out)
     assert (out / "summary.json").read_text() == "{}" and not stale.exists() and not old.exists()
+
+
+def dask_workers() -> set[int]:
+    """Worker processes of a local Dask cluster (multiprocessing's spawned children)."""
+    import psutil
+
+    out = set()
+    for p in psutil.process_iter(["pid", "cmdline"]):
+        cmd = " ".join(p.info["cmdline"] or [])
+        if "spawn_main" in cmd or "resource_tracker" in cmd:
+            out.add(p.info["pid"])
+    return out
+
+
+def test_ctrl_c_during_a_tolerance_analysis_stops_its_dask_cluster(tmp_path):
+    """Ctrl-C while the local Dask cluster simulates: exit 130 within a second, the
+    earlier result as it was, no process of the cluster left."""
+    before = dask_workers()
+    f = tmp_path / "tol.yaml"
+    f.write_text("name: tol\ntolerances:\n  samples: 20000\n  inputs:\n"
+                 "    consistency: {rel_std: 5 %}\n")  # fmt: skip
+    out = tmp_path / "tolerance"
+    out.mkdir()
+    (out / "summary.json").write_text('{"earlier": true}\n')
+    earlier = snapshot(out)
+    profile = ROOT / "results" / "reference" / "design" / "profile.csv"
+    proc = start("tolerance", f, "--profile", profile, "--out", out, "--workers", "2")
+    try:
+        time.sleep(4.0)
+        assert len(dask_workers() - before) >= 2  # the cluster runs
+        elapsed, _, err = interrupt_after(proc, 0.0)
+    finally:
+        if proc.poll() is None:
+            os.killpg(proc.pid, signal.SIGKILL)
+    assert proc.returncode == 130 and elapsed < 1.0, err
+    assert snapshot(out) == earlier and leftovers(tmp_path) == []
+    deadline = time.monotonic() + 3.0
+    while dask_workers() - before:
+        assert time.monotonic() < deadline, dask_workers() - before
+        time.sleep(0.1)

@@ -67,6 +67,12 @@ class Acceptance(_Strict):
 class TolerancesSpec(_Strict):
     samples: Annotated[int, Strict(), Field(ge=1, le=1_000_000)] = 2000
     seed: Annotated[int, Strict(), Field(ge=0)] = 0
+    # CVODES tolerances of the samples (and of the nominal run they are compared with).
+    # Measured on 40 samples of problems/tolerance.yaml against the verification's 1e-8:
+    # 1e-5 moves the nrmse by at most 2.8e-5, the peak error by 7e-5, the duration by
+    # 1 us, at 6.3 ms a sample (1e-6: 3.6e-6, 12.9 ms; 1e-8: 20 ms)
+    rtol: Annotated[float, Field(ge=1e-12, lt=1e-2)] = 1e-5
+    atol: Annotated[float, Field(ge=1e-14, le=1e-2)] = 1e-7
     inputs: dict[str, Spread] = Field(default_factory=dict)
     acceptance: Acceptance = Acceptance()
 
@@ -76,9 +82,7 @@ class TolerancesSpec(_Strict):
         out = {}
         for key, spread in v.items():
             if key not in TOLERANCE_INPUTS:
-                raise ValueError(
-                    f"{key}: not an input; allowed: {', '.join(TOLERANCE_INPUTS)}"
-                )
+                raise ValueError(f"{key}: not an input; allowed: {', '.join(TOLERANCE_INPUTS)}")
             try:
                 out[key] = _resolved(key, spread)
             except ValueError as e:

@@ -31,7 +31,7 @@ def dask_client(workers: int | None = None, scheduler: str | None = None):
         n_workers=workers or os.cpu_count() or 1,
         threads_per_worker=1,
         processes=True,
-        dashboard_address=None,
+        dashboard_address=":0",  # no fixed port: another cluster may hold 8787
         silence_logs=logging.ERROR,
     )
     try:

@@ -46,18 +46,15 @@ def draw_samples(problem: Problem, spec: TolerancesSpec) -> dict[str, np.ndarray
     return out
 
 
-def sample_part(part: Profile, values: dict, wavelength: float | None) -> Profile:
-    """The part with a sample's machining error: an offset and a waviness of h(s)."""
-    s, h = part.stroke_m, part.gap_m.copy()
-    if "gap_waviness" in values:
-        s = np.union1d(s, np.linspace(0.0, s[-1], 2001))  # resolve the sine
-        h = np.interp(s, part.stroke_m, part.gap_m)
-        h += values["gap_waviness"] * np.sin(2 * np.pi * s / wavelength
-                                             + values["gap_waviness_phase"])  # fmt: skip
-    h = h + values.get("gap_offset", 0.0)
-    if h.min() <= 0:
-        raise ValueError(f"the machining error closes the gap ({h.min() * 1e6:.3g} um)")
-    return Profile(s, h, reached_m=part.reached_m)
+def machining_error(part: Profile, values: dict, wavelength: float | None) -> tuple:
+    """A sample's (offset, amplitude, wavenumber, phase) of h(s); ValueError when the
+    part's gap could close with it."""
+    off, amp = values.get("gap_offset", 0.0), values.get("gap_waviness", 0.0)
+    k = 2 * np.pi / wavelength if wavelength else 0.0
+    lowest = part.gap_m.min() + off - abs(amp)
+    if lowest <= 0:
+        raise ValueError(f"the machining error may close the gap ({lowest * 1e6:.3g} um)")
+    return (off, amp, k, values.get("gap_waviness_phase", 0.0))
 
 
 def _run_chunk(job) -> list[dict]:
@@ -73,7 +70,7 @@ def _run_chunk(job) -> list[dict]:
             model = {k: v for k, v in values.items() if k not in GAP_INPUTS
                      and k != "gap_waviness_phase"}  # fmt: skip
             pr = problem.with_model(**model) if model else problem
-            sim = simulate_part(pr, sample_part(part, values, wavelength))
+            sim = simulate_part(pr, part, machining_error(part, values, wavelength))
             row.update({k: sim.metrics[k] for k in METRICS}, ended_by=sim.metrics["ended_by"])
         except (SimulationError, ValueError) as e:  # pydantic's errors are ValueErrors
             row["error"] = " ".join(str(e).split())[:200]
@@ -90,6 +87,7 @@ class ToleranceResult:
     rows: list[dict]
     nominal: dict  # the part's metrics with the nominal values
     inputs: list[str] = field(default_factory=list)
+    metrics: tuple = METRICS
 
     def accepted(self, row: dict) -> bool:
         a = self.spec.acceptance
@@ -104,6 +102,15 @@ class ToleranceResult:
     def yield_fraction(self) -> float:
         return sum(self.accepted(r) for r in self.rows) / len(self.rows)
 
+    def summary(self) -> dict:
+        return tolerance_summary(self)
+
+    def save(self, folder):
+        """samples.csv, summary.json, histograms.png, inputs.png, written whole."""
+        from shockopt.output.tolerance import save_tolerance
+
+        return save_tolerance(self, self.summary(), folder)
+
 
 def run_tolerance(problem: Problem, part: Profile, workers=None, scheduler=None,
                   progress=None) -> ToleranceResult:  # fmt: skip
@@ -112,6 +119,8 @@ def run_tolerance(problem: Problem, part: Profile, workers=None, scheduler=None,
     from shockopt.optimal.candidates import simulate_part
 
     spec = problem.tolerances or TolerancesSpec()
+    sim = problem.simulation.model_copy(update={"rtol": spec.rtol, "atol": spec.atol})
+    problem = problem.model_copy(update={"simulation": sim})
     values = draw_samples(problem, spec)
     keys = list(values)
     items = [(i, {k: float(values[k][i]) for k in keys}) for i in range(spec.samples)]

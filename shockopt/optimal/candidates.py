@@ -39,10 +39,11 @@ def with_params(problem: Problem, params: dict) -> Problem:
     return problem.with_model(**apply_free(params, problem.model.shock_mass))
 
 
-def simulate_part(problem: Problem, prof: Profile):
+def simulate_part(problem: Problem, prof: Profile, error=(0.0, 0.0, 0.0, 0.0)):
     """The part h(s) simulated with the problem's values, the whole pulse until the
-    muzzle is unloaded; ``sim.metrics`` its match with the target."""
-    sim = simulate(problem, Gap.profile(*prof.as_table()))
+    muzzle is unloaded; ``sim.metrics`` its match with the target.  ``error``: a
+    machining error of the part (:class:`~shockopt.simulation.simulate.Gap`)."""
+    sim = simulate(problem, Gap.profile(*prof.as_table(), error=error))
     sim.metrics = simulation_metrics(problem, sim)
     return sim
 

@@ -62,6 +62,9 @@ class Gap:
     mode: str
     value: float | None = None  # constant [m]
     table: np.ndarray | None = None  # (time_s or stroke_m, gap_m) rows
+    # a profile's machining error: (offset [m], waviness amplitude [m], wavenumber
+    # [1/m], phase [rad]); the integrator is the part's, whatever the error
+    error: tuple = (0.0, 0.0, 0.0, 0.0)
 
     @classmethod
     def constant(cls, h: float) -> Gap:
@@ -72,8 +75,9 @@ class Gap:
         return cls("schedule", table=np.column_stack([t, h]).astype(float))
 
     @classmethod
-    def profile(cls, s, h) -> Gap:
-        return cls("profile", table=np.column_stack([s, h]).astype(float))
+    def profile(cls, s, h, error=(0.0, 0.0, 0.0, 0.0)) -> Gap:
+        table = np.column_stack([s, h]).astype(float)
+        return cls("profile", table=table, error=tuple(float(e) for e in error))
 
     @classmethod
     def from_spec(cls, spec: GapSpec) -> Gap:
@@ -88,15 +92,26 @@ class Gap:
         return f"{self.mode} h({'t' if self.mode == 'schedule' else 's'}), {lo:.3g}-{hi:.3g} mm"
 
 
-def gap_expression(gap_mode: str, table, x, tau, hp):
-    """h as a CasADi expression of the state (profile), time (schedule) or a parameter."""
+#: the gap parameters hp of an event: the constant gap, or a profile's machining error
+#: (offset [m], waviness amplitude [m], its wavenumber 2 pi / wavelength [1/m], phase)
+NHP = 4
+
+
+def gap_expression(gap_mode: str, table, x, tau, hp=None):
+    """h as a CasADi expression of the state (profile), time (schedule) or a parameter.
+
+    A profile with ``hp`` is the part with a machining error:
+    h(s) + offset + amplitude sin(wavenumber s + phase) (all 0: the part itself)."""
     if gap_mode == "constant":
-        return hp
+        return hp[0]
     grid, vals = table[:, 0], table[:, 1]
     arg = tau if gap_mode == "schedule" else stroke(x)
     arg = ca.fmin(ca.fmax(arg, grid[0]), grid[-1])  # hold the end values
     interp = ca.interpolant("h_of", "linear", [grid.tolist()], vals.tolist())
-    return interp(arg)
+    h = interp(arg)
+    if gap_mode == "profile" and hp is not None:
+        h = h + hp[0] + hp[1] * ca.sin(hp[2] * arg + hp[3])
+    return h
 
 
 @lru_cache(maxsize=32)
@@ -109,7 +124,7 @@ def _event_function(law: str, gap_mode: str, tab) -> ca.Function:
     x = ca.SX.sym("x", NX)
     tau = ca.SX.sym("t")
     p = ca.SX.sym("p", NP)
-    hp = ca.SX.sym("hp")
+    hp = ca.SX.sym("hp", NHP)
     h = gap_expression(gap_mode, table, x, tau, hp)
     xdot, F_n, F_DM, dp, F_res, V = model_function(law, "unilateral")(x, h, p)
     return ca.Function("event", [x, tau, p, hp], [xdot, h, F_n, F_DM, dp, F_res, V])
@@ -121,7 +136,7 @@ def _integrator(law: str, gap_mode: str, samples: int, dt: float, rtol: float, a
     x = ca.SX.sym("x", NX)
     tau = ca.SX.sym("t")
     p = ca.SX.sym("p", NP)
-    hp = ca.SX.sym("hp")
+    hp = ca.SX.sym("hp", NHP)
     xdot, _, F_n, F_DM, _, F_res, V = _event_function(law, gap_mode, tab)(x, tau, p, hp)
     quad = ca.vertcat(
         F_DM * V,  # damper work
@@ -154,7 +169,7 @@ def _output_function(law: str, gap_mode: str, tab, n: int) -> ca.Function:
     x = ca.SX.sym("x", NX)
     tau = ca.SX.sym("t")
     p = ca.SX.sym("p", NP)
-    hp = ca.SX.sym("hp")
+    hp = ca.SX.sym("hp", NHP)
     _, h, F_n, F_DM, dp, F_res, _ = _event_function(law, gap_mode, tab)(x, tau, p, hp)
     fun = ca.Function("outputs", [x, tau, p, hp], [ca.vertcat(h, F_n, F_DM, dp, F_res)])
     return fun.map(n)
@@ -178,7 +193,7 @@ def simulate(problem: Problem, gap: Gap, params: np.ndarray | None = None) -> Tr
     dt = sim_opts.output_step
     tab = None if gap.table is None else np.ascontiguousarray(gap.table).tobytes()
     F = _integrator(law, gap.mode, CHUNK_SAMPLES, dt, sim_opts.rtol, sim_opts.atol, tab)
-    hp = gap.value if gap.mode == "constant" else 0.0
+    hp = np.array([gap.value, 0.0, 0.0, 0.0]) if gap.mode == "constant" else np.array(gap.error)
     pv = np.append(p, hp)
     x0 = np.append(initial_state(p[PARAM_NAMES.index("V0")]), 0.0)
     xs, qs = [x0[None, :]], [np.zeros((1, 5))]

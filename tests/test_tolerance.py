@@ -1,0 +1,152 @@
+"""Monte Carlo tolerance analysis (issue 11) on a real local Dask cluster."""
+
+from __future__ import annotations
+
+import csv
+import json
+import time
+from pathlib import Path
+
+import numpy as np
+import psutil
+import pytest
+
+from shockopt.config.schema import Problem
+from shockopt.jobs.tolerance import METRICS, draw_samples, run_tolerance
+from shockopt.physics.shaft import Profile
+
+ROOT = Path(__file__).resolve().parent.parent
+PART_CSV = ROOT / "results" / "reference" / "design" / "profile.csv"
+
+
+@pytest.fixture(scope="module")
+def part():
+    rows = list(csv.DictReader(PART_CSV.read_text().splitlines()))
+    s = np.array([float(r["stroke_m"]) for r in rows])
+    return Profile(s, np.array([float(r["gap_m"]) for r in rows]), reached_m=float(s[-1]))
+
+
+def problem(samples, inputs, seed=3, **acceptance):
+    return Problem(tolerances={"samples": samples, "seed": seed, "inputs": inputs,
+                               "acceptance": acceptance or {}})  # fmt: skip
+
+
+EVERY_KIND = {
+    "consistency": {"rel_std": "5 %"},
+    "pad_stiffness": {"distribution": "uniform", "rel_half_width": "10 %"},
+    "impact_velocity": {"std": "0.1 m/s"},
+    "gap_offset": {"std": "5 um"},
+    "gap_waviness": {"std": "2 um", "wavelength": "20 mm"},
+}
+
+
+def test_samples_follow_their_distributions():
+    """2000 draws: the normal's standard deviation and the uniform's bounds as declared
+    (absolute in SI, relative to the nominal value), the phase uniform on [0, 2 pi)."""
+    pr = problem(2000, EVERY_KIND)
+    v = draw_samples(pr, pr.tolerances)
+    m = pr.model
+    assert np.std(v["consistency"]) / m.consistency == pytest.approx(0.05, rel=0.08)
+    assert np.mean(v["consistency"]) / m.consistency == pytest.approx(1.0, abs=0.005)
+    k = v["pad_stiffness"] / m.pad_stiffness
+    assert 0.9 <= k.min() < 0.905 and 1.095 < k.max() <= 1.1
+    assert np.std(v["impact_velocity"]) == pytest.approx(0.1, rel=0.08)
+    assert np.std(v["gap_offset"]) == pytest.approx(5e-6, rel=0.08)
+    phase = v["gap_waviness_phase"]
+    assert phase.min() >= 0 and phase.max() < 2 * np.pi
+
+
+def test_zero_spreads_give_the_nominal_metrics_exactly(part):
+    """Every input with a zero width: every sample is the nominal run, to the last bit."""
+    zero = {k: {**s, **{w: 0 for w in s if w in ("std", "rel_std", "rel_half_width")}}
+            for k, s in EVERY_KIND.items()}  # fmt: skip
+    r = run_tolerance(problem(6, zero), part, workers=1)
+    for row in r.rows:
+        assert row["error"] == ""
+        assert {k: row[k] for k in METRICS} == {k: r.nominal[k] for k in METRICS}
+
+
+def _children():
+    return [c for c in psutil.Process().children(recursive=True) if c.is_running()]
+
+
+def test_same_seed_same_samples_on_one_and_two_workers_and_no_process_left(part):
+    """The samples are drawn before they are sent out: 1 and 2 workers give the same rows.
+    The local cluster is started and stopped by the run: no worker process is left."""
+    before = {c.pid for c in _children()}
+    pr = problem(120, EVERY_KIND)
+    one = run_tolerance(pr, part, workers=1)
+    two = run_tolerance(pr, part, workers=2)
+    assert one.rows == two.rows
+    assert len({row["nrmse"] for row in one.rows}) > 100  # the samples differ
+    deadline = time.monotonic() + 10
+    while {c.pid for c in _children()} - before and time.monotonic() < deadline:
+        time.sleep(0.2)
+    assert not {c.pid for c in _children()} - before
+
+
+def test_a_sample_that_cannot_run_is_recorded_and_counted(part):
+    """A machining error that could close the gap, and a negative pad stiffness: recorded
+    with the reason, counted as not simulated and not accepted; the others run."""
+    pr = problem(40, {"gap_offset": {"std": "0.4 mm"}, "pad_stiffness": {"rel_std": "60 %"}})
+    r = run_tolerance(pr, part, workers=1)
+    bad = [row for row in r.rows if row["error"]]
+    assert bad and len(bad) < len(r.rows)
+    assert any("close the gap" in row["error"] for row in bad)
+    assert any("pad_stiffness" in row["error"] for row in bad)
+    assert r.summary()["not_simulated"] == len(bad)
+    assert not any(r.accepted(row) for row in bad)
+
+
+def test_the_command_writes_samples_summary_and_plots(tmp_path, run_cli):
+    """samples.csv holds every sample with its inputs and metrics; the yield in
+    summary.json is the share of rows meeting every criterion, recomputed here."""
+    f = tmp_path / "p.yaml"
+    f.write_text(
+        "name: tol\ntolerances:\n  samples: 30\n  seed: 2\n  inputs:\n"
+        "    consistency: {rel_std: 8 %}\n    impact_velocity: {std: 0.2 m/s}\n"
+        "  acceptance: {nrmse: 5 %, peak_error: 9 %}\n"
+    )
+    code, out, err = run_cli("tolerance", f, "--profile", PART_CSV, "--out", tmp_path / "o",
+                             "--workers", 1)  # fmt: skip
+    assert code == 0, err
+    assert "yield" in out
+    rows = list(csv.DictReader((tmp_path / "o" / "samples.csv").read_text().splitlines()))
+    summary = json.loads((tmp_path / "o" / "summary.json").read_text())
+    assert len(rows) == summary["samples"] == 30
+    assert "impact_velocity_m_per_s" in rows[0] and "consistency_Pa_s^n" in rows[0]
+    ok = [float(r["nrmse"]) <= 0.05 and abs(float(r["peak_error"])) <= 0.09 for r in rows]
+    assert summary["yield"] == pytest.approx(np.mean(ok))
+    assert [r["accepted"] == "True" for r in rows] == ok
+    for png in ("histograms.png", "inputs.png"):
+        assert (tmp_path / "o" / png).stat().st_size > 10_000
+
+
+@pytest.mark.parametrize(
+    "block, why",
+    [
+        ("inputs: {viscosity: {std: 1}}", "viscosity: not an input"),
+        ("inputs: {consistency: {std: 0.1}}", "give rel_std"),
+        ("inputs: {gap_offset: {rel_std: 1 %}}", "absolute"),
+        ("inputs: {gap_waviness: {std: 2 um}}", "wavelength"),
+        ("inputs: {pad_stiffness: {distribution: uniform, std: 1 %}}", "half_width"),
+        ("inputs: {impact_velocity: {std: 0.1 kg}}", "m/s"),
+    ],
+)
+def test_a_bad_tolerances_block_is_named(tmp_path, run_cli, block, why):
+    f = tmp_path / "p.yaml"
+    f.write_text(f"tolerances:\n  {block}\n")
+    code, _, err = run_cli("check", f)
+    assert code == 2 and "tolerances" in err and why in err, err
+
+
+def test_an_existing_cluster_is_used_and_left_running(part):
+    """--scheduler ADDRESS: the job runs on that cluster, which it does not stop."""
+    from distributed import Client, LocalCluster
+
+    with LocalCluster(n_workers=1, threads_per_worker=1, dashboard_address=":0") as cluster:
+        r = run_tolerance(problem(20, EVERY_KIND), part, scheduler=cluster.scheduler_address)
+        local = run_tolerance(problem(20, EVERY_KIND), part, workers=1)
+        assert r.rows == local.rows
+        with Client(cluster.scheduler_address) as c:
+            assert len(c.scheduler_info()["workers"]) == 1
