@@ -281,6 +281,10 @@ def cmd_tolerance(args) -> int:
           f"{m.get('median', float('nan')) * 100:.2f} %, 95th percentile "
           f"{m.get('p95', float('nan')) * 100:.2f} %; not simulated: "
           f"{summary['not_simulated']}")  # fmt: skip
+    for row in result.sensitivities[:3]:
+        print(f"  sensitivity to {row['input']} (per {row['per']}): nrmse "
+              f"{row['d_nrmse_per_step'] * 100:+.3f}, peak error "
+              f"{row['d_peak_error_per_step'] * 100:+.3f} points of %")  # fmt: skip
     print(f"wrote {out}/")
     return EXIT_OK
 

@@ -19,6 +19,7 @@ import numpy as np
 from shockopt.config.schema import Problem
 from shockopt.config.tolerances import GAP_INPUTS, TolerancesSpec
 from shockopt.physics.shaft import Profile
+from shockopt.simulation.simulate import Gap
 
 #: the metrics of a sample (simulation_metrics keys) kept in samples.csv
 METRICS = ("nrmse", "peak_error", "time_to_peak_error_s", "impulse_error", "duration_error_s",
@@ -88,6 +89,7 @@ class ToleranceResult:
     nominal: dict  # the part's metrics with the nominal values
     inputs: list[str] = field(default_factory=list)
     metrics: tuple = METRICS
+    sensitivities: list = field(default_factory=list)  # :func:`sensitivities`, ranked
 
     def accepted(self, row: dict) -> bool:
         a = self.spec.acceptance
@@ -127,10 +129,13 @@ def run_tolerance(problem: Problem, part: Profile, workers=None, scheduler=None,
     wavelength = spec.inputs["gap_waviness"].wavelength if "gap_waviness" in spec.inputs else None
     jobs = [(problem, part, wavelength, items[j : j + CHUNK]) for j in range(0, len(items), CHUNK)]
     with dask_client(workers, scheduler) as client:
+        # the sensitivities (about 30 runs) as one more task, beside the samples
+        sens = client.submit(sensitivities, problem, part, sorted(spec.inputs), pure=False)
         chunks = map_chunks(client, _run_chunk, jobs, progress)
+        sens = sens.result()
     rows = [r for chunk in chunks for r in chunk]
     nominal = simulate_part(problem, part).metrics
-    return ToleranceResult(problem, spec, rows, nominal, keys)
+    return ToleranceResult(problem, spec, rows, nominal, keys, sensitivities=sens)
 
 
 def tolerance_summary(r: ToleranceResult) -> dict:
@@ -155,4 +160,60 @@ def tolerance_summary(r: ToleranceResult) -> dict:
         "not_ended": sum(1 for row in ok if row["ended_by"] not in ENDED_OK),
         "nominal": r.nominal,
         "metrics": stats,
+        # d metric (fraction) per 1 % of the input (1 um of the gap offset), and at its
+        # spread; ranked by the nrmse's (simulation.sensitivity)
+        "sensitivities": r.sensitivities,
     }
+
+
+#: the metrics of the sensitivity table (simulation_metrics keys)
+SENSITIVE = ("nrmse", "peak_error", "time_to_peak_error_s", "impulse_error", "duration_error_s")
+
+
+def sensitivities(problem: Problem, part: Profile, keys) -> list[dict]:
+    """The nominal part's sensitivities to each input of ``keys`` (model values of the
+    parameter vector and the gap offset), ranked by the nrmse's.
+
+    Per step of the input (1 % of its nominal value, 1 um of the gap offset): central
+    secants of whole simulations at +- one step, so that the end of the event, where
+    the dynamics switch, is taken as it happens (:mod:`shockopt.simulation.sensitivity`);
+    ``linearity``: how far the secants at +- half a step differ from them (the largest
+    over the metrics, relative).  The peak error's local slope from CVODES' forward
+    sensitivities beside it.  ``*_at_spread``: the secant times the input's own spread
+    (one standard deviation or half width)."""
+    from shockopt.optimal.candidates import simulate_part
+    from shockopt.physics.parameters import BY_KEY, NP, PARAM_NAMES
+    from shockopt.simulation.sensitivity import peak_slopes
+
+    cols = []
+    for key in keys:
+        if key == "gap_offset":
+            cols.append((key, NP, 1e-6, "1 um"))
+        elif key in BY_KEY and BY_KEY[key].symbol in PARAM_NAMES:
+            nominal = getattr(problem.model, key)
+            cols.append((key, PARAM_NAMES.index(BY_KEY[key].symbol), 0.01 * nominal, "1 %"))
+    if not cols:
+        return []
+
+    def run(key, delta):
+        if key == "gap_offset":
+            return simulate_part(problem, part, (delta, 0.0, 0.0, 0.0)).metrics
+        return simulate_part(problem.with_model(**{key: getattr(problem.model, key) + delta}),
+                             part).metrics  # fmt: skip
+
+    slopes = peak_slopes(problem, Gap.profile(*part.as_table()), [c[1] for c in cols])
+    spreads = problem.tolerances.inputs if problem.tolerances else {}
+    rows = []
+    for j, (key, _, step, per) in enumerate(cols):
+        full = {m: (run(key, step)[m] - run(key, -step)[m]) / 2 for m in SENSITIVE}
+        half = {m: run(key, step / 2)[m] - run(key, -step / 2)[m] for m in SENSITIVE}
+        row = {"input": key, "per": per, **{f"d_{m}_per_step": full[m] for m in SENSITIVE}}
+        row["linearity"] = max(abs(half[m] - full[m]) / max(abs(full[m]), 1e-12)
+                               for m in ("nrmse", "peak_error"))  # fmt: skip
+        row["peak_error_local_slope_per_step"] = float(slopes[j] * step)
+        s = spreads.get(key)
+        if s is not None:
+            width = s.width * (getattr(problem.model, key) if s.relative else 1.0)
+            row.update({f"d_{m}_at_spread": full[m] * width / step for m in SENSITIVE})
+        rows.append(row)
+    return sorted(rows, key=lambda r: -abs(r["d_nrmse_per_step"]))

@@ -33,6 +33,7 @@ def save_tolerance(result, summary: dict, folder: Path) -> Path:
     with atomic_dir(folder) as tmp:
         _samples_csv(tmp / "samples.csv", result)
         write_json(tmp / "summary.json", summary)
+        (tmp / "report.md").write_text(tolerance_report(result, summary))
         _histograms(tmp / "histograms.png", result)
         if result.inputs:
             _against_inputs(tmp / "inputs.png", result)
@@ -115,3 +116,74 @@ def _against_inputs(path: Path, r) -> None:
             ax.set_visible(False)
         axes[0, 0].legend(fontsize=8)
         fig.suptitle(f"{r.problem.name}: the fit against each input")
+
+
+def tolerance_report(r, summary: dict) -> str:
+    """report.md: the yield against the criteria, the spread of the metrics, the ranked
+    sensitivities (engineering units in every column)."""
+    a = r.spec.acceptance
+    crit = [f"nrmse <= {a.nrmse * 100:g} %", f"|peak error| <= {a.peak_error * 100:g} %"]
+    if a.time_to_peak_error is not None:
+        crit.append(f"|time-to-peak error| <= {a.time_to_peak_error * 1e3:g} ms")
+    lines = [
+        f"# Tolerance analysis: {r.problem.name}",
+        "",
+        f"{summary['samples']} samples (seed {summary['seed']}), the part simulated with each "
+        f"sample's values. **Yield {summary['yield'] * 100:.1f} %** against "
+        f"{', '.join(crit)}; not simulated: {summary['not_simulated']}, not ended: "
+        f"{summary['not_ended']}.",
+        "",
+        "## Inputs",
+        "",
+        "| input | distribution | width |",
+        "|---|---|---|",
+    ]
+    for key, s in r.spec.inputs.items():
+        label, f = input_label(key)
+        unit = label[label.rindex("[") + 1 : -1]
+        unit = "" if unit == "-" else f" {unit}"
+        width = f"{s.width * 100:g} % of nominal" if s.relative else f"{s.width * f:g}{unit}"
+        kind = "std" if s.distribution == "normal" else "half width"
+        lines.append(f"| {label} | {s.distribution} | {kind} {width} |")
+    lines += ["", "## Metrics over the samples", ""]
+    lines += ["| metric | nominal | 5 % | median | 95 % |", "|---|---:|---:|---:|---:|"]
+    for key, label, f, _ in HISTOGRAMS:
+        st = summary["metrics"].get(key)
+        if st:
+            lines.append(f"| {label} | {r.nominal[key] * f:.3f} | {st['p5'] * f:.3f} | "
+                         f"{st['median'] * f:.3f} | {st['p95'] * f:.3f} |")  # fmt: skip
+    if r.sensitivities:
+        lines += [
+            "", "## Sensitivities of the nominal run", "",
+            "Change of each metric per step of the input (1 % of its nominal value, 1 um "
+            "of the gap offset): central secants of whole simulations at +- one step. "
+            "Linearity: how far the secants at +- half a step differ (largest of nrmse and "
+            "peak error): the nrmse is at its minimum for the design, so its secants are "
+            "small and far from linear; the Monte Carlo holds the whole effect. The peak "
+            "error's local slope (CVODES forward sensitivities) checks its secant.", "",
+            "| input | step | nrmse [% pts] | peak error [% pts] | peak error, local slope "
+            "[% pts] | time to peak [ms] | impulse error [% pts] | linearity [%] | nrmse "
+            "at spread [% pts] | peak error at spread [% pts] |",
+            "|---|---|---:|---:|---:|---:|---:|---:|---:|---:|",
+        ]  # fmt: skip
+        for row in r.sensitivities:
+            label, _ = input_label(row["input"])
+            at = [row.get(f"d_{m}_at_spread") for m in ("nrmse", "peak_error")]
+            cells = [
+                f"{row['d_nrmse_per_step'] * 100:+.4f}",
+                f"{row['d_peak_error_per_step'] * 100:+.4f}",
+                f"{row['peak_error_local_slope_per_step'] * 100:+.4f}",
+                f"{row['d_time_to_peak_error_s_per_step'] * 1e3:+.4f}",
+                f"{row['d_impulse_error_per_step'] * 100:+.4f}",
+                f"{row['linearity'] * 100:.0f}",
+                *("-" if v is None else f"{v * 100:+.3f}" for v in at),
+            ]
+            lines.append(f"| {label} | {row['per']} | " + " | ".join(cells) + " |")
+    lines += [
+        "",
+        "![histograms](histograms.png)",
+        "",
+        "![the fit against each input](inputs.png)",
+        "",
+    ]
+    return "\n".join(lines)

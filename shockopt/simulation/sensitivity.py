@@ -1,0 +1,80 @@
+"""How the peak of a run moves with the model values and the gap (``shockopt tolerance``).
+
+The derivative of every output sample of the muzzle force with respect to the
+parameter vector (the model's ``p`` and the gap parameters ``hp``) comes from CVODES'
+forward sensitivities: the same chunked integration as :func:`simulate`, with as many
+chunks as the nominal run took, as one CasADi graph that CasADi differentiates through
+its integrator.  The peak error's derivative is dF/dq at the peak's sample / the
+target's peak.
+
+Only the peak's: towards the end of the event the dynamics switch (the pad separates,
+the cannon sticks under its recoil resistance: ``if_else`` in the model) and the
+force's derivatives there are not defined.  Measured on the reference part: central
+differences of dF/dK (step 1e-3 of K) agree with the sensitivities to 6e-4 of the
+largest up to 8 ms, differ by up to 10 % at 8-9.5 ms and by 45 % after (the end is
+at 10 ms).  So the metrics that
+integrate over the whole event (nrmse, impulse, duration) are differentiated by
+secants of whole simulations instead (:func:`shockopt.jobs.tolerance.sensitivities`).
+"""
+
+from __future__ import annotations
+
+import casadi as ca
+import numpy as np
+
+from shockopt.config.schema import Problem
+from shockopt.physics.model import NX, initial_state
+from shockopt.physics.parameters import NP, PARAM_NAMES
+from shockopt.simulation.simulate import (
+    CHUNK_SAMPLES,
+    NHP,
+    Gap,
+    SimulationError,
+    _integrator,
+    _output_function,
+    simulate,
+)
+
+
+def force_samples(problem: Problem, gap: Gap, params=None):
+    """(the nominal run, a CasADi Function q -> the muzzle force at the run's samples,
+    the nominal q), q = (p, hp): the run's chunks as one graph, its end held."""
+    sim = simulate(problem, gap, params)
+    if sim.summary["ended_by"] == "stroke_limit":
+        raise SimulationError("the run bottoms out: its metrics have no derivative there")
+    so, law = problem.simulation, problem.model.damping_law
+    tab = None if gap.table is None else np.ascontiguousarray(gap.table).tobytes()
+    F = _integrator(law, gap.mode, CHUNK_SAMPLES, so.output_step, so.rtol, so.atol, tab)
+    out = _output_function(law, gap.mode, tab, CHUNK_SAMPLES)
+    out0 = _output_function(law, gap.mode, tab, 1)
+    q = ca.MX.sym("q", NP + NHP)
+    p, hp = q[:NP], q[NP:]
+    x = ca.vertcat(initial_state(p[PARAM_NAMES.index("V0")]), 0)
+    forces = [out0(x[:NX], x[NX], p, hp)[1, :]]
+    for _ in range(-(-(len(sim.t) - 1) // CHUNK_SAMPLES)):
+        xf = F(x0=x, p=q)["xf"]
+        forces.append(out(xf[:NX, :], xf[NX, :], p, hp)[1, :])
+        x = xf[:, -1]
+    Fn = ca.horzcat(*forces).T[: len(sim.t)]
+    p0 = problem.model.param_vector() if params is None else np.asarray(params, float)
+    hp0 = np.array([gap.value, 0, 0, 0]) if gap.mode == "constant" else np.array(gap.error)
+    return sim, ca.Function("F_n", [q], [Fn]), np.append(p0, hp0)
+
+
+def force_jacobian(problem: Problem, gap: Gap, columns=None, params=None):
+    """(run, F_n at its samples, dF_n/dq (samples, len(columns))), q = (p, hp); only
+    the ``columns`` of q asked for (default all): CVODES carries one sensitivity each."""
+    sim, fn, q0 = force_samples(problem, gap, params)
+    cols = list(range(len(q0))) if columns is None else list(columns)
+    z = ca.MX.sym("z", len(cols))
+    E = np.zeros((len(q0), len(cols)))
+    E[cols, range(len(cols))] = 1.0
+    Fz = fn(q0 + ca.mtimes(ca.DM(E), z))
+    Fv, J = ca.Function("dF_dz", [z], [Fz, ca.jacobian(Fz, z)])(np.zeros(len(cols)))
+    return sim, np.asarray(Fv).ravel(), np.asarray(J)
+
+
+def peak_slopes(problem: Problem, gap: Gap, columns=None) -> np.ndarray:
+    """d peak error / d q[columns] (see force_jacobian): dF/dq at the peak's sample."""
+    sim, F, J = force_jacobian(problem, gap, columns)
+    return J[int(np.argmax(F))] / problem.curve.peak
