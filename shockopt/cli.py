@@ -224,7 +224,9 @@ def cmd_sweep(args) -> int:
     study, base = load_study(args.study)
     out = _out(args, Path("shockopt-runs") / "studies" / study.name)
     bar = _progress_bar()
-    result = run_sweep(study, base, args.study, jobs=args.jobs, progress=bar)
+    result = run_sweep(
+        study, base, args.study, jobs=args.jobs, progress=bar, scheduler=args.scheduler
+    )
     result.save(out)
     rows = result.rows
     print(f"{study.name}: {len(rows)} points, {result.failed} failed or bottomed out; wrote {out}/")
@@ -350,7 +352,9 @@ def build_parser() -> argparse.ArgumentParser:
     p = sub.add_parser("sweep", help="run a parameter study at constant gap")
     p.add_argument("study", help="study YAML file")
     p.add_argument("--out", help="output folder (default shockopt-runs/studies/<study>)")
-    p.add_argument("--jobs", type=_positive_int, default=1, help="parallel processes (default 1)")
+    jobs = "parallel workers of a local Dask cluster (default 1: no cluster)"
+    p.add_argument("--jobs", type=_positive_int, default=1, help=jobs)
+    p.add_argument("--scheduler", help="address of a running Dask scheduler to use instead")
     p.set_defaults(func=cmd_sweep)
 
     p = sub.add_parser("tolerance", help="Monte Carlo of a part over the tolerances: block")

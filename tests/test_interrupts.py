@@ -92,6 +92,18 @@ def test_sigterm_stops_too(earlier, long_problem):
     assert snapshot(earlier) == before and processes_mentioning(str(earlier)) == []
 
 
+def dask_workers() -> set[int]:
+    """Worker processes of a local Dask cluster (multiprocessing's spawned children)."""
+    import psutil
+
+    out = set()
+    for p in psutil.process_iter(["pid", "cmdline"]):
+        cmd = " ".join(p.info["cmdline"] or [])
+        if "spawn_main" in cmd or "resource_tracker" in cmd:
+            out.add(p.info["pid"])
+    return out
+
+
 def test_ctrl_c_during_a_parallel_sweep_leaves_no_worker(tmp_path):
     gaps = ", ".join(f"{0.8 + 0.8 * i / 599:.5f} mm" for i in range(600))
     study = tmp_path / "many.yaml"
@@ -99,12 +111,17 @@ def test_ctrl_c_during_a_parallel_sweep_leaves_no_worker(tmp_path):
         f"name: many\nbase: {ROOT / 'problems/reference.yaml'}\nvary:\n  gap: [{gaps}]\n"
     )
     out = tmp_path / "sweep"
+    before = dask_workers()
     proc = start("sweep", study, "--jobs", "2", "--out", out)
-    elapsed, _, err = interrupt_after(proc, 2.0)
+    time.sleep(2.5)
+    assert len(dask_workers() - before) >= 2  # its cluster runs
+    elapsed, _, err = interrupt_after(proc, 0.0)
     assert proc.returncode == 130 and elapsed < 1.0, err
     assert not out.exists() and leftovers(tmp_path) == []
-    time.sleep(0.2)
-    assert processes_mentioning(str(out)) == []
+    deadline = time.monotonic() + 3.0
+    while dask_workers() - before:
+        assert time.monotonic() < deadline, dask_workers() - before
+        time.sleep(0.1)
 
 
 def test_killing_the_command_kills_its_worker(earlier, long_problem):
@@ -161,18 +178,6 @@ def test_leftovers_of_a_dead_run_are_cleaned_and_a_lost_result_restored(tmp_path
 
     clean_leftovers(out)
     assert (out / "summary.json").read_text() == "{}" and not stale.exists() and not old.exists()
-
-
-def dask_workers() -> set[int]:
-    """Worker processes of a local Dask cluster (multiprocessing's spawned children)."""
-    import psutil
-
-    out = set()
-    for p in psutil.process_iter(["pid", "cmdline"]):
-        cmd = " ".join(p.info["cmdline"] or [])
-        if "spawn_main" in cmd or "resource_tracker" in cmd:
-            out.add(p.info["pid"])
-    return out
 
 
 def test_ctrl_c_during_a_tolerance_analysis_stops_its_dask_cluster(tmp_path):

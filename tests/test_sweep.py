@@ -103,3 +103,15 @@ def test_bad_study_file(run_cli, tmp_path):
     study.write_text("name: bad\nbase: ../nope.yaml\nvary:\n  colour: [1, 2]\n")
     code, _, err = run_cli("sweep", study)
     assert code == 2 and "vary" in err and "colour" in err and "cannot be varied" in err
+
+
+def test_a_sweep_on_the_dask_cluster_gives_the_same_points(tmp_path):
+    """--jobs 2 (a local Dask cluster, the tolerance analysis' executor) and --jobs 1
+    (in this process): the same rows, in the same order."""
+    from shockopt.jobs.sweep import load_study, run_sweep
+
+    path = STUDIES / "gap_width.yaml"
+    study, base = load_study(path)
+    one = run_sweep(study, base, path, jobs=1).rows
+    two = run_sweep(study, base, path, jobs=2).rows
+    assert one == two and len(one) == 5

@@ -10,14 +10,13 @@ A study file names a base problem and the parameters to vary::
 
 ``vary`` keys: ``gap``, ``shock_mass`` (the moving/fixed split keeps its ratio)
 or any ``model:`` key; several keys vary together, point by point.  Every
-point is simulated (in parallel with ``--jobs``); a point that fails, bottoms
+point is simulated (in parallel with ``--jobs``, on a Dask cluster); a point that fails, bottoms
 out or does not end is recorded as such and the sweep goes on.
 """
 
 from __future__ import annotations
 
 import os
-from concurrent.futures import ProcessPoolExecutor
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Annotated, Any
@@ -150,6 +149,10 @@ def _run_point(point: dict) -> dict:
     return {"row": row, "t": sim.t, "F": sim.F_n}
 
 
+def _run_points(points: list[dict]) -> list[dict]:
+    return [_run_point(p) for p in points]
+
+
 def _label(values: dict) -> str:
     parts = []
     for key, v in values.items():
@@ -199,19 +202,23 @@ class SweepResult:
         return folder
 
 
-def run_sweep(study: StudySpec, base: Problem, path, jobs: int = 1, progress=None) -> SweepResult:
-    """Simulate every point of a loaded study (:func:`load_study`), ``jobs`` in parallel.
+def run_sweep(
+    study: StudySpec, base: Problem, path, jobs: int = 1, progress=None, scheduler=None
+) -> SweepResult:
+    """Simulate every point of a loaded study (:func:`load_study`): in this process with
+    ``jobs`` 1, else on the tolerance analysis' Dask cluster (:mod:`shockopt.jobs.executor`:
+    a local one of ``jobs`` workers, or the one at ``scheduler``).
 
     ``progress(i, n)`` is called after each point (the command line draws a bar).
     """
     pts = points(study, base, str(path))
     results = []
-    if jobs > 1:
-        with ProcessPoolExecutor(max_workers=min(jobs, os.cpu_count() or 1)) as ex:
-            for i, r in enumerate(ex.map(_run_point, pts)):
-                results.append(r)
-                if progress:
-                    progress(i + 1, len(pts))
+    if jobs > 1 or scheduler:
+        from shockopt.jobs.executor import dask_client, map_chunks
+
+        with dask_client(min(jobs, os.cpu_count() or 1), scheduler) as client:
+            chunks = [[p] for p in pts]  # a point is a whole event: one task each
+            results = [r for c in map_chunks(client, _run_points, chunks, progress) for r in c]
     else:
         for i, p in enumerate(pts):
             results.append(_run_point(p))
