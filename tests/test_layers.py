@@ -87,7 +87,8 @@ def test_parameter_table_and_schema_agree():
     from shockopt.config.schema import ModelSpec
     from shockopt.physics.parameters import PARAMETERS
 
-    fields = set(ModelSpec.model_fields) - {"damping_law"}
+    # not in the table: the law's name, and the oil law's inputs, which set K in p
+    fields = set(ModelSpec.model_fields) - {"damping_law", "oil_temperature", "oil"}
     assert fields == {p.key for p in PARAMETERS}
 
 

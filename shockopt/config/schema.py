@@ -31,7 +31,7 @@ from shockopt.config.textfiles import InputFileError
 from shockopt.config.textfiles import read_table as read_csv
 from shockopt.config.textfiles import read_yaml_mapping as _read_yaml
 from shockopt.config.tolerances import TolerancesSpec
-from shockopt.config.units import to_si
+from shockopt.config.units import to_kelvin, to_si
 from shockopt.physics import targets
 from shockopt.physics.parameters import BY_KEY, FREEABLE, PARAM_NAMES, PARAMETERS, apply_free
 
@@ -74,6 +74,29 @@ Real = Annotated[float, BeforeValidator(_plain_number)]
 
 
 # --------------------------------------------------------------------------- model
+Temperature = Annotated[float, BeforeValidator(to_kelvin)]
+
+
+class OilSpec(_Strict):
+    """The oil's datasheet (``model.oil``): kinematic viscosities at 40 and 100 deg C and
+    the temperature at which ``model.consistency`` holds (physics/oil.py, ASTM D341).
+    Default: an ISO VG 46 hydraulic oil (HM 46 datasheets: 46 and 6.8 mm^2/s)."""
+
+    viscosity_40C: Q("m**2/s", gt=0) = 46e-6
+    viscosity_100C: Q("m**2/s", gt=0) = 6.8e-6
+    reference_temperature: Temperature = 313.15
+
+    @model_validator(mode="after")
+    def _falls_with_temperature(self):
+        if not self.viscosity_40C > self.viscosity_100C >= 2e-6:
+            raise ValueError(
+                "viscosity_100C: must be below viscosity_40C and at least 2 mm^2/s (the "
+                f"range of ASTM D341's equation), got {self.viscosity_40C * 1e6:g} and "
+                f"{self.viscosity_100C * 1e6:g} mm^2/s"
+            )
+        return self
+
+
 class ModelSpec(_Strict):
     """Physical parameters; defaults are the reference values of model.md."""
 
@@ -97,6 +120,10 @@ class ModelSpec(_Strict):
     friction: Q("N", ge=0) = 10500.0  # eq. (9), firing angle 0
     recoil_length: Q("m", gt=0) = 1.0  # admissible recoil travel, assumption
     speed_smoothing: Q("m/s", gt=0, le=0.1) = 1e-3  # v_eps of the smooth V^n
+    # the oil's temperature: with it, K follows the oil law (physics/oil.py) from
+    # consistency at oil.reference_temperature; without it, K is consistency
+    oil_temperature: Temperature | None = None
+    oil: OilSpec = OilSpec()
 
     @field_validator("consistency", mode="before")
     @classmethod
@@ -131,6 +158,7 @@ class ModelSpec(_Strict):
         """The parameter vector p (SI), in :data:`PARAM_NAMES` order; ``override`` by
         symbol, e.g. ``param_vector(m_v=119.0, m_f=6781.0)``."""
         v = {p.symbol: getattr(self, p.key) for p in PARAMETERS if p.symbol is not None}
+        v["K"] = self.effective_consistency
         unknown = set(override) - set(v)
         if unknown:
             raise KeyError(f"not parameter symbols: {sorted(unknown)}; see PARAM_NAMES")
@@ -140,6 +168,18 @@ class ModelSpec(_Strict):
     @property
     def shock_mass(self) -> float:
         return self.moving_mass + self.fixed_mass
+
+    @property
+    def effective_consistency(self) -> float:
+        """K [Pa s^n] at the oil's temperature (``consistency`` without one)."""
+        if self.oil_temperature is None:
+            return self.consistency
+        from shockopt.physics.oil import consistency_at
+
+        o = self.oil
+        return float(consistency_at(self.oil_temperature, self.consistency,
+                                    o.reference_temperature, o.viscosity_40C,
+                                    o.viscosity_100C))  # fmt: skip
 
 
 # -------------------------------------------------------------------------- tables
@@ -470,6 +510,7 @@ NAME_PATTERN = r"^[A-Za-z0-9][A-Za-z0-9_.-]{0,63}$"
 # ----------------------------------------------------------------------- scenarios
 #: model values a scenario may change (numbers; the damping law is the problem's)
 SCENARIO_KEYS = tuple(p.key for p in PARAMETERS)
+CASE_KEYS = (*SCENARIO_KEYS, "oil_temperature")  # a case may set a temperature
 MAX_SCENARIOS = 50
 
 
@@ -487,8 +528,8 @@ class ScenarioCase(_Strict):
         if not isinstance(v, dict):
             raise ValueError("must be a mapping of model values, e.g. {consistency: 0.6}")
         for k in v:
-            if k not in SCENARIO_KEYS:
-                raise ValueError(f"{k}: not a model value; allowed: {', '.join(SCENARIO_KEYS)}")
+            if k not in CASE_KEYS:
+                raise ValueError(f"{k}: not a model value; allowed: {', '.join(CASE_KEYS)}")
         return v
 
 
@@ -565,6 +606,12 @@ class Problem(_Strict):
                         f"valid model value ({where or 'model'}: {why})"
                     ) from None
         self._check_scenarios()
+        t = self.tolerances
+        if t is not None and "oil_temperature" in t.inputs and m.oil_temperature is None:
+            raise ValueError(
+                "tolerances.inputs.oil_temperature: needs model.oil_temperature (the "
+                "nominal temperature the spread is around)"
+            )
         steps = self.simulation.max_time / self.simulation.output_step
         if steps > 1e6:
             raise ValueError(

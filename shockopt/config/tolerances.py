@@ -16,7 +16,8 @@ Example::
         peak_error: 10 %            # |peak force / target peak - 1|
         time_to_peak_error: 0.2 ms  # optional
 
-Every input is a model value (``model:`` key) or ``gap_offset`` (added to h(s)) or
+Every input is a model value (``model:`` key; ``oil_temperature`` needs the model's own
+nominal one and an absolute spread, e.g. ``std: 3 K``) or ``gap_offset`` (added to h(s)) or
 ``gap_waviness`` (amplitude of a sine along the stroke of the given wavelength, its
 phase uniform).  A spread is absolute (``std``, ``half_width``, in the input's unit)
 or relative to the nominal value (``rel_std``, ``rel_half_width``, a fraction or %);
@@ -29,11 +30,13 @@ from typing import Annotated, Any, Literal
 
 from pydantic import BaseModel, BeforeValidator, ConfigDict, Field, Strict, field_validator
 
-from shockopt.config.units import short, to_si
+from shockopt.config.units import short, to_kelvin, to_si
 from shockopt.physics.parameters import BY_KEY, PARAMETERS
 
 GAP_INPUTS = ("gap_offset", "gap_waviness")
-TOLERANCE_INPUTS = tuple(p.key for p in PARAMETERS) + GAP_INPUTS
+#: absolute spreads only (a temperature is a point on a scale, not a magnitude)
+ABSOLUTE_INPUTS = (*GAP_INPUTS, "oil_temperature")
+TOLERANCE_INPUTS = (*(p.key for p in PARAMETERS), *ABSOLUTE_INPUTS)
 
 
 def _q(unit: str, **limits):
@@ -64,6 +67,21 @@ class Acceptance(_Strict):
     time_to_peak_error: _q("s", gt=0) | None = None
 
 
+class VelocityRange(_Strict):
+    min: _q("m/s", gt=0) = 12.0
+    max: _q("m/s", gt=0) = 18.0
+
+
+class OperatingChart(_Strict):
+    """For each oil temperature, the impact velocity that best restores the target with
+    the same part, searched in ``impact_velocity``."""
+
+    oil_temperatures: list[Annotated[float, BeforeValidator(to_kelvin)]] = Field(
+        min_length=1, max_length=50
+    )
+    impact_velocity: VelocityRange = VelocityRange()
+
+
 class TolerancesSpec(_Strict):
     samples: Annotated[int, Strict(), Field(ge=1, le=1_000_000)] = 2000
     seed: Annotated[int, Strict(), Field(ge=0)] = 0
@@ -75,6 +93,7 @@ class TolerancesSpec(_Strict):
     atol: Annotated[float, Field(ge=1e-14, le=1e-2)] = 1e-7
     inputs: dict[str, Spread] = Field(default_factory=dict)
     acceptance: Acceptance = Acceptance()
+    operating_chart: OperatingChart | None = None
 
     @field_validator("inputs")
     @classmethod
@@ -103,13 +122,14 @@ def _resolved(key: str, s: Spread) -> Spread:
         raise ValueError(f"give exactly one of {', '.join(names)}")
     name = given[0]
     relative = name.startswith("rel_")
-    if relative and key in GAP_INPUTS:
-        raise ValueError(f"{name}: the gap's error is absolute (use {names[0]}, e.g. 5 um)")
+    if relative and key in ABSOLUTE_INPUTS:
+        raise ValueError(f"{name}: this spread is absolute (use {names[0]}, e.g. 5 um, 3 K)")
     if not relative and key == "consistency":
         raise ValueError(f"{name}: K's unit depends on n; give {names[1]} (e.g. 5 %)")
     if (key == "gap_waviness") != (s.wavelength is not None):
         raise ValueError("wavelength: needed by gap_waviness, and only by it")
-    unit = "" if relative else ("m" if key in GAP_INPUTS else BY_KEY[key].si)
+    units = {"gap_offset": "m", "gap_waviness": "m", "oil_temperature": "K"}
+    unit = "" if relative else units.get(key) or BY_KEY[key].si
     width = to_si(getattr(s, name), unit)
     if width < 0:
         raise ValueError(f"{name}: must be >= 0, got {short(getattr(s, name))}")

@@ -93,3 +93,26 @@ def _parse(text: str, unit: str) -> float:
                 f"(its dimension is {(1 * parsed).dimensionality})"
             ) from None
         raise ValueError(bad) from None
+
+
+#: temperature units a problem file may use (offset units: pint converts them as points
+#: on a scale, not as factors)
+_TEMPERATURE = {"K": "kelvin", "kelvin": "kelvin", "degC": "degC", "°C": "degC",
+                "celsius": "degC", "degF": "degF", "°F": "degF"}  # fmt: skip
+
+
+def to_kelvin(value) -> float:
+    """A temperature: a number (K) or ``"40 degC"``, ``"40 °C"``, ``"313.15 K"``,
+    ``"104 degF"``; in K, above absolute zero."""
+    if isinstance(value, str):
+        m = _QUANTITY.match(value)
+        unit = _TEMPERATURE.get(m.group(2)) if m else None
+        if unit is None:
+            raise ValueError(f"cannot read {short(value)} as a temperature (write e.g. "
+                             "'40 degC' or '313.15 K')")  # fmt: skip
+        out = float(_registry().Quantity(float(m.group(1)), unit).to("kelvin").magnitude)
+    else:
+        out = to_si(value, "K")
+    if not out > 0:
+        raise ValueError(f"must be above absolute zero, got {short(value)}")
+    return out

@@ -90,6 +90,7 @@ class ToleranceResult:
     inputs: list[str] = field(default_factory=list)
     metrics: tuple = METRICS
     sensitivities: list = field(default_factory=list)  # :func:`sensitivities`, ranked
+    chart: list = field(default_factory=list)  # :func:`best_velocity` per temperature
 
     def accepted(self, row: dict) -> bool:
         a = self.spec.acceptance
@@ -128,14 +129,21 @@ def run_tolerance(problem: Problem, part: Profile, workers=None, scheduler=None,
     items = [(i, {k: float(values[k][i]) for k in keys}) for i in range(spec.samples)]
     wavelength = spec.inputs["gap_waviness"].wavelength if "gap_waviness" in spec.inputs else None
     jobs = [(problem, part, wavelength, items[j : j + CHUNK]) for j in range(0, len(items), CHUNK)]
+    chart = spec.operating_chart
     with dask_client(workers, scheduler) as client:
-        # the sensitivities (about 30 runs) as one more task, beside the samples
+        # the sensitivities (about 30 runs) and the chart's temperatures as more tasks
         sens = client.submit(sensitivities, problem, part, sorted(spec.inputs), pure=False)
+        temps = [] if chart is None else [
+            client.submit(best_velocity, problem, part, T, chart.impact_velocity.min,
+                          chart.impact_velocity.max, pure=False)
+            for T in chart.oil_temperatures
+        ]  # fmt: skip
         chunks = map_chunks(client, _run_chunk, jobs, progress)
-        sens = sens.result()
+        sens, rows_chart = sens.result(), [f.result() for f in temps]
     rows = [r for chunk in chunks for r in chunk]
     nominal = simulate_part(problem, part).metrics
-    return ToleranceResult(problem, spec, rows, nominal, keys, sensitivities=sens)
+    return ToleranceResult(problem, spec, rows, nominal, keys, sensitivities=sens,
+                           chart=rows_chart)  # fmt: skip
 
 
 def tolerance_summary(r: ToleranceResult) -> dict:
@@ -163,6 +171,8 @@ def tolerance_summary(r: ToleranceResult) -> dict:
         # d metric (fraction) per 1 % of the input (1 um of the gap offset), and at its
         # spread; ranked by the nrmse's (simulation.sensitivity)
         "sensitivities": r.sensitivities,
+        # per oil temperature: the impact velocity that fits best with this part (SI)
+        "operating_chart": r.chart,
     }
 
 
@@ -185,10 +195,12 @@ def sensitivities(problem: Problem, part: Profile, keys) -> list[dict]:
     from shockopt.physics.parameters import BY_KEY, NP, PARAM_NAMES
     from shockopt.simulation.sensitivity import peak_slopes
 
-    cols = []
+    cols = []  # (input, its column of q or None, step, step's name)
     for key in keys:
         if key == "gap_offset":
             cols.append((key, NP, 1e-6, "1 um"))
+        elif key == "oil_temperature":
+            cols.append((key, None, 1.0, "1 K"))
         elif key in BY_KEY and BY_KEY[key].symbol in PARAM_NAMES:
             nominal = getattr(problem.model, key)
             cols.append((key, PARAM_NAMES.index(BY_KEY[key].symbol), 0.01 * nominal, "1 %"))
@@ -201,19 +213,74 @@ def sensitivities(problem: Problem, part: Profile, keys) -> list[dict]:
         return simulate_part(problem.with_model(**{key: getattr(problem.model, key) + delta}),
                              part).metrics  # fmt: skip
 
-    slopes = peak_slopes(problem, Gap.profile(*part.as_table()), [c[1] for c in cols])
+    in_q = [c[1] for c in cols if c[1] is not None]
+    slopes = iter(peak_slopes(problem, Gap.profile(*part.as_table()), in_q) if in_q else [])
     spreads = problem.tolerances.inputs if problem.tolerances else {}
     rows = []
-    for j, (key, _, step, per) in enumerate(cols):
+    for key, col, step, per in cols:
         full = {m: (run(key, step)[m] - run(key, -step)[m]) / 2 for m in SENSITIVE}
         half = {m: run(key, step / 2)[m] - run(key, -step / 2)[m] for m in SENSITIVE}
         row = {"input": key, "per": per, **{f"d_{m}_per_step": full[m] for m in SENSITIVE}}
         row["linearity"] = max(abs(half[m] - full[m]) / max(abs(full[m]), 1e-12)
                                for m in ("nrmse", "peak_error"))  # fmt: skip
-        row["peak_error_local_slope_per_step"] = float(slopes[j] * step)
+        row["peak_error_local_slope_per_step"] = None if col is None else float(next(slopes) * step)
         s = spreads.get(key)
         if s is not None:
             width = s.width * (getattr(problem.model, key) if s.relative else 1.0)
             row.update({f"d_{m}_at_spread": full[m] * width / step for m in SENSITIVE})
         rows.append(row)
     return sorted(rows, key=lambda r: -abs(r["d_nrmse_per_step"]))
+
+
+#: the operating chart's search: a scan of the velocity range, then golden sections
+#: around the best scanned point down to this width [m/s]
+SCAN_POINTS, VELOCITY_TOLERANCE = 9, 1e-3
+
+
+def best_velocity(problem: Problem, part: Profile, T: float, lo: float, hi: float) -> dict:
+    """At oil temperature T [K]: the impact velocity in [lo, hi] whose verified run fits
+    the target best (least nrmse) with ``part``, the fit it reaches, and the fit at the
+    problem's own velocity.  A run that cannot be simulated or bottoms out counts as no
+    fit (inf)."""
+    from shockopt.optimal.candidates import simulate_part
+    from shockopt.simulation.simulate import SimulationError
+
+    pr = problem.with_model(oil_temperature=T)
+
+    def metrics(v):
+        try:
+            m = simulate_part(pr.with_model(impact_velocity=float(v)), part).metrics
+        except (SimulationError, ValueError):
+            return None
+        return m if m["ended_by"] in ENDED_OK else None
+
+    def fit(v):
+        m = metrics(v)
+        return np.inf if m is None else m["nrmse"]
+
+    grid = np.linspace(lo, hi, SCAN_POINTS)
+    i = int(np.argmin([fit(v) for v in grid]))
+    a, b = grid[max(i - 1, 0)], grid[min(i + 1, SCAN_POINTS - 1)]
+    g = (np.sqrt(5) - 1) / 2
+    c, d = b - g * (b - a), a + g * (b - a)
+    fc, fd = fit(c), fit(d)
+    while b - a > VELOCITY_TOLERANCE:
+        if fc <= fd:
+            b, d, fd = d, c, fc
+            c = b - g * (b - a)
+            fc = fit(c)
+        else:
+            a, c, fc = c, d, fd
+            d = a + g * (b - a)
+            fd = fit(d)
+    v = 0.5 * (a + b)
+    best, own = metrics(v), metrics(problem.model.impact_velocity)
+    return {
+        "oil_temperature_K": T,
+        "consistency": pr.model.effective_consistency,
+        "impact_velocity": v if best else None,
+        "nrmse": best["nrmse"] if best else None,
+        "peak_error": best["peak_error"] if best else None,
+        "nrmse_at_own_velocity": own["nrmse"] if own else None,
+        "at_range_end": bool(best) and min(v - lo, hi - v) < 2 * VELOCITY_TOLERANCE,
+    }

@@ -28,6 +28,15 @@ def describe_problem(problem: Problem) -> str:
         value = getattr(m, row.key) * row.factor
         lines.append(f"  {row.label:<34} {value:>12.6g} {row.display}")
     lines.append(f"  {'shock mass m_v + m_f':<34} {m.shock_mass:>12.6g} kg")
+    if m.oil_temperature is not None:
+        o = m.oil
+        lines.append(
+            f"  oil at {m.oil_temperature - 273.15:.4g} degC: K = "
+            f"{m.effective_consistency:.6g} Pa s^n (the consistency above holds at "
+            f"{o.reference_temperature - 273.15:.4g} degC; ASTM D341 through "
+            f"{o.viscosity_40C * 1e6:g} mm^2/s at 40 degC and {o.viscosity_100C * 1e6:g} "
+            "mm^2/s at 100 degC)"
+        )
     lines.append(f"target: {c.kind}")
     lines.append(f"  {'peak':<34} {c.peak * 1e-6:>12.6g} MN")
     lines.append(f"  {'time to peak':<34} {c.time_to_peak * 1e3:>12.6g} ms")

@@ -20,6 +20,8 @@ HISTOGRAMS = (
 
 def input_label(key: str) -> tuple[str, float]:
     """(axis label with the unit, SI -> that unit) of a tolerance input."""
+    if key == "oil_temperature":
+        return "oil temperature [K]", 1.0
     if key in ("gap_offset", "gap_waviness"):
         return f"{key.replace('_', ' ')} [um]", 1e6
     if key == "gap_waviness_phase":
@@ -37,6 +39,9 @@ def save_tolerance(result, summary: dict, folder: Path) -> Path:
         _histograms(tmp / "histograms.png", result)
         if result.inputs:
             _against_inputs(tmp / "inputs.png", result)
+        if result.chart:
+            _chart_csv(tmp / "operating_chart.csv", result.chart)
+            _chart_plot(tmp / "operating_chart.png", result)
     return folder
 
 
@@ -59,6 +64,8 @@ def _si_name(key: str) -> str:
         return f"{key}_m"
     if key == "gap_waviness_phase":
         return "gap_waviness_phase_rad"
+    if key == "oil_temperature":
+        return "oil_temperature_K"
     if key in BY_KEY:
         unit = BY_KEY[key].si.replace("*", "_").replace("/", "_per_")
         return f"{key}_{unit}" if unit else key
@@ -118,6 +125,10 @@ def _against_inputs(path: Path, r) -> None:
         fig.suptitle(f"{r.problem.name}: the fit against each input")
 
 
+def _pts(v) -> str:
+    return "-" if v is None else f"{v * 100:+.4f}"
+
+
 def tolerance_report(r, summary: dict) -> str:
     """report.md: the yield against the criteria, the spread of the metrics, the ranked
     sensitivities (engineering units in every column)."""
@@ -172,13 +183,16 @@ def tolerance_report(r, summary: dict) -> str:
             cells = [
                 f"{row['d_nrmse_per_step'] * 100:+.4f}",
                 f"{row['d_peak_error_per_step'] * 100:+.4f}",
-                f"{row['peak_error_local_slope_per_step'] * 100:+.4f}",
+                _pts(row["peak_error_local_slope_per_step"]),
                 f"{row['d_time_to_peak_error_s_per_step'] * 1e3:+.4f}",
                 f"{row['d_impulse_error_per_step'] * 100:+.4f}",
                 f"{row['linearity'] * 100:.0f}",
                 *("-" if v is None else f"{v * 100:+.3f}" for v in at),
             ]
             lines.append(f"| {label} | {row['per']} | " + " | ".join(cells) + " |")
+    lines += chart_report(r)
+    if r.chart:
+        lines += ["", "![operating chart](operating_chart.png)"]
     lines += [
         "",
         "![histograms](histograms.png)",
@@ -187,3 +201,68 @@ def tolerance_report(r, summary: dict) -> str:
         "",
     ]
     return "\n".join(lines)
+
+
+def _chart_csv(path: Path, rows) -> None:
+    """The stand operator's table, engineering units in the column names."""
+    cols = ["oil_temperature_degC", "consistency_Pa_s^n", "impact_velocity_m_per_s",
+            "nrmse_percent", "peak_error_percent", "nrmse_at_own_velocity_percent",
+            "at_range_end"]  # fmt: skip
+    with open(path, "w", newline="") as fh:
+        w = csv.writer(fh)
+        w.writerow(cols)
+        for r in rows:
+            pct = [None if r[k] is None else r[k] * 100
+                   for k in ("nrmse", "peak_error", "nrmse_at_own_velocity")]  # fmt: skip
+            vals = [r["oil_temperature_K"] - 273.15, r["consistency"], r["impact_velocity"], *pct]
+            w.writerow(["" if v is None else f"{v:.5g}" for v in vals] + [r["at_range_end"]])
+
+
+def _chart_plot(path: Path, r) -> None:
+    from shockopt.plotting import figure
+
+    rows = r.chart
+    T = np.array([x["oil_temperature_K"] for x in rows]) - 273.15
+    v = np.array([np.nan if x["impact_velocity"] is None else x["impact_velocity"] for x in rows])
+    best = np.array([np.nan if x["nrmse"] is None else x["nrmse"] * 100 for x in rows])
+    own = np.array([np.nan if x["nrmse_at_own_velocity"] is None
+                    else x["nrmse_at_own_velocity"] * 100 for x in rows])  # fmt: skip
+    with figure(path, 2, 1, figsize=(7, 6), squeeze=False) as (fig, axes):
+        ax = axes[0, 0]
+        ax.plot(T, v, "o-", label="best impact velocity")
+        ax.axhline(r.problem.model.impact_velocity, color="k", ls="--", lw=1,
+                   label="the problem's impact velocity")  # fmt: skip
+        ax.set_xlabel("Oil temperature [degC]")
+        ax.set_ylabel("Impact velocity V0 [m/s]")
+        ax.grid(alpha=0.3)
+        ax.legend(fontsize=8)
+        ax = axes[1, 0]
+        ax.plot(T, best, "o-", label="at the best impact velocity")
+        ax.plot(T, own, "s--", label="at the problem's impact velocity")
+        ax.axhline(r.spec.acceptance.nrmse * 100, color="r", ls="--", lw=1, label="acceptance")
+        ax.set_xlabel("Oil temperature [degC]")
+        ax.set_ylabel("nrmse [% of target peak]")
+        ax.grid(alpha=0.3)
+        ax.legend(fontsize=8)
+        axes[0, 0].set_title(f"{r.problem.name}: operating chart (the same part)")
+
+
+def chart_report(r) -> list[str]:
+    """The operating chart as a report table."""
+    if not r.chart:
+        return []
+    lines = ["", "## Operating chart", "",
+             "For each oil temperature, the impact velocity that fits the target best with "
+             "this part (a scan of the range, then golden sections to 1 mm/s).", "",
+             "| oil temperature [degC] | K [Pa s^n] | impact velocity [m/s] | nrmse [%] | "
+             "peak error [%] | nrmse at the problem's velocity [%] |",
+             "|---:|---:|---:|---:|---:|---:|"]  # fmt: skip
+    for x in r.chart:
+        f = [("-" if x[k] is None else f"{x[k] * 100:.2f}")
+             for k in ("nrmse", "peak_error", "nrmse_at_own_velocity")]  # fmt: skip
+        v = "-" if x["impact_velocity"] is None else f"{x['impact_velocity']:.3f}"
+        if x["at_range_end"]:
+            v += " (range end)"
+        lines.append(f"| {x['oil_temperature_K'] - 273.15:.1f} | {x['consistency']:.4g} | "
+                     f"{v} | {f[0]} | {f[1]} | {f[2]} |")  # fmt: skip
+    return lines

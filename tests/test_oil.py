@@ -1,0 +1,87 @@
+"""The oil-temperature law (ASTM D341 / Walther) and the operating chart (issue 11)."""
+
+from __future__ import annotations
+
+import csv
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from shockopt.config.schema import Problem
+from shockopt.jobs.tolerance import best_velocity
+from shockopt.optimal.candidates import simulate_part
+from shockopt.physics.oil import kinematic_viscosity
+from shockopt.physics.parameters import PARAM_NAMES
+from shockopt.physics.shaft import Profile
+from shockopt.simulation.simulate import Gap, simulate
+
+PART = Path(__file__).resolve().parent.parent / "results" / "reference" / "design" / "profile.csv"
+
+
+def test_walther_through_the_datasheet_points_and_a_third_one():
+    """Through 46 and 6.8 mm^2/s at 40 and 100 degC exactly; and at 0 degC near the
+    580 mm^2/s an ISO VG 46 hydraulic oil's datasheet gives (Shell Tellus S2 M 46:
+    580 / 46 / 6.8 mm^2/s at 0 / 40 / 100 degC), which the law was not given."""
+    nu = kinematic_viscosity(np.array([273.15, 313.15, 373.15]), 46e-6, 6.8e-6) * 1e6
+    assert nu[1] == pytest.approx(46, rel=1e-12) and nu[2] == pytest.approx(6.8, rel=1e-12)
+    assert nu[0] == pytest.approx(580, rel=0.03)
+    T = np.linspace(260, 400, 50)
+    assert np.all(np.diff(kinematic_viscosity(T, 46e-6, 6.8e-6)) < 0)
+
+
+def test_the_oil_temperature_sets_the_consistency_of_the_model():
+    """At the reference temperature K is the problem's; 5 degC warmer it is K nu(45)/nu(40)
+    in the parameter vector the equations use, and the warmer oil damps less: a lower
+    peak with the same constant gap."""
+    K = PARAM_NAMES.index("K")
+    at_ref = Problem(model={"oil_temperature": "40 degC"})
+    warm = Problem(model={"oil_temperature": "45 degC"})
+    ratio = kinematic_viscosity(318.15, 46e-6, 6.8e-6) / kinematic_viscosity(313.15, 46e-6, 6.8e-6)
+    assert at_ref.model.param_vector()[K] == Problem().model.consistency
+    assert warm.model.param_vector()[K] == pytest.approx(0.55 * ratio, rel=1e-12)
+    peaks = [simulate(p, Gap.constant(1.2e-3)).summary["peak_force_N"] for p in (at_ref, warm)]
+    assert peaks[1] < peaks[0]
+
+
+@pytest.mark.parametrize(
+    "model, why",
+    [
+        ({"oil_temperature": "-300 degC"}, "absolute zero"),
+        ({"oil_temperature": "40 mm"}, "temperature"),
+        ({"oil": {"viscosity_40C": "6 mm^2/s", "viscosity_100C": "46 mm^2/s"}}, "below"),
+    ],
+)
+def test_bad_oil_values_are_named(tmp_path, run_cli, model, why):
+    import yaml
+
+    f = tmp_path / "p.yaml"
+    f.write_text(yaml.safe_dump({"model": model}))
+    code, _, err = run_cli("check", f)
+    assert code == 2 and why in err and "model" in err, err
+
+
+def test_a_temperature_spread_needs_the_nominal_temperature(tmp_path, run_cli):
+    f = tmp_path / "p.yaml"
+    f.write_text("tolerances:\n  inputs: {oil_temperature: {std: 2 K}}\n")
+    code, _, err = run_cli("check", f)
+    assert code == 2 and "needs model.oil_temperature" in err, err
+
+
+def test_the_best_velocity_is_a_minimum_of_the_fit():
+    """At 36 degC (K about 1.2 x): the chart's velocity fits no worse than the problem's
+    own and than 50 mm/s either side of it (independent simulations)."""
+    rows = list(csv.DictReader(PART.read_text().splitlines()))
+    s = np.array([float(r["stroke_m"]) for r in rows])
+    part = Profile(s, np.array([float(r["gap_m"]) for r in rows]), reached_m=float(s[-1]))
+    pr = Problem()
+    row = best_velocity(pr, part, 309.15, 10.0, 20.0)
+    v = row["impact_velocity"]
+    assert 10 < v < 15 and not row["at_range_end"]  # thicker oil: a slower shot
+    warm = pr.with_model(oil_temperature=309.15)
+
+    def fit(x):
+        return simulate_part(warm.with_model(impact_velocity=x), part).metrics["nrmse"]
+
+    assert row["nrmse"] == pytest.approx(fit(v), abs=1e-12)
+    assert row["nrmse"] <= min(fit(v - 0.05), fit(v + 0.05), row["nrmse_at_own_velocity"])
