@@ -261,9 +261,7 @@ def cmd_tolerance(args) -> int:
         from pydantic import ValidationError
 
         try:
-            spec = TolerancesSpec.model_validate(
-                {**spec.model_dump(exclude={"inputs"}), **update}
-            ).model_copy(update={"inputs": spec.inputs})
+            spec = TolerancesSpec.model_validate({**spec.model_dump(), **update})
         except ValidationError as e:
             err = e.errors()[0]
             raise ProblemError(f"--{err['loc'][0]}: {err['msg']}") from None

@@ -28,7 +28,15 @@ from __future__ import annotations
 
 from typing import Annotated, Any, Literal
 
-from pydantic import BaseModel, BeforeValidator, ConfigDict, Field, Strict, field_validator
+from pydantic import (
+    BaseModel,
+    BeforeValidator,
+    ConfigDict,
+    Field,
+    PrivateAttr,
+    Strict,
+    field_validator,
+)
 
 from shockopt.config.units import short, to_kelvin, to_si
 from shockopt.physics.parameters import BY_KEY, PARAMETERS
@@ -57,8 +65,18 @@ class Spread(_Strict):
     half_width: Any = None
     rel_half_width: Any = None
     wavelength: _q("m", gt=0) | None = None  # gap_waviness only
-    relative: bool = False  # set by the validator, not written in files
-    width: float = 0.0  # set by the validator: std (normal) or half width (uniform)
+    # set by TolerancesSpec's validator (a file cannot set them): whether the width is a
+    # fraction of the nominal value, and the width (std or half width), SI or fraction
+    _relative: bool = PrivateAttr(False)
+    _width: float = PrivateAttr(0.0)
+
+    @property
+    def relative(self) -> bool:
+        return self._relative
+
+    @property
+    def width(self) -> float:
+        return self._width
 
 
 class Acceptance(_Strict):
@@ -133,4 +151,6 @@ def _resolved(key: str, s: Spread) -> Spread:
     width = to_si(getattr(s, name), unit)
     if width < 0:
         raise ValueError(f"{name}: must be >= 0, got {short(getattr(s, name))}")
-    return s.model_copy(update={"relative": relative, "width": width})
+    out = s.model_copy()
+    out._relative, out._width = relative, width
+    return out

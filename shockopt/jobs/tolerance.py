@@ -160,7 +160,10 @@ def tolerance_summary(r: ToleranceResult) -> dict:
         "problem": r.problem.name,
         "samples": len(r.rows),
         "seed": r.spec.seed,
-        "inputs": {k: s.model_dump(exclude_none=True) for k, s in r.spec.inputs.items()},
+        "inputs": {
+            k: {**s.model_dump(exclude_none=True), "relative": s.relative, "width": s.width}
+            for k, s in r.spec.inputs.items()
+        },  # fmt: skip
         "acceptance": a.model_dump(),
         "yield": r.yield_fraction,
         "accepted": sum(r.accepted(row) for row in r.rows),
@@ -218,8 +221,9 @@ def sensitivities(problem: Problem, part: Profile, keys) -> list[dict]:
     spreads = problem.tolerances.inputs if problem.tolerances else {}
     rows = []
     for key, col, step, per in cols:
-        full = {m: (run(key, step)[m] - run(key, -step)[m]) / 2 for m in SENSITIVE}
-        half = {m: run(key, step / 2)[m] - run(key, -step / 2)[m] for m in SENSITIVE}
+        up, down, up2, down2 = (run(key, d) for d in (step, -step, step / 2, -step / 2))
+        full = {m: (up[m] - down[m]) / 2 for m in SENSITIVE}
+        half = {m: up2[m] - down2[m] for m in SENSITIVE}
         row = {"input": key, "per": per, **{f"d_{m}_per_step": full[m] for m in SENSITIVE}}
         row["linearity"] = max(abs(half[m] - full[m]) / max(abs(full[m]), 1e-12)
                                for m in ("nrmse", "peak_error"))  # fmt: skip

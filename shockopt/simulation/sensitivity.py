@@ -43,7 +43,7 @@ def force_samples(problem: Problem, gap: Gap, params=None):
     if sim.summary["ended_by"] == "stroke_limit":
         raise SimulationError("the run bottoms out: its metrics have no derivative there")
     so, law = problem.simulation, problem.model.damping_law
-    tab = None if gap.table is None else np.ascontiguousarray(gap.table).tobytes()
+    tab = gap.key()
     F = _integrator(law, gap.mode, CHUNK_SAMPLES, so.output_step, so.rtol, so.atol, tab)
     out = _output_function(law, gap.mode, tab, CHUNK_SAMPLES)
     out0 = _output_function(law, gap.mode, tab, 1)
@@ -57,8 +57,7 @@ def force_samples(problem: Problem, gap: Gap, params=None):
         x = xf[:, -1]
     Fn = ca.horzcat(*forces).T[: len(sim.t)]
     p0 = problem.model.param_vector() if params is None else np.asarray(params, float)
-    hp0 = np.array([gap.value, 0, 0, 0]) if gap.mode == "constant" else np.array(gap.error)
-    return sim, ca.Function("F_n", [q], [Fn]), np.append(p0, hp0)
+    return sim, ca.Function("F_n", [q], [Fn]), np.append(p0, gap.parameters())
 
 
 def force_jacobian(problem: Problem, gap: Gap, columns=None, params=None):

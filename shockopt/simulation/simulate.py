@@ -79,6 +79,16 @@ class Gap:
         table = np.column_stack([s, h]).astype(float)
         return cls("profile", table=table, error=tuple(float(e) for e in error))
 
+    def key(self) -> bytes | None:
+        """The table as bytes: the cache key of the integrators built for it."""
+        return None if self.table is None else np.ascontiguousarray(self.table).tobytes()
+
+    def parameters(self) -> np.ndarray:
+        """The event's gap parameters hp (NHP): the constant gap, or the profile's error."""
+        if self.mode == "constant":
+            return np.array([self.value, 0.0, 0.0, 0.0])
+        return np.array(self.error, dtype=float)
+
     @classmethod
     def from_spec(cls, spec: GapSpec) -> Gap:
         if spec.mode == "constant":
@@ -191,9 +201,9 @@ def simulate(problem: Problem, gap: Gap, params: np.ndarray | None = None) -> Tr
     p = problem.model.param_vector() if params is None else np.asarray(params, dtype=float)
     law = problem.model.damping_law
     dt = sim_opts.output_step
-    tab = None if gap.table is None else np.ascontiguousarray(gap.table).tobytes()
+    tab = gap.key()
     F = _integrator(law, gap.mode, CHUNK_SAMPLES, dt, sim_opts.rtol, sim_opts.atol, tab)
-    hp = np.array([gap.value, 0.0, 0.0, 0.0]) if gap.mode == "constant" else np.array(gap.error)
+    hp = gap.parameters()
     pv = np.append(p, hp)
     x0 = np.append(initial_state(p[PARAM_NAMES.index("V0")]), 0.0)
     xs, qs = [x0[None, :]], [np.zeros((1, 5))]
