@@ -81,7 +81,8 @@ def test_the_best_velocity_is_a_minimum_of_the_fit():
     warm = pr.with_model(oil_temperature=309.15)
 
     def fit(x):
-        return simulate_part(warm.with_model(impact_velocity=x), part).metrics["nrmse"]
+        pr = warm.with_model(impact_velocity=x)  # simulated as the chart does
+        return simulate_part(pr, part, balance=False).metrics["nrmse"]
 
     assert row["nrmse"] == pytest.approx(fit(v), abs=1e-12)
     assert row["nrmse"] <= min(fit(v - 0.05), fit(v + 0.05), row["nrmse_at_own_velocity"])

@@ -6,10 +6,11 @@ import subprocess
 import sys
 from pathlib import Path
 
+import numpy as np
 import pytest
 import yaml
 
-from shockopt.config.schema import load_problem, reference_problem
+from shockopt.config.schema import Problem, load_problem, reference_problem
 
 ROOT = Path(__file__).parent.parent
 
@@ -143,3 +144,23 @@ def test_check_prints_units(run_cli):
     assert code == 0
     for text in ("15 m/s", "100 mm", "9.5 MN", "27.5", "kN s", "250 MPa"):
         assert text in out
+
+
+def test_the_target_curve_is_built_once_and_is_the_analytic_one():
+    """A Monte Carlo compares thousands of model variants with one target: the curve
+    (with its peak and impulse) is built once per target and shared by every
+    ``with_model`` copy; it is the breech pulse's closed form (impulse = P t_r / 2 +
+    P tau (1 - exp(-(T - t_r) / tau))); a pickled problem (sent to a Dask worker)
+    rebuilds it instead of carrying its closures."""
+    import pickle
+
+    pr = Problem()
+    t = pr.target
+    curve = pr.curve
+    assert pr.with_model(impact_velocity=14.0).curve is curve and pr.curve is curve
+    P, tr, tau, T = t.peak, t.rise_time, t.decay_time, t.duration
+    exact = P * tr / 2 + P * tau * (1 - np.exp(-(T - tr) / tau))
+    assert curve.impulse == pytest.approx(exact, rel=1e-12) and curve.peak == P
+    copy = pickle.loads(pickle.dumps(pr))
+    assert copy.target._curve is None and copy == pr
+    assert copy.curve.impulse == curve.impulse

@@ -166,3 +166,20 @@ def test_the_tail_after_the_target_counts_in_the_metrics(ref):
     F2 = np.append(c.force(t), [1e6, 1e6])  # 1 MN for another 10 ms
     expected = np.sqrt((1e6**2 * c.duration) / c.duration) / c.peak
     assert nrmse(c, t2, F2) == pytest.approx(expected, rel=1e-3)
+
+
+@pytest.mark.parametrize("rtol", [1e-8, 1e-5])
+def test_without_the_balance_the_force_is_the_same_run(ref, rtol):
+    """The Monte Carlo's runs leave out the balance quadratures (their step control):
+    the force differs from the run with them only by the integration error, at most
+    100 rtol of the peak (measured: 2e-8 at rtol 1e-8, 5e-5 at 1e-5), and the balance entries are
+    None rather than numbers."""
+    from shockopt.simulation.simulate import BALANCE_KEYS
+
+    pr = ref.model_copy(update={"simulation": ref.simulation.model_copy(update={"rtol": rtol})})
+    a = simulate(pr, Gap.constant(1.2e-3))
+    b = simulate(pr, Gap.constant(1.2e-3), balance=False)
+    assert len(a.t) == len(b.t) and a.summary["ended_by"] == b.summary["ended_by"]
+    assert np.max(np.abs(a.F_n - b.F_n)) <= 100 * rtol * a.F_n.max()
+    assert all(b.summary[k] is None for k in BALANCE_KEYS)
+    assert all(np.isfinite(a.summary[k]) for k in BALANCE_KEYS)

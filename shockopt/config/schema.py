@@ -20,6 +20,7 @@ from pydantic import (
     BeforeValidator,
     ConfigDict,
     Field,
+    PrivateAttr,
     Strict,
     ValidationError,
     ValidationInfo,
@@ -215,7 +216,31 @@ def _table(info: ValidationInfo, name: str, columns, kind, optional=()):
 
 
 # -------------------------------------------------------------------------- target
-class BreechTarget(_Strict):
+class _Target(_Strict):
+    """A target kind: ``curve()`` builds its TargetCurve, ``target_curve()`` builds it
+    once (a Monte Carlo compares thousands of runs with one target)."""
+
+    _curve: Any = PrivateAttr(default=None)
+
+    def target_curve(self) -> targets.TargetCurve:
+        if self._curve is None:
+            self._curve = self.curve()
+        return self._curve
+
+    def __eq__(self, other):  # the values, not whether the curve was built yet
+        if not isinstance(other, BaseModel):
+            return NotImplemented
+        return type(self) is type(other) and self.__dict__ == other.__dict__
+
+    __hash__ = _Strict.__hash__
+
+    def __getstate__(self):  # the curve holds closures: rebuilt after unpickling
+        state = super().__getstate__()
+        private = {**(state.get("__pydantic_private__") or {}), "_curve": None}
+        return {**state, "__pydantic_private__": private}
+
+
+class BreechTarget(_Target):
     kind: Literal["breech"]
     peak: Q("N", gt=0) = 9.5e6
     rise_time: Q("s", gt=0) = 1.5e-3
@@ -232,7 +257,7 @@ class BreechTarget(_Strict):
         return targets.breech(self.peak, self.rise_time, self.decay_time, self.duration)
 
 
-class HalfSineTarget(_Strict):
+class HalfSineTarget(_Target):
     kind: Literal["half_sine"]
     peak: Q("N", gt=0)
     duration: Q("s", gt=0)
@@ -241,7 +266,7 @@ class HalfSineTarget(_Strict):
         return targets.half_sine(self.peak, self.duration)
 
 
-class SawtoothTarget(_Strict):
+class SawtoothTarget(_Target):
     kind: Literal["terminal_peak_sawtooth"]
     peak: Q("N", gt=0)
     rise_time: Q("s", gt=0)
@@ -251,7 +276,7 @@ class SawtoothTarget(_Strict):
         return targets.terminal_peak_sawtooth(self.peak, self.rise_time, self.fall_time)
 
 
-class TrapezoidTarget(_Strict):
+class TrapezoidTarget(_Target):
     kind: Literal["trapezoid"]
     peak: Q("N", gt=0)
     rise_time: Q("s", gt=0)
@@ -262,7 +287,7 @@ class TrapezoidTarget(_Strict):
         return targets.trapezoid(self.peak, self.rise_time, self.hold_time, self.fall_time)
 
 
-class CsvTarget(_Strict):
+class CsvTarget(_Target):
     kind: Literal["csv"]
     file: str
     data: Any = None  # filled on load: (time_s, force_N) rows
@@ -676,7 +701,7 @@ class Problem(_Strict):
 
     @property
     def curve(self) -> targets.TargetCurve:
-        return self.target.curve()
+        return self.target.target_curve()
 
     def with_model(self, **changes) -> Problem:
         """A copy with some model values replaced (SI), re-validated."""

@@ -4,7 +4,8 @@ The samples are drawn in this process, input by input in the order of their name
 from ``numpy.random.default_rng(tolerances.seed)``: the same seed gives the same
 samples whatever the number of workers.  Each sample is the part simulated with its
 values (:func:`shockopt.optimal.candidates.simulate_part`, the verification's own
-simulation) on a Dask cluster (:mod:`shockopt.jobs.executor`).  A sample that cannot
+simulation, without the momentum and energy balance: they need only the force) on a
+Dask cluster (:mod:`shockopt.jobs.executor`).  A sample that cannot
 be simulated (a value out of its physical range, a gap closed by the machining error,
 an integrator failure) is recorded with its reason and counted, not fatal; a sample
 whose run bottoms out or does not end is simulated and fails the acceptance.
@@ -71,7 +72,7 @@ def _run_chunk(job) -> list[dict]:
             model = {k: v for k, v in values.items() if k not in GAP_INPUTS
                      and k != "gap_waviness_phase"}  # fmt: skip
             pr = problem.with_model(**model) if model else problem
-            sim = simulate_part(pr, part, machining_error(part, values, wavelength))
+            sim = simulate_part(pr, part, machining_error(part, values, wavelength), balance=False)
             row.update({k: sim.metrics[k] for k in METRICS}, ended_by=sim.metrics["ended_by"])
         except (SimulationError, ValueError) as e:  # pydantic's errors are ValueErrors
             row["error"] = " ".join(str(e).split())[:200]
@@ -141,7 +142,7 @@ def run_tolerance(problem: Problem, part: Profile, workers=None, scheduler=None,
         chunks = map_chunks(client, _run_chunk, jobs, progress)
         sens, rows_chart = sens.result(), [f.result() for f in temps]
     rows = [r for chunk in chunks for r in chunk]
-    nominal = simulate_part(problem, part).metrics
+    nominal = simulate_part(problem, part, balance=False).metrics
     return ToleranceResult(problem, spec, rows, nominal, keys, sensitivities=sens,
                            chart=rows_chart)  # fmt: skip
 
@@ -212,9 +213,9 @@ def sensitivities(problem: Problem, part: Profile, keys) -> list[dict]:
 
     def run(key, delta):
         if key == "gap_offset":
-            return simulate_part(problem, part, (delta, 0.0, 0.0, 0.0)).metrics
-        return simulate_part(problem.with_model(**{key: getattr(problem.model, key) + delta}),
-                             part).metrics  # fmt: skip
+            return simulate_part(problem, part, (delta, 0.0, 0.0, 0.0), balance=False).metrics
+        pr = problem.with_model(**{key: getattr(problem.model, key) + delta})
+        return simulate_part(pr, part, balance=False).metrics
 
     in_q = [c[1] for c in cols if c[1] is not None]
     slopes = iter(peak_slopes(problem, Gap.profile(*part.as_table()), in_q) if in_q else [])
@@ -253,7 +254,7 @@ def best_velocity(problem: Problem, part: Profile, T: float, lo: float, hi: floa
 
     def metrics(v):
         try:
-            m = simulate_part(pr.with_model(impact_velocity=float(v)), part).metrics
+            m = simulate_part(pr.with_model(impact_velocity=float(v)), part, balance=False).metrics
         except (SimulationError, ValueError):
             return None
         return m if m["ended_by"] in ENDED_OK else None

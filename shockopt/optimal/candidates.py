@@ -39,11 +39,12 @@ def with_params(problem: Problem, params: dict) -> Problem:
     return problem.with_model(**apply_free(params, problem.model.shock_mass))
 
 
-def simulate_part(problem: Problem, prof: Profile, error=(0.0, 0.0, 0.0, 0.0)):
+def simulate_part(problem: Problem, prof: Profile, error=(0.0, 0.0, 0.0, 0.0), balance=True):
     """The part h(s) simulated with the problem's values, the whole pulse until the
     muzzle is unloaded; ``sim.metrics`` its match with the target.  ``error``: a
-    machining error of the part (:class:`~shockopt.simulation.simulate.Gap`)."""
-    sim = simulate(problem, Gap.profile(*prof.as_table(), error=error))
+    machining error of the part (:class:`~shockopt.simulation.simulate.Gap`);
+    ``balance``: with the momentum and energy balance (see ``simulate``)."""
+    sim = simulate(problem, Gap.profile(*prof.as_table(), error=error), balance=balance)
     sim.metrics = simulation_metrics(problem, sim)
     return sim
 

@@ -83,7 +83,9 @@ def _histograms(path: Path, r) -> None:
             step = r.problem.simulation.output_step * f  # times are on the output grid
             bins = np.arange(v.min() - step / 2, v.max() + step, step) if acc == \
                 "time_to_peak_error" else 40  # fmt: skip
-            ax.hist(v, bins=bins, color="tab:blue", alpha=0.8, label="samples")
+            ax.hist(
+                v, bins=bins, histtype="stepfilled", color="tab:blue", alpha=0.8, label="samples"
+            )
             ax.axvline(r.nominal[key] * f, color="k", lw=1.5, label="nominal values")
             limit = a.get(acc)
             if limit is not None:

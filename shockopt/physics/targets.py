@@ -9,6 +9,7 @@ Kinds (the ``target.kind`` of a problem file):
 from __future__ import annotations
 
 from dataclasses import dataclass
+from functools import cached_property
 
 import numpy as np
 
@@ -44,6 +45,8 @@ class TargetCurve:
 
     ``samples`` (tabulated targets): the (t, F) table itself; the curve is its linear
     interpolant, so peak, impulse and slope come from the table exactly and fast.
+    The derived values (peak, impulse, ...) are computed once per curve: a Monte Carlo
+    compares thousands of runs with the same one.
     """
 
     kind: str
@@ -57,26 +60,27 @@ class TargetCurve:
         inside = (t >= 0) & (t <= self.duration)
         return np.where(inside, self._f(np.clip(t, 0, self.duration)), 0.0)
 
+    @cached_property
     def _points(self) -> tuple[np.ndarray, np.ndarray]:
         if self.samples is not None:
             return self.samples
         t = self.fine_grid()
         return t, self.force(t)
 
-    @property
+    @cached_property
     def peak(self) -> float:
-        return float(np.max(self._points()[1]))
+        return float(np.max(self._points[1]))
 
-    @property
+    @cached_property
     def time_to_peak(self) -> float:
-        t, F = self._points()
+        t, F = self._points
         return float(t[np.argmax(F)])
 
     def pulse_window(self, threshold: float) -> tuple[float, float]:
         """The target's pulse (start, end) at ``threshold`` of its peak [s]."""
-        return pulse_window(*self._points(), threshold)
+        return pulse_window(*self._points, threshold)
 
-    @property
+    @cached_property
     def impulse(self) -> float:
         """Integral of F over [0, duration] [N s]: exact for a table (trapezoids),
         composite 20-point Gauss-Legendre between the knots otherwise."""
@@ -88,7 +92,7 @@ class TargetCurve:
         t = 0.5 * (b - a) * x[None, :] + 0.5 * (a + b)
         return float(np.sum(0.5 * (b - a)[:, 0] * (self.force(t) @ w)))
 
-    @property
+    @cached_property
     def max_slope(self) -> float:
         """Steepest rise dF/dt [N/s] (between table rows, or on a fine grid)."""
         t, F = self.samples if self.samples is not None else self._grid(8000)

@@ -141,8 +141,9 @@ def _event_function(law: str, gap_mode: str, tab) -> ca.Function:
 
 
 @lru_cache(maxsize=32)
-def _integrator(law: str, gap_mode: str, samples: int, dt: float, rtol: float, atol: float, tab):
-    """CVODES integrator over one chunk, with outputs at ``samples`` times."""
+def _integrator(law, gap_mode, samples, dt, rtol, atol, tab, balance=True) -> ca.Function:
+    """CVODES integrator over one chunk, with outputs at ``samples`` times; with
+    ``balance`` the work and impulse quadratures (error-controlled) beside the states."""
     x = ca.SX.sym("x", NX)
     tau = ca.SX.sym("t")
     p = ca.SX.sym("p", NP)
@@ -155,12 +156,9 @@ def _integrator(law: str, gap_mode: str, samples: int, dt: float, rtol: float, a
         F_res,  # impulse of the recoil resistance
         F_n,  # impulse on the muzzle
     )
-    dae = {
-        "x": ca.vertcat(x, tau),
-        "p": ca.vertcat(p, hp),
-        "ode": ca.vertcat(xdot, 1),
-        "quad": quad,
-    }
+    dae = {"x": ca.vertcat(x, tau), "p": ca.vertcat(p, hp), "ode": ca.vertcat(xdot, 1)}
+    if balance:
+        dae["quad"] = quad
     grid = (dt * np.arange(1, samples + 1)).tolist()
     opts = {
         "abstol": atol,
@@ -195,14 +193,19 @@ def _outputs(law, gap, tab, X, p, hp):
     return np.asarray(out)[:, :n]
 
 
-def simulate(problem: Problem, gap: Gap, params: np.ndarray | None = None) -> Trajectory:
-    """Integrate the event until the muzzle is unloaded (see module docstring)."""
+def simulate(problem: Problem, gap: Gap, params=None, balance: bool = True) -> Trajectory:
+    """Integrate the event until the muzzle is unloaded (see module docstring).
+
+    ``balance=False`` leaves out the quadratures of the momentum and energy balance
+    (their summary entries are None): the Monte Carlo's samples need only the force,
+    and the quadratures' error control set the step size (523 CVODES steps of the
+    reference against 338, 3.0 ms against 1.3 ms a run at rtol 1e-5)."""
     sim_opts, design = problem.simulation, problem.design
     p = problem.model.param_vector() if params is None else np.asarray(params, dtype=float)
     law = problem.model.damping_law
     dt = sim_opts.output_step
     tab = gap.key()
-    F = _integrator(law, gap.mode, CHUNK_SAMPLES, dt, sim_opts.rtol, sim_opts.atol, tab)
+    F = _integrator(law, gap.mode, CHUNK_SAMPLES, dt, sim_opts.rtol, sim_opts.atol, tab, balance)
     hp = gap.parameters()
     pv = np.append(p, hp)
     x0 = np.append(initial_state(p[PARAM_NAMES.index("V0")]), 0.0)
@@ -216,7 +219,7 @@ def simulate(problem: Problem, gap: Gap, params: np.ndarray | None = None) -> Tr
         except RuntimeError as e:
             raise SimulationError(f"CVODES failed at t = {x0[NX] * 1e3:.4g} ms: {e}") from None
         xc = np.asarray(res["xf"]).T
-        qc = np.asarray(res["qf"]).T + q_acc
+        qc = (np.asarray(res["qf"]).T if balance else np.zeros((len(xc), 5))) + q_acc
         if not np.all(np.isfinite(xc)):
             raise SimulationError(f"the integration diverged after t = {x0[NX] * 1e3:.4g} ms")
         xs.append(xc)
@@ -239,7 +242,7 @@ def simulate(problem: Problem, gap: Gap, params: np.ndarray | None = None) -> Tr
         Q[k] = Q[k - 1] + f * (Q[k] - Q[k - 1])
         Y[:, k] = _outputs(law, gap, tab, X[k : k + 1], p, hp)[:, 0]
     sim = Trajectory(t=X[:, NX], x=X[:, :NX], h=Y[0], F_n=Y[1], F_DM=Y[2], dp=Y[3], F_res=Y[4])
-    sim.summary = _summary(sim, Q, p, ended_by, problem, rule)
+    sim.summary = _summary(sim, Q if balance else None, p, ended_by, problem, rule)
     sim.summary["limits"] = check_limits(problem, sim, gap, p)
     sim.summary["limit_violations"] = violations(sim.summary["limits"])
     return sim
@@ -300,7 +303,7 @@ def first_crossing_down(t, y, level):
 
 def _summary(sim: Trajectory, Q, p, ended_by, problem, rule: EndRule) -> dict:
     m_C, m_v, m_f, V0 = (p[PARAM_NAMES.index(k)] for k in ("m_C", "m_v", "m_f", "V0"))
-    W_dm, W_pad, W_res, I_res, I_n = Q[-1]
+    W_dm, W_pad, W_res, I_res, I_n = [np.nan] * 5 if Q is None else Q[-1]
     v_end = [state(sim.x[-1], k) for k in ("v1", "v2", "v3")]
     P0 = (m_v + m_f) * V0
     P_end = m_C * v_end[0] + m_v * v_end[1] + m_f * v_end[2]
@@ -310,7 +313,7 @@ def _summary(sim: Trajectory, Q, p, ended_by, problem, rule: EndRule) -> dict:
     thr = problem.simulation.pulse_threshold
     start, end = pulse_window(sim.t, sim.F_n, thr)
     i_pk = int(np.argmax(sim.F_n))
-    return {
+    out = {
         "ended_by": ended_by,
         "end_time_s": float(sim.t[-1]),
         "bottomed_out": ended_by == "stroke_limit",
@@ -340,3 +343,11 @@ def _summary(sim: Trajectory, Q, p, ended_by, problem, rule: EndRule) -> dict:
         "momentum_residual": float((P_end + I_res - P0) / P0),
         "energy_residual": float((KE0 - KE_end - W_dm - W_pad - W_res) / KE0),
     }
+    if Q is None:  # simulated without the balance
+        out.update(dict.fromkeys(BALANCE_KEYS))
+    return out
+
+
+#: the summary's entries that come from the quadratures (None without the balance)
+BALANCE_KEYS = ("impulse_Ns", "recoil_impulse_Ns", "damper_work_J", "pad_work_J",
+                "recoil_work_J", "momentum_residual", "energy_residual")  # fmt: skip
