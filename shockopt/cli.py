@@ -272,12 +272,8 @@ def cmd_tolerance(args) -> int:
     result.save(out)
     summary = result.summary()
     m = summary["metrics"].get("nrmse", {})
-    a = spec.acceptance
-    crit = f"nrmse <= {a.nrmse * 100:g} %, |peak error| <= {a.peak_error * 100:g} %"
-    if a.time_to_peak_error is not None:
-        crit += f", |time-to-peak error| <= {a.time_to_peak_error * 1e3:g} ms"
     print(f"{problem.name}: {summary['samples']} samples, yield {summary['yield'] * 100:.1f} % "
-          f"({crit}); nrmse median "
+          f"({', '.join(result.criteria())}); nrmse median "
           f"{m.get('median', float('nan')) * 100:.2f} %, 95th percentile "
           f"{m.get('p95', float('nan')) * 100:.2f} %; not simulated: "
           f"{summary['not_simulated']}")  # fmt: skip

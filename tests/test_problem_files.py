@@ -67,6 +67,16 @@ BAD = [
     ({"target": {"kind": "breech", "peek": 1}}, "target.peek", "allowed here: kind, peak, rise"),
     ({"target": {"kind": "half_sine", "peak": 1e6}}, "target.duration", "Field required"),
     ({"gap": {"constant": "1 mm", "profile": "x.csv"}}, "gap", "exactly one of"),
+    (
+        {"target": {"kind": "breech", "corridor": {"band": "150 %"}}},
+        "target.corridor.band",
+        "less than or equal to 1",
+    ),
+    (
+        {"target": {"kind": "breech", "corridor": {"band": 0.1, "time_tolerance": "-1 ms"}}},
+        "target.corridor.time_tolerance",
+        "greater than or equal to 0",
+    ),
     ({"solver": {"degree": 0}}, "solver.degree", "greater than or equal to 1"),
     (
         {"design": {"free": {"fixed_mass": {"min": 1, "max": 2}}}},

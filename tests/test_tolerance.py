@@ -150,3 +150,25 @@ def test_an_existing_cluster_is_used_and_left_running(part):
         assert r.rows == local.rows
         with Client(cluster.scheduler_address) as c:
             assert len(c.scheduler_info()["workers"]) == 1
+
+
+def test_a_target_corridor_is_an_acceptance_criterion(part):
+    """With a corridor (10 %, 0.2 ms) and loose nrmse and peak criteria, a sample is
+    accepted exactly when it stays inside the corridor; some do, some do not; a rejected
+    sample's excursion is that of its own independent simulation."""
+    from shockopt.optimal.candidates import simulate_part
+
+    corridor = {"band": "10 %", "time_tolerance": "0.2 ms"}
+    inputs = {"impact_velocity": {"std": "0.5 m/s"}}
+    pr = Problem(target={"kind": "breech", "corridor": corridor},
+                 tolerances={"samples": 24, "seed": 3, "inputs": inputs,
+                             "acceptance": {"nrmse": 0.5, "peak_error": 0.5}})  # fmt: skip
+    r = run_tolerance(pr, part, workers=1)
+    assert "corridor_excursion" in r.metrics
+    assert all(r.accepted(row) == (row["corridor_excursion"] == 0.0) for row in r.rows)
+    assert 0 < r.yield_fraction < 1
+    assert any("corridor" in c for c in r.criteria())
+    out = max(r.rows, key=lambda row: row["corridor_excursion"])
+    rerun = r.problem.with_model(impact_velocity=out["impact_velocity"])  # its tolerances
+    sim = simulate_part(rerun, part, balance=False)
+    assert sim.metrics["corridor_excursion"] == out["corridor_excursion"] > 0

@@ -9,6 +9,7 @@ allowed.
 
 from __future__ import annotations
 
+import dataclasses
 import itertools
 import re
 from pathlib import Path
@@ -216,15 +217,27 @@ def _table(info: ValidationInfo, name: str, columns, kind, optional=()):
 
 
 # -------------------------------------------------------------------------- target
+class CorridorSpec(_Strict):
+    """``target.corridor``: the band a shot must stay in (targets.Corridor), e.g.
+    ``{band: 10 %, time_tolerance: 0.2 ms}``; a tolerance analysis accepts a sample only
+    inside it, and the plots draw it."""
+
+    band: Q("", gt=0, le=1)  # fraction of the target's peak, above and below
+    time_tolerance: Q("s", ge=0) = 0.0
+
+
 class _Target(_Strict):
     """A target kind: ``curve()`` builds its TargetCurve, ``target_curve()`` builds it
-    once (a Monte Carlo compares thousands of runs with one target)."""
+    once (a Monte Carlo compares thousands of runs with one target).  Each kind ends
+    with ``corridor`` (its own field, so that its keys are listed in their order)."""
 
     _curve: Any = PrivateAttr(default=None)
 
     def target_curve(self) -> targets.TargetCurve:
         if self._curve is None:
-            self._curve = self.curve()
+            c = self.corridor
+            corridor = None if c is None else targets.Corridor(c.band, c.time_tolerance)
+            self._curve = dataclasses.replace(self.curve(), corridor=corridor)
         return self._curve
 
     def __eq__(self, other):  # the values, not whether the curve was built yet
@@ -246,6 +259,7 @@ class BreechTarget(_Target):
     rise_time: Q("s", gt=0) = 1.5e-3
     decay_time: Q("s", gt=0) = 2.2e-3
     duration: Q("s", gt=0) = 10e-3
+    corridor: CorridorSpec | None = None
 
     @model_validator(mode="after")
     def _order(self):
@@ -262,6 +276,8 @@ class HalfSineTarget(_Target):
     peak: Q("N", gt=0)
     duration: Q("s", gt=0)
 
+    corridor: CorridorSpec | None = None
+
     def curve(self):
         return targets.half_sine(self.peak, self.duration)
 
@@ -271,6 +287,8 @@ class SawtoothTarget(_Target):
     peak: Q("N", gt=0)
     rise_time: Q("s", gt=0)
     fall_time: Q("s", gt=0)
+
+    corridor: CorridorSpec | None = None
 
     def curve(self):
         return targets.terminal_peak_sawtooth(self.peak, self.rise_time, self.fall_time)
@@ -283,6 +301,8 @@ class TrapezoidTarget(_Target):
     hold_time: Q("s", ge=0)
     fall_time: Q("s", gt=0)
 
+    corridor: CorridorSpec | None = None
+
     def curve(self):
         return targets.trapezoid(self.peak, self.rise_time, self.hold_time, self.fall_time)
 
@@ -291,6 +311,8 @@ class CsvTarget(_Target):
     kind: Literal["csv"]
     file: str
     data: Any = None  # filled on load: (time_s, force_N) rows
+
+    corridor: CorridorSpec | None = None
 
     @model_validator(mode="after")
     def _load(self, info: ValidationInfo):

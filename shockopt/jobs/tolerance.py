@@ -60,11 +60,12 @@ def machining_error(part: Profile, values: dict, wavelength: float | None) -> tu
 
 
 def _run_chunk(job) -> list[dict]:
-    """Simulate the samples of one chunk: (problem, part, wavelength, [(index, values)])."""
+    """Simulate the samples of one chunk: (problem, part, wavelength, [(index, values)],
+    the metrics to keep)."""
     from shockopt.optimal.candidates import simulate_part
     from shockopt.simulation.simulate import SimulationError
 
-    problem, part, wavelength, items = job
+    problem, part, wavelength, items, metrics = job
     rows = []
     for i, values in items:
         row = {"sample": i, **values, "ended_by": "", "error": ""}
@@ -73,7 +74,7 @@ def _run_chunk(job) -> list[dict]:
                      and k != "gap_waviness_phase"}  # fmt: skip
             pr = problem.with_model(**model) if model else problem
             sim = simulate_part(pr, part, machining_error(part, values, wavelength), balance=False)
-            row.update({k: sim.metrics[k] for k in METRICS}, ended_by=sim.metrics["ended_by"])
+            row.update({k: sim.metrics[k] for k in metrics}, ended_by=sim.metrics["ended_by"])
         except (SimulationError, ValueError) as e:  # pydantic's errors are ValueErrors
             row["error"] = " ".join(str(e).split())[:200]
         rows.append(row)
@@ -100,7 +101,20 @@ class ToleranceResult:
         ok = row["nrmse"] <= a.nrmse and abs(row["peak_error"]) <= a.peak_error
         if a.time_to_peak_error is not None:
             ok = ok and abs(row["time_to_peak_error_s"]) <= a.time_to_peak_error
+        if "corridor_excursion" in self.metrics:  # the target has a corridor
+            ok = ok and row["corridor_excursion"] <= 0.0
         return bool(ok)
+
+    def criteria(self) -> list[str]:
+        """The acceptance criteria, as the report and the command line state them."""
+        a = self.spec.acceptance
+        out = [f"nrmse <= {a.nrmse * 100:g} %", f"|peak error| <= {a.peak_error * 100:g} %"]
+        if a.time_to_peak_error is not None:
+            out.append(f"|time-to-peak error| <= {a.time_to_peak_error * 1e3:g} ms")
+        corridor = self.problem.curve.corridor
+        if corridor is not None:
+            out.append(f"inside the target's corridor ({corridor.describe()})")
+        return out
 
     @property
     def yield_fraction(self) -> float:
@@ -129,7 +143,9 @@ def run_tolerance(problem: Problem, part: Profile, workers=None, scheduler=None,
     keys = list(values)
     items = [(i, {k: float(values[k][i]) for k in keys}) for i in range(spec.samples)]
     wavelength = spec.inputs["gap_waviness"].wavelength if "gap_waviness" in spec.inputs else None
-    jobs = [(problem, part, wavelength, items[j : j + CHUNK]) for j in range(0, len(items), CHUNK)]
+    metrics = METRICS + (("corridor_excursion",) if problem.curve.corridor else ())
+    jobs = [(problem, part, wavelength, items[j : j + CHUNK], metrics)
+            for j in range(0, len(items), CHUNK)]  # fmt: skip
     chart = spec.operating_chart
     with dask_client(workers, scheduler) as client:
         # the sensitivities (about 30 runs) and the chart's temperatures as more tasks
@@ -143,8 +159,7 @@ def run_tolerance(problem: Problem, part: Profile, workers=None, scheduler=None,
         sens, rows_chart = sens.result(), [f.result() for f in temps]
     rows = [r for chunk in chunks for r in chunk]
     nominal = simulate_part(problem, part, balance=False).metrics
-    return ToleranceResult(problem, spec, rows, nominal, keys, sensitivities=sens,
-                           chart=rows_chart)  # fmt: skip
+    return ToleranceResult(problem, spec, rows, nominal, keys, metrics, sens, rows_chart)
 
 
 def tolerance_summary(r: ToleranceResult) -> dict:
@@ -152,7 +167,7 @@ def tolerance_summary(r: ToleranceResult) -> dict:
     ok = [row for row in r.rows if not row["error"]]
     a = r.spec.acceptance
     stats = {}
-    for k in METRICS:
+    for k in r.metrics:
         v = np.array([row[k] for row in ok], dtype=float)
         if v.size:
             q = np.percentile(v, [5, 50, 95])
@@ -165,7 +180,7 @@ def tolerance_summary(r: ToleranceResult) -> dict:
             k: {**s.model_dump(exclude_none=True), "relative": s.relative, "width": s.width}
             for k, s in r.spec.inputs.items()
         },  # fmt: skip
-        "acceptance": a.model_dump(),
+        "acceptance": {**a.model_dump(), "criteria": r.criteria()},
         "yield": r.yield_fraction,
         "accepted": sum(r.accepted(row) for row in r.rows),
         "not_simulated": len(r.rows) - len(ok),

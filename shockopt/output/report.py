@@ -92,8 +92,12 @@ def _metrics_rows(cols: list[tuple[str, dict | None]], threshold: float) -> str:
     head = "| metric | " + " | ".join(c for c, _ in cols) + " |"
     sep = "|---|" + "---:|" * len(cols)
     lines = [head, sep]
+    if any(m is not None and m.get("corridor_excursion") is not None for _, m in cols):
+        rows.append(("outside the target's corridor [% of target peak]", "corridor_excursion",
+                     100.0, ".2f"))  # fmt: skip
     for label, key, f, fmt in rows:
-        vals = ["n/a" if m is None else format(m[key] * f, fmt) for _, m in cols]
+        vals = ["n/a" if m is None or m.get(key) is None else format(m[key] * f, fmt)
+                for _, m in cols]  # fmt: skip
         lines.append(f"| {label} | " + " | ".join(vals) + " |")
     return "\n".join(lines)
 

@@ -15,6 +15,7 @@ HISTOGRAMS = (
     ("nrmse", "nrmse [% of target peak]", 100.0, "nrmse"),
     ("peak_error", "peak error [%]", 100.0, "peak_error"),
     ("time_to_peak_error_s", "time-to-peak error [ms]", 1e3, "time_to_peak_error"),
+    ("corridor_excursion", "outside the corridor [% of target peak]", 100.0, None),
 )
 
 
@@ -77,8 +78,10 @@ def _histograms(path: Path, r) -> None:
 
     ok = [row for row in r.rows if not row["error"]]
     a = r.spec.acceptance.model_dump()
-    with figure(path, 1, 3, figsize=(11, 3.6), squeeze=False) as (fig, axes):
-        for ax, (key, label, f, acc) in zip(axes[0], HISTOGRAMS, strict=True):
+    shown = [h for h in HISTOGRAMS if h[0] in r.metrics]
+    size = (3.7 * len(shown), 3.6)
+    with figure(path, 1, len(shown), figsize=size, squeeze=False) as (fig, axes):
+        for ax, (key, label, f, acc) in zip(axes[0], shown, strict=True):
             v = np.array([row[key] for row in ok]) * f
             step = r.problem.simulation.output_step * f  # times are on the output grid
             bins = np.arange(v.min() - step / 2, v.max() + step, step) if acc == \
@@ -87,7 +90,7 @@ def _histograms(path: Path, r) -> None:
                 v, bins=bins, histtype="stepfilled", color="tab:blue", alpha=0.8, label="samples"
             )
             ax.axvline(r.nominal[key] * f, color="k", lw=1.5, label="nominal values")
-            limit = a.get(acc)
+            limit = a.get(acc) if acc else None
             if limit is not None:
                 lo = 0 if key == "nrmse" else -limit * f
                 for x in {lo, limit * f} - {0}:
@@ -134,10 +137,7 @@ def _pts(v) -> str:
 def tolerance_report(r, summary: dict) -> str:
     """report.md: the yield against the criteria, the spread of the metrics, the ranked
     sensitivities (engineering units in every column)."""
-    a = r.spec.acceptance
-    crit = [f"nrmse <= {a.nrmse * 100:g} %", f"|peak error| <= {a.peak_error * 100:g} %"]
-    if a.time_to_peak_error is not None:
-        crit.append(f"|time-to-peak error| <= {a.time_to_peak_error * 1e3:g} ms")
+    crit = r.criteria()
     lines = [
         f"# Tolerance analysis: {r.problem.name}",
         "",
@@ -162,6 +162,8 @@ def tolerance_report(r, summary: dict) -> str:
     lines += ["| metric | nominal | 5 % | median | 95 % |", "|---|---:|---:|---:|---:|"]
     for key, label, f, _ in HISTOGRAMS:
         st = summary["metrics"].get(key)
+        if key not in r.metrics:
+            continue
         if st:
             lines.append(f"| {label} | {r.nominal[key] * f:.3f} | {st['p5'] * f:.3f} | "
                          f"{st['median'] * f:.3f} | {st['p95'] * f:.3f} |")  # fmt: skip

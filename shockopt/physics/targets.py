@@ -40,6 +40,27 @@ def _cross(ta, tb, a, b):
 
 
 @dataclass(frozen=True)
+class Corridor:
+    """The band a shot's force must stay in: the target +- ``band`` x its peak, widened
+    along time by +- ``time_tolerance`` (the upper bound is the target's largest value
+    within that time of t plus the band, the lower its smallest minus the band), as
+    acceleration corridors of shock test standards are drawn.  After the target's end
+    the force must stay below the band."""
+
+    band: float  # fraction of the target's peak
+    time_tolerance: float = 0.0  # [s]
+
+    def describe(self) -> str:
+        shift = f", +-{self.time_tolerance * 1e3:g} ms" if self.time_tolerance else ""
+        return f"+-{self.band * 100:g} % of the peak{shift}"
+
+
+#: the corridor's bounds are tabulated on about this many points; the time tolerance's
+#: window is sampled at WINDOW_POINTS offsets (and the peak, exactly)
+CORRIDOR_POINTS, WINDOW_POINTS = 8000, 41
+
+
+@dataclass(frozen=True)
 class TargetCurve:
     """A target force curve: ``force(t)`` is zero outside [0, duration].
 
@@ -54,6 +75,7 @@ class TargetCurve:
     knots_t: np.ndarray  # breakpoints used to integrate and plot accurately [s]
     _f: object  # callable on arrays, valid on [0, duration]
     samples: tuple[np.ndarray, np.ndarray] | None = None
+    corridor: Corridor | None = None
 
     def force(self, t) -> np.ndarray:
         t = np.asarray(t, dtype=float)
@@ -91,6 +113,33 @@ class TargetCurve:
         a, b = edges[:-1, None], edges[1:, None]
         t = 0.5 * (b - a) * x[None, :] + 0.5 * (a + b)
         return float(np.sum(0.5 * (b - a)[:, 0] * (self.force(t) @ w)))
+
+    @cached_property
+    def corridor_bounds(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """(t, lower, upper) [s, N, N] of the corridor on a fine grid over [0, duration +
+        time tolerance]; after it the bounds are -+ band x peak."""
+        c = self.corridor
+        d = c.time_tolerance
+        fine = self.fine_grid(CORRIDOR_POINTS)  # and shifted by d: where the bounds kink
+        t = np.unique(np.concatenate([fine, fine + d, np.clip(fine - d, 0, None)]))
+        off = np.linspace(-d, d, WINDOW_POINTS) if d > 0 else np.zeros(1)
+        window = self.force(t[:, None] + off[None, :])
+        hi, lo = window.max(axis=1), window.min(axis=1)
+        hi = np.where(np.abs(t - self.time_to_peak) <= d, self.peak, hi)
+        return t, lo - c.band * self.peak, hi + c.band * self.peak
+
+    def corridor_excursion(self, t, F) -> float | None:
+        """How far the force history (t, F) leaves the corridor: the largest distance
+        outside it at the history's samples, as a fraction of the peak (0: inside; None:
+        the target has no corridor)."""
+        if self.corridor is None:
+            return None
+        tc, lo, hi = self.corridor_bounds
+        band = self.corridor.band * self.peak
+        t, F = np.asarray(t, float), np.asarray(F, float)
+        above = F - np.interp(t, tc, hi, right=band)
+        below = np.interp(t, tc, lo, right=-band) - F
+        return float(max(0.0, above.max(), below.max()) / self.peak)
 
     @cached_property
     def max_slope(self) -> float:

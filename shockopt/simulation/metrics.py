@@ -103,6 +103,8 @@ def match_metrics(curve: TargetCurve, t, F, threshold: float, max_stroke, min_ga
         "end_time_s": float(t[-1]),
         "max_stroke_m": float(max_stroke),
         "min_gap_m": float(min_gap),
+        # outside the target's corridor, fraction of its peak (0 inside, None: no corridor)
+        "corridor_excursion": curve.corridor_excursion(t, F),
     }
 
 
