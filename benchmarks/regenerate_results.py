@@ -12,10 +12,15 @@ Runs, through the command line exactly as a user would (user runs without
   shockopt sweep problems/studies/<study>.yaml --out results/studies/<study>
   shockopt tolerance problems/tolerance.yaml --profile results/reference/design/profile.csv
       --out results/reference/tolerance
+  shockopt report results/reference/design   (now with the tolerance analysis of its part)
+and renders the first page of results/reference/design/report.pdf to
+results/reference/report-page1.png (poppler's pdftoppm) for the README.
 """
 
 from __future__ import annotations
 
+import shutil
+import subprocess
 import sys
 from pathlib import Path
 
@@ -46,3 +51,10 @@ if __name__ == "__main__":
         run("sweep", str(study.relative_to(ROOT)), "--jobs", "2", "--out", out)
     part = ("--profile", "results/reference/design/profile.csv")
     run("tolerance", "problems/tolerance.yaml", *part, "--out", "results/reference/tolerance")
+    run("report", "results/reference/design")
+    if shutil.which("pdftoppm") and Path("results/reference/design/report.pdf").is_file():
+        page = ["pdftoppm", "-png", "-r", "70", "-f", "1", "-l", "1", "-singlefile"]
+        subprocess.run([*page, "results/reference/design/report.pdf",
+                        "results/reference/report-page1"], check=True)  # fmt: skip
+    else:
+        sys.exit("no report.pdf or no pdftoppm: install chromium and poppler-utils")

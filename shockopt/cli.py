@@ -157,7 +157,36 @@ def cmd_design(args) -> int:
         )
     result = design(problem, args.method, allow_violations=args.allow_limit_violations)
     where = result.save(out)
-    return _print_design(result, where)
+    code = _print_design(result, where)
+    if (where / "report.html").is_file() and getattr(result, "document", None):
+        _print_document(result.document, where)
+    return code
+
+
+def cmd_report(args) -> int:
+    """Build report.html/report.pdf (and srs.*, shaft.dxf) of a design folder again."""
+    import shutil
+
+    from shockopt.config.schema import ProblemError
+    from shockopt.folders import atomic_dir
+    from shockopt.output.document import build_document
+
+    folder = Path(args.result_dir)
+    need = ("summary.json", "problem.json", "target.csv", "trajectories.csv", "profile.csv")
+    missing = [f for f in need if not (folder / f).is_file()]
+    if missing:
+        raise ProblemError(f"{folder}: not a design folder of this shockopt version (missing "
+                           f"{', '.join(missing)}); run shockopt design again")  # fmt: skip
+    with atomic_dir(folder) as tmp:  # the folder is replaced whole, or left as it was
+        shutil.copytree(folder, tmp, dirs_exist_ok=True)
+        written = build_document(tmp, pdf=not args.no_pdf)
+    _print_document(written, folder)
+    return EXIT_OK
+
+
+def _print_document(written: dict, folder: Path) -> None:
+    pdf = "report.pdf" if written["pdf"] else f"no PDF ({written['pdf_note']})"
+    print(f"report: {folder / 'report.html'}, {pdf}")
 
 
 def _print_design(r, where: Path) -> int:
@@ -269,6 +298,7 @@ def cmd_tolerance(args) -> int:
     out = _out(args, Path("shockopt-runs") / problem.name / "tolerance")
     bar = _progress_bar()
     result = run_tolerance(problem, part, args.workers, args.scheduler, progress=bar)
+    result.part_file = path  # its hash in summary.json ties the analysis to the part
     result.save(out)
     summary = result.summary()
     m = summary["metrics"].get("nrmse", {})
@@ -320,6 +350,11 @@ def build_parser() -> argparse.ArgumentParser:
         prog="shockopt",
         description="Design the throttle core shaft of a hydraulic shock wave simulator.",
     )
+    from shockopt.provenance import git_commit, version
+
+    commit = git_commit()
+    about = f"shockopt {version()}" + (f" (git {commit})" if commit else "")
+    ap.add_argument("--version", action="version", version=about)
     sub = ap.add_subparsers(dest="command", required=True)
 
     p = sub.add_parser("check", help="validate a problem file, print it, check attainability")
@@ -342,6 +377,11 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--quiet", action="store_true", help="no solver progress")
     _allow(p)
     p.set_defaults(func=cmd_design)
+
+    p = sub.add_parser("report", help="build a design folder's report.html/pdf again")
+    p.add_argument("result_dir", help="a folder written by shockopt design")
+    p.add_argument("--no-pdf", action="store_true", help="the HTML only")
+    p.set_defaults(func=cmd_report)
 
     p = sub.add_parser("sweep", help="run a parameter study at constant gap")
     p.add_argument("study", help="study YAML file")

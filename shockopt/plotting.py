@@ -46,12 +46,13 @@ def _target_line(ax, curve, t_max):
 
 
 def force_plot(path: Path, curve, lines: list[tuple[str, np.ndarray, np.ndarray]], title: str):
-    """Muzzle force against time: each line (label, t [s], F [N]) and the target dashed."""
+    """Muzzle force against time: each line (label, t [s], F [N][, style]) and the target
+    dashed (with its corridor shaded)."""
     with figure(path, figsize=(7, 4.2)) as (_, ax):
         if curve is not None:
-            _target_line(ax, curve, max([float(t[-1]) for _, t, _ in lines] + [curve.duration]))
-        for label, t, F in lines:
-            ax.plot(t * MS, F * MN, lw=1.4, label=label)
+            _target_line(ax, curve, max([float(ln[1][-1]) for ln in lines] + [curve.duration]))
+        for label, t, F, *style in lines:  # (label, t, F[, matplotlib line style])
+            ax.plot(t * MS, F * MN, *style, lw=2.0 if style else 1.4, label=label)
         ax.set_xlabel("Time [ms]")
         ax.set_ylabel("Muzzle force F_n [MN]")
         ax.set_title(title)

@@ -206,3 +206,34 @@ def test_ctrl_c_during_a_tolerance_analysis_stops_its_dask_cluster(tmp_path):
     while dask_workers() - before:
         assert time.monotonic() < deadline, dask_workers() - before
         time.sleep(0.1)
+
+
+def test_ctrl_c_while_chromium_prints_the_report_leaves_the_folder_and_no_browser(tmp_path):
+    """``shockopt report`` of a copy of the shipped reference design, interrupted while
+    headless Chromium prints the PDF: exit 130 within a second, the folder as it was, no
+    browser process left (it runs in the command's worker's process group)."""
+    import shutil
+
+    from shockopt.output.pdf import browser
+
+    if browser() is None:
+        pytest.skip("Chromium is not installed (Debian: apt-get install chromium)")
+    import psutil
+
+    def browsers():  # psutil: ps cuts long command lines
+        return [p for p in psutil.process_iter(["cmdline"])
+                if "shockopt-chromium-" in " ".join(p.info["cmdline"] or [])]  # fmt: skip
+
+    folder = tmp_path / "design"
+    shutil.copytree(ROOT / "results" / "reference" / "design", folder)
+    before = snapshot(folder)
+    proc = start("report", folder)
+    deadline = time.monotonic() + 20
+    while not browsers() and time.monotonic() < deadline:
+        time.sleep(0.02)
+    assert browsers(), "Chromium never started"
+    elapsed, _, err = interrupt_after(proc, 0.1)
+    assert proc.returncode == 130 and elapsed < 1.0, (elapsed, err)
+    assert snapshot(folder) == before and leftovers(tmp_path) == []
+    time.sleep(0.5)
+    assert browsers() == []

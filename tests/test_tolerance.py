@@ -172,3 +172,24 @@ def test_a_target_corridor_is_an_acceptance_criterion(part):
     rerun = r.problem.with_model(impact_velocity=out["impact_velocity"])  # its tolerances
     sim = simulate_part(rerun, part, balance=False)
     assert sim.metrics["corridor_excursion"] == out["corridor_excursion"] > 0
+
+
+def test_the_machining_tolerance_is_the_last_accepted_offset_each_way(part):
+    """offset_limits: the nominal run with the gap offset at each limit is accepted, one
+    resolution step beyond it is not (independent simulations); the diameter's band is
+    the offsets' (gap = bore radius - shaft radius: a gap +x is a diameter -2x)."""
+    from shockopt.jobs.tolerance import OFFSET_RESOLUTION, acceptable, offset_limits
+    from shockopt.optimal.candidates import simulate_part
+
+    pr = problem(1, {}, nrmse=0.06, peak_error=0.10)
+    lim = offset_limits(pr, part)
+    low, high = lim["gap_offset_m"]
+    assert -100e-6 < low < 0 < high < 100e-6
+    assert lim["diameter_m"] == [-2 * high, -2 * low]
+
+    def ok(x):
+        m = simulate_part(pr, part, (x, 0.0, 0.0, 0.0), balance=False).metrics
+        return acceptable(pr.tolerances, {**m, "error": ""})
+
+    assert ok(low) and ok(high)
+    assert not ok(low - 2 * OFFSET_RESOLUTION) and not ok(high + 2 * OFFSET_RESOLUTION)

@@ -76,6 +76,7 @@ class DesignResult:
     scenarios: list = field(default_factory=list)  # the part verified per scenario
     nominal_only: list = field(default_factory=list)  # the nominal-only part, per scenario
     elapsed_s: float = 0.0
+    document: dict | None = None  # what save() wrote of the report document (its PDF)
 
     @property
     def ok(self) -> bool:

@@ -81,6 +81,20 @@ def _run_chunk(job) -> list[dict]:
     return rows
 
 
+def acceptable(spec: TolerancesSpec, row: dict) -> bool:
+    """A run's metrics (a samples.csv row) against ``spec.acceptance``, and inside the
+    target's corridor when the row has its excursion."""
+    a = spec.acceptance
+    if row["error"] or row["ended_by"] not in ENDED_OK:
+        return False
+    ok = row["nrmse"] <= a.nrmse and abs(row["peak_error"]) <= a.peak_error
+    if a.time_to_peak_error is not None:
+        ok = ok and abs(row["time_to_peak_error_s"]) <= a.time_to_peak_error
+    if row.get("corridor_excursion") is not None:  # the target has a corridor
+        ok = ok and row["corridor_excursion"] <= 0.0
+    return bool(ok)
+
+
 @dataclass
 class ToleranceResult:
     """The samples (one row each: inputs SI, metrics SI, how it ended, whether accepted)."""
@@ -94,16 +108,11 @@ class ToleranceResult:
     sensitivities: list = field(default_factory=list)  # :func:`sensitivities`, ranked
     chart: list = field(default_factory=list)  # :func:`best_velocity` per temperature
 
+    machining: dict | None = None  # :func:`offset_limits`
+    part_file: str | None = None  # the part's CSV, when it came from one (provenance)
+
     def accepted(self, row: dict) -> bool:
-        a = self.spec.acceptance
-        if row["error"] or row["ended_by"] not in ENDED_OK:
-            return False
-        ok = row["nrmse"] <= a.nrmse and abs(row["peak_error"]) <= a.peak_error
-        if a.time_to_peak_error is not None:
-            ok = ok and abs(row["time_to_peak_error_s"]) <= a.time_to_peak_error
-        if "corridor_excursion" in self.metrics:  # the target has a corridor
-            ok = ok and row["corridor_excursion"] <= 0.0
-        return bool(ok)
+        return acceptable(self.spec, row)
 
     def criteria(self) -> list[str]:
         """The acceptance criteria, as the report and the command line state them."""
@@ -155,15 +164,20 @@ def run_tolerance(problem: Problem, part: Profile, workers=None, scheduler=None,
                           chart.impact_velocity.max, pure=False)
             for T in chart.oil_temperatures
         ]  # fmt: skip
+        machining = client.submit(offset_limits, problem, part, pure=False)
         chunks = map_chunks(client, _run_chunk, jobs, progress)
         sens, rows_chart = sens.result(), [f.result() for f in temps]
+        machining = machining.result()
     rows = [r for chunk in chunks for r in chunk]
     nominal = simulate_part(problem, part, balance=False).metrics
-    return ToleranceResult(problem, spec, rows, nominal, keys, metrics, sens, rows_chart)
+    return ToleranceResult(problem, spec, rows, nominal, keys, metrics, sens, rows_chart,
+                           machining)  # fmt: skip
 
 
 def tolerance_summary(r: ToleranceResult) -> dict:
     """summary.json of a tolerance analysis (SI; fractions for the relative errors)."""
+    from shockopt.provenance import stamp
+
     ok = [row for row in r.rows if not row["error"]]
     a = r.spec.acceptance
     stats = {}
@@ -192,6 +206,9 @@ def tolerance_summary(r: ToleranceResult) -> dict:
         "sensitivities": r.sensitivities,
         # per oil temperature: the impact velocity that fits best with this part (SI)
         "operating_chart": r.chart,
+        # the uniform gap offsets (each way) with which the nominal run is still accepted
+        "machining": r.machining,
+        "provenance": stamp(r.problem, [r.part_file] if r.part_file else []),
     }
 
 
@@ -304,3 +321,46 @@ def best_velocity(problem: Problem, part: Profile, T: float, lo: float, hi: floa
         "nrmse_at_own_velocity": own["nrmse"] if own else None,
         "at_range_end": bool(best) and min(v - lo, hi - v) < 2 * VELOCITY_TOLERANCE,
     }
+
+
+#: the uniform gap offset searched for the machining tolerance, each way, and the
+#: resolution of the search [m]
+OFFSET_RANGE, OFFSET_RESOLUTION = 100e-6, 0.25e-6
+
+
+def offset_limits(problem: Problem, part: Profile) -> dict:
+    """The machining tolerance of the part: the largest uniform gap offsets, each way,
+    with which the run at the nominal values is still accepted (bisection of whole
+    simulations to OFFSET_RESOLUTION; at most OFFSET_RANGE).  The gap is the bore radius
+    minus the shaft's, so a gap offset +x is a diameter -2x: ``diameter_m`` is the
+    diameter's allowed deviation (lower, upper).  None where the nominal part itself is
+    not accepted."""
+    from shockopt.optimal.candidates import simulate_part
+    from shockopt.simulation.simulate import SimulationError
+
+    spec = problem.tolerances or TolerancesSpec()
+
+    def ok(offset):
+        try:
+            machining_error(part, {"gap_offset": offset}, None)
+            m = simulate_part(problem, part, (offset, 0.0, 0.0, 0.0), balance=False).metrics
+        except (SimulationError, ValueError):
+            return False
+        return acceptable(spec, {**m, "error": ""})
+
+    if not ok(0.0):
+        return {"gap_offset_m": None, "diameter_m": None,
+                "note": "the nominal part is not accepted"}  # fmt: skip
+    limits = []
+    for sign in (-1.0, 1.0):
+        lo, hi = 0.0, OFFSET_RANGE
+        if ok(sign * hi):
+            limits.append(sign * hi)
+            continue
+        while hi - lo > OFFSET_RESOLUTION:
+            mid = 0.5 * (lo + hi)
+            lo, hi = (mid, hi) if ok(sign * mid) else (lo, mid)
+        limits.append(sign * lo)
+    low, high = limits
+    return {"gap_offset_m": [low, high], "diameter_m": [-2 * high, -2 * low],
+            "at_search_end": [low <= -OFFSET_RANGE, high >= OFFSET_RANGE]}  # fmt: skip

@@ -286,11 +286,15 @@ def rise_limit_note(problem, params, t, F) -> str:
     tg, w, _, e = on_compare_grid(c, t, F)
     early = tg < 0.5 * c.time_to_peak
     over = float(np.sum(w[early] * e[early]) / np.sum(w[early]))
+    window = max(0.02 * c.duration, 5 * problem.simulation.output_step)
+    start, steepest, at = c.rise_rate(window)
+    c_p = params.get("pad_damping", m.pad_damping)
     lines = [
         f"What limits the match: the pad. Its force starts rising at impact at about "
-        f"k_p V0 = {k * V0 * 1e-9:.2f} MN/ms (plus the step c_p V0), while the target's "
-        f"haversine starts flat and is steepest, {c.max_slope * 1e-9:.2f} MN/ms, only at "
-        f"{c.time_to_peak * 500:.2f} ms."
+        f"k_p V0 = {k * V0 * 1e-9:.2f} MN/ms (after the step c_p V0 = "
+        f"{c_p * V0 * 1e-6:.2f} MN), while the target ({c.kind}) rises at "
+        f"{start * 1e-9:.2f} MN/ms over its first {window * 1e3:.2g} ms and at most "
+        f"{steepest * 1e-9:.2f} MN/ms (over {window * 1e3:.2g} ms) around {at * 1e3:.2f} ms."
     ]
     if over > 0:
         lines.append(

@@ -22,11 +22,15 @@ def save_design(r, folder: Path) -> Path:
     Failed or unattainable: summary.json and report.md with the diagnosis, no profile.
     A verified run that breaks a limit: the complete folder, marked NOT accepted.
     """
+    from shockopt.output.record import acceptance_of, write_record
     from shockopt.output.report import report_for
+    from shockopt.provenance import stamp
 
     target = folder if r.status == "converged" else failed_dir(folder)
     with atomic_dir(target) as tmp:
         summary = r.summary()
+        summary["acceptance"] = acceptance_of(r.problem)
+        summary["provenance"] = stamp(r.problem)
         write_json(tmp / "summary.json", summary)
         (tmp / "report.md").write_text(report_for(r, summary))
         if r.status in ("failed", "unattainable"):
@@ -53,6 +57,10 @@ def save_design(r, folder: Path) -> Path:
             _design_plots(tmp, p, r.ocp, ver, r.baseline)
             if r.scenarios:
                 _scenario_plot(tmp / "scenarios.png", p, r.scenarios)
+        write_record(tmp, p, None if r.method == "reverse" else (r.ocp.t, r.ocp.F_n))
+        from shockopt.output.document import build_document
+
+        r.document = build_document(tmp)
     return target
 
 
@@ -84,9 +92,9 @@ def _scenario_plot(path: Path, problem, rows) -> None:
 
 def _design_plots(tmp: Path, problem, res, ver, rev) -> None:
     sim = ver.trajectory
-    lines = [
-        ("optimal, predicted (collocation)", res.t, res.F_n),
+    lines = [  # the verified first: the predicted drawn dotted over it stays visible
         ("optimal, verified (h(s) simulated)", sim.t, sim.F_n),
+        ("optimal, predicted (collocation)", res.t, res.F_n, ":"),
     ]
     if rev is not None:
         lines.append(("reverse method, verified", rev.trajectory.t, rev.trajectory.F_n))
@@ -131,6 +139,12 @@ def _design_plots(tmp: Path, problem, res, ver, rev) -> None:
                 "lines": [
                     ("verified", sim.t * MS, sim.stroke * MM, "-"),
                     ("predicted", res.t * MS, stroke(res.x) * MM, "--"),
+                    (
+                        "stroke limit",
+                        np.array([0, sim.t[-1] * MS]),
+                        np.full(2, problem.design.stroke_limit * MM),
+                        "r:",
+                    ),
                 ],
             },
             {

@@ -141,6 +141,17 @@ class TargetCurve:
         below = np.interp(t, tc, lo, right=-band) - F
         return float(max(0.0, above.max(), below.max()) / self.peak)
 
+    def rise_rate(self, window: float) -> tuple[float, float, float]:
+        """(initial, steepest, at) [N/s, N/s, s]: the mean slope over the first
+        ``window`` and the steepest mean slope over any window of that length (a
+        measured curve's noise averages out; the sample-to-sample slope is noise),
+        centred at ``at``."""
+        t, F = self._grid(8000)
+        Fw = self.force(t + window)
+        rate = (Fw - F) / window
+        k = int(np.argmax(rate))
+        return float(rate[0]), float(rate[k]), float(t[k] + window / 2)
+
     @cached_property
     def max_slope(self) -> float:
         """Steepest rise dF/dt [N/s] (between table rows, or on a fine grid)."""

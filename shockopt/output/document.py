@@ -1,0 +1,224 @@
+"""The design report as a document: report.html (self-contained: figures embedded, no
+network at view time) and report.pdf (the same page printed by headless Chromium),
+with srs.png/srs.csv (shock response spectra) and shaft.dxf (the workshop's drawing).
+
+Built from the files of a design folder alone (summary.json, problem.json, target.csv,
+trajectories.csv, predicted.csv, profile.csv and the plots; record.py), so ``shockopt
+design`` and ``shockopt report DIR`` give the same document.  A tolerance analysis in
+the sibling folder ``../tolerance`` is included when it was run on this folder's part
+(the hash of its profile matches)."""
+
+from __future__ import annotations
+
+import base64
+import csv
+import json
+from pathlib import Path
+
+import numpy as np
+
+from shockopt.output.pdf import print_pdf
+
+#: limit key -> (label, factor to the unit, unit)
+LIMITS = {
+    "chamber_pressure": ("chamber pressure", 1e-6, "MPa"),
+    "damper_force": ("damper force", 1e-6, "MN"),
+    "stroke": ("stroke", 1e3, "mm"),
+    "gap_rate": ("gap rate |dh/dt|", 1.0, "mm/ms"),
+    "min_gap": ("smallest gap", 1e3, "mm"),
+    "max_gap": ("largest gap", 1e3, "mm"),
+    "recoil_travel": ("recoil travel", 1e3, "mm"),
+    "profile_coverage": ("stroke within the profile", 1e3, "mm"),
+    "taper": ("profile taper |dh/ds|", 1e3, "um/mm"),
+}
+#: metric key -> (label, factor, unit, format)
+METRICS = (
+    ("nrmse", "nrmse", 100.0, "% of peak", ".2f"),
+    ("peak_force_N", "peak force", 1e-6, "MN", ".3f"),
+    ("peak_error", "peak error", 100.0, "%", "+.2f"),
+    ("time_to_peak_s", "time to peak", 1e3, "ms", ".3f"),
+    ("time_to_peak_error_s", "time-to-peak error", 1e3, "ms", "+.3f"),
+    ("impulse_Ns", "impulse", 1e-3, "kN s", ".2f"),
+    ("impulse_error", "impulse error", 100.0, "%", "+.2f"),
+    ("duration_s", "pulse duration", 1e3, "ms", ".3f"),
+    ("duration_error_s", "pulse duration error", 1e3, "ms", "+.3f"),
+)
+#: the machining table: a station every STATION of stroke [m], diameters to SHOP [m]
+STATION, SHOP = 1e-3, 1e-6
+
+
+def _csv(path: Path) -> dict[str, np.ndarray]:
+    with open(path, newline="") as fh:
+        rows = list(csv.reader(fh))
+    data = np.array(rows[1:], dtype=float)
+    return {name: data[:, i] for i, name in enumerate(rows[0])}
+
+
+def _img(path: Path) -> str | None:
+    if not path.is_file():
+        return None
+    return "data:image/png;base64," + base64.b64encode(path.read_bytes()).decode()
+
+
+def _fmt(v, f=1.0, spec=".3g") -> str:
+    return "-" if v is None else format(v * f, spec)
+
+
+def verdict(summary: dict) -> tuple[bool, list[dict]]:
+    """Whether the verified run meets every acceptance criterion and design limit (and,
+    for a part designed for several scenarios, in every scenario), and one row per
+    criterion (what, required, verified, margin, ok)."""
+    a, v = summary["acceptance"], summary["verified"]
+    rows = [
+        {"what": "nrmse", "required": f"<= {a['nrmse'] * 100:g} % of peak",
+         "value": f"{v['nrmse'] * 100:.2f} %",
+         "margin": f"{(a['nrmse'] - v['nrmse']) * 100:+.2f} pts", "ok": v["nrmse"] <= a["nrmse"]},
+        {"what": "peak error", "required": f"within +-{a['peak_error'] * 100:g} %",
+         "value": f"{v['peak_error'] * 100:+.2f} %",
+         "margin": f"{(a['peak_error'] - abs(v['peak_error'])) * 100:+.2f} pts",
+         "ok": abs(v["peak_error"]) <= a["peak_error"]},
+    ]  # fmt: skip
+    if a.get("time_to_peak_error") is not None:
+        e, lim = v["time_to_peak_error_s"], a["time_to_peak_error"]
+        rows.append({"what": "time-to-peak error", "required": f"within +-{lim * 1e3:g} ms",
+                     "value": f"{e * 1e3:+.3f} ms", "margin": f"{(lim - abs(e)) * 1e3:+.3f} ms",
+                     "ok": abs(e) <= lim})  # fmt: skip
+    if a.get("corridor") is not None:
+        x = v.get("corridor_excursion") or 0.0
+        rows.append({"what": "corridor", "required": f"inside ({a['corridor']})",
+                     "value": "inside" if x <= 0 else f"outside by {x * 100:.2f} % of peak",
+                     "margin": "-", "ok": x <= 0})  # fmt: skip
+    for sc in summary.get("scenarios") or []:  # one part for all: each must meet them too
+        m = sc["verified"]
+        good = m["nrmse"] <= a["nrmse"] and abs(m["peak_error"]) <= a["peak_error"]
+        if a.get("time_to_peak_error") is not None:
+            good = good and abs(m["time_to_peak_error_s"]) <= a["time_to_peak_error"]
+        rows.append({"what": f"scenario {sc['name']}", "required": "the criteria above, limits",
+                     "value": f"{m['nrmse'] * 100:.2f} %, {m['peak_error'] * 100:+.2f} %",
+                     "margin": "-", "ok": bool(good and not sc["limit_violations"])})  # fmt: skip
+    for key, lim in summary["limits"].items():
+        if lim["limit"] is None:
+            continue
+        label, f, unit = LIMITS.get(key, (key.replace("_", " "), 1.0, ""))
+        sign = "<=" if lim["kind"] == "max" else ">="
+        rows.append({"what": label, "required": f"{sign} {lim['limit'] * f:.4g} {unit}",
+                     "value": f"{lim['value'] * f:.4g} {unit}",
+                     "margin": f"{lim['margin'] * 100:+.1f} %", "ok": bool(lim["ok"])})  # fmt: skip
+    return all(r["ok"] for r in rows), rows
+
+
+def target_metrics(target: dict, threshold: float = 0.1) -> dict:
+    """The target's own peak, time to peak, impulse and pulse duration (target.csv)."""
+    from shockopt.physics.targets import pulse_window
+
+    t, F = target["time_s"], target["target_force_N"]
+    start, end = pulse_window(t, F, threshold)
+    i = int(np.argmax(F))
+    return {"peak_force_N": float(F[i]), "time_to_peak_s": float(t[i]),
+            "impulse_Ns": float(np.trapezoid(F, t)), "duration_s": end - start}  # fmt: skip
+
+
+def _metric_rows(cols: list[tuple[str, dict | None]]) -> list[list[str]]:
+    out = []
+    for key, label, f, unit, spec in METRICS:
+        cells = ["-" if m is None or m.get(key) is None else format(m[key] * f, spec)
+                 for _, m in cols]  # fmt: skip
+        out.append([f"{label} [{unit}]", *cells])
+    return out
+
+
+def machining_rows(profile: dict, reached: float, tol: dict | None) -> list[list[str]]:
+    """Stations every STATION along the exercised land (and its end), the gap and the
+    diameter at shop precision (1 um), with the diameter's tolerance band."""
+    s, h, d = profile["stroke_m"], profile["gap_m"], profile["shaft_diameter_m"]
+    pos = np.unique(np.append(np.arange(0.0, reached, STATION), reached))
+    band = "-" if not tol or not tol.get("diameter_m") else (
+        f"{tol['diameter_m'][0] * 1e3:+.3f} / {tol['diameter_m'][1] * 1e3:+.3f}")  # fmt: skip
+    dia = np.round(np.interp(pos, s, d) / SHOP) * SHOP
+    gap = np.interp(pos, s, h)
+    return [[f"{x * 1e3:.1f}", f"{g * 1e3:.3f}", f"{dd * 1e3:.3f}", band]
+            for x, g, dd in zip(pos, gap, dia, strict=True)]  # fmt: skip
+
+
+def _tolerance(folder: Path, profile_hash: str) -> dict | None:
+    """The sibling tolerance analysis, when it was run on this folder's part."""
+    tol = folder.parent / "tolerance"
+    try:
+        s = json.loads((tol / "summary.json").read_text())
+    except (OSError, ValueError):
+        return None
+    hashes = [f["sha256"] for f in (s.get("provenance") or {}).get("input_files", [])]
+    if profile_hash not in hashes:
+        return None
+    names = {"histograms": "histograms", "chart": "operating_chart", "inputs": "inputs"}
+    images = {k: _img(tol / f"{f}.png") for k, f in names.items()}
+    return {"summary": s, **images}
+
+
+def build_document(folder: Path, pdf: bool = True) -> dict:
+    """Write report.html (and report.pdf, srs.png, srs.csv, shaft.dxf) into the design
+    folder; returns what was written and, for a missing PDF, why."""
+    from shockopt.output.drawing import shaft_dxf
+    from shockopt.output.srs_plot import srs_figure
+    from shockopt.provenance import sha256
+
+    folder = Path(folder)
+    summary = json.loads((folder / "summary.json").read_text())
+    problem = json.loads((folder / "problem.json").read_text())
+    target = _csv(folder / "target.csv")
+    traj = _csv(folder / "trajectories.csv")
+    profile = _csv(folder / "profile.csv")
+    predicted = _csv(folder / "predicted.csv") if (folder / "predicted.csv").is_file() else None
+    srs_rows = srs_figure(folder, target, traj, predicted)
+    name = problem["name"]
+    prov = summary.get("provenance", {})
+    title = [f"CORE SHAFT: {name}", f"shockopt {prov.get('shockopt_version', '?')}, "
+             f"commit {prov.get('git_commit') or '-'}", f"{prov.get('date_utc', '')}",
+             "diameter d(s) = 2 (R_p - h(s)) [mm], true scale"]  # fmt: skip
+    shaft_dxf(folder / "shaft.dxf", profile["stroke_m"], profile["shaft_diameter_m"], title)
+    ok, criteria = verdict(summary)
+    tol = _tolerance(folder, sha256(folder / "profile.csv"))
+    reached = summary.get("profile_reached_stroke_m") or float(profile["stroke_m"][-1])
+    machining = tol["summary"].get("machining") if tol else None
+    own = target_metrics(target, problem.get("pulse_threshold", 0.1))
+    cols = [("target", own), ("verified", summary["verified"])]
+    if summary.get("predicted"):
+        cols.insert(1, ("predicted", summary["predicted"]))
+    rev = (summary.get("reverse_method") or {}).get("verified")
+    candidates = [
+        ("optimal, predicted", summary.get("predicted")),
+        ("optimal, verified", summary["verified"]),
+        ("reverse method, verified", rev),
+    ]
+    context = {
+        "name": name, "problem": problem, "summary": summary, "ok": ok, "criteria": criteria,
+        "metrics": _metric_rows([c for c in cols if c[1] is not None]),
+        "metric_heads": [c[0] for c in cols if c[1] is not None],
+        "candidates": _metric_rows([c for c in candidates if c[1] is not None]),
+        "candidate_heads": [c[0] for c in candidates if c[1] is not None],
+        "images": {k: _img(folder / f"{k}.png") for k in ("force", "gap", "states", "scenarios",
+                                                          "srs")},
+        "srs": srs_rows, "tolerance": tol, "machining": machining,
+        "machining_rows": machining_rows(profile, reached, machining),
+        "provenance": prov, "fmt": _fmt,
+        "files": {f: sha256(folder / f) for f in ("profile.csv", "shaft.dxf", "summary.json")},
+    }  # fmt: skip
+    html = _render(context)
+    (folder / "report.html").write_text(html)
+    written = {"html": folder / "report.html", "pdf": None, "pdf_note": "not asked for"}
+    if pdf:
+        written["pdf"], written["pdf_note"] = print_pdf(
+            folder / "report.html", folder / "report.pdf"
+        )
+    return written
+
+
+def _render(context: dict) -> str:
+    import jinja2
+
+    env = jinja2.Environment(
+        loader=jinja2.PackageLoader("shockopt.output", "templates"),
+        autoescape=jinja2.select_autoescape(["html"]),
+        undefined=jinja2.StrictUndefined,
+    )
+    return env.get_template("report.html").render(**context)

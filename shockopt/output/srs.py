@@ -1,0 +1,57 @@
+"""Shock response spectrum of a force history (the report's SRS page).
+
+The maximax SRS as shock testing practice defines it (MIL-STD-810 Method 516, ISO
+18431-4): the history is the base acceleration of a single-degree-of-freedom system of
+natural frequency f and quality factor Q (damping ratio 1/(2Q), Q = 10 by default); the
+spectrum is the largest absolute response acceleration over the pulse and the free
+vibration after it (the record is extended by zeros for ``residual_periods`` periods of
+the lowest frequency).  The response is computed by Smallwood's ramp-invariant digital
+filter (D. O. Smallwood, "An improved recursive formula for calculating shock response
+spectra", Shock and Vibration Bulletin 51, 1981), the algorithm ISO 18431-4 specifies,
+for all frequencies at once.
+
+Applied to the muzzle force F(t), the spectrum is in newtons: the peak acceleration of
+each oscillator per unit of F, so the target's and a shot's spectra compare directly.
+The history must be sampled uniformly (the simulation's output grid)."""
+
+from __future__ import annotations
+
+import numpy as np
+
+
+def frequencies(f_min: float = 10.0, f_max: float = 10e3, per_octave: int = 6) -> np.ndarray:
+    """Log-spaced natural frequencies [Hz], ``per_octave`` a doubling."""
+    n = int(np.floor(np.log2(f_max / f_min) * per_octave)) + 1
+    return f_min * 2.0 ** (np.arange(n) / per_octave)
+
+
+def srs(t, y, freqs, Q: float = 10.0, residual_periods: float = 2.0) -> np.ndarray:
+    """Maximax absolute-acceleration SRS of the uniformly sampled history (t, y) at
+    ``freqs`` [Hz], in the unit of y."""
+    t, y = np.asarray(t, float), np.asarray(y, float)
+    dt = float(np.median(np.diff(t)))
+    if not np.allclose(np.diff(t), dt, rtol=1e-6, atol=1e-12):
+        raise ValueError("the SRS needs a uniformly sampled history")
+    if 1.0 / (2 * dt) <= np.max(freqs):
+        raise ValueError("the sampling is too coarse for the highest frequency")
+    pad = int(np.ceil(residual_periods / (np.min(freqs) * dt)))
+    y = np.concatenate([y, np.zeros(pad)])
+    w = 2 * np.pi * np.asarray(freqs, float)
+    z = 1.0 / (2 * Q)
+    wd = w * np.sqrt(1 - z * z)
+    E = np.exp(-z * w * dt)
+    K = wd * dt
+    C, S = E * np.cos(K), E * np.sin(K)
+    Sp = S / K
+    b0 = 1 - Sp
+    b1 = 2 * (Sp - C)
+    b2 = E * E - Sp
+    a1, a2 = 2 * C, -(E * E)
+    r1 = r2 = np.zeros_like(w)
+    x1 = x2 = 0.0
+    peak = np.zeros_like(w)
+    for x0 in y:  # r_k = b0 x_k + b1 x_{k-1} + b2 x_{k-2} + a1 r_{k-1} + a2 r_{k-2}
+        r0 = b0 * x0 + b1 * x1 + b2 * x2 + a1 * r1 + a2 * r2
+        np.maximum(peak, np.abs(r0), out=peak)
+        r2, r1, x2, x1 = r1, r0, x1, x0
+    return peak

@@ -1,0 +1,75 @@
+"""Where a result comes from: shockopt's version, the git commit of a source checkout,
+the date, and the input files with their SHA-256 hashes (summary.json and the report)."""
+
+from __future__ import annotations
+
+import datetime as dt
+import hashlib
+import subprocess
+from importlib import metadata
+from pathlib import Path
+
+
+def version() -> str:
+    try:
+        return metadata.version("shockopt")
+    except metadata.PackageNotFoundError:  # run from a source tree without installing
+        return "unknown (not installed)"
+
+
+def git_commit() -> str | None:
+    """The commit of the source checkout this package runs from (None when installed
+    from a wheel or git is absent); ``+modified`` when its files differ from it."""
+    here = Path(__file__).resolve().parent
+    try:
+        head = subprocess.run(["git", "rev-parse", "HEAD"], cwd=here, capture_output=True,
+                              text=True, timeout=5)  # fmt: skip
+        if head.returncode:
+            return None
+        top = subprocess.run(["git", "rev-parse", "--show-toplevel"], cwd=here,
+                             capture_output=True, text=True, timeout=5).stdout.strip()  # fmt: skip
+        if not top or not (Path(top) / "shockopt" / "provenance.py").exists():
+            return None  # some other repository above an installed copy
+        status = ["git", "status", "--porcelain", "--", "shockopt"]
+        dirty = subprocess.run(status, cwd=top, capture_output=True, text=True, timeout=5)
+        dirty = dirty.stdout.strip()
+    except (OSError, subprocess.SubprocessError):
+        return None
+    return head.stdout.strip() + ("+modified" if dirty else "")
+
+
+def sha256(path: Path) -> str:
+    h = hashlib.sha256()
+    with open(path, "rb") as fh:
+        for block in iter(lambda: fh.read(1 << 20), b""):
+            h.update(block)
+    return h.hexdigest()
+
+
+def input_files(problem) -> list[dict]:
+    """The problem file and the files it names (a target CSV, a gap schedule or profile),
+    each with its path and hash; the built-in reference problem has none."""
+    files = []
+    src = problem.source
+    if src and Path(src).is_file():
+        files.append(Path(src))
+        base = Path(src).parent
+        named = [getattr(problem.target, "file", None)]
+        if problem.gap is not None:
+            named += [problem.gap.schedule, problem.gap.profile]
+        files += [base / f for f in named if f and (base / f).is_file()]
+    return [{"path": str(f.resolve()), "sha256": sha256(f), "bytes": f.stat().st_size}
+            for f in files]  # fmt: skip
+
+
+def stamp(problem, extra_files=()) -> dict:
+    """The provenance block of a result (UTC date, ISO 8601)."""
+    files = input_files(problem)
+    files += [{"path": str(Path(f).resolve()), "sha256": sha256(Path(f)),
+               "bytes": Path(f).stat().st_size} for f in extra_files]  # fmt: skip
+    return {
+        "shockopt_version": version(),
+        "git_commit": git_commit(),
+        "date_utc": dt.datetime.now(dt.UTC).replace(microsecond=0).isoformat(),
+        "input_files": files,
+    }
