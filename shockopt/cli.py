@@ -24,8 +24,9 @@ def _load(path: str | None):
     return reference_problem() if path is None else load_problem(path)
 
 
-def _gap_from_args(args, problem):
-    """The gap of ``simulate``: from --gap/--schedule/--profile, else the file's."""
+def _gap_from_args(args, problem, option=None):
+    """The gap of ``simulate``: from --gap/--schedule/--profile, else the file's; errors
+    name ``option`` when given (another command's option that reads a profile)."""
     from pydantic import ValidationError
 
     from shockopt.config.schema import GapSpec, ProblemError, format_error
@@ -57,9 +58,9 @@ def _gap_from_args(args, problem):
         spec = GapSpec.model_validate(raw, context={"base_dir": Path(".")})
         spec.check_geometry(problem.model.gap_radius)
     except ValidationError as e:
-        raise ProblemError(format_error(f"--{key}", e)) from None
+        raise ProblemError(format_error(option or f"--{key}", e)) from None
     except ValueError as e:
-        raise ProblemError(f"--{key}: {str(e).split(': ', 1)[-1]}") from None
+        raise ProblemError(f"{option or f'--{key}'}: {str(e).split(': ', 1)[-1]}") from None
     return Gap.from_spec(spec)
 
 
@@ -148,6 +149,12 @@ def cmd_design(args) -> int:
     problem = _load(args.problem)
     sub = "design" if args.method == "optimal" else "reverse"
     out = _out(args, Path("shockopt-runs") / problem.name / sub)
+    compare = None
+    if args.compare:  # read and checked before the design: a bad file costs no solve
+        from types import SimpleNamespace
+
+        args_c = SimpleNamespace(gap=None, schedule=None, profile=args.compare)
+        compare = (args.compare, _gap_from_args(args_c, problem, "--compare"))
     if not args.quiet and args.method == "optimal":
         s = problem.solver
         print(
@@ -156,6 +163,8 @@ def cmd_design(args) -> int:
             flush=True,
         )
     result = design(problem, args.method, allow_violations=args.allow_limit_violations)
+    if compare is not None and result.verified is not None:
+        result.compare_profile(*compare)
     where = result.save(out)
     code = _print_design(result, where)
     if (where / "report.html").is_file() and getattr(result, "document", None):
@@ -375,6 +384,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--method", choices=("optimal", "reverse"), default="optimal")
     p.add_argument("--out", help="output folder (default shockopt-runs/<problem>/<design|reverse>)")
     p.add_argument("--quiet", action="store_true", help="no solver progress")
+    p.add_argument("--compare", metavar="PROFILE.csv",
+                   help="a part of yours (stroke_m, gap_m) verified beside the design")  # fmt: skip
     _allow(p)
     p.set_defaults(func=cmd_design)
 

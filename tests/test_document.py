@@ -7,6 +7,7 @@ import json
 import re
 import shutil
 import subprocess
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -16,6 +17,8 @@ from shockopt.config.schema import Problem
 from shockopt.output.document import verdict
 from shockopt.output.pdf import browser, headless
 from shockopt.output.srs import frequencies, srs
+
+ROOT = Path(__file__).resolve().parent.parent
 
 
 def test_srs_is_the_peak_response_of_an_independently_integrated_oscillator():
@@ -170,3 +173,22 @@ def test_version(run_cli, capsys):
     with pytest.raises(SystemExit) as e:
         run_cli("--version")
     assert e.value.code == 0 and re.match(r"shockopt \d+\.\d+", capsys.readouterr().out)
+
+
+def test_a_part_of_yours_is_verified_beside_the_design(tmp_path, run_cli):
+    """``design --compare PROFILE.csv``: the shipped reference part given back as "yours"
+    verifies at the shipped design's own nrmse (the same part, the same values; its CSV
+    rounds to 9 digits) and appears among the candidates of the report; a missing file
+    is named as --compare before any solve."""
+    shipped = ROOT / "results" / "reference" / "design"
+    out = tmp_path / "d"
+    code, _, err = run_cli("design", "--compare", shipped / "profile.csv", "--out", out,
+                           "--quiet")  # fmt: skip
+    assert code == 0, err
+    s = json.loads((out / "summary.json").read_text())
+    mine = json.loads((shipped / "summary.json").read_text())["verified"]["nrmse"]
+    assert s["compared"]["verified"]["nrmse"] == pytest.approx(mine, abs=1e-6)
+    assert s["compared"]["limit_violations"] == []
+    assert "profile.csv, verified" in (out / "report.html").read_text()
+    code, out_, err = run_cli("design", "--compare", tmp_path / "nope.csv", "--out", out)
+    assert code == 2 and "--compare" in err and "not found" in err and "solving" not in out_

@@ -77,6 +77,28 @@ class DesignResult:
     nominal_only: list = field(default_factory=list)  # the nominal-only part, per scenario
     elapsed_s: float = 0.0
     document: dict | None = None  # what save() wrote of the report document (its PDF)
+    compared: dict | None = None  # a user's part verified beside the design (compare_profile)
+
+    def compare_profile(self, path, gap) -> None:
+        """Verify a user's part (a profile Gap read from ``path``) with the same values as
+        the design's verified run (its free parameters included), for the report."""
+        from shockopt.optimal.candidates import with_params
+        from shockopt.provenance import sha256
+        from shockopt.simulation.metrics import simulation_metrics
+        from shockopt.simulation.simulate import SimulationError, simulate
+
+        params = self.ocp.params if self.ocp is not None else {}
+        pr = with_params(self.problem, params)
+        try:
+            sim = simulate(pr, gap)
+        except SimulationError as e:
+            self.compared = {"file": str(path), "error": str(e)}
+            return
+        sim.metrics = simulation_metrics(pr, sim)
+        self.compared = {"file": str(Path(path).resolve()), "sha256": sha256(Path(path)),
+                         "label": f"{Path(path).name}, verified", "verified": sim.metrics,
+                         "limit_violations": sim.summary["limit_violations"],
+                         "trajectory": sim}  # fmt: skip
 
     @property
     def ok(self) -> bool:

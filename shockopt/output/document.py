@@ -190,6 +190,9 @@ def build_document(folder: Path, pdf: bool = True) -> dict:
         ("optimal, verified", summary["verified"]),
         ("reverse method, verified", rev),
     ]
+    cmp = summary.get("compared") or {}
+    if cmp.get("verified"):
+        candidates.append((cmp["label"], cmp["verified"]))
     context = {
         "name": name, "problem": problem, "summary": summary, "ok": ok, "criteria": criteria,
         "metrics": _metric_rows([c for c in cols if c[1] is not None]),

@@ -31,6 +31,8 @@ def save_design(r, folder: Path) -> Path:
         summary = r.summary()
         summary["acceptance"] = acceptance_of(r.problem)
         summary["provenance"] = stamp(r.problem)
+        if r.compared is not None:
+            summary["compared"] = {k: v for k, v in r.compared.items() if k != "trajectory"}
         write_json(tmp / "summary.json", summary)
         (tmp / "report.md").write_text(report_for(r, summary))
         if r.status in ("failed", "unattainable"):
@@ -54,7 +56,7 @@ def save_design(r, folder: Path) -> Path:
             )
         else:
             write_csv(tmp / "schedule.csv", gap_columns(r.ocp.t, r.ocp.h))
-            _design_plots(tmp, p, r.ocp, ver, r.baseline)
+            _design_plots(tmp, p, r.ocp, ver, r.baseline, r.compared)
             if r.scenarios:
                 _scenario_plot(tmp / "scenarios.png", p, r.scenarios)
         write_record(tmp, p, None if r.method == "reverse" else (r.ocp.t, r.ocp.F_n))
@@ -90,7 +92,7 @@ def _scenario_plot(path: Path, problem, rows) -> None:
     force_plot(path, problem.curve, lines, f"{problem.name}: the part in every scenario")
 
 
-def _design_plots(tmp: Path, problem, res, ver, rev) -> None:
+def _design_plots(tmp: Path, problem, res, ver, rev, compared=None) -> None:
     sim = ver.trajectory
     lines = [  # the verified first: the predicted drawn dotted over it stays visible
         ("optimal, verified (h(s) simulated)", sim.t, sim.F_n),
@@ -98,6 +100,9 @@ def _design_plots(tmp: Path, problem, res, ver, rev) -> None:
     ]
     if rev is not None:
         lines.append(("reverse method, verified", rev.trajectory.t, rev.trajectory.F_n))
+    if compared is not None and "trajectory" in compared:
+        sim_c = compared["trajectory"]
+        lines.append((compared["label"], sim_c.t, sim_c.F_n, "-."))
     force_plot(tmp / "force.png", problem.curve, lines, f"{problem.name}: muzzle force")
     profile_design = res.profile is not None
     panels_plot(
