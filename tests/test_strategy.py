@@ -12,6 +12,7 @@ from hypothesis import strategies as st
 from shockopt.config.schema import Problem, load_problem
 from shockopt.jobs.design import design, diagnosis
 from shockopt.optimal.base import PROGRESS_INFEASIBILITY, PROGRESS_OBJECTIVE, progress_of
+from shockopt.optimal.transcriptions import transcribe
 
 
 def trend(objective, inf_pr):
@@ -37,42 +38,56 @@ def test_progress_is_read_from_the_last_quarter_of_the_iterations(o, i, do, di):
     assert progress_of("Restoration_Failed", t) == "failed"
 
 
-@pytest.fixture(scope="module")
-def sawtooth_design():
-    return designed("sawtooth")
-
-
 def test_a_fine_mesh_that_fails_from_the_coarse_solution_is_solved_from_the_guess(
-    sawtooth_design,
+    monkeypatch,
 ):
-    """The terminal-peak sawtooth (issue 10: its 100-interval stage started from the
-    converged coarse solution hit the iteration limit, and the design failed): that start
-    still fails, but the design goes on and solves the fine mesh from the initial guess,
-    which converges; that is the design."""
-    r = sawtooth_design
+    """The fine stage from the converged coarse solution fails (issue 10: the terminal-peak
+    sawtooth's 100-interval stage hit the iteration limit there on a Xeon, and the design
+    failed; on an EPYC the same stage converges in 325 iterations, so the failure is made
+    here: that stage alone gets 5 iterations).  The design goes on and solves the fine
+    mesh from the initial guess, which converges; that is the design, not the coarse one."""
+    import shockopt.optimal.strategy as strategy
+
+    real = strategy._attempt
+
+    def starved(problem, tr, guess, info, name, verbose):
+        if "from the coarse solution" in name:
+            s = problem.solver.model_copy(update={"max_iter": 5})
+            problem = problem.model_copy(update={"solver": s})
+        return real(problem, tr, guess, info, name, verbose)
+
+    monkeypatch.setattr(strategy, "_attempt", starved)
+    r = design(Problem(), baseline=False)
     coarse, first, second = r.info["stages"][:3]
     assert coarse["status"] == "converged" and coarse["verified_nrmse"] is not None
     assert "from the coarse solution" in first["stage"] and first["status"] == "failed"
-    assert first["progress"] in ("stalled", "progressing") and first["trend"]["objective"]
+    assert first["iterations"] == 5 and first["trend"]["objective"]
     assert second["stage"] == "gap, 100 intervals" and second["status"] == "converged"
     assert r.ocp.status == "converged" and r.ocp.verified_nrmse == second["verified_nrmse"]
     assert "fallback" not in r.info
 
 
 def test_a_solve_stopped_while_progressing_goes_on_from_where_it_stopped(monkeypatch):
-    """IPOPT cut into runs of 40 iterations on the reference: the fine mesh (about 50
-    iterations from the coarse solution) is stopped while its infeasibility or objective
-    still falls, goes on from its last iterate with a fresh barrier parameter, and
-    converges to the reference's optimum.  (Runs of 15 stalled: the restarts can cost,
-    which is why RESTART_ITER is 300.)"""
+    """The reference's 100-interval mesh from the initial guess, first uncut (n
+    iterations), then with IPOPT cut into runs of n - 10 iterations: the first run is
+    stopped while its infeasibility or objective still falls, goes on from its last
+    iterate with a fresh barrier parameter, and converges to the uncut run's optimum.
+    (Cut at n/2 or 2n/3 the runs were stalled, not progressing, and end there: the restarts
+    can cost, which is why RESTART_ITER is 300.  The cut is relative because the count
+    is the machine's: 67 on an AMD EPYC.)"""
     import shockopt.optimal.strategy as strategy
 
-    monkeypatch.setattr(strategy, "RESTART_ITER", 40)
-    r = design(Problem(), baseline=False)
-    fine = r.info["stages"][1]
-    assert "from the coarse solution" in fine["stage"] and fine["restarts"] >= 1
-    assert fine["status"] == "converged" and fine["iterations"] > 40
-    assert r.verified.metrics["nrmse"] == pytest.approx(0.0424, abs=5e-4)
+    pr = Problem()
+    tr = transcribe(pr)
+    guess = strategy.initial_guess(pr, tr)[0]
+    uncut = strategy._attempt(pr, tr, guess, {"stages": []}, "uncut", False)
+    assert uncut.status == "converged" and uncut.iterations > 20
+    monkeypatch.setattr(strategy, "RESTART_ITER", uncut.iterations - 10)
+    info = {"stages": []}
+    cut = strategy._attempt(pr, tr, guess, info, "cut", False)
+    assert info["stages"][0]["restarts"] >= 1 and cut.iterations > uncut.iterations - 10
+    assert cut.status == "converged"
+    assert cut.verified_nrmse == pytest.approx(uncut.verified_nrmse, abs=5e-4)
 
 
 @pytest.mark.slow
@@ -115,11 +130,11 @@ def designed(kind: str, intervals: int = 100):
 
 
 @pytest.mark.parametrize("kind", ["breech", "half_sine", "sawtooth", "trapezoid", "noisy_csv"])
-def test_every_target_kind_converges_at_the_default_mesh(kind, request):
+def test_every_target_kind_converges_at_the_default_mesh(kind):
     """Each built-in target kind and a noisy measured CSV, at the reference values with
     the reference's impulse: the optimizer converges at 100 intervals (whether the part
     then holds every limit is the verification's verdict, not the solver's)."""
-    r = request.getfixturevalue("sawtooth_design") if kind == "sawtooth" else designed(kind)
+    r = designed(kind)
     assert r.ocp is not None and r.ocp.status == "converged", r.message
     assert r.verified is not None and r.ocp.verified_nrmse == pytest.approx(
         r.verified.metrics["nrmse"], abs=1e-9

@@ -323,8 +323,16 @@ def refine_guess(problem: Problem, tr: Transcription, rc: OcpResult):
     if isinstance(tr, ProfileCollocation):
         return continue_from(tr, rc)
     pv = with_params(problem, rc.params)
+    # the coarse gap as the fine mesh will hold it: ln h sampled at the fine points (the
+    # simulation interpolates h linearly between them).  Simulated with the coarse table
+    # itself, h(t) differed from the fine mesh's (ln h linear in each of its intervals)
+    # where the gap moves fast, and the start broke the fine collocation equations: by
+    # 0.098 (scaled) on 800 intervals from 100, now 1.6e-4; the reference's fine stage
+    # takes 33 iterations instead of 50
+    tf = np.unique(np.concatenate([tr.grid_tau * rc.t[-1], rc.t]))
+    hf = np.exp(np.interp(tf, rc.t, np.log(rc.h)))
     try:
-        sim = simulate(pv, Gap.schedule(*strictly_increasing(rc.t, rc.h, 1e-12)))
+        sim = simulate(pv, Gap.schedule(*strictly_increasing(tf, hf, 1e-12)))
     except SimulationError:
         return resample_guess(tr, rc.t, rc.x, rc.h, rc.params, T=rc.t[-1])
     g = resample_guess(tr, sim.t, sim.x, sim.h, rc.params, T=rc.t[-1])
