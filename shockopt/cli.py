@@ -149,12 +149,8 @@ def cmd_design(args) -> int:
     problem = _load(args.problem)
     sub = "design" if args.method == "optimal" else "reverse"
     out = _out(args, Path("shockopt-runs") / problem.name / sub)
-    compare = None
-    if args.compare:  # read and checked before the design: a bad file costs no solve
-        from types import SimpleNamespace
-
-        args_c = SimpleNamespace(gap=None, schedule=None, profile=args.compare)
-        compare = (args.compare, _gap_from_args(args_c, problem, "--compare"))
+    # a part to compare, read and checked before the design: a bad file costs no solve
+    compare = _part_file(args.compare, problem, "--compare") if args.compare else None
     if not args.quiet and args.method == "optimal":
         s = problem.solver
         print(
@@ -164,10 +160,10 @@ def cmd_design(args) -> int:
         )
     result = design(problem, args.method, allow_violations=args.allow_limit_violations)
     if compare is not None and result.verified is not None:
-        result.compare_profile(*compare)
+        result.compare_profile(args.compare, compare)
     where = result.save(out)
     code = _print_design(result, where)
-    if (where / "report.html").is_file() and getattr(result, "document", None):
+    if result.document:
         _print_document(result.document, where)
     return code
 
@@ -274,13 +270,22 @@ def cmd_sweep(args) -> int:
     return EXIT_OK
 
 
-def cmd_tolerance(args) -> int:
+def _part_file(path, problem, option: str):
+    """A machined part from a profile CSV (stroke_m, gap_m), checked as --profile is;
+    errors name ``option``."""
     from types import SimpleNamespace
 
+    from shockopt.physics.shaft import Profile
+
+    gap = _gap_from_args(SimpleNamespace(gap=None, schedule=None, profile=path), problem, option)
+    s, h = gap.table[:, 0], gap.table[:, 1]
+    return Profile(s, h, reached_m=float(s[-1]))
+
+
+def cmd_tolerance(args) -> int:
     from shockopt.config.schema import ProblemError
     from shockopt.config.tolerances import TolerancesSpec
     from shockopt.jobs.tolerance import run_tolerance
-    from shockopt.physics.shaft import Profile
 
     problem = _load(args.problem)
     if problem.tolerances is None:
@@ -290,9 +295,7 @@ def cmd_tolerance(args) -> int:
     if args.profile is None and not Path(path).is_file():
         raise ProblemError(f"--profile: no part given and {path} does not exist (run "
                            "shockopt design first, or pass --profile FILE)")  # fmt: skip
-    gap = _gap_from_args(SimpleNamespace(gap=None, schedule=None, profile=path), problem)
-    s, h = gap.table[:, 0], gap.table[:, 1]
-    part = Profile(s, h, reached_m=float(s[-1]))
+    part = _part_file(path, problem, "--profile")
     spec = problem.tolerances
     update = {k: getattr(args, k) for k in ("samples", "seed") if getattr(args, k) is not None}
     if update:
@@ -308,8 +311,8 @@ def cmd_tolerance(args) -> int:
     bar = _progress_bar()
     result = run_tolerance(problem, part, args.workers, args.scheduler, progress=bar)
     result.part_file = path  # its hash in summary.json ties the analysis to the part
-    result.save(out)
     summary = result.summary()
+    result.save(out, summary)
     m = summary["metrics"].get("nrmse", {})
     print(f"{problem.name}: {summary['samples']} samples, yield {summary['yield'] * 100:.1f} % "
           f"({', '.join(result.criteria())}); nrmse median "

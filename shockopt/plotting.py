@@ -36,10 +36,9 @@ def _target_line(ax, curve, t_max):
     t_max = max(t_max, curve.duration)
     t = np.linspace(0, t_max, 2000)
     if curve.corridor is not None:
-        tc, lo, hi = curve.corridor_bounds
-        band = curve.corridor.band * curve.peak
+        tc = curve.corridor_bounds[0]
         tt = np.append(tc[tc < t_max], t_max)
-        lo, hi = np.interp(tt, tc, lo, right=-band), np.interp(tt, tc, hi, right=band)
+        lo, hi = curve.corridor_at(tt)
         ax.fill_between(tt * MS, np.maximum(lo, 0) * MN, hi * MN, color="0.85", lw=0,
                         label=f"corridor ({curve.corridor.describe()})")  # fmt: skip
     ax.plot(t * MS, curve.force(t) * MN, "k--", lw=1.5, label="target")

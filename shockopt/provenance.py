@@ -46,6 +46,11 @@ def sha256(path: Path) -> str:
     return h.hexdigest()
 
 
+def file_entry(path: Path) -> dict:
+    """A file as the provenance lists it: its absolute path, SHA-256 and size."""
+    return {"path": str(path.resolve()), "sha256": sha256(path), "bytes": path.stat().st_size}
+
+
 def input_files(problem) -> list[dict]:
     """The problem file and the files it names (a target CSV, a gap schedule or profile),
     each with its path and hash; the built-in reference problem has none."""
@@ -58,15 +63,12 @@ def input_files(problem) -> list[dict]:
         if problem.gap is not None:
             named += [problem.gap.schedule, problem.gap.profile]
         files += [base / f for f in named if f and (base / f).is_file()]
-    return [{"path": str(f.resolve()), "sha256": sha256(f), "bytes": f.stat().st_size}
-            for f in files]  # fmt: skip
+    return [file_entry(f) for f in files]
 
 
 def stamp(problem, extra_files=()) -> dict:
     """The provenance block of a result (UTC date, ISO 8601)."""
-    files = input_files(problem)
-    files += [{"path": str(Path(f).resolve()), "sha256": sha256(Path(f)),
-               "bytes": Path(f).stat().st_size} for f in extra_files]  # fmt: skip
+    files = input_files(problem) + [file_entry(Path(f)) for f in extra_files]
     return {
         "shockopt_version": version(),
         "git_commit": git_commit(),

@@ -19,7 +19,6 @@ import numpy as np
 from pydantic import (
     BaseModel,
     BeforeValidator,
-    ConfigDict,
     Field,
     PrivateAttr,
     Strict,
@@ -29,26 +28,19 @@ from pydantic import (
     model_validator,
 )
 
+from shockopt.config.fields import Q, Temperature
+from shockopt.config.fields import StrictModel as _Strict
 from shockopt.config.textfiles import InputFileError
 from shockopt.config.textfiles import read_table as read_csv
 from shockopt.config.textfiles import read_yaml_mapping as _read_yaml
 from shockopt.config.tolerances import TolerancesSpec
-from shockopt.config.units import to_kelvin, to_si
+from shockopt.config.units import to_si
 from shockopt.physics import targets
 from shockopt.physics.parameters import BY_KEY, FREEABLE, PARAM_NAMES, PARAMETERS, apply_free
 
 
 class ProblemError(ValueError):
     """Bad input: ``str(err)`` is the one message shown to the user."""
-
-
-def Q(unit: str, **limits):
-    """A float field given in SI or as a quantity string convertible to ``unit``."""
-    return Annotated[float, BeforeValidator(lambda v: to_si(v, unit)), Field(**limits)]
-
-
-class _Strict(BaseModel):
-    model_config = ConfigDict(extra="forbid", frozen=True)
 
 
 def _plain_number(v):
@@ -76,9 +68,6 @@ Real = Annotated[float, BeforeValidator(_plain_number)]
 
 
 # --------------------------------------------------------------------------- model
-Temperature = Annotated[float, BeforeValidator(to_kelvin)]
-
-
 class OilSpec(_Strict):
     """The oil's datasheet (``model.oil``): kinematic viscosities at 40 and 100 deg C and
     the temperature at which ``model.consistency`` holds (physics/oil.py, ASTM D341).

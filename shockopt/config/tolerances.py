@@ -29,30 +29,21 @@ from __future__ import annotations
 from typing import Annotated, Any, Literal
 
 from pydantic import (
-    BaseModel,
-    BeforeValidator,
-    ConfigDict,
     Field,
     PrivateAttr,
     Strict,
     field_validator,
 )
 
-from shockopt.config.units import short, to_kelvin, to_si
+from shockopt.config.fields import Q, Temperature
+from shockopt.config.fields import StrictModel as _Strict
+from shockopt.config.units import short, to_si
 from shockopt.physics.parameters import BY_KEY, PARAMETERS
 
 GAP_INPUTS = ("gap_offset", "gap_waviness")
 #: absolute spreads only (a temperature is a point on a scale, not a magnitude)
 ABSOLUTE_INPUTS = (*GAP_INPUTS, "oil_temperature")
 TOLERANCE_INPUTS = (*(p.key for p in PARAMETERS), *ABSOLUTE_INPUTS)
-
-
-def _q(unit: str, **limits):
-    return Annotated[float, BeforeValidator(lambda v: to_si(v, unit)), Field(**limits)]
-
-
-class _Strict(BaseModel):
-    model_config = ConfigDict(extra="forbid", frozen=True)
 
 
 class Spread(_Strict):
@@ -64,7 +55,7 @@ class Spread(_Strict):
     rel_std: Any = None
     half_width: Any = None
     rel_half_width: Any = None
-    wavelength: _q("m", gt=0) | None = None  # gap_waviness only
+    wavelength: Q("m", gt=0) | None = None  # gap_waviness only
     # set by TolerancesSpec's validator (a file cannot set them): whether the width is a
     # fraction of the nominal value, and the width (std or half width), SI or fraction
     _relative: bool = PrivateAttr(False)
@@ -80,23 +71,31 @@ class Spread(_Strict):
 
 
 class Acceptance(_Strict):
-    nrmse: _q("", gt=0) = 0.08
-    peak_error: _q("", gt=0) = 0.10
-    time_to_peak_error: _q("s", gt=0) | None = None
+    nrmse: Q("", gt=0) = 0.08
+    peak_error: Q("", gt=0) = 0.10
+    time_to_peak_error: Q("s", gt=0) | None = None
+
+    def met_by(self, m: dict) -> bool:
+        """A run's metrics (simulation_metrics keys) within the criteria, and inside the
+        target's corridor when they hold its excursion."""
+        ok = m["nrmse"] <= self.nrmse and abs(m["peak_error"]) <= self.peak_error
+        if self.time_to_peak_error is not None:
+            ok = ok and abs(m["time_to_peak_error_s"]) <= self.time_to_peak_error
+        if m.get("corridor_excursion") is not None:  # the target has a corridor
+            ok = ok and m["corridor_excursion"] <= 0.0
+        return bool(ok)
 
 
 class VelocityRange(_Strict):
-    min: _q("m/s", gt=0) = 12.0
-    max: _q("m/s", gt=0) = 18.0
+    min: Q("m/s", gt=0) = 12.0
+    max: Q("m/s", gt=0) = 18.0
 
 
 class OperatingChart(_Strict):
     """For each oil temperature, the impact velocity that best restores the target with
     the same part, searched in ``impact_velocity``."""
 
-    oil_temperatures: list[Annotated[float, BeforeValidator(to_kelvin)]] = Field(
-        min_length=1, max_length=50
-    )
+    oil_temperatures: list[Temperature] = Field(min_length=1, max_length=50)
     impact_velocity: VelocityRange = VelocityRange()
 
 

@@ -79,22 +79,19 @@ class DesignResult:
     document: dict | None = None  # what save() wrote of the report document (its PDF)
     compared: dict | None = None  # a user's part verified beside the design (compare_profile)
 
-    def compare_profile(self, path, gap) -> None:
-        """Verify a user's part (a profile Gap read from ``path``) with the same values as
-        the design's verified run (its free parameters included), for the report."""
-        from shockopt.optimal.candidates import with_params
+    def compare_profile(self, path, part) -> None:
+        """Verify a user's part (a Profile read from ``path``) with the same values as the
+        design's verified run (its free parameters included), for the report."""
+        from shockopt.optimal.candidates import simulate_part, with_params
         from shockopt.provenance import sha256
-        from shockopt.simulation.metrics import simulation_metrics
-        from shockopt.simulation.simulate import SimulationError, simulate
+        from shockopt.simulation.simulate import SimulationError
 
         params = self.ocp.params if self.ocp is not None else {}
-        pr = with_params(self.problem, params)
         try:
-            sim = simulate(pr, gap)
+            sim = simulate_part(with_params(self.problem, params), part)
         except SimulationError as e:
             self.compared = {"file": str(path), "error": str(e)}
             return
-        sim.metrics = simulation_metrics(pr, sim)
         self.compared = {"file": str(Path(path).resolve()), "sha256": sha256(Path(path)),
                          "label": f"{Path(path).name}, verified", "verified": sim.metrics,
                          "limit_violations": sim.summary["limit_violations"],

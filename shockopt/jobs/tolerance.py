@@ -84,15 +84,9 @@ def _run_chunk(job) -> list[dict]:
 def acceptable(spec: TolerancesSpec, row: dict) -> bool:
     """A run's metrics (a samples.csv row) against ``spec.acceptance``, and inside the
     target's corridor when the row has its excursion."""
-    a = spec.acceptance
     if row["error"] or row["ended_by"] not in ENDED_OK:
         return False
-    ok = row["nrmse"] <= a.nrmse and abs(row["peak_error"]) <= a.peak_error
-    if a.time_to_peak_error is not None:
-        ok = ok and abs(row["time_to_peak_error_s"]) <= a.time_to_peak_error
-    if row.get("corridor_excursion") is not None:  # the target has a corridor
-        ok = ok and row["corridor_excursion"] <= 0.0
-    return bool(ok)
+    return spec.acceptance.met_by(row)
 
 
 @dataclass
@@ -132,11 +126,13 @@ class ToleranceResult:
     def summary(self) -> dict:
         return tolerance_summary(self)
 
-    def save(self, folder):
-        """samples.csv, summary.json, histograms.png, inputs.png, written whole."""
+    def save(self, folder, summary: dict | None = None):
+        """samples.csv, summary.json, histograms.png, inputs.png, written whole;
+        ``summary``: this result's summary() when the caller has it already (it hashes
+        the input files and asks git for the commit)."""
         from shockopt.output.tolerance import save_tolerance
 
-        return save_tolerance(self, self.summary(), folder)
+        return save_tolerance(self, self.summary() if summary is None else summary, folder)
 
 
 def run_tolerance(problem: Problem, part: Profile, workers=None, scheduler=None,

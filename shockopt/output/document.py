@@ -17,6 +17,7 @@ from pathlib import Path
 
 import numpy as np
 
+from shockopt.config.tolerances import Acceptance
 from shockopt.output.pdf import print_pdf
 
 #: limit key -> (label, factor to the unit, unit)
@@ -88,11 +89,10 @@ def verdict(summary: dict) -> tuple[bool, list[dict]]:
         rows.append({"what": "corridor", "required": f"inside ({a['corridor']})",
                      "value": "inside" if x <= 0 else f"outside by {x * 100:.2f} % of peak",
                      "margin": "-", "ok": x <= 0})  # fmt: skip
+    criteria = Acceptance(**{k: a[k] for k in Acceptance.model_fields})
     for sc in summary.get("scenarios") or []:  # one part for all: each must meet them too
         m = sc["verified"]
-        good = m["nrmse"] <= a["nrmse"] and abs(m["peak_error"]) <= a["peak_error"]
-        if a.get("time_to_peak_error") is not None:
-            good = good and abs(m["time_to_peak_error_s"]) <= a["time_to_peak_error"]
+        good = criteria.met_by(m)
         rows.append({"what": f"scenario {sc['name']}", "required": "the criteria above, limits",
                      "value": f"{m['nrmse'] * 100:.2f} %, {m['peak_error'] * 100:+.2f} %",
                      "margin": "-", "ok": bool(good and not sc["limit_violations"])})  # fmt: skip
@@ -128,10 +128,13 @@ def _metric_rows(cols: list[tuple[str, dict | None]]) -> list[list[str]]:
 
 
 def machining_rows(profile: dict, reached: float, tol: dict | None) -> list[list[str]]:
-    """Stations every STATION along the exercised land (and its end), the gap and the
-    diameter at shop precision (1 um), with the diameter's tolerance band."""
+    """Stations every STATION along the exercised land, its extrema and its end
+    (report.machining_stations), the gap and the diameter at shop precision (1 um),
+    with the diameter's tolerance band."""
+    from shockopt.output.report import machining_stations
+
     s, h, d = profile["stroke_m"], profile["gap_m"], profile["shaft_diameter_m"]
-    pos = np.unique(np.append(np.arange(0.0, reached, STATION), reached))
+    pos = machining_stations(s, h, [reached], STATION)
     band = "-" if not tol or not tol.get("diameter_m") else (
         f"{tol['diameter_m'][0] * 1e3:+.3f} / {tol['diameter_m'][1] * 1e3:+.3f}")  # fmt: skip
     dia = np.round(np.interp(pos, s, d) / SHOP) * SHOP
@@ -177,7 +180,8 @@ def build_document(folder: Path, pdf: bool = True) -> dict:
              "diameter d(s) = 2 (R_p - h(s)) [mm], true scale"]  # fmt: skip
     shaft_dxf(folder / "shaft.dxf", profile["stroke_m"], profile["shaft_diameter_m"], title)
     ok, criteria = verdict(summary)
-    tol = _tolerance(folder, sha256(folder / "profile.csv"))
+    part_hash = sha256(folder / "profile.csv")
+    tol = _tolerance(folder, part_hash)
     reached = summary.get("profile_reached_stroke_m") or float(profile["stroke_m"][-1])
     machining = tol["summary"].get("machining") if tol else None
     own = target_metrics(target, problem.get("pulse_threshold", 0.1))
@@ -204,7 +208,8 @@ def build_document(folder: Path, pdf: bool = True) -> dict:
         "srs": srs_rows, "tolerance": tol, "machining": machining,
         "machining_rows": machining_rows(profile, reached, machining),
         "provenance": prov, "fmt": _fmt,
-        "files": {f: sha256(folder / f) for f in ("profile.csv", "shaft.dxf", "summary.json")},
+        "files": {"profile.csv": part_hash, "shaft.dxf": sha256(folder / "shaft.dxf"),
+                  "summary.json": sha256(folder / "summary.json")},
     }  # fmt: skip
     html = _render(context)
     (folder / "report.html").write_text(html)

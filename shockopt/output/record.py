@@ -59,9 +59,7 @@ def write_record(folder: Path, problem, predicted=None) -> None:
     t = np.linspace(0.0, c.duration, 2001)
     cols = {"time_s": t, "target_force_N": c.force(t)}
     if c.corridor is not None:
-        tc, lo, hi = c.corridor_bounds
-        cols["corridor_lower_N"] = np.interp(t, tc, lo)
-        cols["corridor_upper_N"] = np.interp(t, tc, hi)
+        cols["corridor_lower_N"], cols["corridor_upper_N"] = c.corridor_at(t)
     write_csv(folder / "target.csv", cols)
     if predicted is not None:
         write_csv(

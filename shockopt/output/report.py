@@ -102,14 +102,20 @@ def _metrics_rows(cols: list[tuple[str, dict | None]], threshold: float) -> str:
     return "\n".join(lines)
 
 
+def machining_stations(s, h, marks, step: float = 1e-3) -> np.ndarray:
+    """Stroke positions [m] to machine at: every ``step`` up to the last of ``marks``, the
+    profile's local extrema before it (where the diameter turns, so no dip falls between
+    rows) and the ``marks`` themselves."""
+    end = max(marks)
+    turns = s[np.flatnonzero(np.diff(np.sign(np.diff(h))) != 0) + 1]
+    return np.unique(np.concatenate([np.arange(0.0, end, step), turns[turns <= end], marks]))
+
+
 def machining_table(problem, prof, step: float = 1e-3) -> str:
     """Core-shaft diameter along the land: every ``step`` of stroke [m], and at the
     profile's local extrema (where the diameter turns) so no dip falls between rows."""
     s, h = prof.stroke_m, prof.gap_m
-    turns = np.flatnonzero(np.diff(np.sign(np.diff(h))) != 0) + 1
-    pos = np.unique(
-        np.concatenate([np.arange(0.0, s[-1], step), s[turns], [prof.reached_m, s[-1]]])
-    )
+    pos = machining_stations(s, h, [prof.reached_m, s[-1]], step)
     gap = np.interp(pos, s, h)
     dia = shaft_diameter(gap, problem.model.gap_radius)
     lines = [

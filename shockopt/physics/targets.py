@@ -65,7 +65,7 @@ class TargetCurve:
     """A target force curve: ``force(t)`` is zero outside [0, duration].
 
     ``samples`` (tabulated targets): the (t, F) table itself; the curve is its linear
-    interpolant, so peak, impulse and slope come from the table exactly and fast.
+    interpolant, so peak and impulse come from the table exactly and fast.
     The derived values (peak, impulse, ...) are computed once per curve: a Monte Carlo
     compares thousands of runs with the same one.
     """
@@ -128,18 +128,22 @@ class TargetCurve:
         hi = np.where(np.abs(t - self.time_to_peak) <= d, self.peak, hi)
         return t, lo - c.band * self.peak, hi + c.band * self.peak
 
+    def corridor_at(self, t) -> tuple[np.ndarray, np.ndarray]:
+        """(lower, upper) [N] of the corridor at the times t, -+ band x peak after it."""
+        tc, lo, hi = self.corridor_bounds
+        band = self.corridor.band * self.peak
+        t = np.asarray(t, float)
+        return np.interp(t, tc, lo, right=-band), np.interp(t, tc, hi, right=band)
+
     def corridor_excursion(self, t, F) -> float | None:
         """How far the force history (t, F) leaves the corridor: the largest distance
         outside it at the history's samples, as a fraction of the peak (0: inside; None:
         the target has no corridor)."""
         if self.corridor is None:
             return None
-        tc, lo, hi = self.corridor_bounds
-        band = self.corridor.band * self.peak
-        t, F = np.asarray(t, float), np.asarray(F, float)
-        above = F - np.interp(t, tc, hi, right=band)
-        below = np.interp(t, tc, lo, right=-band) - F
-        return float(max(0.0, above.max(), below.max()) / self.peak)
+        lo, hi = self.corridor_at(t)
+        F = np.asarray(F, float)
+        return float(max(0.0, (F - hi).max(), (lo - F).max()) / self.peak)
 
     def rise_rate(self, window: float) -> tuple[float, float, float]:
         """(initial, steepest, at) [N/s, N/s, s]: the mean slope over the first
@@ -151,12 +155,6 @@ class TargetCurve:
         rate = (Fw - F) / window
         k = int(np.argmax(rate))
         return float(rate[0]), float(rate[k]), float(t[k] + window / 2)
-
-    @cached_property
-    def max_slope(self) -> float:
-        """Steepest rise dF/dt [N/s] (between table rows, or on a fine grid)."""
-        t, F = self.samples if self.samples is not None else self._grid(8000)
-        return float(np.max(np.diff(F) / np.diff(t)))
 
     def _grid(self, points):
         t = self.fine_grid(points)
