@@ -104,8 +104,19 @@ def dask_workers() -> set[int]:
     return out
 
 
+def workers_appear(before: set[int], timeout: float = 30.0) -> bool:
+    """Two new Dask workers within ``timeout`` (the command's imports and the cluster's
+    start take 2-4 s, more on a loaded machine: a fixed wait missed them there)."""
+    deadline = time.monotonic() + timeout
+    while len(dask_workers() - before) < 2:
+        if time.monotonic() > deadline:
+            return False
+        time.sleep(0.05)
+    return True
+
+
 def test_ctrl_c_during_a_parallel_sweep_leaves_no_worker(tmp_path):
-    gaps = ", ".join(f"{0.8 + 0.8 * i / 599:.5f} mm" for i in range(600))
+    gaps = ", ".join(f"{0.8 + 0.8 * i / 2999:.5f} mm" for i in range(3000))
     study = tmp_path / "many.yaml"
     study.write_text(
         f"name: many\nbase: {ROOT / 'problems/reference.yaml'}\nvary:\n  gap: [{gaps}]\n"
@@ -113,9 +124,13 @@ def test_ctrl_c_during_a_parallel_sweep_leaves_no_worker(tmp_path):
     out = tmp_path / "sweep"
     before = dask_workers()
     proc = start("sweep", study, "--jobs", "2", "--out", out)
-    time.sleep(2.5)
-    assert len(dask_workers() - before) >= 2  # its cluster runs
-    elapsed, _, err = interrupt_after(proc, 0.0)
+    try:
+        assert workers_appear(before)  # its cluster runs
+        elapsed, _, err = interrupt_after(proc, 0.0)
+    finally:  # a failed check leaves no process behind (nor a warning in the next test)
+        if proc.poll() is None:
+            os.killpg(proc.pid, signal.SIGKILL)
+            proc.communicate(timeout=10)
     assert proc.returncode == 130 and elapsed < 1.0, err
     assert not out.exists() and leftovers(tmp_path) == []
     deadline = time.monotonic() + 3.0
@@ -194,12 +209,13 @@ def test_ctrl_c_during_a_tolerance_analysis_stops_its_dask_cluster(tmp_path):
     profile = ROOT / "results" / "reference" / "design" / "profile.csv"
     proc = start("tolerance", f, "--profile", profile, "--out", out, "--workers", "2")
     try:
-        time.sleep(4.0)
-        assert len(dask_workers() - before) >= 2  # the cluster runs
+        assert workers_appear(before)  # the cluster runs
+        time.sleep(0.5)  # and simulates
         elapsed, _, err = interrupt_after(proc, 0.0)
     finally:
         if proc.poll() is None:
             os.killpg(proc.pid, signal.SIGKILL)
+            proc.communicate(timeout=10)
     assert proc.returncode == 130 and elapsed < 1.0, err
     assert snapshot(out) == earlier and leftovers(tmp_path) == []
     deadline = time.monotonic() + 3.0

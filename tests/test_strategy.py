@@ -69,12 +69,12 @@ def test_a_fine_mesh_that_fails_from_the_coarse_solution_is_solved_from_the_gues
 
 def test_a_solve_stopped_while_progressing_goes_on_from_where_it_stopped(monkeypatch):
     """The reference's 100-interval mesh from the initial guess, first uncut (n
-    iterations), then with IPOPT cut into runs of n - 10 iterations: the first run is
-    stopped while its infeasibility or objective still falls, goes on from its last
-    iterate with a fresh barrier parameter, and converges to the uncut run's optimum.
-    (Cut at n/2 or 2n/3 the runs were stalled, not progressing, and end there: the restarts
-    can cost, which is why RESTART_ITER is 300.  The cut is relative because the count
-    is the machine's: 67 on an AMD EPYC.)"""
+    iterations), then with IPOPT cut into runs of n - 5 iterations: the first run is
+    stopped while it still converges, and goes on from its iterate, multipliers and
+    barrier parameter (a warm start), so the two runs together take the uncut run's
+    iterations, give or take two, to its optimum.  (With a fresh barrier parameter
+    instead, a restart cost from 11 to 58 more iterations, or stalled, by where the cut
+    fell.  The cut is relative because n is the machine's: 63 on an AMD EPYC.)"""
     import shockopt.optimal.strategy as strategy
 
     pr = Problem()
@@ -82,12 +82,12 @@ def test_a_solve_stopped_while_progressing_goes_on_from_where_it_stopped(monkeyp
     guess = strategy.initial_guess(pr, tr)[0]
     uncut = strategy._attempt(pr, tr, guess, {"stages": []}, "uncut", False)
     assert uncut.status == "converged" and uncut.iterations > 20
-    monkeypatch.setattr(strategy, "RESTART_ITER", uncut.iterations - 10)
+    monkeypatch.setattr(strategy, "RESTART_ITER", uncut.iterations - 5)
     info = {"stages": []}
     cut = strategy._attempt(pr, tr, guess, info, "cut", False)
-    assert info["stages"][0]["restarts"] >= 1 and cut.iterations > uncut.iterations - 10
-    assert cut.status == "converged"
-    assert cut.verified_nrmse == pytest.approx(uncut.verified_nrmse, abs=5e-4)
+    assert info["stages"][0]["restarts"] == 1 and cut.status == "converged"
+    assert abs(cut.iterations - uncut.iterations) <= 2
+    assert cut.objective == pytest.approx(uncut.objective, rel=1e-6)
 
 
 @pytest.mark.slow

@@ -20,7 +20,9 @@ Required
     ``solver.max_iter``).  Never raise on non-convergence: return
     ``status='failed'`` with IPOPT's return status, the iterations and the
     largest constraint violations by constraint name.  A solve that IPOPT stops
-    because of Ctrl-C raises KeyboardInterrupt.
+    because of Ctrl-C raises KeyboardInterrupt.  A transcription that can go on from
+    where a solve stopped (its multipliers and barrier parameter) sets the result's
+    ``warm`` and takes it back as ``solve(guess, ..., warm=result.warm)``.
 ``formulation``
     The formulation it transcribes (its ``T_guess`` and ``T_bounds``).
 """
@@ -84,6 +86,8 @@ class OcpResult:
     verified_limits_ok: bool | None = None
     verified_pv: float | None = None
     mesh: np.ndarray | None = None  # the time transcription's interval bounds, t / T
+    # where the solve stopped, for ``solve(..., warm=)`` (transcriptions that can go on)
+    warm: dict | None = field(default=None, repr=False)
 
 
 class Transcription:

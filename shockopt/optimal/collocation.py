@@ -161,7 +161,9 @@ class TimeCollocation(Transcription):
         Psx = ca.SX.sym("Ps", nf)
         self.pfun = ca.Function("params", [Psx], [f.params(Psx)])
         x0 = initial_state(self.pfun(P)[PARAM_NAMES.index("V0")])
-        end_speed, *terminal = f.terminal(XN[:NX] * SCALES)
+        xN, hN = XN[:NX] * SCALES, ca.exp(XN[NX]) * H_SCALE
+        F_DM_end = model_function(f.problem.model.damping_law, "contact")(xN, hN, self.pfun(P))[2]
+        end_speed, *terminal = f.terminal(xN, damper_force=F_DM_end)
         rows = [  # this order is IPOPT's: it changes its path (pivoting), keep it
             ("collocation", ca.vec(eqs), 0.0, 0.0),
             ("continuity", ca.vec(ca.horzcat(Xk[:, 1:], XN) - x_end), 0.0, 0.0),
@@ -183,8 +185,8 @@ class TimeCollocation(Transcription):
         lo = np.tile([c.lower for c in PATH_CONSTRAINTS], self.deg * self.N)
         hi = np.tile([c.upper for c in PATH_CONSTRAINTS], self.deg * self.N)
         if self.solver.scheme == "radau":
-            # the last Radau point is t = T, where V(T) = 0 holds as an equality: a
-            # second, inequality constraint on the same V would violate LICQ
+            # the last Radau point is t = T, where the terminal row bounds V(T) >= 0
+            # already: a second, inequality constraint on the same V would violate LICQ
             names = [c.name for c in PATH_CONSTRAINTS]
             lo[(self.deg * self.N - 1) * len(names) + names.index("closing_speed")] = -np.inf
         return lo, hi
@@ -218,23 +220,28 @@ class TimeCollocation(Transcription):
             P.append((guess.t[-1] - lo) / (hi - lo))
         return np.concatenate([Xk.ravel(order="F"), Xc.ravel(order="F"), U, Z[-1], P])
 
-    def solve(self, guess: Guess, verbose: bool = False, max_iter: int | None = None) -> OcpResult:
+    def solve(
+        self, guess: Guess, verbose: bool = False, max_iter: int | None = None, warm=None
+    ) -> OcpResult:
+        """``warm``: a previous result's ``warm`` (its iterate, multipliers and barrier
+        parameter) to go on from where that solve stopped (see :func:`_warm_options`)."""
         s = self.solver
         opts = {
             **IPOPT_DEFAULTS,
             "ipopt.print_level": 5 if verbose else 0,
             "ipopt.max_iter": max_iter or s.max_iter,
             "ipopt.tol": s.tol,
+            **_warm_options(warm),
         }
         opts.update({f"ipopt.{k}": v for k, v in s.ipopt.items()})
-        key = (verbose, opts["ipopt.max_iter"])
+        key = (verbose, opts["ipopt.max_iter"], opts.get("ipopt.mu_init"))
         if key not in self._solvers:  # built once per transcription, reused by every start
             self._solvers[key] = ca.nlpsol("shock_ocp", "ipopt", self.nlp, opts)
         solver = self._solvers[key]
+        start = {"x0": self.pack(guess)} if warm is None else {
+            "x0": warm["x"], "lam_x0": warm["lam_x"], "lam_g0": warm["lam_g"]}  # fmt: skip
         t0 = time.perf_counter()
-        sol = solver(
-            x0=self.pack(guess), p=self.Ft, lbx=self.lbx, ubx=self.ubx, lbg=self.lbg, ubg=self.ubg
-        )
+        sol = solver(**start, p=self.Ft, lbx=self.lbx, ubx=self.ubx, lbg=self.lbg, ubg=self.ubg)
         elapsed = time.perf_counter() - t0
         st = solver.stats()
         if st.get("return_status") == "User_Requested_Stop":
@@ -285,7 +292,33 @@ class TimeCollocation(Transcription):
             F_res=F_res,
             params={name: float(f.bound(name, P[i])) for i, name in enumerate(f.free)},
             param_vector=pvec,
+            warm={
+                "x": w,
+                "lam_x": np.asarray(sol["lam_x"]).ravel(),
+                "lam_g": np.asarray(sol["lam_g"]).ravel(),
+                "mu": float((st.get("iterations", {}).get("mu") or [0.1])[-1]),
+            },
         )
+
+
+def _warm_options(warm) -> dict:
+    """IPOPT's options to go on from a stopped solve: its iterate and multipliers as they
+    are (bounds and multipliers pushed inward by 1e-9 only, not the default 1e-2 that
+    moves a point off its active bounds) and its last barrier parameter, not a fresh
+    mu = 0.1 whose central path lies far from the point (the restarts of issue 10: cut
+    anywhere in the reference's 100-interval solve, a fresh-barrier restart stalled from
+    some cuts and went on from others)."""
+    if warm is None:
+        return {}
+    return {
+        "ipopt.warm_start_init_point": "yes",
+        "ipopt.warm_start_bound_push": 1e-9,
+        "ipopt.warm_start_bound_frac": 1e-9,
+        "ipopt.warm_start_slack_bound_push": 1e-9,
+        "ipopt.warm_start_slack_bound_frac": 1e-9,
+        "ipopt.warm_start_mult_bound_push": 1e-9,
+        "ipopt.mu_init": max(warm["mu"], 1e-11),
+    }
 
 
 def collocation_coefficients(tau):

@@ -12,7 +12,7 @@ A :class:`Formulation` states what is designed, once, from a problem file:
   ``regularization`` times the squared rate of ln h;
 - the **named constraints**: path constraints (:data:`PATH_CONSTRAINTS`, each a
   scaled expression of the signals at a point, with its bounds), the terminal
-  ones (V(T) = 0, the final stroke, an optional final cannon velocity), the gap
+  ones (the damper stopped: END_FORCE; the final stroke, an optional final cannon velocity), the gap
   bounds;
 - the **end time**: the target's duration, or free within bounds.
 
@@ -52,6 +52,22 @@ PATH_CONSTRAINTS = (
     PathConstraint("recoil_travel", 0.0, 1.0, "x1 / admissible recoil travel"),
     PathConstraint("gap_rate", -1.0, 1.0, "dh/dt / gap rate limit"),
 )
+
+
+#: the event is over at T: the damper has stopped, 0 <= V(T) <= v_eps (the model's
+#: smoothing speed, 1 mm/s), and carries at most END_FORCE x the target's peak.  Not
+#: V(T) = 0: below v_eps the damping law is linear in V (physics.model.speed_power), V
+#: decays to 0 only exponentially, and V(T) = 0 is not reachable by the dynamics.  The
+#: collocation met it only through its discretization error (Radau is L-stable), less so
+#: the finer the mesh: on 320 intervals its multiplier was 2.7e4 against an objective of
+#: 2e-3, and 800 intervals did not converge from any start (issue 10).  The force bound:
+#: at 1 mm/s and the smallest gap the damper still carries 0.2 MN, and with the speed
+#: bound alone the optimum kept the muzzle loaded at T (0.23 MN on the reference, to
+#: match the target's tail), a load the verified event carries on after the target's
+#: end (3.05 % instead of 2.92 % verified on the co-design).  A speed bound of 10 um/s
+#: instead made the gap close fast at the end of the stroke: the part broke the gap-rate
+#: limit by 60 %
+END_FORCE = 1e-3
 
 
 @dataclass(frozen=True)
@@ -147,11 +163,19 @@ class Formulation:
         """The scaled gap-rate constraint value: dh/dt / rate limit, dh/dt = dh/dtau / T."""
         return dh_dtau / (T * self.problem.design.gap_rate_limit)
 
-    def terminal(self, x_end, unloading: bool = True) -> list[tuple[str, object, float, float]]:
+    def terminal(
+        self, x_end, unloading: bool = True, damper_force=None
+    ) -> list[tuple[str, object, float, float]]:
         """(name, scaled expression, lower, upper) at t = T; ``unloading``: the pad
-        unloads after T (the time transcription, whose T is the target's end)."""
+        unloads after T (the time transcription, whose T is the target's end), and the
+        damper has stopped (see END_FORCE; ``damper_force``: F_DM at T)."""
         pr, d = self.problem, self.problem.design
-        rows = [("final closing speed", closing_speed(x_end) / pr.model.impact_velocity, 0, 0)]
+        V0 = pr.model.impact_velocity
+        rows = [
+            ("final closing speed", closing_speed(x_end) / V0, 0, pr.model.speed_smoothing / V0)
+        ]
+        if damper_force is not None:
+            rows.append(("final damper force", damper_force / self.F_ref, -INF, END_FORCE))
         if d.final_cannon_velocity is not None:
             v1 = state(x_end, "v1") - d.final_cannon_velocity
             rows.append(("final cannon velocity", v1, 0.0, 0.0))

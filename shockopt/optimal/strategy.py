@@ -250,7 +250,8 @@ def _attempt(problem, tr, guess, info, name, verbose) -> OcpResult:
     used, elapsed, restarts = res.iterations, res.solve_time_s, 0
     while res.progress == "progressing" and used < budget:
         more = min(budget - used, RESTART_ITER)
-        res = tr.solve(continue_from(tr, res), verbose=verbose, max_iter=more)
+        go_on = {"warm": res.warm} if res.warm is not None else {}
+        res = tr.solve(continue_from(tr, res), verbose=verbose, max_iter=more, **go_on)
         used, elapsed, restarts = used + res.iterations, elapsed + res.solve_time_s, restarts + 1
     res.iterations, res.solve_time_s = used, elapsed
     res.mesh = getattr(tr, "mesh", None)
