@@ -46,6 +46,22 @@ def test_srs_is_the_peak_response_of_an_independently_integrated_oscillator():
     assert frequencies(10, 80, 1).tolist() == [10, 20, 40, 80]
 
 
+def test_the_srs_free_vibration_in_closed_form_is_the_filter_run_on_zeros():
+    """After the record the response is the free vibration: its closed form gives the
+    same maximax as running the filter on two periods of zeros, at 10 Hz (where the
+    largest response comes after a 10 ms pulse) and above."""
+    c = Problem().curve
+    dt = 1e-5
+    t = np.arange(0.0, c.duration + dt / 2, dt)
+    y = c.force(t)
+    f = frequencies(10, 1000, 3)
+    padded = np.concatenate([y, np.zeros(int(2 / (f[0] * dt)) + 10)])
+    tp = np.arange(len(padded)) * dt
+    assert srs(t, y, f) == pytest.approx(srs(tp, padded, f, residual_periods=0.0), rel=1e-9)
+    # the free vibration matters: without it the 10 Hz response is 45 % lower
+    assert srs(t, y, f[:1], residual_periods=0.0)[0] < 0.6 * srs(t, y, f[:1])[0]
+
+
 def test_the_drawing_is_the_profile_in_millimetres():
     """shaft.dxf read back: both flanks are (s, +-d/2) of the profile in mm, units mm,
     the datum and the stroke direction are marked."""

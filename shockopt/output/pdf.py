@@ -32,8 +32,10 @@ def headless(args: list[str], timeout: float = TIMEOUT_S) -> subprocess.Complete
 def print_pdf(html: Path, pdf: Path) -> tuple[Path | None, str]:
     """(the PDF, "") or (None, why not)."""
     try:
-        run = headless(["--no-pdf-header-footer", f"--print-to-pdf={pdf}",
-                        Path(html).resolve().as_uri()])  # fmt: skip
+        # one process (no zygote, no renderer processes): 1.0 s instead of 1.4 s a print
+        # on a 2-core machine, the same pages and text
+        run = headless(["--single-process", "--no-zygote", "--no-pdf-header-footer",
+                        f"--print-to-pdf={pdf}", Path(html).resolve().as_uri()])  # fmt: skip
     except FileNotFoundError as e:
         return None, str(e)
     except subprocess.TimeoutExpired:

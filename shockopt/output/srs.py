@@ -4,8 +4,8 @@ The maximax SRS as shock testing practice defines it (MIL-STD-810 Method 516, IS
 18431-4): the history is the base acceleration of a single-degree-of-freedom system of
 natural frequency f and quality factor Q (damping ratio 1/(2Q), Q = 10 by default); the
 spectrum is the largest absolute response acceleration over the pulse and the free
-vibration after it (the record is extended by zeros for ``residual_periods`` periods of
-the lowest frequency).  The response is computed by Smallwood's ramp-invariant digital
+vibration after it (over ``residual_periods`` periods of each frequency, in closed
+form).  The response is computed by Smallwood's ramp-invariant digital
 filter (D. O. Smallwood, "An improved recursive formula for calculating shock response
 spectra", Shock and Vibration Bulletin 51, 1981), the algorithm ISO 18431-4 specifies,
 for all frequencies at once.
@@ -34,8 +34,7 @@ def srs(t, y, freqs, Q: float = 10.0, residual_periods: float = 2.0) -> np.ndarr
         raise ValueError("the SRS needs a uniformly sampled history")
     if 1.0 / (2 * dt) <= np.max(freqs):
         raise ValueError("the sampling is too coarse for the highest frequency")
-    pad = int(np.ceil(residual_periods / (np.min(freqs) * dt)))
-    y = np.concatenate([y, np.zeros(pad)])
+    y = np.concatenate([y, np.zeros(2)])  # the input's last terms leave the recursion
     w = 2 * np.pi * np.asarray(freqs, float)
     z = 1.0 / (2 * Q)
     wd = w * np.sqrt(1 - z * z)
@@ -54,4 +53,19 @@ def srs(t, y, freqs, Q: float = 10.0, residual_periods: float = 2.0) -> np.ndarr
         r0 = b0 * x0 + b1 * x1 + b2 * x2 + a1 * r1 + a2 * r2
         np.maximum(peak, np.abs(r0), out=peak)
         r2, r1, x2, x1 = r1, r0, x1, x0
-    return peak
+    return np.maximum(peak, _residual_peak(r2, r1, E, K, residual_periods))
+
+
+def _residual_peak(s0, s1, E, K, periods: float) -> np.ndarray:
+    """The largest |r| of the free vibration after the record, over ``periods`` periods
+    of each frequency.  With no input the recursion is homogeneous, a1 = 2 E cos K and
+    a2 = -E^2, so from r_0 = s0, r_1 = s1 its solution is r_m = E^m (s0 cos Km + beta
+    sin Km): the same values as running it on zeros (the 20 000 samples of two periods
+    of 10 Hz took 0.3 s a history), evaluated at once."""
+    beta = (s1 / E - s0 * np.cos(K)) / np.sin(K)
+    out = np.empty_like(s0)
+    for i in range(len(s0)):
+        m = np.arange(int(np.ceil(periods * 2 * np.pi / K[i])) + 1)
+        r = E[i] ** m * (s0[i] * np.cos(K[i] * m) + beta[i] * np.sin(K[i] * m))
+        out[i] = np.abs(r).max()
+    return out
