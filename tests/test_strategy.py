@@ -67,6 +67,23 @@ def test_a_fine_mesh_that_fails_from_the_coarse_solution_is_solved_from_the_gues
     assert "fallback" not in r.info
 
 
+def test_when_every_fine_optimum_verifies_worse_the_coarse_part_is_the_design(monkeypatch):
+    """The reference, with a fine part required to verify 1 point better than the coarse
+    one's (WORSE_THAN_COARSE = -1 %; the real rule is 'no more than 0.1 point worse'): no
+    start of the 100-interval mesh does (4.21 % against 4.20 %), every start is tried,
+    and the design is the coarse solution, said so as the fallback, not the best fine
+    one."""
+    import shockopt.optimal.strategy as strategy
+
+    monkeypatch.setattr(strategy, "WORSE_THAN_COARSE", -0.01)
+    r = design(Problem(), baseline=False)
+    coarse, *fine = r.info["stages"]
+    assert "coarse mesh" in coarse["stage"] and coarse["status"] == "converged"
+    assert len(fine) == 3 and all(st["status"] == "converged" for st in fine)
+    assert "verifies worse" in r.info["fallback"]
+    assert r.ocp.verified_nrmse == coarse["verified_nrmse"] and r.status == "converged"
+
+
 def test_a_solve_stopped_while_progressing_goes_on_from_where_it_stopped(monkeypatch):
     """The reference's 100-interval mesh from the initial guess, first uncut (n
     iterations), then with IPOPT cut into runs of n - 5 iterations: the first run is

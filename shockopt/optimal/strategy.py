@@ -10,10 +10,11 @@
    dynamically consistent start).  When that fails, or its part verifies worse
    than the coarse one's (a poor local optimum), the full mesh from the guess,
    then from the reverse method's start.  IPOPT runs at most RESTART_ITER
-   iterations at a time and is restarted from its last iterate while progressing.
+   iterations at a time and goes on from where it stopped (warm) while progressing.
    Every stage is kept in ``info``; the result is the best-verified converged fine
-   solution, or the converged coarse one (``info['fallback']``), never a failure
-   when a stage converged.  A coarse mesh above DIRECT_INTERVALS is itself solved
+   solution, or the converged coarse one (``info['fallback']``) when no fine one
+   converged or every one verifies worse than it, never a failure when a stage
+   converged.  A coarse mesh above DIRECT_INTERVALS is itself solved
    so.  The time transcription's result is then refined (:func:`refine`,
    :mod:`shockopt.optimal.mesh`) until its predicted and verified force agree
    within ``solver.mesh_tolerance``.
@@ -178,8 +179,9 @@ def solve_on_mesh(problem: Problem, starts, info, name, verbose=False) -> OcpRes
     The fine mesh is solved from the coarse solution, then (when that fails, or its part
     verifies worse than the coarse one's) from each start in turn (:func:`_attempt`).  The
     result is the converged fine solution whose part verifies best (holding the limits
-    first); when none converged, the converged coarse one (``info['fallback']`` says so);
-    else the last failure."""
+    first); when none converged, or every one verifies worse than the coarse solution's
+    part (by WORSE_THAN_COARSE, or breaking a limit it holds), the converged coarse one
+    (``info['fallback']`` says so); else the last failure."""
     s = problem.solver
     coarse_n = max(10, round(s.coarse_fraction * s.intervals))
     tr, rc, fine = transcribe(problem), None, []
@@ -203,14 +205,14 @@ def solve_on_mesh(problem: Problem, starts, info, name, verbose=False) -> OcpRes
             best = last
         if best is not None and _good_enough(best, rc):
             break
-    if best is not None:
+    if best is not None and _good_enough(best, rc):
         return refine(problem, tr, best, info, name, verbose)
-    if best is None and rc is not None and rc.status == "converged":
-        info["fallback"] = (
-            f"{name}: the {coarse_n}-interval solution is the design (on {s.intervals} "
-            "intervals no start converged)"
-        )
-        best = rc
+    if rc is not None and rc.status == "converged":
+        why = (f"every {s.intervals}-interval optimum verifies worse ({_fit(best):.2%} at "
+               f"best, against {_fit(rc):.2%})" if best is not None  # a poor local optimum
+               else f"on {s.intervals} intervals no start converged")  # fmt: skip
+        info["fallback"] = f"{name}: the {coarse_n}-interval solution is the design ({why})"
+        return rc
     return best or last
 
 
