@@ -45,7 +45,7 @@ def long_problem(tmp_path):
 
 def start(*args) -> subprocess.Popen:
     return subprocess.Popen(
-        [sys.executable, "-m", "shockopt.cli", *map(str, args)],
+        [sys.executable, "-m", "shockopt", *map(str, args)],
         stdout=subprocess.PIPE,
         stderr=subprocess.PIPE,
         text=True,

@@ -20,6 +20,7 @@ LAYERS = {
     "output": 4,
     "jobs": 5,
     "api": 6, "cli": 6, "supervise": 6,
+    "__main__": 7,  # the entry point: the command line, Ctrl-C handled from its first line
 }  # fmt: skip
 
 
