@@ -488,11 +488,11 @@ def main(argv=None) -> int:
     """
     if argv is not None:
         return run(argv)
-    try:  # Ctrl-C before the supervisor is in place (importing): same exit, no traceback
-        from shockopt.supervise import run_supervised
-    except KeyboardInterrupt:
-        print("interrupted; no result was written", file=sys.stderr)
-        return 130
+    from shockopt import early_stop
+
+    early_stop.install()  # Ctrl-C while importing the supervisor: 130, no traceback
+    from shockopt.supervise import run_supervised
+
     sys.stdout = _TolerantStream(sys.stdout)
     code = run_supervised(lambda: run(sys.argv[1:]))
     try:
