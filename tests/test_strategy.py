@@ -12,6 +12,7 @@ from hypothesis import strategies as st
 from shockopt.config.schema import Problem, load_problem
 from shockopt.jobs.design import design, diagnosis
 from shockopt.optimal.base import PROGRESS_INFEASIBILITY, PROGRESS_OBJECTIVE, progress_of
+from shockopt.optimal.strategy import initial_guess
 from shockopt.optimal.transcriptions import transcribe
 
 
@@ -173,3 +174,12 @@ def test_a_finer_mesh_is_not_worse(kind):
     coarse, fine = designed(kind, 100), designed(kind, 200)
     assert coarse.ocp.status == fine.ocp.status == "converged"
     assert fine.verified.metrics["nrmse"] <= coarse.verified.metrics["nrmse"] + 1e-3
+
+
+def test_max_iter_0_evaluates_the_start_only():
+    """``solve(guess, max_iter=0)`` is the diagnostic of a start: no iteration, a failure
+    with the start's violations (0 once fell back to solver.max_iter and solved fully)."""
+    pr = Problem()
+    tr = transcribe(pr)
+    res = tr.solve(initial_guess(pr, tr)[0], max_iter=0)
+    assert res.iterations == 0 and res.status == "failed" and res.violations

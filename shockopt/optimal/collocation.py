@@ -229,15 +229,18 @@ class TimeCollocation(Transcription):
         opts = {
             **IPOPT_DEFAULTS,
             "ipopt.print_level": 5 if verbose else 0,
-            "ipopt.max_iter": max_iter or s.max_iter,
+            "ipopt.max_iter": s.max_iter if max_iter is None else max_iter,
             "ipopt.tol": s.tol,
             **_warm_options(warm),
         }
         opts.update({f"ipopt.{k}": v for k, v in s.ipopt.items()})
-        key = (verbose, opts["ipopt.max_iter"], opts.get("ipopt.mu_init"))
-        if key not in self._solvers:  # built once per transcription, reused by every start
-            self._solvers[key] = ca.nlpsol("shock_ocp", "ipopt", self.nlp, opts)
-        solver = self._solvers[key]
+        key = (verbose, opts["ipopt.max_iter"])
+        if warm is not None:  # its own barrier parameter: a solver for this run alone
+            solver = ca.nlpsol("shock_ocp", "ipopt", self.nlp, opts)
+        else:  # built once per transcription, reused by every start
+            if key not in self._solvers:
+                self._solvers[key] = ca.nlpsol("shock_ocp", "ipopt", self.nlp, opts)
+            solver = self._solvers[key]
         start = {"x0": self.pack(guess)} if warm is None else {
             "x0": warm["x"], "lam_x0": warm["lam_x"], "lam_g0": warm["lam_g"]}  # fmt: skip
         t0 = time.perf_counter()

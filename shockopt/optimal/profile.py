@@ -292,8 +292,9 @@ class ProfileCollocation(Transcription):
 
     def _ipopt(self, built, w0, verbose, max_iter=None):
         s = self.solver
+        limit = s.max_iter if max_iter is None else max_iter  # 0: evaluate the start only
         opts = {**IPOPT_DEFAULTS, **IPOPT_PROFILE, "ipopt.print_level": 5 if verbose else 0,
-                "ipopt.max_iter": max_iter or s.max_iter, "ipopt.tol": s.tol}  # fmt: skip
+                "ipopt.max_iter": limit, "ipopt.tol": s.tol}  # fmt: skip
         opts.update({f"ipopt.{k}": v for k, v in s.ipopt.items()})
         key = (verbose, opts["ipopt.max_iter"])
         if key not in built["solvers"]:

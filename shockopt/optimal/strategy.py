@@ -327,11 +327,12 @@ def refine_guess(problem: Problem, tr: Transcription, rc: OcpResult):
         return continue_from(tr, rc)
     pv = with_params(problem, rc.params)
     # the coarse gap as the fine mesh will hold it: ln h sampled at the fine points (the
-    # simulation interpolates h linearly between them).  Simulated with the coarse table
-    # itself, h(t) differed from the fine mesh's (ln h linear in each of its intervals)
-    # where the gap moves fast, and the start broke the fine collocation equations: by
-    # 0.098 (scaled) on 800 intervals from 100, now 1.6e-4; the reference's fine stage
-    # takes 33 iterations instead of 50
+    # simulation interpolates h linearly between them), not the coarse table itself,
+    # whose h(t) differs from the fine mesh's (ln h linear in each of its intervals) where
+    # the gap moves fast.  The reference's fine stage took 33 iterations instead of 50 (a
+    # Xeon).  The start's largest collocation residual is not what it changes: 1.19
+    # against 1.14 (scaled) on 800 intervals from 100, both set by the linear
+    # interpolation of the simulated states onto the fine points
     tf = np.unique(np.concatenate([tr.grid_tau * rc.t[-1], rc.t]))
     hf = np.exp(np.interp(tf, rc.t, np.log(rc.h)))
     try:
