@@ -96,11 +96,9 @@ def test_profile_design_is_at_least_as_good_as_the_time_design(profile_design):
     assert profile_design.verified.metrics["nrmse"] <= time_design.verified.metrics["nrmse"] + 2e-3
 
 
-def test_a_scenario_list_of_one_is_the_plain_problem():
-    solver = {"transcription": "profile"}
-    plain = Problem(solver=solver)
-    one = Problem(solver=solver, scenarios={"cases": [{"name": "only"}]})
-    a, b = design(plain, baseline=False), design(one, baseline=False)
+def test_a_scenario_list_of_one_is_the_plain_problem(profile_design):
+    one = Problem(solver={"transcription": "profile"}, scenarios={"cases": [{"name": "only"}]})
+    a, b = profile_design, design(one, baseline=False)
     assert a.status == b.status == "converged"
     assert b.verified.metrics["nrmse"] == pytest.approx(a.verified.metrics["nrmse"], abs=1e-9)
     np.testing.assert_allclose(b.profile.gap_m, a.profile.gap_m, rtol=1e-9)

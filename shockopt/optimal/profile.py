@@ -35,7 +35,12 @@ events let IPOPT exploit the collocation error and crawl (issue 9).
 Locality (pitfall 3): the points of one interval see only a window of W
 coefficients around the strokes of the guess; their stroke is constrained to the
 window's exact range.  Should a window bound be active at the solution, the
-windows are placed again around the solution and it is solved once more.
+windows are placed again around the solution and it is solved once more.  Each
+interval's window is a variable of its own, tied to c by linear rows, so that the
+Lagrangian's Hessian has no block coupling every interval through c: its
+evaluation took 65 ms an iteration at 100 intervals, 38 ms so (the reference's
+profile design 15 s -> 11 s, EPYC), and the mapped intervals run on
+:data:`~shockopt.optimal.collocation.MAP_THREADS` threads (11 -> 8 s).
 """
 
 from __future__ import annotations
@@ -54,7 +59,11 @@ from shockopt.optimal.base import (
     stack_rows,
     violations_by_name,
 )
-from shockopt.optimal.collocation import IPOPT_DEFAULTS, collocation_coefficients
+from shockopt.optimal.collocation import (
+    IPOPT_DEFAULTS,
+    MAP_THREADS,
+    collocation_coefficients,
+)
 from shockopt.optimal.formulation import Formulation
 from shockopt.optimal.spline import H_SCALE, StrokeSpline
 from shockopt.physics.model import NX, SCALES, initial_state, model_function, stroke
@@ -164,11 +173,14 @@ class ProfileCollocation(Transcription):
         Xk, Xc = ca.MX.sym(f"Xk{i}", NX, N), ca.MX.sym(f"Xc{i}", NX, deg * N)
         XN = ca.MX.sym(f"XN{i}", NX)
         p = self._pfun[i](P)
-        cw = ca.horzcat(*[c[int(k) : int(k) + W] for k in k0])
+        # each interval's window of coefficients is a variable of its own, tied to c by
+        # linear rows: the Hessian is then block-diagonal but for those rows
+        cw = ca.MX.sym(f"cw{i}", W, N)
+        ties = ca.vec(cw - ca.horzcat(*[c[int(k) : int(k) + W] for k in k0]))
         curve, H = sc.problem.curve, self.horizon
         t_pts = (self.edges[:-1, None] + np.diff(self.edges)[:, None] * self.tau[None, 1:]).T
         Ft = ca.DM(curve.force(t_pts * H))  # 0 after the target's end: the tail counts
-        eqs, x_end, fit, path, strokes = interval.map(N)(
+        eqs, x_end, fit, path, strokes = interval.map(N, "thread", MAP_THREADS)(
             Xk, Xc, cw, ca.DM(k0).T, ca.repmat(p, 1, N), Ft, 1.0 / curve.peak,
             ca.DM(np.diff(self.edges)).T, H,
         )  # fmt: skip
@@ -184,12 +196,13 @@ class ProfileCollocation(Transcription):
             ("collocation", ca.vec(eqs), 0.0, 0.0),
             ("continuity", ca.vec(ca.horzcat(Xk[:, 1:], XN) - x_end), 0.0, 0.0),
             ("initial state", Xk[:, 0] - x0 / ca.DM(SCALES), 0.0, 0.0),
+            ("window coefficients", ties, 0.0, 0.0),
             *terminal,
             ("path", ca.vec(path), *self._path_bounds()),
             ("profile window", ca.vec(strokes) / lim, np.repeat(lo, deg) / lim,
              np.repeat(hi, deg) / lim),
         ]  # fmt: skip
-        return [ca.vec(Xk), ca.vec(Xc), XN], rows, fit
+        return [ca.vec(Xk), ca.vec(Xc), ca.vec(cw), XN], rows, fit
 
     def _path_bounds(self):
         lo = np.tile([PATH_BOUNDS[n][0] for n in PATHS], self.deg * self.N)
@@ -259,11 +272,13 @@ class ProfileCollocation(Transcription):
         f, N, deg = self.formulation, self.N, self.deg
         parts = []
         idx = np.arange(N * (deg + 1)).reshape(N, deg + 1)
-        for xi in guess.x:
+        c = self.spline.fit(*guess.profile, *self.ln_bounds)
+        W = built["W"]
+        for xi, k0 in zip(guess.x, built["k0"], strict=True):
             X = xi / SCALES
             Xc = np.concatenate([X[idx[k, 1:]].T for k in range(N)], axis=1)
-            parts += [X[idx[:, 0]].T.ravel(order="F"), Xc.ravel(order="F"), X[-1]]
-        c = self.spline.fit(*guess.profile, *self.ln_bounds)
+            cw = np.concatenate([c[int(k) : int(k) + W] for k in k0])
+            parts += [X[idx[:, 0]].T.ravel(order="F"), Xc.ravel(order="F"), cw, X[-1]]
         P = [f.scaled(name, guess.params[name]) for name in f.free]
         w = np.concatenate([*parts, np.zeros(built["n_extra"]), c, P])
         if self.worst:  # the fits' quadrature chains and z, from the guess itself
