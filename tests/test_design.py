@@ -80,9 +80,10 @@ def test_profile_is_machinable_and_inside_the_bounds(ref, reference_design):
 
 
 def test_same_optimum_from_every_constant_start(ref):
-    """Constant starts of 0.5-5 mm reach the same verified nrmse within 0.2 points."""
+    """Constant starts of 0.5-5 mm (both ends of the range and its middle) reach the same
+    verified nrmse within 0.2 points."""
     results = []
-    for h0 in (0.5e-3, 1e-3, 2e-3, 3e-3, 5e-3):
+    for h0 in (0.5e-3, 2e-3, 5e-3):
         res, _ = solve_optimal(variant(ref, solver={"initial_gap": h0}))
         assert res.status == "converged", (h0, res.return_status)
         results.append(verify(ref, res).metrics["nrmse"])

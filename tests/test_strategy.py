@@ -163,7 +163,8 @@ def test_every_target_kind_converges_at_the_default_mesh(kind):
     "kind",
     [
         "breech",
-        "noisy_csv",
+        # the breech curve with measurement noise: the same optimum within 0.04 point
+        pytest.param("noisy_csv", marks=pytest.mark.slow),
         # without the pad-unloading terminal row: 10.9 % on 100, 14.2 % verified on 200
         # (10.1 % predicted), its event going on into a second pulse after T
         "double_exp",
