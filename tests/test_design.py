@@ -351,7 +351,8 @@ def test_verified_limit_violation_is_not_presented_as_a_result(tmp_path, run_cli
             {
                 "name": "tight",
                 "design": {"pressure_limit": "150 MPa", "limit_tolerance": 0},
-                "solver": {"intervals": 40, "continuation": False},
+                # without the back-off, which makes this part hold the limit (test_strategy)
+                "solver": {"intervals": 40, "continuation": False, "backoff_passes": 0},
             }
         )
     )

@@ -4,6 +4,7 @@ one still progressing goes on, a finer mesh is not worse than the coarser one.""
 from __future__ import annotations
 
 from pathlib import Path
+from types import SimpleNamespace
 
 import pytest
 from hypothesis import given
@@ -11,6 +12,7 @@ from hypothesis import strategies as st
 
 from shockopt.config.schema import Problem, load_problem
 from shockopt.jobs.design import design, diagnosis
+from shockopt.optimal.backoff import MARGINS, tightened
 from shockopt.optimal.base import PROGRESS_INFEASIBILITY, PROGRESS_OBJECTIVE, progress_of
 from shockopt.optimal.strategy import initial_guess
 from shockopt.optimal.transcriptions import transcribe
@@ -184,3 +186,60 @@ def test_max_iter_0_evaluates_the_start_only():
     tr = transcribe(pr)
     res = tr.solve(initial_guess(pr, tr)[0], max_iter=0)
     assert res.iterations == 0 and res.status == "failed" and res.violations
+
+
+# ----------------------------------------------------------------------- limits back-off
+def _tight(backoff_passes: int) -> Problem:
+    """The reference with its pressure limit active (150 MPa) and no tolerance."""
+    return Problem(
+        design={"pressure_limit": "150 MPa", "limit_tolerance": 0},
+        solver={"intervals": 40, "continuation": False, "backoff_passes": backoff_passes},
+    )
+
+
+def test_a_part_above_a_path_limit_between_the_points_is_backed_off_until_it_holds():
+    """The collocation holds 150 MPa at its points, its part goes above it between them.
+    Solved again with the limit scaled by limit / verified peak (warm, one pass), the part
+    holds it with no tolerance, at a fit within 0.01 point, and the stages say so."""
+    plain, backed = design(_tight(0), baseline=False), design(_tight(3), baseline=False)
+    peak = plain.verified.trajectory.summary["limits"]["chamber_pressure"]["value"]
+    assert plain.status == "limit_violated" and peak > 150e6
+    assert backed.status == "converged" and backed.verified.limit_violations == []
+    assert backed.verified.trajectory.summary["limits"]["chamber_pressure"]["value"] <= 150e6
+    passes = [s for s in backed.info["stages"] if "limits backed off" in s["stage"]]
+    assert len(passes) == 1 and passes[0]["status"] == "converged"
+    factor = backed.info["backoff"]["factors"]["pressure"]
+    assert factor == pytest.approx(150e6 / peak * (1 - MARGINS[0]), rel=1e-9)
+    assert backed.info["backoff"]["ended"] == "the part holds the path limits"
+    nrmse = (plain.verified.metrics["nrmse"], backed.verified.metrics["nrmse"])
+    assert abs(nrmse[1] - nrmse[0]) <= 1e-4, nrmse
+
+
+def _limits(**rows):
+    """Verified limit rows as simulation.limits gives them, from (value, limit) pairs."""
+    out = {}
+    for name, (value, limit, ok) in rows.items():
+        out[name] = {"value": value, "limit": limit, "kind": "max",
+                     "margin": (limit - value) / limit, "ok": ok}  # fmt: skip
+    return SimpleNamespace(verified_limits_ok=all(r["ok"] for r in out.values()),
+                           verified_limits=out)  # fmt: skip
+
+
+def test_the_back_off_scales_every_exceeded_path_limit_once():
+    m = MARGINS[0]
+    res = _limits(
+        chamber_pressure=(255e6, 250e6, False),
+        damper_force=(18.87e6, 18.5e6, False),  # the same excursion: not counted twice
+        gap_rate=(5.002, 5.0, True),  # above, within the tolerance: backed off too
+        stroke=(0.05, 0.1, True),
+    )
+    f = tightened(res, {"pressure": 0.99})
+    assert f["pressure"] == pytest.approx(0.99 * min(250 / 255, 18.5 / 18.87) * (1 - m))
+    assert f["gap_rate"] == pytest.approx(5.0 / 5.002 * (1 - m))
+    assert "stroke" not in f
+    assert tightened(_limits(chamber_pressure=(249e6, 250e6, True)), {}) is None
+    # a broken limit that no back-off of a collocated path limit moves
+    gap = _limits(chamber_pressure=(255e6, 250e6, False), min_gap=(1e-4, 2e-4, False))
+    assert tightened(gap, {}) is None
+    bottoming = _limits(stroke=(0.1, 0.1, False))  # reached, not exceeded
+    assert tightened(bottoming, {}) is None

@@ -501,6 +501,10 @@ class SolverSpec(_Strict):
     mesh_tolerance: Q("", gt=0, lt=0.1) = 1e-3
     refine_passes: Int = Field(4, ge=0, le=20)  # 0: no refinement
     max_intervals: Int = Field(1600, ge=10, le=20000)
+    # a verified part above a path limit the collocation holds at its points (pressure,
+    # gap rate, stroke: the excursion between them) is solved again with that limit
+    # tightened by the excursion, at most this often (0: never; optimal.strategy.back_off)
+    backoff_passes: Int = Field(3, ge=0, le=10)
     # any IPOPT option; checked against IPOPT itself when the file is read
     ipopt: dict[str, Int | Real | str] = Field(default_factory=dict)
 

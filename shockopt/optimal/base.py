@@ -85,6 +85,8 @@ class OcpResult:
     verified_nrmse: float | None = None
     verified_limits_ok: bool | None = None
     verified_pv: float | None = None
+    # every limit of the verified run (simulation.limits.check_limits rows, SI), by name
+    verified_limits: dict | None = field(default=None, repr=False)
     mesh: np.ndarray | None = None  # the time transcription's interval bounds, t / T
     # where the solve stopped, for ``solve(..., warm=)`` (transcriptions that can go on)
     warm: dict | None = field(default=None, repr=False)

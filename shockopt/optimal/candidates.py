@@ -62,4 +62,5 @@ def verify(problem: Problem, res: OcpResult) -> Profile | None:
     res.verified_nrmse = float(sim.metrics["nrmse"])
     res.verified_limits_ok = not sim.summary["limit_violations"]
     res.verified_pv = prediction_difference(problem.curve, res.t, res.F_n, sim)
+    res.verified_limits = sim.summary["limits"]
     return part

@@ -178,12 +178,31 @@ class TimeCollocation(Transcription):
             *terminal,
         ]
         self.g, self.g_names, self.lbg, self.ubg = stack_rows(rows)
+        self._bounds0 = (self.lbg.copy(), self.ubg.copy())
         w = ca.vertcat(ca.vec(Xk), ca.vec(Xc), ca.vec(U), XN, P, Ts)
         J = fit_total + f.regularization * ca.sum2(reg)
         self.nlp = {"x": w, "p": ca.vec(p_sym), "f": J, "g": self.g}
         self.fit_fun = ca.Function("fit", [w, ca.vec(p_sym)], [fit_total])
         self.sizes = (NZ * N, NZ * deg * N, N, NZ, nf, int(f.free_end_time))
         self._variable_bounds()
+
+    def tighten(self, factors: dict) -> None:
+        """Scale the bounds of the named path constraints (``PATH_CONSTRAINTS`` names:
+        stroke, pressure, gap_rate) by their factors, at every collocation point (and the
+        gap rate at the interval starts); {} restores the problem's own limits."""
+        lbg, ubg = (b.copy() for b in self._bounds0)
+        names, i = [c.name for c in PATH_CONSTRAINTS], 0
+        for block, n in self.g_names:
+            for name, factor in factors.items():
+                if block == "path":
+                    at = slice(i + names.index(name), i + n, len(names))
+                elif block == name:
+                    at = slice(i, i + n)
+                else:
+                    continue
+                lbg[at], ubg[at] = lbg[at] * factor, ubg[at] * factor
+            i += n
+        self.lbg, self.ubg = lbg, ubg
 
     def _path_bounds(self):
         lo = np.tile([c.lower for c in PATH_CONSTRAINTS], self.deg * self.N)

@@ -33,6 +33,7 @@ from __future__ import annotations
 import numpy as np
 
 from shockopt.config.schema import Problem
+from shockopt.optimal.backoff import MARGINS, describe, holds_better, tightened
 from shockopt.optimal.base import Guess, OcpResult, Transcription, resample_guess, states_on
 from shockopt.optimal.candidates import part_of, verify, with_params
 from shockopt.optimal.collocation import TimeCollocation
@@ -140,7 +141,8 @@ def solve_optimal(problem: Problem, verbose: bool = False) -> tuple[OcpResult, d
         starts.append(
             (" from the reverse method's start", lambda tr: initial_guess(reverse, tr)[0])
         )
-    res = solve_on_mesh(staged, starts, info, "gap only" if free else "gap", verbose)
+    name = "gap only" if free else "gap"
+    res = solve_on_mesh(staged, starts, info, name, verbose, limits_backoff=not free)
     info["initial_guess"] = holder["how"]
     if free and res.status == "converged":
         prev = res
@@ -150,6 +152,7 @@ def solve_optimal(problem: Problem, verbose: bool = False) -> tuple[OcpResult, d
             info,
             "gap and static parameters",
             verbose,
+            limits_backoff=True,
         )
     return _with_totals(res, info)
 
@@ -172,9 +175,13 @@ DIRECT_INTERVALS = 200
 WORSE_THAN_COARSE = 1e-3
 
 
-def solve_on_mesh(problem: Problem, starts, info, name, verbose=False) -> OcpResult:
+def solve_on_mesh(
+    problem: Problem, starts, info, name, verbose=False, limits_backoff=False
+) -> OcpResult:
     """Solve on the problem's mesh, first on a coarser one (mesh continuation), keeping
     the best converged stage.  ``starts``: [(label, guess function of a transcription)].
+    The converged fine solution is refined (:func:`refine`), and with ``limits_backoff``
+    its path limits backed off where its part breaks them (:func:`back_off`).
 
     The fine mesh is solved from the coarse solution, then (when that fails, or its part
     verifies worse than the coarse one's) from each start in turn (:func:`_attempt`).  The
@@ -206,7 +213,8 @@ def solve_on_mesh(problem: Problem, starts, info, name, verbose=False) -> OcpRes
         if best is not None and _good_enough(best, rc):
             break
     if best is not None and _good_enough(best, rc):
-        return refine(problem, tr, best, info, name, verbose)
+        tr, best = refine(problem, tr, best, info, name, verbose)
+        return back_off(problem, tr, best, info, name, verbose) if limits_backoff else best
     if rc is not None and rc.status == "converged":
         why = (f"every {s.intervals}-interval optimum verifies worse ({_fit(best):.2%} at "
                f"best, against {_fit(rc):.2%})" if best is not None  # a poor local optimum
@@ -278,7 +286,7 @@ def refine(problem: Problem, tr, res: OcpResult, info: dict, name: str, verbose=
     ``info['mesh']`` says how it ended."""
     s = problem.solver
     if not isinstance(tr, TimeCollocation) or res.status != "converged":
-        return res
+        return tr, res
     mesh = info["mesh"] = {"tolerance": s.mesh_tolerance, "initial_intervals": tr.N}
     for k in range(1, s.refine_passes + 1):
         pv = res.verified_pv
@@ -302,7 +310,64 @@ def refine(problem: Problem, tr, res: OcpResult, info: dict, name: str, verbose=
     else:
         mesh["ended"] = "solver.refine_passes reached" if s.refine_passes else "no refinement"
     mesh.update(final_intervals=tr.N, predicted_vs_verified=res.verified_pv)
+    return tr, res
+
+
+#: a back-off solve's iterations at most (it starts from the converged solution, its
+#: multipliers and barrier parameter).  At 100 intervals the half sine's took 19, the
+#: trapezoid's 10 (62 or 490 with the first margin); the terminal-peak sawtooth's had
+#: not converged after 500
+BACKOFF_ITER = 100
+
+
+def back_off(problem: Problem, tr, res: OcpResult, info: dict, name: str, verbose=False):
+    """Where the verified part of a converged time-transcription solution breaks a path
+    limit that the collocation holds at its points (the excursion between them), solve
+    again on the same mesh with that limit tightened by the excursion
+    (:mod:`shockopt.optimal.backoff`), warm, pass by pass (``solver.backoff_passes``).
+    A pass is kept when it converged and its part holds the limits, or breaks them by
+    less; else the previous solution stays.  ``info['backoff']``: the factors kept and
+    how it ended."""
+    s, factors = problem.solver, {}
+    if (not isinstance(tr, TimeCollocation) or res.status != "converged" or res.warm is None
+            or res.verified_limits_ok is not False):  # fmt: skip
+        return res
+    ended = "solver.backoff_passes is 0"
+    for k in range(1, s.backoff_passes + 1):
+        if res.verified_limits_ok:
+            break
+        if tightened(res, factors) is None:
+            ended = "a limit that no back-off moves is broken"
+            break
+        for margin in MARGINS:
+            new = tightened(res, factors, margin)
+            rk = _backed_off(problem, tr, res, new, info, f"{name}, limits backed off {k}", verbose)
+            if rk.status == "converged":
+                break
+        if rk.status != "converged" or not holds_better(rk, res):
+            ended = (
+                f"pass {k} {'did not converge' if rk.status != 'converged' else 'was no better'}"
+            )
+            tr.tighten(factors)
+            break
+        res, factors = rk, new
+        ended = "the part holds the path limits" if res.verified_limits_ok else (
+            "solver.backoff_passes used up")  # fmt: skip
+    info["backoff"] = {"factors": factors, "ended": ended}
     return res
+
+
+def _backed_off(problem, tr, res, factors, info, label, verbose) -> OcpResult:
+    """One back-off solve, warm from ``res``, with the path limits x ``factors``."""
+    tr.tighten(factors)
+    s = problem.solver
+    rk = tr.solve(continue_from(tr, res), verbose=verbose, warm=res.warm,
+                  max_iter=min(s.max_iter, BACKOFF_ITER))  # fmt: skip
+    rk.mesh = tr.mesh
+    if rk.status == "converged":
+        verify(problem, rk)
+    info["stages"].append({**_stage(f"{label} ({describe(factors)})", rk), "restarts": 0})
+    return rk
 
 
 def _rejected(new: OcpResult, old: OcpResult) -> str | None:

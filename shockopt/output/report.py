@@ -349,6 +349,16 @@ def refinement_text(mesh: dict | None) -> str:
     )
 
 
+def backoff_text(backoff: dict) -> str:
+    """One sentence on the path limits backed off (optimal.backoff)."""
+    f = backoff["factors"]
+    kept = ", ".join(f"{n} x{v:.4f}" for n, v in sorted(f.items())) or "none kept"
+    return (
+        "Path limits backed off where the verified part broke them between the "
+        f"collocation points (the collocation's limits scaled by): {kept} ({backoff['ended']})."
+    )
+
+
 def design_report(problem, summary, res, ver, rd, rev) -> str:
     m = problem.model
     pred, verf = summary["predicted"], summary["verified"]
@@ -364,6 +374,8 @@ def design_report(problem, summary, res, ver, rd, rev) -> str:
     stages = "\n".join(_stage_line(s) for s in summary["stages"])
     if summary.get("fallback"):
         stages += f"\n- **Fallback**: {summary['fallback']}."
+    if summary.get("limits_backoff"):
+        stages += f"\n- {backoff_text(summary['limits_backoff'])}"
     return f"""# Design report: {problem.name}
 
 Status: **{summary["status"]}**. Problem file: `{problem.source}`.

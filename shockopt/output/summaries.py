@@ -98,6 +98,9 @@ def _optimal(r) -> dict:
         "initial_guess": r.info["initial_guess"],
         "stages": r.info["stages"],
         "fallback": r.info.get("fallback"),
+        # path limits tightened where the verified part broke them between the collocation
+        # points: {factors: {pressure | gap_rate | stroke | recoil_travel: x}, ended}
+        "limits_backoff": r.info.get("backoff"),
         "free_parameters": {free_key(k): v for k, v in res.params.items()},
         "predicted": predicted_metrics(p, res),
         **_verified(r),

@@ -1,0 +1,71 @@
+"""Path limits backed off by what the verified part exceeds them (the time transcription).
+
+The collocation holds a path limit (chamber pressure, gap rate, stroke, recoil travel)
+at its collocation points only.  Where the limit is active over a fast part of the
+event, the verified run of the machined part goes above it between the points: the
+half sine's part at 100 intervals reached 250.8 MPa against 250 MPa and 5.09 mm/ms
+against 5 mm/ms, with the collocation exactly at both limits.  The standard remedy
+(constraint back-off) solves again with each broken limit scaled by limit / verified
+value, so that the excursion lands on the limit; warm from the converged solution it
+takes tens of iterations, where a mesh refined around the excursion took 300 from
+any start (measured on the half sine, the trapezoid and the sawtooth).
+:func:`shockopt.optimal.strategy.back_off` runs the passes.
+"""
+
+from __future__ import annotations
+
+from shockopt.optimal.base import OcpResult
+
+#: verified limit rows (simulation.limits) -> the collocation's path constraint
+PATH_LIMITS = {
+    "chamber_pressure": "pressure",
+    "damper_force": "pressure",  # the pressure limit times the piston area
+    "gap_rate": "gap_rate",
+    "stroke": "stroke",
+    "recoil_travel": "recoil_travel",
+}
+#: a back-off aims this far inside the limit (below design.limit_tolerance, 1e-3 by
+#: default, so that the part lands within it, and on it with limit_tolerance 0); a pass
+#: that does not converge is tried once more with the second.  The solves are that
+#: sensitive: on the trapezoid at 100 intervals, bounds 4e-8 apart (1 - 2e-4 against
+#: 1 / (1 + 2e-4)) took 62 and 490 iterations
+MARGINS = (2e-4, 1e-3)
+
+
+def excess(res: OcpResult) -> float:
+    """The largest fraction by which the verified part exceeds a limit (0 if none)."""
+    rows = res.verified_limits or {}
+    return max((-r["margin"] for r in rows.values() if r["margin"] is not None), default=0.0)
+
+
+def tightened(res: OcpResult, factors: dict, margin: float = MARGINS[0]) -> dict | None:
+    """The path-limit factors for the next pass: ``factors`` (those of ``res``'s solve),
+    each exceeded path limit's scaled by limit / verified value x (1 - margin).  None when
+    the part holds every limit, or breaks one that is not a collocated path limit (the
+    gap bounds hold between the points; a bottoming-out no factor undoes)."""
+    rows = res.verified_limits
+    if res.verified_limits_ok or not rows:
+        return None
+    broken = {k: r for k, r in rows.items() if not r["ok"]}
+    if any(k not in PATH_LIMITS or r["margin"] >= 0 for k, r in broken.items()):
+        return None
+    # every path limit the part is above, also within the tolerance: the trapezoid's gap
+    # rate alone (0.44 % above) did not converge in 150 iterations, with its pressure
+    # (0.07 % above, within the tolerance) in 62
+    over = {k: r for k, r in rows.items() if k in PATH_LIMITS and (r["margin"] or 0) < 0}
+    ratios = {}
+    for k, r in over.items():  # the pressure's and the damper force's are the same
+        name = PATH_LIMITS[k]
+        ratios[name] = min(ratios.get(name, 1.0), r["limit"] / r["value"] * (1 - margin))
+    return {**factors, **{n: factors.get(n, 1.0) * q for n, q in ratios.items()}}
+
+
+def holds_better(new: OcpResult, old: OcpResult) -> bool:
+    """A backed-off solution replaces the previous one when its part holds the limits,
+    or exceeds them by less."""
+    return bool(new.verified_limits_ok) or excess(new) < excess(old)
+
+
+def describe(factors: dict) -> str:
+    """'pressure x0.9964, gap_rate x0.9815'"""
+    return ", ".join(f"{name} x{f:.4f}" for name, f in sorted(factors.items()))
