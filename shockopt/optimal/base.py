@@ -21,7 +21,7 @@ Required
     ``status='failed'`` with IPOPT's return status, the iterations and the
     largest constraint violations by constraint name.  A solve that IPOPT stops
     because of Ctrl-C raises KeyboardInterrupt.  A transcription that can go on from
-    where a solve stopped (its multipliers and barrier parameter) sets the result's
+    where a solve stopped (its iterate and multipliers) sets the result's
     ``warm`` and takes it back as ``solve(guess, ..., warm=result.warm)``.
 ``formulation``
     The formulation it transcribes (its ``T_guess`` and ``T_bounds``).

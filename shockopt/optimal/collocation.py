@@ -258,7 +258,7 @@ class TimeCollocation(Transcription):
         }
         opts.update({f"ipopt.{k}": v for k, v in s.ipopt.items()})
         key = (verbose, opts["ipopt.max_iter"])
-        if warm is not None:  # its own barrier parameter: a solver for this run alone
+        if warm is not None:  # its own options (mu_init): a solver for this run alone
             solver = ca.nlpsol("shock_ocp", "ipopt", self.nlp, opts)
         else:  # built once per transcription, reused by every start
             if key not in self._solvers:
@@ -330,10 +330,12 @@ class TimeCollocation(Transcription):
 def _warm_options(warm) -> dict:
     """IPOPT's options to go on from a stopped solve: its iterate and multipliers as they
     are (bounds and multipliers pushed inward by 1e-9 only, not the default 1e-2 that
-    moves a point off its active bounds) and its last barrier parameter, not a fresh
-    mu = 0.1 whose central path lies far from the point (the restarts of issue 10: cut
-    anywhere in the reference's 100-interval solve, a fresh-barrier restart stalled from
-    some cuts and went on from others)."""
+    moves a point off its active bounds).  The adaptive barrier update (the default)
+    then takes its first mu from the point's own complementarity, not a fresh 0.1 whose
+    central path lies far from the point (the restarts of issue 10: cut anywhere in the
+    reference's 100-interval solve, a restart from the iterate alone stalled from some
+    cuts and went on from others).  ``mu_init`` = the last mu acts only with
+    ``mu_strategy: monotone`` (IPOPT reads it in its monotone update alone)."""
     if warm is None:
         return {}
     return {

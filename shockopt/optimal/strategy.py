@@ -243,8 +243,9 @@ def _good_enough(best: OcpResult, rc: OcpResult | None) -> bool:
 
 
 #: IPOPT runs at most this many iterations at a time; a run its limit stopped while still
-#: progressing is restarted from its last iterate (a fresh barrier parameter), within
-#: ``solver.max_iter`` for the start.  Measured: the 400-interval reference's fine stage
+#: progressing goes on from its last iterate and multipliers (IPOPT's warm start), within
+#: ``solver.max_iter`` for the start.  Measured with restarts from the iterate alone
+#: (before the warm start): the 400-interval reference's fine stage
 #: did not converge in 500 iterations; restarted after 300 it converged in 375 (after 270:
 #: 342, every 150: 395); its 160-interval coarse stage converged in 258 and stalled when
 #: restarted every 150; a sawtooth target's 100-interval stage stopped at 500 and
@@ -314,7 +315,7 @@ def refine(problem: Problem, tr, res: OcpResult, info: dict, name: str, verbose=
 
 
 #: a back-off solve's iterations at most (it starts from the converged solution, its
-#: multipliers and barrier parameter).  At 100 intervals the half sine's took 19, the
+#: multipliers).  At 100 intervals the half sine's took 19, the
 #: trapezoid's 10 (62 or 490 with the first margin); the terminal-peak sawtooth's had
 #: not converged after 500
 BACKOFF_ITER = 100
