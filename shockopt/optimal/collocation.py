@@ -30,7 +30,6 @@ adaptive barrier) with the exact Hessian that CasADi derives.
 
 from __future__ import annotations
 
-import os
 import time
 
 import casadi as ca
@@ -52,9 +51,6 @@ from shockopt.physics.parameters import PARAM_NAMES
 H_SCALE = 1e-3  # m: the gap state is ln(h / H_SCALE)
 LN_RATE = 10.0  # scale of the control: d ln h / d tau = LN_RATE * U
 NZ = NX + 1  # scaled states and ln h
-# the intervals' functions (and their derivatives) are evaluated on this many threads:
-# on 2 cores the reference's callbacks take 0.26 s instead of 0.38 s, the same iterates
-MAP_THREADS = max(1, min(4, os.cpu_count() or 1))
 IPOPT_DEFAULTS = {
     # MX graph of mapped SX interval functions: building the expanded (all-SX)
     # NLP costs more here (0.8 s at 100 intervals) than it saves
@@ -156,7 +152,7 @@ class TimeCollocation(Transcription):
         Xk, Xc = ca.MX.sym("Xk", NZ, N), ca.MX.sym("Xc", NZ, deg * N)
         U, XN, P = ca.MX.sym("U", 1, N), ca.MX.sym("XN", NZ), ca.MX.sym("P", nf)
         Tm, Ts, p_sym, Ft_all, tail = self._target()
-        eqs, x_end, fit, reg, path, rate0 = self._interval().map(N, "thread", MAP_THREADS)(
+        eqs, x_end, fit, reg, path, rate0 = self._interval().map(N)(
             Xk, Xc, U, P, Ft_all, Tm, ca.DM(self.dtau).T
         )
         # nrmse^2 over the target's duration D: the event's [0, T] and the tail after T

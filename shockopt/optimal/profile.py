@@ -40,11 +40,12 @@ interval's window is a variable of its own, tied to c by linear rows, so that th
 Lagrangian's Hessian has no block coupling every interval through c: its
 evaluation took 65 ms an iteration at 100 intervals, 38 ms so (the reference's
 profile design 15 s -> 11 s, EPYC), and the mapped intervals run on
-:data:`~shockopt.optimal.collocation.MAP_THREADS` threads (11 -> 8 s).
+:data:`MAP_THREADS` threads (11 -> 9 s).
 """
 
 from __future__ import annotations
 
+import os
 import time
 
 import casadi as ca
@@ -59,11 +60,7 @@ from shockopt.optimal.base import (
     stack_rows,
     violations_by_name,
 )
-from shockopt.optimal.collocation import (
-    IPOPT_DEFAULTS,
-    MAP_THREADS,
-    collocation_coefficients,
-)
+from shockopt.optimal.collocation import IPOPT_DEFAULTS, collocation_coefficients
 from shockopt.optimal.formulation import Formulation
 from shockopt.optimal.spline import H_SCALE, StrokeSpline
 from shockopt.physics.model import NX, SCALES, initial_state, model_function, stroke
@@ -82,6 +79,12 @@ MAX_REWINDOW = 3
 # knot spans a point's stroke may move past the guess's, each way; 3 made two identical
 # scenarios converge but the reference's fine stage 3x slower (issue 9)
 WINDOW_MARGIN = 1
+# the intervals (and their derivatives) are evaluated on this many threads: on the
+# 2-core EPYC the reference's profile solve takes 9.0-9.8 s instead of 11.0-11.6 s,
+# the same iterates.  The time transcription's intervals are serial:
+# threaded, its reference solve took 1.60 s against 1.50 s (median of 5 each; its
+# interval function is too small for the threads' overhead)
+MAP_THREADS = max(1, min(4, os.cpu_count() or 1))
 
 
 def graded_mesh(N: int, grading: float) -> np.ndarray:
