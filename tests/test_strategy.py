@@ -142,10 +142,11 @@ def test_a_failure_names_every_stage_and_how_the_last_one_ended():
 TARGETS = Path(__file__).resolve().parent.parent / "problems" / "targets"
 
 
-def designed(kind: str, intervals: int = 100):
+def designed(kind: str, intervals: int = 100, **solver):
     """The kind's problem file of problems/targets/ (the reference for 'breech')."""
     pr = Problem() if kind == "breech" else load_problem(TARGETS / f"{kind}.yaml")
-    pr = pr.model_copy(update={"solver": pr.solver.model_copy(update={"intervals": intervals})})
+    update = {"intervals": intervals, **solver}
+    pr = pr.model_copy(update={"solver": pr.solver.model_copy(update=update)})
     return design(pr, baseline=False)
 
 
@@ -153,8 +154,10 @@ def designed(kind: str, intervals: int = 100):
 def test_every_target_kind_converges_at_the_default_mesh(kind):
     """Each built-in target kind and a noisy measured CSV, at the reference values with
     the reference's impulse: the optimizer converges at 100 intervals (whether the part
-    then holds every limit is the verification's verdict, not the solver's)."""
-    r = designed(kind)
+    then holds every limit is the verification's verdict, not the solver's).  Without the
+    limits back-off, which comes after convergence (the sawtooth's passes do not converge
+    and cost 20 s here; the back-off has tests of its own)."""
+    r = designed(kind, backoff_passes=0)
     assert r.ocp is not None and r.ocp.status == "converged", r.message
     assert r.verified is not None and r.ocp.verified_nrmse == pytest.approx(
         r.verified.metrics["nrmse"], abs=1e-9
@@ -213,6 +216,21 @@ def test_a_part_above_a_path_limit_between_the_points_is_backed_off_until_it_hol
     assert backed.info["backoff"]["ended"] == "the part holds the path limits"
     nrmse = (plain.verified.metrics["nrmse"], backed.verified.metrics["nrmse"])
     assert abs(nrmse[1] - nrmse[0]) <= 1e-4, nrmse
+
+
+def test_the_half_sine_part_holds_its_limits_after_the_back_off():
+    """The half sine at the default mesh: the collocation's optimum maps to a part above
+    the pressure and gap-rate limits between the points; backed off (default settings),
+    the part holds every limit, within 0.1 point of that optimum's fit."""
+    r = designed("half_sine")
+    assert r.status == "converged" and r.verified.limit_violations == [], r.message
+    stages = r.info["stages"]
+    backed = [i for i, s in enumerate(stages) if "limits backed off" in s["stage"]]
+    assert backed and stages[backed[-1]]["verified_limits_ok"]
+    before = stages[backed[0] - 1]
+    assert before["status"] == "converged" and before["verified_limits_ok"] is False
+    assert abs(r.verified.metrics["nrmse"] - before["verified_nrmse"]) <= 1e-3
+    assert set(r.info["backoff"]["factors"]) <= {"pressure", "gap_rate"}
 
 
 def _limits(**rows):
