@@ -242,8 +242,9 @@ class TimeCollocation(Transcription):
     def solve(
         self, guess: Guess, verbose: bool = False, max_iter: int | None = None, warm=None
     ) -> OcpResult:
-        """``warm``: a previous result's ``warm`` (its iterate, multipliers and barrier
-        parameter) to go on from where that solve stopped (see :func:`_warm_options`)."""
+        """``warm``: a previous result's ``warm`` (its iterate and multipliers, and its last
+        barrier parameter) to go on from where that solve stopped (see
+        :func:`_warm_options`)."""
         s = self.solver
         opts = {
             **IPOPT_DEFAULTS,

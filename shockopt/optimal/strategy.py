@@ -333,15 +333,13 @@ def back_off(problem: Problem, tr, res: OcpResult, info: dict, name: str, verbos
     if (not isinstance(tr, TimeCollocation) or res.status != "converged" or res.warm is None
             or res.verified_limits_ok is not False):  # fmt: skip
         return res
-    ended = "solver.backoff_passes is 0"
+    ended = "solver.backoff_passes used up" if s.backoff_passes else "solver.backoff_passes is 0"
     for k in range(1, s.backoff_passes + 1):
-        if res.verified_limits_ok:
-            break
-        if tightened(res, factors) is None:
+        tries = [tightened(res, factors, margin) for margin in MARGINS]
+        if tries[0] is None:
             ended = "a limit that no back-off moves is broken"
             break
-        for margin in MARGINS:
-            new = tightened(res, factors, margin)
+        for new in tries:
             rk = _backed_off(problem, tr, res, new, info, f"{name}, limits backed off {k}", verbose)
             if rk.status == "converged":
                 break
@@ -352,8 +350,9 @@ def back_off(problem: Problem, tr, res: OcpResult, info: dict, name: str, verbos
             tr.tighten(factors)
             break
         res, factors = rk, new
-        ended = "the part holds the path limits" if res.verified_limits_ok else (
-            "solver.backoff_passes used up")  # fmt: skip
+        if res.verified_limits_ok:
+            ended = "the part holds the path limits"
+            break
     info["backoff"] = {"factors": factors, "ended": ended}
     return res
 

@@ -5,6 +5,7 @@ from __future__ import annotations
 import numpy as np
 
 from shockopt.config.schema import Problem
+from shockopt.optimal.backoff import describe
 from shockopt.physics.model import shaft_diameter, stroke
 from shockopt.physics.parameters import BY_KEY, PARAMETERS, display
 
@@ -351,8 +352,7 @@ def refinement_text(mesh: dict | None) -> str:
 
 def backoff_text(backoff: dict) -> str:
     """One sentence on the path limits backed off (optimal.backoff)."""
-    f = backoff["factors"]
-    kept = ", ".join(f"{n} x{v:.4f}" for n, v in sorted(f.items())) or "none kept"
+    kept = describe(backoff["factors"]) or "none kept"
     return (
         "Path limits backed off where the verified part broke them between the "
         f"collocation points (the collocation's limits scaled by): {kept} ({backoff['ended']})."
