@@ -112,10 +112,10 @@ def test_a_solve_stopped_while_progressing_goes_on_from_where_it_stopped(monkeyp
 
 @pytest.mark.slow
 def test_a_fine_mesh_that_fails_keeps_the_converged_coarse_design():
-    """400 intervals, 150 iterations a start (about a minute): the 160-interval coarse
-    mesh converges (133), the fine one (192 from the coarse solution) from no start.  The
+    """400 intervals, 40 iterations a start (about 30 s): the 160-interval coarse mesh
+    converges (34), the fine one (54 from the coarse solution) from no start.  The
     design is the coarse one and says so; its verification is that stage's."""
-    r = design(Problem(solver={"intervals": 400, "max_iter": 150}), baseline=False)
+    r = design(Problem(solver={"intervals": 400, "max_iter": 40}), baseline=False)
     stages = r.info["stages"]
     assert r.ocp.status == "converged" and r.status != "failed"
     assert "160-interval solution is the design" in r.info["fallback"]

@@ -97,6 +97,9 @@ class Transcription:
 
     formulation: Formulation
     grid_tau: np.ndarray
+    #: ``solve(..., warm=result.warm)`` goes on from a previous solve's iterate and
+    #: multipliers (else a restart starts from the iterate alone)
+    warm_starts: bool = False
 
     def __init__(self, formulation: Formulation, solver) -> None:
         raise NotImplementedError

@@ -67,6 +67,8 @@ IPOPT_DEFAULTS = {
 class TimeCollocation(Transcription):
     """The collocation NLP for one formulation; build once, solve from any guess."""
 
+    warm_starts = True
+
     def __init__(self, formulation: Formulation, solver, mesh=None):
         """``mesh``: the interval bounds in t / T, from 0 to 1 (default: ``solver.intervals``
         equal intervals; :mod:`shockopt.optimal.mesh` refines it)."""

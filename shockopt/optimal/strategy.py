@@ -244,23 +244,27 @@ def _good_enough(best: OcpResult, rc: OcpResult | None) -> bool:
 
 #: IPOPT runs at most this many iterations at a time; a run its limit stopped while still
 #: progressing goes on from its last iterate and multipliers (IPOPT's warm start), within
-#: ``solver.max_iter`` for the start.  Measured with restarts from the iterate alone
-#: (before the warm start): the 400-interval reference's fine stage
-#: did not converge in 500 iterations; restarted after 300 it converged in 375 (after 270:
-#: 342, every 150: 395); its 160-interval coarse stage converged in 258 and stalled when
-#: restarted every 150; a sawtooth target's 100-interval stage stopped at 500 and
-#: converged 25 iterations after a restart
-RESTART_ITER = 300
+#: ``solver.max_iter`` for the start; a stalled one gives way to the next start.  Over the
+#: benchmark grid (6 target kinds x 50-400 intervals, time transcription) 100 took 3145
+#: iterations in all against 3604 with 300, every design as good but for the trapezoid at
+#: 200 intervals (8.53 % against 8.52 %): the sawtooth's 100- and 400-interval stages
+#: from the coarse solution, and the half sine's at 400, stalled and were cut after 100
+#: iterations instead of 300; no design that converged with 300 failed with 100
+RESTART_ITER = 100
+#: the same for a transcription without warm starts (the profile one): restarted from the
+#: iterate alone, the reference's time-domain solve took 11-58 more iterations, or stalled
+COLD_RESTART_ITER = 300
 
 
 def _attempt(problem, tr, guess, info, name, verbose) -> OcpResult:
     """One start, one stage of ``info`` (with its restarts, see RESTART_ITER).  A
     converged one is verified (its part simulated)."""
     budget = problem.solver.max_iter
-    res = tr.solve(guess, verbose=verbose, max_iter=min(budget, RESTART_ITER))
+    chunk = RESTART_ITER if tr.warm_starts else COLD_RESTART_ITER
+    res = tr.solve(guess, verbose=verbose, max_iter=min(budget, chunk))
     used, elapsed, restarts = res.iterations, res.solve_time_s, 0
     while res.progress == "progressing" and used < budget:
-        more = min(budget - used, RESTART_ITER)
+        more = min(budget - used, chunk)
         go_on = {"warm": res.warm} if res.warm is not None else {}
         res = tr.solve(continue_from(tr, res), verbose=verbose, max_iter=more, **go_on)
         used, elapsed, restarts = used + res.iterations, elapsed + res.solve_time_s, restarts + 1
