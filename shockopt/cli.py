@@ -161,7 +161,7 @@ def cmd_design(args) -> int:
     result = design(problem, args.method, allow_violations=args.allow_limit_violations)
     if compare is not None and result.verified is not None:
         result.compare_profile(args.compare, compare)
-    where = result.save(out)
+    where = result.save(out, pdf=not args.no_pdf)
     code = _print_design(result, where)
     if result.document:
         _print_document(result.document, where)
@@ -389,6 +389,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--quiet", action="store_true", help="no solver progress")
     p.add_argument("--compare", metavar="PROFILE.csv",
                    help="a part of yours (stroke_m, gap_m) verified beside the design")  # fmt: skip
+    p.add_argument("--no-pdf", action="store_true",
+                   help="report.html without report.pdf (about 1 s less)")  # fmt: skip
     _allow(p)
     p.set_defaults(func=cmd_design)
 

@@ -342,7 +342,8 @@ def test_profile_with_a_wrong_diameter_column_is_refused(reference_design, run_c
 def test_verified_limit_violation_is_not_presented_as_a_result(tmp_path, run_cli):
     """An active pressure limit holds in the collocation but the verified run exceeds it
     a little (discretization error); with no tolerance allowed that is a rejection:
-    exit 4, the complete result in <out>-failed marked NOT accepted, the earlier kept."""
+    exit 4, the complete result in <out>-failed marked NOT accepted, the earlier kept.
+    Both runs with ``--no-pdf``: report.html and no report.pdf, and the command says so."""
     import yaml
 
     f = tmp_path / "tight.yaml"
@@ -359,15 +360,19 @@ def test_verified_limit_violation_is_not_presented_as_a_result(tmp_path, run_cli
     out = tmp_path / "design"
     out.mkdir()
     (out / "summary.json").write_text('{"earlier": true}')
-    code, _, err = run_cli("design", f, "--out", out, "--quiet")
+    code, _, err = run_cli("design", f, "--out", out, "--quiet", "--no-pdf")
     assert code == 4 and "peak chamber pressure" in err and "above its limit 150 MPa" in err
     assert json.loads((out / "summary.json").read_text()) == {"earlier": True}
     s = json.loads((tmp_path / "design-failed" / "summary.json").read_text())
     assert s["status"] == "limit_violated" and not s["limits"]["chamber_pressure"]["ok"]
     assert s["limits"]["chamber_pressure"]["value"] > 150e6
     assert "NOT accepted" in (tmp_path / "design-failed" / "report.md").read_text()
-    code, _, _ = run_cli("design", f, "--out", out, "--quiet", "--allow-limit-violations")
+    code, stdout, _ = run_cli(
+        "design", f, "--out", out, "--quiet", "--allow-limit-violations", "--no-pdf"
+    )
     assert code == 0 and json.loads((out / "summary.json").read_text())["limit_violations"]
+    assert (out / "report.html").is_file() and not (out / "report.pdf").exists()
+    assert "no PDF (not asked for)" in stdout
 
 
 @pytest.mark.parametrize("scheme", ["radau", "legendre"])

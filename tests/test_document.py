@@ -199,7 +199,7 @@ def test_a_part_of_yours_is_verified_beside_the_design(tmp_path, run_cli):
     shipped = ROOT / "results" / "reference" / "design"
     out = tmp_path / "d"
     code, _, err = run_cli("design", "--compare", shipped / "profile.csv", "--out", out,
-                           "--quiet")  # fmt: skip
+                           "--quiet", "--no-pdf")  # fmt: skip
     assert code == 0, err
     s = json.loads((out / "summary.json").read_text())
     mine = json.loads((shipped / "summary.json").read_text())["verified"]["nrmse"]

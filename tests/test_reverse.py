@@ -51,7 +51,9 @@ def test_inconsistent_impulse_is_reported(tmp_path, run_cli):
 
     f = tmp_path / "big.yaml"
     f.write_text(yaml.safe_dump({"target": {"kind": "breech", "peak": "12 MN"}}))
-    code, out, err = run_cli("design", f, "--method", "reverse", "--out", tmp_path / "rev")
+    code, out, err = run_cli(
+        "design", f, "--method", "reverse", "--out", tmp_path / "rev", "--no-pdf"
+    )
     # the reverse method ignores the gap-rate limit: its verified run breaks it (exit 4)
     assert code == 4 and "maximum gap rate" in err
     assert (tmp_path / "rev-failed" / "summary.json").exists() and not (tmp_path / "rev").exists()
@@ -61,7 +63,7 @@ def test_inconsistent_impulse_is_reported(tmp_path, run_cli):
 def test_reverse_command_writes_the_baseline(run_cli, tmp_path):
     out = tmp_path / "reverse"
     code, stdout, _ = run_cli(
-        "design", "--method", "reverse", "--allow-limit-violations", "--out", out
+        "design", "--method", "reverse", "--allow-limit-violations", "--out", out, "--no-pdf"
     )
     assert code == 0
     s = json.loads((out / "summary.json").read_text())

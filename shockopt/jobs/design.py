@@ -141,11 +141,12 @@ class DesignResult:
 
         return design_summary(self)
 
-    def save(self, folder) -> Path:
-        """Write the result folder (or ``<folder>-failed``); returns where it went."""
+    def save(self, folder, pdf: bool = True) -> Path:
+        """Write the result folder (or ``<folder>-failed``); returns where it went.
+        ``pdf=False``: report.html without report.pdf."""
         from shockopt.output.writers import save_design
 
-        return save_design(self, Path(folder))
+        return save_design(self, Path(folder), pdf)
 
     def report(self) -> str:
         """The Markdown report (what ``report.md`` holds)."""

@@ -16,7 +16,7 @@ def failed_dir(out: Path) -> Path:
     return Path(str(out) + "-failed")
 
 
-def save_design(r, folder: Path) -> Path:
+def save_design(r, folder: Path, pdf: bool = True) -> Path:
     """Write a design result; a result that is not a design goes to ``<folder>-failed``.
 
     Failed or unattainable: summary.json and report.md with the diagnosis, no profile.
@@ -62,7 +62,7 @@ def save_design(r, folder: Path) -> Path:
         write_record(tmp, p, None if r.method == "reverse" else (r.ocp.t, r.ocp.F_n))
         from shockopt.output.document import build_document
 
-        r.document = build_document(tmp)
+        r.document = build_document(tmp, pdf=pdf)
     return target
 
 
