@@ -5,7 +5,6 @@ folder behind."""
 from __future__ import annotations
 
 import hashlib
-import json
 import os
 import signal
 import subprocess
@@ -153,24 +152,45 @@ def test_killing_the_command_kills_its_worker(earlier, long_problem):
     assert snapshot(earlier) == before
 
 
-@pytest.mark.parametrize("delay", [0.6, 1.4, 2.0, 2.3, 2.6, 3.0])
-def test_a_kill_at_any_moment_leaves_a_whole_result(earlier, delay):
-    """SIGKILL of the whole run at moments spread over a real reference design, writing
-    included: the folder is the earlier result or the complete new one, never a mix or
-    nothing; the next run removes what the killed one left."""
-    before = snapshot(earlier)
-    proc = start("design", "--out", earlier)
-    time.sleep(delay)
+def kill_when(proc, folder: Path, written: str | None = None, after: float | None = None):
+    """SIGKILL of the whole run after ``after`` seconds, before it writes anything; or
+    when its temporary result folder next to ``folder`` holds the file ``written`` (None:
+    as soon as that folder appears)."""
+    t0 = time.monotonic()
+    while True:
+        assert proc.poll() is None, "the run ended before the moment"
+        assert time.monotonic() - t0 < 60, "the moment never came"
+        tmp = [p for p in folder.parent.iterdir() if p.name.startswith(f".{folder.name}.tmp-")]
+        if after is not None and time.monotonic() - t0 >= after:
+            assert tmp == [], "the run was already writing"
+            break
+        if after is None and tmp and (written is None or (tmp[0] / written).exists()):
+            break
+        time.sleep(0.002)
     os.killpg(proc.pid, signal.SIGKILL)  # the supervisor ...
     proc.communicate(timeout=10)
     time.sleep(0.1)  # ... and its child, by PR_SET_PDEATHSIG
-    assert earlier.is_dir()
-    now = snapshot(earlier)
-    if now != before:
-        s = json.loads((earlier / "summary.json").read_text())
-        assert s["status"] == "converged" and "earlier" not in s
-        for name in ("profile.csv", "report.md", "force.png", "trajectories.csv"):
-            assert name in now
+
+
+@pytest.mark.parametrize(
+    "written, after",
+    [
+        (None, 1.5),  # solving
+        (None, None),  # its temporary folder appears
+        ("trajectories.csv", None),  # the CSVs written, the plots being drawn
+        ("report.html", None),  # headless Chromium prints the PDF
+    ],
+    ids=["solving", "writing-begins", "plots", "pdf"],
+)
+def test_a_kill_at_any_moment_leaves_a_whole_result(earlier, written, after):
+    """SIGKILL of the whole run at moments of a real reference design found by what it
+    has written (not by the clock, which differs by machine): while it solves, as its
+    temporary folder appears, while it draws, while Chromium prints.  The folder is the
+    earlier result, file for file; the next run removes what the killed one left."""
+    before = snapshot(earlier)
+    proc = start("design", "--out", earlier)
+    kill_when(proc, earlier, written, after)
+    assert earlier.is_dir() and snapshot(earlier) == before
     # the next run into the same place cleans up what the killed run left
     sim = start("simulate", ROOT / "problems/reference.yaml", "--gap", "1.2mm", "--out", earlier)
     _, err = sim.communicate(timeout=60)
