@@ -13,11 +13,19 @@ from matplotlib.figure import Figure
 MS, MN, MM, MPA = 1e3, 1e-6, 1e3, 1e-6
 
 
+#: margins of a column of panels, inches: left (the y tick labels and label), right,
+#: bottom and top (the title), and between two panels (the upper one's x labels).  Set,
+#: not measured: matplotlib's tight layout lays out every tick to find them, a third of
+#: the time of such a figure (0.15 of 0.45 s for three panels)
+PANEL_MARGINS = (0.85, 0.2, 0.6, 0.35, 0.7)
+
+
 @contextlib.contextmanager
-def figure(path: Path, *args, dpi: int = 120, **kwargs):
+def figure(path: Path, *args, dpi: int = 120, margins: tuple | None = None, **kwargs):
     """``subplots(*args, **kwargs)`` of a new figure, saved as PNG at the end of the
     block.  The figure is drawn by the Agg canvas alone, without pyplot (0.4 s of
-    imports, and no global figure registry to leak into on an error)."""
+    imports, and no global figure registry to leak into on an error).  ``margins``
+    (:data:`PANEL_MARGINS`) for a column of panels; else matplotlib's tight layout."""
     subplot_args = {k: kwargs.pop(k) for k in ("squeeze", "sharex") if k in kwargs}
     fig = Figure(**kwargs)
     FigureCanvasAgg(fig)
@@ -26,9 +34,21 @@ def figure(path: Path, *args, dpi: int = 120, **kwargs):
         # titles carry the user's names: a character the font lacks is drawn as a box
         warnings.filterwarnings("ignore", message=r"Glyph \d+ .* missing from font")
         yield fig, axes
-        fig.tight_layout()
+        if margins is None:
+            fig.tight_layout()
+        else:
+            _set_margins(fig, margins)
         # zlib level 1: a third of the encoding time, files about 10 % larger
         fig.savefig(path, dpi=dpi, pil_kwargs={"compress_level": 1})
+
+
+def _set_margins(fig, margins) -> None:
+    left, right, bottom, top, between = margins
+    w, h = fig.get_size_inches()
+    rows = fig.axes[0].get_subplotspec().get_gridspec().nrows if fig.axes else 1
+    height = (h - bottom - top - between * (rows - 1)) / rows  # of one panel
+    fig.subplots_adjust(left=left / w, right=1 - right / w, bottom=bottom / h,
+                        top=1 - top / h, hspace=between / height)  # fmt: skip
 
 
 def _target_line(ax, curve, t_max):
@@ -47,7 +67,7 @@ def _target_line(ax, curve, t_max):
 def force_plot(path: Path, curve, lines: list[tuple[str, np.ndarray, np.ndarray]], title: str):
     """Muzzle force against time: each line (label, t [s], F [N][, style]) and the target
     dashed (with its corridor shaded)."""
-    with figure(path, figsize=(7, 4.2)) as (_, ax):
+    with figure(path, figsize=(7, 4.2), margins=PANEL_MARGINS) as (_, ax):
         if curve is not None:
             _target_line(ax, curve, max([float(ln[1][-1]) for ln in lines] + [curve.duration]))
         for label, t, F, *style in lines:  # (label, t, F[, matplotlib line style])
@@ -62,7 +82,8 @@ def force_plot(path: Path, curve, lines: list[tuple[str, np.ndarray, np.ndarray]
 def panels_plot(path: Path, panels: list[dict], title: str):
     """Stacked panels; each dict: ylabel, xlabel, lines [(label, x, y, style)]."""
     size = (7, 2.6 * len(panels))
-    with figure(path, len(panels), 1, figsize=size, squeeze=False, dpi=110) as (_, axes):
+    with figure(path, len(panels), 1, figsize=size, squeeze=False, dpi=110,
+                margins=PANEL_MARGINS) as (_, axes):  # fmt: skip
         for ax, panel in zip(axes[:, 0], panels, strict=True):
             for label, x, y, style in panel["lines"]:
                 ax.plot(x, y, style, lw=1.3, label=label)

@@ -22,7 +22,7 @@ def _uniform(t, F, end):
 def srs_figure(folder: Path, target: dict, traj: dict, predicted: dict | None) -> dict:
     """Write srs.csv and srs.png; returns the largest deviations of the verified SRS
     from the target's (dB) below and above 1 kHz."""
-    from shockopt.plotting import figure
+    from shockopt.plotting import PANEL_MARGINS, figure
 
     end = max(float(target["time_s"][-1]), float(traj["time_s"][-1]))
     f = frequencies()
@@ -33,7 +33,7 @@ def srs_figure(folder: Path, target: dict, traj: dict, predicted: dict | None) -
     spectra = {k: srs(*_uniform(t, F, end), f, Q) for k, (t, F) in series.items()}
     write_csv(folder / "srs.csv", {"frequency_Hz": f,
                                    **{f"{k}_srs_N": v for k, v in spectra.items()}})  # fmt: skip
-    with figure(folder / "srs.png", figsize=(7, 4.2)) as (_, ax):
+    with figure(folder / "srs.png", figsize=(7, 4.2), margins=PANEL_MARGINS) as (_, ax):
         ax.loglog(f, spectra["target"] * 1e-6, "k--", lw=1.5, label="target")
         if "predicted" in spectra:
             ax.loglog(f, spectra["predicted"] * 1e-6, lw=1.2, label="predicted (collocation)")
