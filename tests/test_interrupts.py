@@ -42,6 +42,13 @@ def long_problem(tmp_path):
     return f
 
 
+def _as_from_a_terminal() -> None:
+    """SIGINT delivered, as to a command typed at a terminal, even when pytest itself was
+    started in the background of a script (which ignores SIGINT, and the command keeps
+    an ignored SIGINT ignored: ``shockopt.early_stop``)."""
+    signal.signal(signal.SIGINT, signal.SIG_DFL)
+
+
 def start(*args) -> subprocess.Popen:
     return subprocess.Popen(
         [sys.executable, "-m", "shockopt", *map(str, args)],
@@ -49,6 +56,7 @@ def start(*args) -> subprocess.Popen:
         stderr=subprocess.PIPE,
         text=True,
         start_new_session=True,
+        preexec_fn=_as_from_a_terminal,
     )
 
 
