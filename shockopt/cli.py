@@ -53,7 +53,10 @@ def _gap_from_args(args, problem, option=None):
             )
         raw = {"constant": args.gap}
     else:
-        raw = {key: str(Path(getattr(args, key)).resolve())}
+        name = getattr(args, key)
+        if "\0" in name:  # no file has that name (Path.resolve would raise)
+            raise ProblemError(f"{option or f'--{key}'}: {name!r} is not a file name")
+        raw = {key: str(Path(name).resolve())}
     try:
         spec = GapSpec.model_validate(raw, context={"base_dir": Path(".")})
         spec.check_geometry(problem.model.gap_radius)

@@ -43,6 +43,8 @@ def report_temp_dirs_to(fd: int) -> None:
 
 def check_destination(final: Path, key: str = "--out") -> None:
     """Fail early (before hours of work) if ``final`` cannot become a result folder."""
+    if "\0" in str(final):  # no folder has that name (the file system calls would raise)
+        raise DestinationError(f"{key}: {str(final)!r} is not a folder name")
     final = Path(final)
     if final.exists() and not final.is_dir():
         raise DestinationError(f"{key}: {final} exists and is not a folder; choose another path")

@@ -16,7 +16,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 import yaml
-from hypothesis import HealthCheck, given, settings
+from hypothesis import HealthCheck, example, given, settings
 from hypothesis import strategies as st
 
 from shockopt.cli import main
@@ -449,6 +449,8 @@ ARGS = st.lists(
 
 @settings(max_examples=30, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 @given(args=ARGS)
+@example(args=["--profile", "\x00"])  # found by hypothesis: was a ValueError traceback
+@example(args=["--out", "a/\x00"])
 def test_mutated_simulate_command_lines_keep_the_contract(args):
     """Bad options get argparse's usage error (exit 2) or one message; never a traceback."""
     with tempfile.TemporaryDirectory() as d:
