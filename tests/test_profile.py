@@ -89,6 +89,19 @@ def test_profile_design_of_the_reference_is_verified(profile_design):
     assert r.verified.limit_violations == []
 
 
+@pytest.mark.slow
+def test_a_finer_profile_mesh_converges_and_is_not_worse(profile_design):
+    """200 intervals (about 2.5 minutes): the plain start from the 80-interval solution
+    stalls (dual infeasibility near 8e-7 for 500 iterations); its retry with IPOPT's
+    inertia-free curvature test converges, and the part verifies no worse than the
+    100-interval one.  Before the retry no 200-interval start converged."""
+    r = design(profile_problem(intervals=200), baseline=False)
+    assert r.status == "converged" and "fallback" not in r.info, r.message
+    done = [s["stage"] for s in r.info["stages"] if s["status"] == "converged"]
+    assert done[-1].endswith("inertia-free curvature test")
+    assert r.verified.metrics["nrmse"] <= profile_design.verified.metrics["nrmse"] + 1e-3
+
+
 def test_profile_design_is_at_least_as_good_as_the_time_design(profile_design):
     time_design = design(Problem(), baseline=False)
     assert time_design.status == "converged"

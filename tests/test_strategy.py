@@ -53,11 +53,11 @@ def test_a_fine_mesh_that_fails_from_the_coarse_solution_is_solved_from_the_gues
 
     real = strategy._attempt
 
-    def starved(problem, tr, guess, info, name, verbose):
+    def starved(problem, tr, guess, info, name, verbose, near_solution=False):
         if "from the coarse solution" in name:
             s = problem.solver.model_copy(update={"max_iter": 5})
             problem = problem.model_copy(update={"solver": s})
-        return real(problem, tr, guess, info, name, verbose)
+        return real(problem, tr, guess, info, name, verbose, near_solution)
 
     monkeypatch.setattr(strategy, "_attempt", starved)
     r = design(Problem(), baseline=False)

@@ -100,11 +100,19 @@ class Transcription:
     #: ``solve(..., warm=result.warm)`` goes on from a previous solve's iterate and
     #: multipliers (else a restart starts from the iterate alone)
     warm_starts: bool = False
+    #: a failed start from the coarse solution is tried again with
+    #: :data:`~shockopt.optimal.collocation.NEAR_SOLUTION_OPTIONS` (strategy.solve_on_mesh)
+    curvature_retry: bool = False
 
     def __init__(self, formulation: Formulation, solver) -> None:
         raise NotImplementedError
 
-    def solve(self, guess: Guess, verbose: bool = False, max_iter: int | None = None) -> OcpResult:
+    def solve(
+        self, guess: Guess, verbose: bool = False, max_iter: int | None = None,
+        near_solution: bool = False,
+    ) -> OcpResult:  # fmt: skip
+        """``near_solution``: the guess is a converged solution (of a coarser mesh), solved
+        with :data:`~shockopt.optimal.collocation.NEAR_SOLUTION_OPTIONS`."""
         raise NotImplementedError
 
 

@@ -62,6 +62,16 @@ IPOPT_DEFAULTS = {
     "ipopt.mu_strategy": "adaptive",
     "ipopt.mumps_pivot_order": 0,  # AMD: half the time per iteration of the default here
 }
+#: the retry of a failed start from a converged (coarser-mesh) solution: IPOPT's
+#: inertia-free curvature test instead of regularizing the Hessian until the KKT matrix
+#: has the right inertia, which damps the steps along flat directions.  The profile
+#: transcription's breech at 200 intervals stalled so from its 80-interval solution (dual
+#: infeasibility 8e-7 for 500 iterations) and converges in 191 with the test.  Not the
+#: default: the reference's 100-interval stage from its coarse solution took 51
+#: iterations with it instead of 25, its 40-interval stage from the guess 81 instead of 37.
+#: Nor for this transcription's retries: over the targets x meshes grid they took 339
+#: more iterations (3484 against 3145) and changed no design
+NEAR_SOLUTION_OPTIONS = {"ipopt.neg_curv_test_tol": 1e-10}
 
 
 class TimeCollocation(Transcription):
@@ -242,8 +252,9 @@ class TimeCollocation(Transcription):
         return np.concatenate([Xk.ravel(order="F"), Xc.ravel(order="F"), U, Z[-1], P])
 
     def solve(
-        self, guess: Guess, verbose: bool = False, max_iter: int | None = None, warm=None
-    ) -> OcpResult:
+        self, guess: Guess, verbose: bool = False, max_iter: int | None = None, warm=None,
+        near_solution: bool = False,
+    ) -> OcpResult:  # fmt: skip
         """``warm``: a previous result's ``warm`` (its iterate and multipliers, and its last
         barrier parameter) to go on from where that solve stopped (see
         :func:`_warm_options`)."""
@@ -254,9 +265,10 @@ class TimeCollocation(Transcription):
             "ipopt.max_iter": s.max_iter if max_iter is None else max_iter,
             "ipopt.tol": s.tol,
             **_warm_options(warm),
+            **(NEAR_SOLUTION_OPTIONS if near_solution else {}),
         }
         opts.update({f"ipopt.{k}": v for k, v in s.ipopt.items()})
-        key = (verbose, opts["ipopt.max_iter"])
+        key = (verbose, opts["ipopt.max_iter"], near_solution)
         if warm is not None:  # its own options (mu_init): a solver for this run alone
             solver = ca.nlpsol("shock_ocp", "ipopt", self.nlp, opts)
         else:  # built once per transcription, reused by every start

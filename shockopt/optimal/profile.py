@@ -60,7 +60,11 @@ from shockopt.optimal.base import (
     stack_rows,
     violations_by_name,
 )
-from shockopt.optimal.collocation import IPOPT_DEFAULTS, collocation_coefficients
+from shockopt.optimal.collocation import (
+    IPOPT_DEFAULTS,
+    NEAR_SOLUTION_OPTIONS,
+    collocation_coefficients,
+)
 from shockopt.optimal.formulation import Formulation
 from shockopt.optimal.spline import H_SCALE, StrokeSpline
 from shockopt.physics.model import NX, SCALES, initial_state, model_function, stroke
@@ -117,6 +121,10 @@ def part_rows(spline: StrokeSpline, design, c) -> list:
 
 class ProfileCollocation(Transcription):
     """One shared spline h(s), one collocated event per scenario."""
+
+    # measured: the breech at 200 intervals converges so (191 iterations) after its plain
+    # start from the 80-interval solution stalled; none of its starts converged before
+    curvature_retry = True
 
     def __init__(self, formulation: Formulation, solver):
         if formulation.free_end_time:
@@ -291,12 +299,15 @@ class ProfileCollocation(Transcription):
             w[start + self.S * N] = q[:, -1].max()
         return w
 
-    def solve(self, guess: Guess, verbose: bool = False, max_iter: int | None = None) -> OcpResult:
+    def solve(
+        self, guess: Guess, verbose: bool = False, max_iter: int | None = None,
+        near_solution: bool = False,
+    ) -> OcpResult:  # fmt: skip
         windows = self.windows_for(guess.x)
         t0, iters = time.perf_counter(), 0
         for _ in range(MAX_REWINDOW):
             built = self._build(windows)
-            sol, st = self._ipopt(built, self.pack(built, guess), verbose, max_iter)
+            sol, st = self._ipopt(built, self.pack(built, guess), verbose, max_iter, near_solution)
             iters += int(st.get("iter_count", 0))
             res = self._result(built, sol, st, time.perf_counter() - t0)
             res.iterations = iters
@@ -308,13 +319,14 @@ class ProfileCollocation(Transcription):
                           res.profile)  # fmt: skip
         return res
 
-    def _ipopt(self, built, w0, verbose, max_iter=None):
+    def _ipopt(self, built, w0, verbose, max_iter=None, near_solution=False):
         s = self.solver
         limit = s.max_iter if max_iter is None else max_iter  # 0: evaluate the start only
         opts = {**IPOPT_DEFAULTS, **IPOPT_PROFILE, "ipopt.print_level": 5 if verbose else 0,
-                "ipopt.max_iter": limit, "ipopt.tol": s.tol}  # fmt: skip
+                "ipopt.max_iter": limit, "ipopt.tol": s.tol,
+                **(NEAR_SOLUTION_OPTIONS if near_solution else {})}  # fmt: skip
         opts.update({f"ipopt.{k}": v for k, v in s.ipopt.items()})
-        key = (verbose, opts["ipopt.max_iter"])
+        key = (verbose, opts["ipopt.max_iter"], near_solution)
         if key not in built["solvers"]:
             built["solvers"][key] = ca.nlpsol("shock_profile", "ipopt", built["nlp"], opts)
         solver = built["solvers"][key]

@@ -7,9 +7,11 @@
    method's) profile.
 2. Mesh continuation: first on ``solver.coarse_fraction`` of the intervals, then
    on the full mesh from the coarse gap schedule (or profile) re-simulated (a
-   dynamically consistent start).  When that fails, or its part verifies worse
-   than the coarse one's (a poor local optimum), the full mesh from the guess,
-   then from the reverse method's start.  IPOPT runs at most RESTART_ITER
+   dynamically consistent start).  When that fails, from it again with IPOPT's
+   inertia-free curvature test (``NEAR_SOLUTION_OPTIONS``, the transcriptions with
+   ``curvature_retry``: the profile one); when that fails too, or
+   the part verifies worse than the coarse one's (a poor local optimum), the full mesh
+   from the guess, then from the reverse method's start.  IPOPT runs at most RESTART_ITER
    iterations at a time and goes on from where it stopped (warm) while progressing.
    Every stage is kept in ``info``; the result is the best-verified converged fine
    solution, or the converged coarse one (``info['fallback']``) when no fine one
@@ -170,6 +172,9 @@ def _with_totals(res: OcpResult, info: dict) -> tuple[OcpResult, dict]:
 #: 800-interval stage fails from every start either way; the 320 design is kept, 4.21 %)
 DIRECT_INTERVALS = 200
 
+#: the label of the retry from the coarse solution with NEAR_SOLUTION_OPTIONS
+CURVATURE_TEST = "inertia-free curvature test"
+
 #: a finer mesh's optimum whose part verifies worse than the coarse one's by more than
 #: this (nrmse) is taken for a poor local optimum: the fine mesh is solved from the next start
 WORSE_THAN_COARSE = 1e-3
@@ -201,13 +206,18 @@ def solve_on_mesh(
             label = f"{name}, coarse mesh ({coarse_n} intervals)"
             rc = _attempt(problem, trc, starts[0][1](trc), info, label, verbose)
         if rc.status == "converged":
-            fine.append((" from the coarse solution", lambda tr: refine_guess(problem, tr, rc)))
-    fine += starts
+            again = lambda tr: refine_guess(problem, tr, rc)  # noqa: E731
+            label = " from the coarse solution"
+            fine.append((label, again, False))
+            if tr.curvature_retry:
+                fine.append((f"{label}, {CURVATURE_TEST}", again, True))
+    fine += [(label, fn, False) for label, fn in starts]
     best, last = None, None
-    for label, fn in fine:
-        last = _attempt(
-            problem, tr, fn(tr), info, f"{name}, {s.intervals} intervals{label}", verbose
-        )
+    for label, fn, near in fine:
+        if near and last.status == "converged":
+            continue  # only when the plain start from the coarse solution failed
+        last = _attempt(problem, tr, fn(tr), info, f"{name}, {s.intervals} intervals{label}",
+                        verbose, near)  # fmt: skip
         if last.status == "converged" and (best is None or _rank(last) < _rank(best)):
             best = last
         if best is not None and _good_enough(best, rc):
@@ -256,17 +266,19 @@ RESTART_ITER = 100
 COLD_RESTART_ITER = 300
 
 
-def _attempt(problem, tr, guess, info, name, verbose) -> OcpResult:
+def _attempt(problem, tr, guess, info, name, verbose, near_solution=False) -> OcpResult:
     """One start, one stage of ``info`` (with its restarts, see RESTART_ITER).  A
-    converged one is verified (its part simulated)."""
+    converged one is verified (its part simulated).  ``near_solution``: the guess is a
+    converged solution of another mesh (``Transcription.solve``)."""
     budget = problem.solver.max_iter
     chunk = RESTART_ITER if tr.warm_starts else COLD_RESTART_ITER
-    res = tr.solve(guess, verbose=verbose, max_iter=min(budget, chunk))
+    near = {"near_solution": True} if near_solution else {}
+    res = tr.solve(guess, verbose=verbose, max_iter=min(budget, chunk), **near)
     used, elapsed, restarts = res.iterations, res.solve_time_s, 0
     while res.progress == "progressing" and used < budget:
         more = min(budget - used, chunk)
         go_on = {"warm": res.warm} if res.warm is not None else {}
-        res = tr.solve(continue_from(tr, res), verbose=verbose, max_iter=more, **go_on)
+        res = tr.solve(continue_from(tr, res), verbose=verbose, max_iter=more, **go_on, **near)
         used, elapsed, restarts = used + res.iterations, elapsed + res.solve_time_s, restarts + 1
     res.iterations, res.solve_time_s = used, elapsed
     res.mesh = getattr(tr, "mesh", None)
