@@ -92,7 +92,7 @@ def test_profile_design_of_the_reference_is_verified(profile_design):
 @pytest.mark.slow
 def test_a_finer_profile_mesh_converges_and_is_not_worse(profile_design):
     """200 intervals (about 2.5 minutes): the plain start from the 80-interval solution
-    stalls (dual infeasibility near 8e-7 for 500 iterations); its retry with IPOPT's
+    stalls (dual infeasibility near 8e-7; given way after 200 iterations); its retry with IPOPT's
     inertia-free curvature test converges, and the part verifies no worse than the
     100-interval one.  Before the retry no 200-interval start converged."""
     r = design(profile_problem(intervals=200), baseline=False)

@@ -97,9 +97,6 @@ class Transcription:
 
     formulation: Formulation
     grid_tau: np.ndarray
-    #: ``solve(..., warm=result.warm)`` goes on from a previous solve's iterate and
-    #: multipliers (else a restart starts from the iterate alone)
-    warm_starts: bool = False
     #: a failed start from the coarse solution is tried again with
     #: :data:`~shockopt.optimal.collocation.NEAR_SOLUTION_OPTIONS` (strategy.solve_on_mesh)
     curvature_retry: bool = False

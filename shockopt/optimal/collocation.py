@@ -66,7 +66,7 @@ IPOPT_DEFAULTS = {
 #: inertia-free curvature test instead of regularizing the Hessian until the KKT matrix
 #: has the right inertia, which damps the steps along flat directions.  The profile
 #: transcription's breech at 200 intervals stalled so from its 80-interval solution (dual
-#: infeasibility 8e-7 for 500 iterations) and converges in 191 with the test.  Not the
+#: infeasibility 8e-7 for 500 iterations) and converges in 160 with the test.  Not the
 #: default: the reference's 100-interval stage from its coarse solution took 51
 #: iterations with it instead of 25, its 40-interval stage from the guess 81 instead of 37.
 #: Nor for this transcription's retries: over the targets x meshes grid they took 339
@@ -76,8 +76,6 @@ NEAR_SOLUTION_OPTIONS = {"ipopt.neg_curv_test_tol": 1e-10}
 
 class TimeCollocation(Transcription):
     """The collocation NLP for one formulation; build once, solve from any guess."""
-
-    warm_starts = True
 
     def __init__(self, formulation: Formulation, solver, mesh=None):
         """``mesh``: the interval bounds in t / T, from 0 to 1 (default: ``solver.intervals``
@@ -257,14 +255,14 @@ class TimeCollocation(Transcription):
     ) -> OcpResult:  # fmt: skip
         """``warm``: a previous result's ``warm`` (its iterate and multipliers, and its last
         barrier parameter) to go on from where that solve stopped (see
-        :func:`_warm_options`)."""
+        :func:`warm_options`)."""
         s = self.solver
         opts = {
             **IPOPT_DEFAULTS,
             "ipopt.print_level": 5 if verbose else 0,
             "ipopt.max_iter": s.max_iter if max_iter is None else max_iter,
             "ipopt.tol": s.tol,
-            **_warm_options(warm),
+            **warm_options(warm),
             **(NEAR_SOLUTION_OPTIONS if near_solution else {}),
         }
         opts.update({f"ipopt.{k}": v for k, v in s.ipopt.items()})
@@ -329,16 +327,21 @@ class TimeCollocation(Transcription):
             F_res=F_res,
             params={name: float(f.bound(name, P[i])) for i, name in enumerate(f.free)},
             param_vector=pvec,
-            warm={
-                "x": w,
-                "lam_x": np.asarray(sol["lam_x"]).ravel(),
-                "lam_g": np.asarray(sol["lam_g"]).ravel(),
-                "mu": float((st.get("iterations", {}).get("mu") or [0.1])[-1]),
-            },
+            warm=warm_state(sol, st),
         )
 
 
-def _warm_options(warm) -> dict:
+def warm_state(sol, st) -> dict:
+    """Where a solve stopped: its iterate, multipliers and last barrier parameter."""
+    return {
+        "x": np.asarray(sol["x"]).ravel(),
+        "lam_x": np.asarray(sol["lam_x"]).ravel(),
+        "lam_g": np.asarray(sol["lam_g"]).ravel(),
+        "mu": float((st.get("iterations", {}).get("mu") or [0.1])[-1]),
+    }
+
+
+def warm_options(warm) -> dict:
     """IPOPT's options to go on from a stopped solve: its iterate and multipliers as they
     are (bounds and multipliers pushed inward by 1e-9 only, not the default 1e-2 that
     moves a point off its active bounds).  The adaptive barrier update (the default)

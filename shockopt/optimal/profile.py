@@ -64,6 +64,8 @@ from shockopt.optimal.collocation import (
     IPOPT_DEFAULTS,
     NEAR_SOLUTION_OPTIONS,
     collocation_coefficients,
+    warm_options,
+    warm_state,
 )
 from shockopt.optimal.formulation import Formulation
 from shockopt.optimal.spline import H_SCALE, StrokeSpline
@@ -301,16 +303,21 @@ class ProfileCollocation(Transcription):
 
     def solve(
         self, guess: Guess, verbose: bool = False, max_iter: int | None = None,
-        near_solution: bool = False,
+        near_solution: bool = False, warm=None,
     ) -> OcpResult:  # fmt: skip
-        windows = self.windows_for(guess.x)
+        """``warm``: a previous result's ``warm`` (its windows, iterate, multipliers and
+        last barrier parameter, which the monotone update goes on from)."""
+        windows = self.windows_for(guess.x) if warm is None else warm["windows"]
         t0, iters = time.perf_counter(), 0
         for _ in range(MAX_REWINDOW):
             built = self._build(windows)
-            sol, st = self._ipopt(built, self.pack(built, guess), verbose, max_iter, near_solution)
+            start = self.pack(built, guess) if warm is None else warm
+            sol, st = self._ipopt(built, start, verbose, max_iter, near_solution)
             iters += int(st.get("iter_count", 0))
             res = self._result(built, sol, st, time.perf_counter() - t0)
             res.iterations = iters
+            res.warm = {**warm_state(sol, st), "windows": windows}
+            warm = None
             x_grid = np.stack([sc.pop("x_grid") for sc in res.scenarios])
             if res.status != "converged" or not self._window_active(built, sol):
                 return res
@@ -319,19 +326,26 @@ class ProfileCollocation(Transcription):
                           res.profile)  # fmt: skip
         return res
 
-    def _ipopt(self, built, w0, verbose, max_iter=None, near_solution=False):
+    def _ipopt(self, built, start, verbose, max_iter=None, near_solution=False):
+        """``start``: the packed guess, or a ``warm`` dict."""
+        warm = start if isinstance(start, dict) else None
         s = self.solver
         limit = s.max_iter if max_iter is None else max_iter  # 0: evaluate the start only
         opts = {**IPOPT_DEFAULTS, **IPOPT_PROFILE, "ipopt.print_level": 5 if verbose else 0,
                 "ipopt.max_iter": limit, "ipopt.tol": s.tol,
-                **(NEAR_SOLUTION_OPTIONS if near_solution else {})}  # fmt: skip
+                **(NEAR_SOLUTION_OPTIONS if near_solution else {}),
+                **warm_options(warm)}  # fmt: skip
         opts.update({f"ipopt.{k}": v for k, v in s.ipopt.items()})
         key = (verbose, opts["ipopt.max_iter"], near_solution)
-        if key not in built["solvers"]:
+        if warm is not None:  # its own options (mu_init): a solver for this run alone
+            solver = ca.nlpsol("shock_profile", "ipopt", built["nlp"], opts)
+        elif key not in built["solvers"]:
             built["solvers"][key] = ca.nlpsol("shock_profile", "ipopt", built["nlp"], opts)
-        solver = built["solvers"][key]
+        solver = solver if warm is not None else built["solvers"][key]
         lbx, ubx = self._variable_bounds(built)
-        sol = solver(x0=w0, lbx=lbx, ubx=ubx, lbg=built["lbg"], ubg=built["ubg"])
+        x0 = {"x0": start} if warm is None else {
+            "x0": warm["x"], "lam_x0": warm["lam_x"], "lam_g0": warm["lam_g"]}  # fmt: skip
+        sol = solver(**x0, lbx=lbx, ubx=ubx, lbg=built["lbg"], ubg=built["ubg"])
         st = solver.stats()
         if st.get("return_status") == "User_Requested_Stop":
             raise KeyboardInterrupt  # CasADi turned Ctrl-C into a solver status

@@ -259,11 +259,10 @@ def _good_enough(best: OcpResult, rc: OcpResult | None) -> bool:
 #: iterations in all against 3604 with 300, every design as good but for the trapezoid at
 #: 200 intervals (8.53 % against 8.52 %): the sawtooth's 100- and 400-interval stages
 #: from the coarse solution, and the half sine's at 400, stalled and were cut after 100
-#: iterations instead of 300; no design that converged with 300 failed with 100
+#: iterations instead of 300; no design that converged with 300 failed with 100.  The
+#: profile transcription's breech at 200 intervals: 498 iterations, 113 s instead of 798,
+#: 136 s (its plain start from the coarse solution cut after 200 instead of 500)
 RESTART_ITER = 100
-#: the same for a transcription without warm starts (the profile one): restarted from the
-#: iterate alone, the reference's time-domain solve took 11-58 more iterations, or stalled
-COLD_RESTART_ITER = 300
 
 
 def _attempt(problem, tr, guess, info, name, verbose, near_solution=False) -> OcpResult:
@@ -271,12 +270,11 @@ def _attempt(problem, tr, guess, info, name, verbose, near_solution=False) -> Oc
     converged one is verified (its part simulated).  ``near_solution``: the guess is a
     converged solution of another mesh (``Transcription.solve``)."""
     budget = problem.solver.max_iter
-    chunk = RESTART_ITER if tr.warm_starts else COLD_RESTART_ITER
     near = {"near_solution": True} if near_solution else {}
-    res = tr.solve(guess, verbose=verbose, max_iter=min(budget, chunk), **near)
+    res = tr.solve(guess, verbose=verbose, max_iter=min(budget, RESTART_ITER), **near)
     used, elapsed, restarts = res.iterations, res.solve_time_s, 0
     while res.progress == "progressing" and used < budget:
-        more = min(budget - used, chunk)
+        more = min(budget - used, RESTART_ITER)
         go_on = {"warm": res.warm} if res.warm is not None else {}
         res = tr.solve(continue_from(tr, res), verbose=verbose, max_iter=more, **go_on, **near)
         used, elapsed, restarts = used + res.iterations, elapsed + res.solve_time_s, restarts + 1
