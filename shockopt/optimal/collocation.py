@@ -255,7 +255,7 @@ class TimeCollocation(Transcription):
     ) -> OcpResult:  # fmt: skip
         """``warm``: a previous result's ``warm`` (its iterate and multipliers, and its last
         barrier parameter) to go on from where that solve stopped (see
-        :func:`warm_options`)."""
+        :func:`warm_options`); ``guess`` is then not read."""
         s = self.solver
         opts = {
             **IPOPT_DEFAULTS,

@@ -306,7 +306,8 @@ class ProfileCollocation(Transcription):
         near_solution: bool = False, warm=None,
     ) -> OcpResult:  # fmt: skip
         """``warm``: a previous result's ``warm`` (its windows, iterate, multipliers and
-        last barrier parameter, which the monotone update goes on from)."""
+        last barrier parameter, which the monotone update goes on from); ``guess`` is
+        then not read."""
         windows = self.windows_for(guess.x) if warm is None else warm["windows"]
         t0, iters = time.perf_counter(), 0
         for _ in range(MAX_REWINDOW):

@@ -275,8 +275,11 @@ def _attempt(problem, tr, guess, info, name, verbose, near_solution=False) -> Oc
     used, elapsed, restarts = res.iterations, res.solve_time_s, 0
     while res.progress == "progressing" and used < budget:
         more = min(budget - used, RESTART_ITER)
+        # warm: the solve goes on from res.warm and reads no guess (the profile
+        # transcription's would cost a simulation of every scenario)
+        guess = None if res.warm is not None else continue_from(tr, res)
         go_on = {"warm": res.warm} if res.warm is not None else {}
-        res = tr.solve(continue_from(tr, res), verbose=verbose, max_iter=more, **go_on, **near)
+        res = tr.solve(guess, verbose=verbose, max_iter=more, **go_on, **near)
         used, elapsed, restarts = used + res.iterations, elapsed + res.solve_time_s, restarts + 1
     res.iterations, res.solve_time_s = used, elapsed
     res.mesh = getattr(tr, "mesh", None)
