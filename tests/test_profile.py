@@ -89,6 +89,22 @@ def test_profile_design_of_the_reference_is_verified(profile_design):
     assert r.verified.limit_violations == []
 
 
+def test_a_profile_part_above_the_pressure_limit_is_backed_off_until_it_holds():
+    """50 intervals: the collocation holds 250 MPa at its points, the part goes above it
+    between them (252.7 MPa).  One back-off pass, warm from the solution's windows,
+    iterate and multipliers: the part holds every limit, at a fit within 0.01 point."""
+    r = design(profile_problem(intervals=50), baseline=False)
+    stages = r.info["stages"]
+    before = [s for s in stages if s["stage"].endswith("50 intervals from the coarse solution")]
+    passes = [s for s in stages if "limits backed off" in s["stage"]]
+    assert before[0]["status"] == "converged" and before[0]["verified_limits_ok"] is False
+    assert r.status == "converged" and r.verified.limit_violations == []
+    assert len(passes) == 1 and r.info["backoff"]["ended"] == "the part holds the path limits"
+    assert set(r.info["backoff"]["factors"]) == {"pressure"}
+    assert r.info["backoff"]["factors"]["pressure"] < 250 / 252
+    assert abs(r.verified.metrics["nrmse"] - before[0]["verified_nrmse"]) < 1e-4
+
+
 @pytest.mark.slow
 def test_a_finer_profile_mesh_converges_and_is_not_worse(profile_design):
     """200 intervals (about 2.5 minutes): the plain start from the 80-interval solution

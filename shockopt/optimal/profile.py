@@ -151,6 +151,7 @@ class ProfileCollocation(Transcription):
         self._pfun = [ca.Function("p", [Psx], [formulation.params(Psx, sc)])
                       for sc in formulation.scenarios]  # fmt: skip
         self._built = {}
+        self._factors = {}  # the path limits backed off (tighten)
 
     # ------------------------------------------------------------------ build
     def _interval(self, W: int) -> ca.Function:
@@ -216,6 +217,23 @@ class ProfileCollocation(Transcription):
              np.repeat(hi, deg) / lim),
         ]  # fmt: skip
         return [ca.vec(Xk), ca.vec(Xc), ca.vec(cw), XN], rows, fit
+
+    def tighten(self, factors: dict) -> None:
+        """Scale the bounds of the named path constraints (of PATHS; the others, such as
+        the gap rate, are not this transcription's) by their factors, at every point of
+        every scenario; {} restores the problem's own limits (strategy.back_off)."""
+        self._factors = {k: v for k, v in factors.items() if k in PATHS}
+
+    def _bounds(self, built) -> tuple:
+        """(lbg, ubg) of a built NLP with the backed-off path limits."""
+        lbg, ubg, i = built["lbg"].copy(), built["ubg"].copy(), 0
+        for block, n in built["names"]:
+            if block == "path":
+                for name, factor in self._factors.items():
+                    at = slice(i + PATHS.index(name), i + n, len(PATHS))
+                    lbg[at], ubg[at] = lbg[at] * factor, ubg[at] * factor
+            i += n
+        return lbg, ubg
 
     def _path_bounds(self):
         lo = np.tile([PATH_BOUNDS[n][0] for n in PATHS], self.deg * self.N)
@@ -346,7 +364,8 @@ class ProfileCollocation(Transcription):
         lbx, ubx = self._variable_bounds(built)
         x0 = {"x0": start} if warm is None else {
             "x0": warm["x"], "lam_x0": warm["lam_x"], "lam_g0": warm["lam_g"]}  # fmt: skip
-        sol = solver(**x0, lbx=lbx, ubx=ubx, lbg=built["lbg"], ubg=built["ubg"])
+        lbg, ubg = self._bounds(built)
+        sol = solver(**x0, lbx=lbx, ubx=ubx, lbg=lbg, ubg=ubg)
         st = solver.stats()
         if st.get("return_status") == "User_Requested_Stop":
             raise KeyboardInterrupt  # CasADi turned Ctrl-C into a solver status
@@ -406,7 +425,7 @@ class ProfileCollocation(Transcription):
                 "dp": dp, "F_res": F_res, "param_vector": pvec, "x_grid": x_grid,
             })  # fmt: skip
         viol = violations_by_name(
-            built["names"], built["lbg"], built["ubg"], g, w, *self._variable_bounds(built), PATHS
+            built["names"], *self._bounds(built), g, w, *self._variable_bounds(built), PATHS
         )
         ref = scen[self.reference_index()]
         s_part = self.spline.samples(50)

@@ -339,7 +339,7 @@ BACKOFF_ITER = 100
 
 
 def back_off(problem: Problem, tr, res: OcpResult, info: dict, name: str, verbose=False):
-    """Where the verified part of a converged time-transcription solution breaks a path
+    """Where the verified part of a converged solution breaks a path
     limit that the collocation holds at its points (the excursion between them), solve
     again on the same mesh with that limit tightened by the excursion
     (:mod:`shockopt.optimal.backoff`), warm, pass by pass (``solver.backoff_passes``).
@@ -347,7 +347,7 @@ def back_off(problem: Problem, tr, res: OcpResult, info: dict, name: str, verbos
     less; else the previous solution stays.  ``info['backoff']``: the factors kept and
     how it ended."""
     s, factors = problem.solver, {}
-    if (not isinstance(tr, TimeCollocation) or res.status != "converged" or res.warm is None
+    if (not hasattr(tr, "tighten") or res.status != "converged" or res.warm is None
             or res.verified_limits_ok is not False):  # fmt: skip
         return res
     ended = "solver.backoff_passes used up" if s.backoff_passes else "solver.backoff_passes is 0"
@@ -380,7 +380,7 @@ def _backed_off(problem, tr, res, factors, info, label, verbose) -> OcpResult:
     s = problem.solver
     rk = tr.solve(continue_from(tr, res), verbose=verbose, warm=res.warm,
                   max_iter=min(s.max_iter, BACKOFF_ITER))  # fmt: skip
-    rk.mesh = tr.mesh
+    rk.mesh = getattr(tr, "mesh", None)
     if rk.status == "converged":
         verify(problem, rk)
     info["stages"].append({**_stage(f"{label} ({describe(factors)})", rk), "restarts": 0})
