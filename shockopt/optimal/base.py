@@ -202,6 +202,26 @@ def progress_of(return_status: str, trend: dict) -> str:
     return "stalled"
 
 
+def scaled_bounds(names, lbg, ubg, factors: dict, path_names) -> tuple:
+    """Copies of (lbg, ubg) of rows stacked by :func:`stack_rows` with the named path
+    constraints' bounds x their factors: in the interleaved 'path' block (one row per
+    name of ``path_names`` at each point) and in a block of the same name (the time
+    transcription's 'gap_rate' rows at the interval starts).  Names in neither are left
+    alone."""
+    lbg, ubg, i = lbg.copy(), ubg.copy(), 0
+    for block, n in names:
+        for name, factor in factors.items():
+            if block == "path" and name in path_names:
+                at = slice(i + path_names.index(name), i + n, len(path_names))
+            elif block == name:
+                at = slice(i, i + n)
+            else:
+                continue
+            lbg[at], ubg[at] = lbg[at] * factor, ubg[at] * factor
+        i += n
+    return lbg, ubg
+
+
 def stack_rows(rows):
     """(g, [(name, count)], lbg, ubg) from (name, expression, lower, upper) rows."""
     import casadi as ca

@@ -39,6 +39,7 @@ from shockopt.optimal.base import (
     Guess,
     OcpResult,
     Transcription,
+    scaled_bounds,
     signals_on,
     solver_fields,
     stack_rows,
@@ -196,19 +197,8 @@ class TimeCollocation(Transcription):
         """Scale the bounds of the named path constraints (``PATH_CONSTRAINTS`` names:
         stroke, pressure, gap_rate) by their factors, at every collocation point (and the
         gap rate at the interval starts); {} restores the problem's own limits."""
-        lbg, ubg = (b.copy() for b in self._bounds0)
-        names, i = [c.name for c in PATH_CONSTRAINTS], 0
-        for block, n in self.g_names:
-            for name, factor in factors.items():
-                if block == "path":
-                    at = slice(i + names.index(name), i + n, len(names))
-                elif block == name:
-                    at = slice(i, i + n)
-                else:
-                    continue
-                lbg[at], ubg[at] = lbg[at] * factor, ubg[at] * factor
-            i += n
-        self.lbg, self.ubg = lbg, ubg
+        names = [c.name for c in PATH_CONSTRAINTS]
+        self.lbg, self.ubg = scaled_bounds(self.g_names, *self._bounds0, factors, names)
 
     def _path_bounds(self):
         lo = np.tile([c.lower for c in PATH_CONSTRAINTS], self.deg * self.N)

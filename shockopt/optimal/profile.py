@@ -55,6 +55,7 @@ from shockopt.optimal.base import (
     Guess,
     OcpResult,
     Transcription,
+    scaled_bounds,
     signals_on,
     solver_fields,
     stack_rows,
@@ -124,7 +125,7 @@ def part_rows(spline: StrokeSpline, design, c) -> list:
 class ProfileCollocation(Transcription):
     """One shared spline h(s), one collocated event per scenario."""
 
-    # measured: the breech at 200 intervals converges so (191 iterations) after its plain
+    # measured: the breech at 200 intervals converges so (160 iterations) after its plain
     # start from the 80-interval solution stalled; none of its starts converged before
     curvature_retry = True
 
@@ -226,14 +227,7 @@ class ProfileCollocation(Transcription):
 
     def _bounds(self, built) -> tuple:
         """(lbg, ubg) of a built NLP with the backed-off path limits."""
-        lbg, ubg, i = built["lbg"].copy(), built["ubg"].copy(), 0
-        for block, n in built["names"]:
-            if block == "path":
-                for name, factor in self._factors.items():
-                    at = slice(i + PATHS.index(name), i + n, len(PATHS))
-                    lbg[at], ubg[at] = lbg[at] * factor, ubg[at] * factor
-            i += n
-        return lbg, ubg
+        return scaled_bounds(built["names"], built["lbg"], built["ubg"], self._factors, PATHS)
 
     def _path_bounds(self):
         lo = np.tile([PATH_BOUNDS[n][0] for n in PATHS], self.deg * self.N)
@@ -358,9 +352,10 @@ class ProfileCollocation(Transcription):
         key = (verbose, opts["ipopt.max_iter"], near_solution)
         if warm is not None:  # its own options (mu_init): a solver for this run alone
             solver = ca.nlpsol("shock_profile", "ipopt", built["nlp"], opts)
-        elif key not in built["solvers"]:
-            built["solvers"][key] = ca.nlpsol("shock_profile", "ipopt", built["nlp"], opts)
-        solver = solver if warm is not None else built["solvers"][key]
+        else:  # built once per window placement, reused by every start
+            if key not in built["solvers"]:
+                built["solvers"][key] = ca.nlpsol("shock_profile", "ipopt", built["nlp"], opts)
+            solver = built["solvers"][key]
         lbx, ubx = self._variable_bounds(built)
         x0 = {"x0": start} if warm is None else {
             "x0": warm["x"], "lam_x0": warm["lam_x"], "lam_g0": warm["lam_g"]}  # fmt: skip
