@@ -53,11 +53,11 @@ def test_a_fine_mesh_that_fails_from_the_coarse_solution_is_solved_from_the_gues
 
     real = strategy._attempt
 
-    def starved(problem, tr, guess, info, name, verbose, near_solution=False):
+    def starved(problem, tr, guess, info, name, *args, **kw):
         if "from the coarse solution" in name:
             s = problem.solver.model_copy(update={"max_iter": 5})
             problem = problem.model_copy(update={"solver": s})
-        return real(problem, tr, guess, info, name, verbose, near_solution)
+        return real(problem, tr, guess, info, name, *args, **kw)
 
     monkeypatch.setattr(strategy, "_attempt", starved)
     r = design(Problem(), baseline=False)
@@ -85,6 +85,26 @@ def test_when_every_fine_optimum_verifies_worse_the_coarse_part_is_the_design(mo
     assert len(fine) == 3 and all(st["status"] == "converged" for st in fine)
     assert "verifies worse" in r.info["fallback"]
     assert r.ocp.verified_nrmse == coarse["verified_nrmse"] and r.status == "converged"
+
+
+def test_a_coarse_fallback_above_a_path_limit_is_backed_off_too(monkeypatch):
+    """The reference at 150 MPa with no tolerance, with a fine part required to verify 1
+    point better than the coarse one's (as above): the design falls back to the
+    40-interval part, which goes above 150 MPa between its points.  That part is backed
+    off on its own mesh (it was returned above the limit), and holds it."""
+    import shockopt.optimal.strategy as strategy
+
+    monkeypatch.setattr(strategy, "WORSE_THAN_COARSE", -0.01)
+    tight = {"pressure_limit": "150 MPa", "limit_tolerance": 0}
+    r = design(Problem(design=tight), baseline=False)
+    coarse, stages = r.info["stages"][0], r.info["stages"]
+    assert "40-interval solution is the design" in r.info["fallback"]
+    assert coarse["status"] == "converged" and coarse["verified_limits_ok"] is False
+    backed = [s for s in stages if "40 intervals, limits backed off" in s["stage"]]
+    assert backed and backed[-1]["status"] == "converged" and backed[-1]["intervals"] == 40
+    assert r.info["backoff"]["ended"] == "the part holds the path limits"
+    assert r.status == "converged" and r.verified.limit_violations == []
+    assert r.verified.trajectory.summary["limits"]["chamber_pressure"]["value"] <= 150e6
 
 
 def test_a_solve_stopped_while_progressing_goes_on_from_where_it_stopped(monkeypatch):
@@ -154,14 +174,38 @@ def designed(kind: str, intervals: int = 100, **solver):
 def test_every_target_kind_converges_at_the_default_mesh(kind):
     """Each built-in target kind and a noisy measured CSV, at the reference values with
     the reference's impulse: the optimizer converges at 100 intervals (whether the part
-    then holds every limit is the verification's verdict, not the solver's).  Without the
-    limits back-off, which comes after convergence (the sawtooth's passes do not converge
-    and cost 20 s here; the back-off has tests of its own)."""
+    then holds every limit is the verification's verdict, not the solver's).  A part
+    that verifies worse than solver.explore_above (the half sine, the sawtooth) is the
+    best of every start on the full mesh.  Without the limits back-off, which comes
+    after convergence (the sawtooth's takes 110 iterations, 10-20 s here; the back-off
+    has tests of its own)."""
     r = designed(kind, backoff_passes=0)
     assert r.ocp is not None and r.ocp.status == "converged", r.message
     assert r.verified is not None and r.ocp.verified_nrmse == pytest.approx(
         r.verified.metrics["nrmse"], abs=1e-9
     )
+    fine = [s for s in r.info["stages"] if s["intervals"] == 100]
+    if r.ocp.verified_nrmse > r.problem.solver.explore_above:
+        assert any("reverse method's start" in s["stage"] for s in fine)
+        done = [s for s in fine if s["status"] == "converged"]
+        ranked = min(done, key=lambda s: (not s["verified_limits_ok"], s["verified_nrmse"]))
+        assert r.ocp.verified_nrmse == ranked["verified_nrmse"]
+
+
+@pytest.mark.slow
+def test_the_sawtooth_part_holds_its_limits_and_is_not_worse_than_on_50_intervals():
+    """The terminal-peak sawtooth (about 40 s): at 100 intervals its starts reach local
+    optima points apart (29.06 % from the coarse solution and the guess, 27.57 % from
+    the reverse method's start, both above the pressure and gap-rate limits between the
+    points).  Every start is tried (its fit is above explore_above), the best is backed
+    off, going on while its pass progresses, until the part holds every limit; it
+    verifies within 0.1 point of the 50-interval design (27.73 %).  (The 200-interval
+    design does not: 28.40 %, every start and the 100-interval part as a start reach the
+    same optimum there.)"""
+    coarse, fine = designed("sawtooth", 50), designed("sawtooth", 100)
+    assert coarse.status == fine.status == "converged", fine.message
+    assert fine.verified.limit_violations == [] and fine.info["backoff"]["factors"]
+    assert fine.verified.metrics["nrmse"] <= coarse.verified.metrics["nrmse"] + 1e-3
 
 
 @pytest.mark.parametrize(

@@ -10,8 +10,9 @@
    dynamically consistent start).  When that fails, from it again with IPOPT's
    inertia-free curvature test (``NEAR_SOLUTION_OPTIONS``, the transcriptions with
    ``curvature_retry``: the profile one); when that fails too, or
-   the part verifies worse than the coarse one's (a poor local optimum), the full mesh
-   from the guess, then from the reverse method's start.  IPOPT runs at most RESTART_ITER
+   the part verifies worse than the coarse one's (a poor local optimum) or than
+   ``solver.explore_above`` (a poor fit, where local optima differ by points), the full
+   mesh from the guess, then from the reverse method's start.  IPOPT runs at most RESTART_ITER
    iterations at a time and goes on from where it stopped (warm) while progressing.
    Every stage is kept in ``info``; the result is the best-verified converged fine
    solution, or the converged coarse one (``info['fallback']``) when no fine one
@@ -189,18 +190,21 @@ def solve_on_mesh(
     its path limits backed off where its part breaks them (:func:`back_off`).
 
     The fine mesh is solved from the coarse solution, then (when that fails, or its part
-    verifies worse than the coarse one's) from each start in turn (:func:`_attempt`).  The
-    result is the converged fine solution whose part verifies best (holding the limits
-    first); when none converged, or every one verifies worse than the coarse solution's
-    part (by WORSE_THAN_COARSE, or breaking a limit it holds), the converged coarse one
-    (``info['fallback']`` says so); else the last failure."""
+    verifies worse than the coarse one's, or worse than ``solver.explore_above``) from
+    each start in turn (:func:`_attempt`).  The result is the converged fine solution
+    whose part verifies best (holding the limits first); when none converged, or every
+    one verifies worse than the coarse solution's part (by WORSE_THAN_COARSE, or breaking
+    a limit it holds), the converged coarse one (``info['fallback']`` says so; backed
+    off too); else the last failure.  (``explore_above``: the sawtooth at 100 intervals
+    reached 29.06 % from the coarse solution and the guess, 27.57 % from the reverse
+    method's start.)"""
     s = problem.solver
     coarse_n = max(10, round(s.coarse_fraction * s.intervals))
-    tr, rc, fine = transcribe(problem), None, []
+    tr, rc, trc, fine = transcribe(problem), None, None, []
     if s.continuation and coarse_n < s.intervals:
         coarse = problem.model_copy(update={"solver": s.model_copy(update={"intervals": coarse_n})})
-        if coarse_n > DIRECT_INTERVALS:  # the coarse mesh by continuation too
-            rc = solve_on_mesh(coarse, starts[:1], info, name, verbose)
+        if coarse_n > DIRECT_INTERVALS:  # the coarse mesh by continuation too (backed off)
+            rc = solve_on_mesh(coarse, starts[:1], info, name, verbose, limits_backoff)
         else:
             trc = transcribe(coarse)
             label = f"{name}, coarse mesh ({coarse_n} intervals)"
@@ -220,7 +224,7 @@ def solve_on_mesh(
                         verbose, near)  # fmt: skip
         if last.status == "converged" and (best is None or _rank(last) < _rank(best)):
             best = last
-        if best is not None and _good_enough(best, rc):
+        if best is not None and _good_enough(best, rc) and _fit(best) <= s.explore_above:
             break
     if best is not None and _good_enough(best, rc):
         tr, best = refine(problem, tr, best, info, name, verbose)
@@ -230,6 +234,8 @@ def solve_on_mesh(
                f"best, against {_fit(rc):.2%})" if best is not None  # a poor local optimum
                else f"on {s.intervals} intervals no start converged")  # fmt: skip
         info["fallback"] = f"{name}: the {coarse_n}-interval solution is the design ({why})"
+        if limits_backoff and trc is not None:  # (a continued coarse mesh was backed off)
+            return back_off(coarse, trc, rc, info, f"{name}, {coarse_n} intervals", verbose)
         return rc
     return best or last
 
@@ -265,13 +271,15 @@ def _good_enough(best: OcpResult, rc: OcpResult | None) -> bool:
 RESTART_ITER = 100
 
 
-def _attempt(problem, tr, guess, info, name, verbose, near_solution=False) -> OcpResult:
+def _attempt(problem, tr, guess, info, name, verbose, near_solution=False, warm=None):
     """One start, one stage of ``info`` (with its restarts, see RESTART_ITER).  A
     converged one is verified (its part simulated).  ``near_solution``: the guess is a
-    converged solution of another mesh (``Transcription.solve``)."""
+    converged solution of another mesh (``Transcription.solve``); ``warm``: a solution's
+    ``warm`` to start from (the guess is then not read)."""
     budget = problem.solver.max_iter
     near = {"near_solution": True} if near_solution else {}
-    res = tr.solve(guess, verbose=verbose, max_iter=min(budget, RESTART_ITER), **near)
+    first = {"warm": warm} if warm is not None else {}
+    res = tr.solve(guess, verbose=verbose, max_iter=min(budget, RESTART_ITER), **near, **first)
     used, elapsed, restarts = res.iterations, res.solve_time_s, 0
     while res.progress == "progressing" and used < budget:
         more = min(budget - used, RESTART_ITER)
@@ -331,13 +339,6 @@ def refine(problem: Problem, tr, res: OcpResult, info: dict, name: str, verbose=
     return tr, res
 
 
-#: a back-off solve's iterations at most (it starts from the converged solution, its
-#: multipliers).  At 100 intervals the half sine's took 19, the
-#: trapezoid's 10 (62 or 490 with the first margin); the terminal-peak sawtooth's had
-#: not converged after 500
-BACKOFF_ITER = 100
-
-
 def back_off(problem: Problem, tr, res: OcpResult, info: dict, name: str, verbose=False):
     """Where the verified part of a converged solution breaks a path
     limit that the collocation holds at its points (the excursion between them), solve
@@ -375,16 +376,14 @@ def back_off(problem: Problem, tr, res: OcpResult, info: dict, name: str, verbos
 
 
 def _backed_off(problem, tr, res, factors, info, label, verbose) -> OcpResult:
-    """One back-off solve, warm from ``res``, with the path limits x ``factors``."""
+    """One back-off solve with the path limits x ``factors``, warm from ``res``, going on
+    while it progresses (:func:`_attempt`).  Most take tens of iterations (at 100
+    intervals the half sine's 19, the trapezoid's 10); the terminal-peak sawtooth's at
+    100 intervals (pressure x0.973, gap rate x0.979) 352, progressing all the way: cut at
+    100 as before, it left the part above both limits (limit_violated)."""
     tr.tighten(factors)
-    s = problem.solver
-    rk = tr.solve(continue_from(tr, res), verbose=verbose, warm=res.warm,
-                  max_iter=min(s.max_iter, BACKOFF_ITER))  # fmt: skip
-    rk.mesh = getattr(tr, "mesh", None)
-    if rk.status == "converged":
-        verify(problem, rk)
-    info["stages"].append({**_stage(f"{label} ({describe(factors)})", rk), "restarts": 0})
-    return rk
+    return _attempt(problem, tr, None, info, f"{label} ({describe(factors)})", verbose,
+                    warm=res.warm)  # fmt: skip
 
 
 def _rejected(new: OcpResult, old: OcpResult) -> str | None:
