@@ -3,6 +3,7 @@ one still progressing goes on, a finer mesh is not worse than the coarser one.""
 
 from __future__ import annotations
 
+import functools
 from pathlib import Path
 from types import SimpleNamespace
 
@@ -71,35 +72,25 @@ def test_a_fine_mesh_that_fails_from_the_coarse_solution_is_solved_from_the_gues
 
 
 def test_when_every_fine_optimum_verifies_worse_the_coarse_part_is_the_design(monkeypatch):
-    """The reference, with a fine part required to verify 1 point better than the coarse
-    one's (WORSE_THAN_COARSE = -1 %; the real rule is 'no more than 0.1 point worse'): no
-    start of the 100-interval mesh does (4.21 % against 4.20 %), every start is tried,
-    and the design is the coarse solution, said so as the fallback, not the best fine
-    one."""
-    import shockopt.optimal.strategy as strategy
-
-    monkeypatch.setattr(strategy, "WORSE_THAN_COARSE", -0.01)
-    r = design(Problem(), baseline=False)
-    coarse, *fine = r.info["stages"]
-    assert "coarse mesh" in coarse["stage"] and coarse["status"] == "converged"
-    assert len(fine) == 3 and all(st["status"] == "converged" for st in fine)
-    assert "verifies worse" in r.info["fallback"]
-    assert r.ocp.verified_nrmse == coarse["verified_nrmse"] and r.status == "converged"
-
-
-def test_a_coarse_fallback_above_a_path_limit_is_backed_off_too(monkeypatch):
     """The reference at 150 MPa with no tolerance, with a fine part required to verify 1
-    point better than the coarse one's (as above): the design falls back to the
-    40-interval part, which goes above 150 MPa between its points.  That part is backed
-    off on its own mesh (it was returned above the limit), and holds it."""
+    point better than the coarse one's (WORSE_THAN_COARSE = -1 %; the real rule is 'no
+    more than 0.1 point worse'): no start of the 100-interval mesh does (4.22 % against
+    4.21 %), every start is tried, and the design is the coarse solution, said so as the
+    fallback, not the best fine one.  That 40-interval part goes above 150 MPa between
+    its points: it is backed off on its own mesh (it was returned above the limit), and
+    holds it."""
     import shockopt.optimal.strategy as strategy
 
     monkeypatch.setattr(strategy, "WORSE_THAN_COARSE", -0.01)
     tight = {"pressure_limit": "150 MPa", "limit_tolerance": 0}
     r = design(Problem(design=tight), baseline=False)
     coarse, stages = r.info["stages"][0], r.info["stages"]
+    fine = [s for s in stages if s["intervals"] == 100]
+    assert "coarse mesh" in coarse["stage"] and coarse["status"] == "converged"
+    assert len(fine) == 3 and all(st["status"] == "converged" for st in fine)
     assert "40-interval solution is the design" in r.info["fallback"]
-    assert coarse["status"] == "converged" and coarse["verified_limits_ok"] is False
+    assert "verifies worse" in r.info["fallback"]
+    assert coarse["verified_limits_ok"] is False
     backed = [s for s in stages if "40 intervals, limits backed off" in s["stage"]]
     assert backed and backed[-1]["status"] == "converged" and backed[-1]["intervals"] == 40
     assert r.info["backoff"]["ended"] == "the part holds the path limits"
@@ -162,24 +153,29 @@ def test_a_failure_names_every_stage_and_how_the_last_one_ended():
 TARGETS = Path(__file__).resolve().parent.parent / "problems" / "targets"
 
 
+@functools.cache
 def designed(kind: str, intervals: int = 100, **solver):
-    """The kind's problem file of problems/targets/ (the reference for 'breech')."""
+    """The kind's problem file of problems/targets/ (the reference for 'breech'), designed
+    once per module for the tests that read it."""
     pr = Problem() if kind == "breech" else load_problem(TARGETS / f"{kind}.yaml")
     update = {"intervals": intervals, **solver}
     pr = pr.model_copy(update={"solver": pr.solver.model_copy(update=update)})
     return design(pr, baseline=False)
 
 
-@pytest.mark.parametrize("kind", ["breech", "half_sine", "sawtooth", "trapezoid", "noisy_csv"])
+KINDS = ["breech", "half_sine", "sawtooth", "trapezoid", "double_exp", "noisy_csv"]
+
+
+@pytest.mark.parametrize("kind", KINDS)
 def test_every_target_kind_converges_at_the_default_mesh(kind):
     """Each built-in target kind and a noisy measured CSV, at the reference values with
     the reference's impulse: the optimizer converges at 100 intervals (whether the part
     then holds every limit is the verification's verdict, not the solver's).  A part
     that verifies worse than solver.explore_above (the half sine, the sawtooth) is the
-    best of every start on the full mesh.  Without the limits back-off, which comes
-    after convergence (the sawtooth's takes 110 iterations, 10-20 s here; the back-off
-    has tests of its own)."""
-    r = designed(kind, backoff_passes=0)
+    best of every start on the full mesh.  The sawtooth without the limits back-off,
+    which comes after convergence (it takes 110 iterations, 10-20 s here; the back-off
+    has tests of its own, the sawtooth's a slow one)."""
+    r = designed(kind, backoff_passes=0) if kind == "sawtooth" else designed(kind)
     assert r.ocp is not None and r.ocp.status == "converged", r.message
     assert r.verified is not None and r.ocp.verified_nrmse == pytest.approx(
         r.verified.metrics["nrmse"], abs=1e-9
@@ -188,8 +184,10 @@ def test_every_target_kind_converges_at_the_default_mesh(kind):
     if r.ocp.verified_nrmse > r.problem.solver.explore_above:
         assert any("reverse method's start" in s["stage"] for s in fine)
         done = [s for s in fine if s["status"] == "converged"]
-        ranked = min(done, key=lambda s: (not s["verified_limits_ok"], s["verified_nrmse"]))
-        assert r.ocp.verified_nrmse == ranked["verified_nrmse"]
+        starts = [s for s in done if "backed off" not in s["stage"]]
+        ranked = min(starts, key=lambda s: (not s["verified_limits_ok"], s["verified_nrmse"]))
+        # that start's part, backed off where it breaks a limit (within 0.1 point)
+        assert abs(r.ocp.verified_nrmse - ranked["verified_nrmse"]) <= 1e-3
 
 
 @pytest.mark.slow
@@ -215,8 +213,9 @@ def test_the_sawtooth_part_holds_its_limits_and_is_not_worse_than_on_50_interval
         # the breech curve with measurement noise: the same optimum within 0.04 point
         pytest.param("noisy_csv", marks=pytest.mark.slow),
         # without the pad-unloading terminal row: 10.9 % on 100, 14.2 % verified on 200
-        # (10.1 % predicted), its event going on into a second pulse after T
-        "double_exp",
+        # (10.1 % predicted), its event going on into a second pulse after T.  Slow since
+        # its fit (10.8 %) is above explore_above: every start, 16 s
+        pytest.param("double_exp", marks=pytest.mark.slow),
     ],
 )  # fmt: skip
 def test_a_finer_mesh_is_not_worse(kind):
