@@ -246,31 +246,11 @@ class TimeCollocation(Transcription):
         """``warm``: a previous result's ``warm`` (its iterate and multipliers, and its last
         barrier parameter) to go on from where that solve stopped (see
         :func:`warm_options`); ``guess`` is then not read."""
-        s = self.solver
-        opts = {
-            **IPOPT_DEFAULTS,
-            "ipopt.print_level": 5 if verbose else 0,
-            "ipopt.max_iter": s.max_iter if max_iter is None else max_iter,
-            "ipopt.tol": s.tol,
-            **warm_options(warm),
-            **(NEAR_SOLUTION_OPTIONS if near_solution else {}),
-        }
-        opts.update({f"ipopt.{k}": v for k, v in s.ipopt.items()})
-        key = (verbose, opts["ipopt.max_iter"], near_solution)
-        if warm is not None:  # its own options (mu_init): a solver for this run alone
-            solver = ca.nlpsol("shock_ocp", "ipopt", self.nlp, opts)
-        else:  # built once per transcription, reused by every start
-            if key not in self._solvers:
-                self._solvers[key] = ca.nlpsol("shock_ocp", "ipopt", self.nlp, opts)
-            solver = self._solvers[key]
-        start = {"x0": self.pack(guess)} if warm is None else {
-            "x0": warm["x"], "lam_x0": warm["lam_x"], "lam_g0": warm["lam_g"]}  # fmt: skip
-        t0 = time.perf_counter()
-        sol = solver(**start, p=self.Ft, lbx=self.lbx, ubx=self.ubx, lbg=self.lbg, ubg=self.ubg)
-        elapsed = time.perf_counter() - t0
-        st = solver.stats()
-        if st.get("return_status") == "User_Requested_Stop":
-            raise KeyboardInterrupt  # CasADi turned Ctrl-C into a solver status
+        args = {"p": self.Ft, "lbx": self.lbx, "ubx": self.ubx, "lbg": self.lbg, "ubg": self.ubg}
+        if warm is None:
+            args["x0"] = self.pack(guess)
+        sol, st, elapsed = run_ipopt("shock_ocp", self.nlp, self.solver, self._solvers, args,
+                                     verbose, max_iter, warm, near_solution)  # fmt: skip
         return self._result(sol, st, elapsed)
 
     def _unpack(self, w):
@@ -329,6 +309,37 @@ def warm_state(sol, st) -> dict:
         "lam_g": np.asarray(sol["lam_g"]).ravel(),
         "mu": float((st.get("iterations", {}).get("mu") or [0.1])[-1]),
     }
+
+
+def run_ipopt(name, nlp, spec, cache, args, verbose=False, max_iter=None, warm=None,
+              near_solution=False, extra=None):  # fmt: skip
+    """One IPOPT run of ``nlp`` with ``args`` (bounds, parameters, and ``x0`` unless
+    ``warm``): IPOPT_DEFAULTS, then a transcription's ``extra`` options, the run's, the
+    problem's ``solver.ipopt``.  A cold run reuses the solver of ``cache`` for its
+    (verbose, max_iter, near_solution), built once per NLP; a warm one has options of its
+    own (mu_init) and so a solver of its own; ``max_iter`` 0 evaluates the start only.
+    (sol, stats, seconds in IPOPT); Ctrl-C, which CasADi turns into a solver status,
+    raises KeyboardInterrupt."""
+    opts = {**IPOPT_DEFAULTS, **(extra or {}), "ipopt.print_level": 5 if verbose else 0,
+            "ipopt.max_iter": spec.max_iter if max_iter is None else max_iter,
+            "ipopt.tol": spec.tol, **(NEAR_SOLUTION_OPTIONS if near_solution else {}),
+            **warm_options(warm)}  # fmt: skip
+    opts.update({f"ipopt.{k}": v for k, v in spec.ipopt.items()})
+    if warm is not None:
+        solver = ca.nlpsol(name, "ipopt", nlp, opts)
+        args = {**args, "x0": warm["x"], "lam_x0": warm["lam_x"], "lam_g0": warm["lam_g"]}
+    else:
+        key = (verbose, opts["ipopt.max_iter"], near_solution)
+        if key not in cache:
+            cache[key] = ca.nlpsol(name, "ipopt", nlp, opts)
+        solver = cache[key]
+    t0 = time.perf_counter()
+    sol = solver(**args)
+    elapsed = time.perf_counter() - t0
+    st = solver.stats()
+    if st.get("return_status") == "User_Requested_Stop":
+        raise KeyboardInterrupt
+    return sol, st, elapsed
 
 
 def warm_options(warm) -> dict:

@@ -61,13 +61,7 @@ from shockopt.optimal.base import (
     stack_rows,
     violations_by_name,
 )
-from shockopt.optimal.collocation import (
-    IPOPT_DEFAULTS,
-    NEAR_SOLUTION_OPTIONS,
-    collocation_coefficients,
-    warm_options,
-    warm_state,
-)
+from shockopt.optimal.collocation import collocation_coefficients, run_ipopt, warm_state
 from shockopt.optimal.formulation import Formulation
 from shockopt.optimal.spline import H_SCALE, StrokeSpline
 from shockopt.physics.model import NX, SCALES, initial_state, model_function, stroke
@@ -342,28 +336,14 @@ class ProfileCollocation(Transcription):
     def _ipopt(self, built, start, verbose, max_iter=None, near_solution=False):
         """``start``: the packed guess, or a ``warm`` dict."""
         warm = start if isinstance(start, dict) else None
-        s = self.solver
-        limit = s.max_iter if max_iter is None else max_iter  # 0: evaluate the start only
-        opts = {**IPOPT_DEFAULTS, **IPOPT_PROFILE, "ipopt.print_level": 5 if verbose else 0,
-                "ipopt.max_iter": limit, "ipopt.tol": s.tol,
-                **(NEAR_SOLUTION_OPTIONS if near_solution else {}),
-                **warm_options(warm)}  # fmt: skip
-        opts.update({f"ipopt.{k}": v for k, v in s.ipopt.items()})
-        key = (verbose, opts["ipopt.max_iter"], near_solution)
-        if warm is not None:  # its own options (mu_init): a solver for this run alone
-            solver = ca.nlpsol("shock_profile", "ipopt", built["nlp"], opts)
-        else:  # built once per window placement, reused by every start
-            if key not in built["solvers"]:
-                built["solvers"][key] = ca.nlpsol("shock_profile", "ipopt", built["nlp"], opts)
-            solver = built["solvers"][key]
         lbx, ubx = self._variable_bounds(built)
-        x0 = {"x0": start} if warm is None else {
-            "x0": warm["x"], "lam_x0": warm["lam_x"], "lam_g0": warm["lam_g"]}  # fmt: skip
         lbg, ubg = self._bounds(built)
-        sol = solver(**x0, lbx=lbx, ubx=ubx, lbg=lbg, ubg=ubg)
-        st = solver.stats()
-        if st.get("return_status") == "User_Requested_Stop":
-            raise KeyboardInterrupt  # CasADi turned Ctrl-C into a solver status
+        args = {"lbx": lbx, "ubx": ubx, "lbg": lbg, "ubg": ubg}
+        if warm is None:
+            args["x0"] = start
+        how = (verbose, max_iter, warm, near_solution, IPOPT_PROFILE)
+        sol, st, _ = run_ipopt("shock_profile", built["nlp"], self.solver, built["solvers"],
+                               args, *how)  # fmt: skip
         return sol, st
 
     def _variable_bounds(self, built):
