@@ -198,8 +198,9 @@ def test_the_sawtooth_part_holds_its_limits_and_is_not_worse_than_on_50_interval
     points).  Every start is tried (its fit is above explore_above), the best is backed
     off, going on while its pass progresses, until the part holds every limit; it
     verifies within 0.1 point of the 50-interval design (27.73 %).  (The 200-interval
-    design does not: 28.40 %, every start and the 100-interval part as a start reach the
-    same optimum there.)"""
+    design does not: 28.40 %.  The 100-interval part meets the end condition, the damper
+    stopped at T, on its own mesh only, 8.5 % of its peak force left at T simulated; at
+    200 intervals every start, that part among them, reaches the same optimum.)"""
     coarse, fine = designed("sawtooth", 50), designed("sawtooth", 100)
     assert coarse.status == fine.status == "converged", fine.message
     assert fine.verified.limit_violations == [] and fine.info["backoff"]["factors"]
