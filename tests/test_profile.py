@@ -107,9 +107,9 @@ def test_a_profile_part_above_the_pressure_limit_is_backed_off_until_it_holds():
 
 @pytest.mark.slow
 def test_a_finer_profile_mesh_converges_and_is_not_worse(profile_design):
-    """200 intervals (about 2.5 minutes): the plain start from the 80-interval solution
-    stalls (dual infeasibility near 8e-7; given way after 200 iterations); its retry with IPOPT's
-    inertia-free curvature test converges, and the part verifies no worse than the
+    """200 intervals (about 1-2 minutes): the plain start from the 80-interval solution
+    stalls (dual infeasibility near 8e-7; given way after 100 iterations); its retry
+    with IPOPT's inertia-free curvature test converges, and the part verifies no worse than the
     100-interval one.  Before the retry no 200-interval start converged."""
     r = design(profile_problem(intervals=200), baseline=False)
     assert r.status == "converged" and "fallback" not in r.info, r.message

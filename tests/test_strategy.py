@@ -14,7 +14,12 @@ from hypothesis import strategies as st
 from shockopt.config.schema import Problem, load_problem
 from shockopt.jobs.design import design, diagnosis
 from shockopt.optimal.backoff import MARGINS, tightened
-from shockopt.optimal.base import PROGRESS_INFEASIBILITY, PROGRESS_OBJECTIVE, progress_of
+from shockopt.optimal.base import (
+    FEASIBLE,
+    PROGRESS_INFEASIBILITY,
+    PROGRESS_OBJECTIVE,
+    progress_of,
+)
 from shockopt.optimal.strategy import initial_guess
 from shockopt.optimal.transcriptions import transcribe
 
@@ -30,16 +35,26 @@ def trend(objective, inf_pr):
     di=st.floats(1e-3, 1e3),
 )
 def test_progress_is_read_from_the_last_quarter_of_the_iterations(o, i, do, di):
-    """Stopped by its iteration limit: progressing when the infeasibility fell by the
-    factor, or the objective fell by the fraction without the infeasibility growing;
-    stalled otherwise.  Any other stop is a failure, whatever the trend."""
+    """Stopped by its iteration limit: progressing when an infeasibility above FEASIBLE
+    fell by the factor, or the objective fell by the fraction without the infeasibility
+    growing (above FEASIBLE); stalled otherwise.  Any other stop is a failure, whatever
+    the trend."""
     t = trend([o, o * (1 - do)], [i, i * di])
     (o0, o1), (i0, i1) = t["objective"], t["inf_pr"]  # as stored (o * do rounds otherwise)
-    fell = i1 * PROGRESS_INFEASIBILITY <= i0
-    lower = o0 - o1 >= PROGRESS_OBJECTIVE * o0 and i1 <= max(i0, 1e-6)
+    fell = i0 > FEASIBLE and i1 * PROGRESS_INFEASIBILITY <= i0
+    lower = o0 - o1 >= PROGRESS_OBJECTIVE * o0 and i1 <= max(i0, FEASIBLE)
     expected = "progressing" if fell or lower else "stalled"
     assert progress_of("Maximum_Iterations_Exceeded", t) == expected
     assert progress_of("Restoration_Failed", t) == "failed"
+
+
+def test_a_crawl_on_a_feasible_point_is_stalled():
+    """The last quarter of the profile breech's first 100 iterations at 200 intervals from
+    the coarse solution (measured): feasible, its infeasibility down from 2.4e-7 to
+    2.6e-10, the objective 1.8e-4 lower, the dual infeasibility stuck at 8.5e-7.  It
+    crawled for 100 more iterations when counted as progressing."""
+    crawl = trend([0.0017085, 0.0017082], [2.4e-7, 2.6e-10])
+    assert progress_of("Maximum_Iterations_Exceeded", crawl) == "stalled"
 
 
 def test_a_fine_mesh_that_fails_from_the_coarse_solution_is_solved_from_the_guess(

@@ -183,10 +183,17 @@ def iteration_trend(stats: dict) -> dict:
 
 
 #: a solve stopped by its iteration limit is progressing when, over its last quarter,
-#: the infeasibility fell by PROGRESS_INFEASIBILITY x, or the objective by PROGRESS_OBJECTIVE
-#: (relative) without the infeasibility growing
+#: the infeasibility fell by PROGRESS_INFEASIBILITY x from above FEASIBLE, or the objective
+#: by PROGRESS_OBJECTIVE (relative) without the infeasibility growing above FEASIBLE
 PROGRESS_INFEASIBILITY = 2.0
 PROGRESS_OBJECTIVE = 1e-3
+#: an infeasibility below this is feasible (as a converged solution's violations): its
+#: falling further is no progress.  The profile breech's 200-interval start from the
+#: coarse solution crawled from its 70th iteration (the dual infeasibility fixed at
+#: 8.5e-7, the Hessian regularized at every step, the objective 1e-4 lower in 25
+#: iterations) while its infeasibility wandered between 1e-6 and 1e-10: taken for
+#: progress, that start went on for 100 more iterations before it gave way
+FEASIBLE = 1e-6
 
 
 def progress_of(return_status: str, trend: dict) -> str:
@@ -196,8 +203,8 @@ def progress_of(return_status: str, trend: dict) -> str:
         return "failed"
     o0, o1 = trend["objective"][-2:]
     i0, i1 = trend["inf_pr"][-2:]
-    lower = o0 - o1 >= PROGRESS_OBJECTIVE * abs(o0) and i1 <= max(i0, 1e-6)
-    if i1 * PROGRESS_INFEASIBILITY <= i0 or lower:
+    lower = o0 - o1 >= PROGRESS_OBJECTIVE * abs(o0) and i1 <= max(i0, FEASIBLE)
+    if (i0 > FEASIBLE and i1 * PROGRESS_INFEASIBILITY <= i0) or lower:
         return "progressing"
     return "stalled"
 

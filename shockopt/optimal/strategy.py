@@ -267,7 +267,8 @@ def _good_enough(best: OcpResult, rc: OcpResult | None) -> bool:
 #: from the coarse solution, and the half sine's at 400, stalled and were cut after 100
 #: iterations instead of 300; no design that converged with 300 failed with 100.  The
 #: profile transcription's breech at 200 intervals: 498 iterations, 113 s instead of 798,
-#: 136 s (its plain start from the coarse solution cut after 200 instead of 500)
+#: 136 s (its plain start from the coarse solution cut after 200 instead of 500); 398, 59 s
+#: since a feasible point's wandering infeasibility is no progress (base.FEASIBLE)
 RESTART_ITER = 100
 
 
