@@ -187,9 +187,10 @@ def test_every_target_kind_converges_at_the_default_mesh(kind):
     the reference's impulse: the optimizer converges at 100 intervals (whether the part
     then holds every limit is the verification's verdict, not the solver's).  A part
     that verifies worse than solver.explore_above (the half sine, the sawtooth) is the
-    best of every start on the full mesh.  The sawtooth without the limits back-off,
-    which comes after convergence (it takes 110 iterations, 10-20 s here; the back-off
-    has tests of its own, the sawtooth's a slow one)."""
+    best of the full mesh's starts, the reverse method's among them.  The sawtooth
+    without the limits back-off, which comes after convergence (it takes 110
+    iterations, 10-20 s here; the back-off has tests of its own, the sawtooth's a slow
+    one)."""
     r = designed(kind, backoff_passes=0) if kind == "sawtooth" else designed(kind)
     assert r.ocp is not None and r.ocp.status == "converged", r.message
     assert r.verified is not None and r.ocp.verified_nrmse == pytest.approx(
@@ -210,7 +211,7 @@ def test_the_sawtooth_part_holds_its_limits_and_is_not_worse_than_on_50_interval
     """The terminal-peak sawtooth (about 40 s): at 100 intervals its starts reach local
     optima points apart (29.06 % from the coarse solution and the guess, 27.57 % from
     the reverse method's start, both above the pressure and gap-rate limits between the
-    points).  Every start is tried (its fit is above explore_above), the best is backed
+    points).  The reverse start is tried (its fit is above explore_above), the best backed
     off, going on while its pass progresses, until the part holds every limit; it
     verifies within 0.1 point of the 50-interval design (27.73 %).  (The 200-interval
     design does not: 28.40 %.  The 100-interval part meets the end condition, the damper
@@ -230,7 +231,7 @@ def test_the_sawtooth_part_holds_its_limits_and_is_not_worse_than_on_50_interval
         pytest.param("noisy_csv", marks=pytest.mark.slow),
         # without the pad-unloading terminal row: 10.9 % on 100, 14.2 % verified on 200
         # (10.1 % predicted), its event going on into a second pulse after T.  Slow since
-        # its fit (10.8 %) is above explore_above: every start, 16 s
+        # its fit (10.8 %) is above explore_above: the reverse start too, 16 s
         pytest.param("double_exp", marks=pytest.mark.slow),
     ],
 )  # fmt: skip

@@ -505,9 +505,10 @@ class SolverSpec(_Strict):
     # gap rate, stroke: the excursion between them) is solved again with that limit
     # tightened by the excursion, at most this often (0: never; optimal.strategy.back_off)
     backoff_passes: Int = Field(3, ge=0, le=10)
-    # when the best full-mesh part verifies worse than this (nrmse), every start is tried
-    # on the full mesh, not only until one is as good as the coarse part: a target the
-    # simulator cannot follow closely has several local optima (optimal.strategy)
+    # when the best full-mesh part verifies worse than this (nrmse), the other starts (the
+    # reverse method's) are tried on the full mesh too, not only until one is as good as
+    # the coarse part: a target the simulator cannot follow closely has several local
+    # optima (optimal.strategy)
     explore_above: Q("", gt=0) = 0.1
     # any IPOPT option; checked against IPOPT itself when the file is read
     ipopt: dict[str, Int | Real | str] = Field(default_factory=dict)

@@ -12,7 +12,8 @@
    ``curvature_retry``: the profile one); when that fails too, or
    the part verifies worse than the coarse one's (a poor local optimum) or than
    ``solver.explore_above`` (a poor fit, where local optima differ by points), the full
-   mesh from the guess, then from the reverse method's start.  IPOPT runs at most RESTART_ITER
+   mesh from the guess (not when only the poor fit asks: the coarse solution came from
+   it), then from the reverse method's start.  IPOPT runs at most RESTART_ITER
    iterations at a time and goes on from where it stopped (warm) while progressing.
    Every stage is kept in ``info``; the result is the best-verified converged fine
    solution, or the converged coarse one (``info['fallback']``) when no fine one
@@ -197,7 +198,9 @@ def solve_on_mesh(
     a limit it holds), the converged coarse one (``info['fallback']`` says so; backed
     off too); else the last failure.  (``explore_above``: the sawtooth at 100 intervals
     reached 29.06 % from the coarse solution and the guess, 27.57 % from the reverse
-    method's start.)"""
+    method's start.  The guess the coarse mesh was solved from is skipped then: over
+    the half sine, sawtooth and double exponential at 50-400 intervals, 2694 iterations
+    instead of 3232, one design 0.08 point worse.)"""
     s = problem.solver
     coarse_n = max(10, round(s.coarse_fraction * s.intervals))
     tr, rc, trc, fine = transcribe(problem), None, None, []
@@ -218,8 +221,8 @@ def solve_on_mesh(
     fine += [(label, fn, False) for label, fn in starts]
     best, last = None, None
     for label, fn, near in fine:
-        if near and last.status == "converged":
-            continue  # only when the plain start from the coarse solution failed
+        if _skipped(near, fn is starts[0][1], last, best, rc):
+            continue
         last = _attempt(problem, tr, fn(tr), info, f"{name}, {s.intervals} intervals{label}",
                         verbose, near)  # fmt: skip
         if last.status == "converged" and (best is None or _rank(last) < _rank(best)):
@@ -238,6 +241,15 @@ def solve_on_mesh(
             return back_off(coarse, trc, rc, info, f"{name}, {coarse_n} intervals", verbose)
         return rc
     return best or last
+
+
+def _skipped(near: bool, first: bool, last, best, rc) -> bool:
+    """A full-mesh start not to try: the curvature retry (``near``) when the plain start
+    from the coarse solution converged; the first start (the guess the coarse mesh was
+    solved from), when only a poor fit (explore_above) asks for another start."""
+    if near:
+        return last.status == "converged"
+    return first and best is not None and _good_enough(best, rc)
 
 
 def _fit(res: OcpResult) -> float:
