@@ -392,8 +392,9 @@ def _backed_off(problem, tr, res, factors, info, label, verbose) -> OcpResult:
     """One back-off solve with the path limits x ``factors``, warm from ``res``, going on
     while it progresses (:func:`_attempt`).  Most take tens of iterations (at 100
     intervals the half sine's 19, the trapezoid's 10); the terminal-peak sawtooth's at
-    100 intervals (pressure x0.973, gap rate x0.979) 352, progressing all the way: cut at
-    100 as before, it left the part above both limits (limit_violated)."""
+    100 intervals (pressure x0.973, gap rate x0.979) 110, with one warm restart (352 in
+    one run): cut at 100 while progressing, as before, it left the part above both
+    limits (limit_violated)."""
     tr.tighten(factors)
     return _attempt(problem, tr, None, info, f"{label} ({describe(factors)})", verbose,
                     warm=res.warm)  # fmt: skip
