@@ -217,6 +217,8 @@ def _print_design(r, where: Path) -> int:
         _print_metrics("verified (h(s) simulated)", ver.metrics, where)
         if r.info.get("fallback"):
             print(f"fallback: {r.info['fallback']}")
+        if r.info.get("explored"):
+            print(f"another start: {r.info['explored']}")
         mesh = r.info.get("mesh")
         if mesh and mesh["final_intervals"] != mesh["initial_intervals"]:
             print(f"mesh refined: {mesh['initial_intervals']} -> {mesh['final_intervals']} "

@@ -22,6 +22,8 @@ from shockopt.optimal.base import (
 )
 from shockopt.optimal.strategy import initial_guess
 from shockopt.optimal.transcriptions import transcribe
+from shockopt.output.report import report_for
+from shockopt.output.summaries import design_summary
 
 
 def trend(objective, inf_pr):
@@ -199,6 +201,11 @@ def test_every_target_kind_converges_at_the_default_mesh(kind):
     fine = [s for s in r.info["stages"] if s["intervals"] == 100]
     if r.ocp.verified_nrmse > r.problem.solver.explore_above:
         assert any("reverse method's start" in s["stage"] for s in fine)
+        # said in summary.json and the report (when the poor fit alone asked for it)
+        said = r.info.get("explored") or ""
+        assert "explore_above" in said or r.info["stages"][1]["status"] != "converged"
+        if said:
+            assert design_summary(r)["explored"] == said and said in report_for(r)
         done = [s for s in fine if s["status"] == "converged"]
         starts = [s for s in done if "backed off" not in s["stage"]]
         ranked = min(starts, key=lambda s: (not s["verified_limits_ok"], s["verified_nrmse"]))

@@ -196,11 +196,8 @@ def solve_on_mesh(
     whose part verifies best (holding the limits first); when none converged, or every
     one verifies worse than the coarse solution's part (by WORSE_THAN_COARSE, or breaking
     a limit it holds), the converged coarse one (``info['fallback']`` says so; backed
-    off too); else the last failure.  (``explore_above``: the sawtooth at 100 intervals
-    reached 29.06 % from the coarse solution and the guess, 27.57 % from the reverse
-    method's start.  The guess the coarse mesh was solved from is skipped then: over
-    the half sine, sawtooth and double exponential at 50-400 intervals, 2694 iterations
-    instead of 3232, one design 0.08 point worse.)"""
+    off too); else the last failure.  (``explore_above``: see :func:`_skipped`;
+    ``info['explored']`` says when it asked for another start.)"""
     s = problem.solver
     coarse_n = max(10, round(s.coarse_fraction * s.intervals))
     tr, rc, trc, fine = transcribe(problem), None, None, []
@@ -223,6 +220,10 @@ def solve_on_mesh(
     for label, fn, near in fine:
         if _skipped(near, fn is starts[0][1], last, best, rc):
             continue
+        if best is not None and _good_enough(best, rc):  # only the poor fit asks for it
+            info.setdefault("explored", f"{name}: the best {s.intervals}-interval part "
+                            f"verified at {_fit(best):.2%}, above solver.explore_above "
+                            f"({s.explore_above:.0%}), so also{label}")  # fmt: skip
         last = _attempt(problem, tr, fn(tr), info, f"{name}, {s.intervals} intervals{label}",
                         verbose, near)  # fmt: skip
         if last.status == "converged" and (best is None or _rank(last) < _rank(best)):
@@ -246,7 +247,12 @@ def solve_on_mesh(
 def _skipped(near: bool, first: bool, last, best, rc) -> bool:
     """A full-mesh start not to try: the curvature retry (``near``) when the plain start
     from the coarse solution converged; the first start (the guess the coarse mesh was
-    solved from), when only a poor fit (explore_above) asks for another start."""
+    solved from), when only a poor fit (explore_above) asks for another start.
+
+    ``explore_above``: the sawtooth at 100 intervals reached 29.06 % from the coarse
+    solution and the guess, 27.57 % from the reverse method's start.  Over the half
+    sine, sawtooth and double exponential at 50-400 intervals the guess again too took
+    3232 iterations instead of 2694, and made one design 0.08 point better."""
     if near:
         return last.status == "converged"
     return first and best is not None and _good_enough(best, rc)

@@ -374,6 +374,8 @@ def design_report(problem, summary, res, ver, rd, rev) -> str:
     stages = "\n".join(_stage_line(s) for s in summary["stages"])
     if summary.get("fallback"):
         stages += f"\n- **Fallback**: {summary['fallback']}."
+    if summary.get("explored"):
+        stages += f"\n- **Another start**: {summary['explored']}."
     if summary.get("limits_backoff"):
         stages += f"\n- {backoff_text(summary['limits_backoff'])}"
     return f"""# Design report: {problem.name}

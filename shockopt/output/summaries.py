@@ -32,6 +32,7 @@ def _failure(r) -> dict:
                 "dual_infeasibility": r.ocp.dual_infeasibility,
                 "stages": r.info["stages"],
                 "fallback": r.info.get("fallback"),
+                "explored": r.info.get("explored"),
             }
         )
     return out
@@ -98,6 +99,8 @@ def _optimal(r) -> dict:
         "initial_guess": r.info["initial_guess"],
         "stages": r.info["stages"],
         "fallback": r.info.get("fallback"),
+        # a poor fit (solver.explore_above) had another start tried: which, and why
+        "explored": r.info.get("explored"),
         # path limits tightened where the verified part broke them between the collocation
         # points: {factors: {pressure | gap_rate | stroke | recoil_travel: x}, ended}
         "limits_backoff": r.info.get("backoff"),
