@@ -177,6 +177,13 @@ DIRECT_INTERVALS = 200
 #: the label of the retry from the coarse solution with NEAR_SOLUTION_OPTIONS
 CURVATURE_TEST = "inertia-free curvature test"
 
+# A poor fit (solver.explore_above): the part has the reverse method's start tried too,
+# not the guess the coarse solution came from.  The sawtooth at 100 intervals reached
+# 29.06 % from the coarse solution and the guess, 27.57 % from the reverse method's
+# start.  Over the half sine, sawtooth and double exponential at 50-400 intervals the
+# guess again too took 3232 iterations instead of 2694, and made one design 0.08 point
+# better
+
 #: a finer mesh's optimum whose part verifies worse than the coarse one's by more than
 #: this (nrmse) is taken for a poor local optimum: the fine mesh is solved from the next start
 WORSE_THAN_COARSE = 1e-3
@@ -196,8 +203,8 @@ def solve_on_mesh(
     whose part verifies best (holding the limits first); when none converged, or every
     one verifies worse than the coarse solution's part (by WORSE_THAN_COARSE, or breaking
     a limit it holds), the converged coarse one (``info['fallback']`` says so; backed
-    off too); else the last failure.  (``explore_above``: see :func:`_skipped`;
-    ``info['explored']`` says when it asked for another start.)"""
+    off too); else the last failure.  ``info['explored']`` says when a poor fit alone
+    asked for another start (the comment above WORSE_THAN_COARSE)."""
     s = problem.solver
     coarse_n = max(10, round(s.coarse_fraction * s.intervals))
     tr, rc, trc, fine = transcribe(problem), None, None, []
@@ -218,12 +225,11 @@ def solve_on_mesh(
     fine += [(label, fn, False) for label, fn in starts]
     best, last = None, None
     for label, fn, near in fine:
-        if _skipped(near, fn is starts[0][1], last, best, rc):
-            continue
-        if best is not None and _good_enough(best, rc):  # only the poor fit asks for it
-            info.setdefault("explored", f"{name}: the best {s.intervals}-interval part "
-                            f"verified at {_fit(best):.2%}, above solver.explore_above "
-                            f"({s.explore_above:.0%}), so also{label}")  # fmt: skip
+        exploring = best is not None and _good_enough(best, rc)  # only the poor fit asks
+        if (near and last.status == "converged") or (exploring and fn is starts[0][1]):
+            continue  # a retry after a failure only; not the coarse solution's own start
+        if exploring:
+            info.setdefault("explored", _why_explored(name, s, best, label))
         last = _attempt(problem, tr, fn(tr), info, f"{name}, {s.intervals} intervals{label}",
                         verbose, near)  # fmt: skip
         if last.status == "converged" and (best is None or _rank(last) < _rank(best)):
@@ -244,18 +250,9 @@ def solve_on_mesh(
     return best or last
 
 
-def _skipped(near: bool, first: bool, last, best, rc) -> bool:
-    """A full-mesh start not to try: the curvature retry (``near``) when the plain start
-    from the coarse solution converged; the first start (the guess the coarse mesh was
-    solved from), when only a poor fit (explore_above) asks for another start.
-
-    ``explore_above``: the sawtooth at 100 intervals reached 29.06 % from the coarse
-    solution and the guess, 27.57 % from the reverse method's start.  Over the half
-    sine, sawtooth and double exponential at 50-400 intervals the guess again too took
-    3232 iterations instead of 2694, and made one design 0.08 point better."""
-    if near:
-        return last.status == "converged"
-    return first and best is not None and _good_enough(best, rc)
+def _why_explored(name: str, s, best: OcpResult, label: str) -> str:
+    return (f"{name}: the best {s.intervals}-interval part verified at {_fit(best):.2%}, "
+            f"above solver.explore_above ({s.explore_above:.0%}), so also{label}")  # fmt: skip
 
 
 def _fit(res: OcpResult) -> float:
