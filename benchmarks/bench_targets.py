@@ -8,7 +8,10 @@ The target kinds are the problem files of problems/targets/ and the reference
 noisy measured-looking CSV, each with the reference's impulse (27.5 kN s, which the
 impact momentum sets) and the reference values otherwise.  Each is designed with the
 default settings at each mesh.  One row per design: status, iterations, solve time,
-verified nrmse and the stages that did not converge.
+verified nrmse, the verified damper force at the end time T (the end condition: the
+damper stopped, met when at most optimal.strategy.END_SLACK x solver.mesh_tolerance
+of the peak), the intervals after the mesh refinement and the stages that did not
+converge.
 """
 
 from __future__ import annotations
@@ -40,8 +43,9 @@ def main():
     args = ap.parse_args()
     print(f"machine: {platform.machine()}, Python {platform.python_version()}")
     print("| target | transcription | intervals | status | iterations | solve [s] | "
-          "wall [s] | verified nrmse [%] | stages not converged |")  # fmt: skip
-    print("|---|---|---:|---|---:|---:|---:|---:|---|")
+          "wall [s] | verified nrmse [%] | damper force at T [% of peak] | final intervals | "
+          "stages not converged |")  # fmt: skip
+    print("|---|---|---:|---|---:|---:|---:|---:|---:|---:|---|")
     for kind in args.kinds:
         for tr in args.transcriptions:
             for n in args.meshes:
@@ -51,8 +55,12 @@ def main():
                 bad = [s["stage"] for s in r.info.get("stages", []) if s["status"] != "converged"]
                 fit = r.verified.metrics["nrmse"] * 100 if r.verified else float("nan")
                 its, solve = (r.ocp.iterations, r.ocp.solve_time_s) if r.ocp else (0, 0.0)
+                end = getattr(r.ocp, "verified_end", None)
+                end = "-" if end is None else f"{end * 100:.2f}"
+                final = (r.info.get("mesh") or {}).get("final_intervals", n)
                 print(f"| {kind} | {tr} | {n} | {r.status} | {its} | {solve:.2f} | {wall:.2f} | "
-                      f"{fit:.2f} | {'; '.join(bad) or '-'} |", flush=True)  # fmt: skip
+                      f"{fit:.2f} | {end} | {final} | {'; '.join(bad) or '-'} |",
+                      flush=True)  # fmt: skip
 
 
 if __name__ == "__main__":

@@ -219,6 +219,14 @@ def _print_design(r, where: Path) -> int:
             print(f"fallback: {r.info['fallback']}")
         if r.info.get("explored"):
             print(f"another start: {r.info['explored']}")
+        from shockopt.output.summaries import end_condition
+
+        end = end_condition(r.problem, res, ver)
+        if not end["met"]:
+            print(f"end condition: the verified damper force at T is "
+                  f"{end['verified_fraction_of_peak'] * 100:.1f} % of the target's peak (at most "
+                  f"{end['tolerance_fraction_of_peak'] * 100:g} %): the damper stopped on the "
+                  "mesh only; try more solver.intervals")  # fmt: skip
         mesh = r.info.get("mesh")
         if mesh and mesh["final_intervals"] != mesh["initial_intervals"]:
             print(f"mesh refined: {mesh['initial_intervals']} -> {mesh['final_intervals']} "

@@ -80,6 +80,28 @@ def test_the_error_estimate_points_at_an_interval_whose_dynamics_are_off(solved)
     assert np.allclose(bumped[others], base[others], atol=1e-12)
 
 
+def test_the_error_estimate_sees_a_damper_that_stops_on_the_mesh_only(solved):
+    """The collocation's damper force 10 % of the peak lower at the last interval's points
+    (as when the end condition, the damper stopped at T, is met by that interval's
+    discretization error alone, with the muzzle force barely different): with the
+    damper force (``damper``, a part that misses the end condition), that interval's
+    error is the 10 %, the others do not change; without, nothing changes."""
+    pr, tr, res = solved
+    part = part_of(pr, res)
+    base = interval_errors(tr, res, part, damper=True)
+    F_DM = res.F_DM.copy()
+    last = np.arange(len(F_DM) - tr.deg, len(F_DM))  # the last interval's points, T among them
+    drop = 0.1 * tr.formulation.F_ref
+    F_DM[last] -= drop
+    stopped = type(res)(**{**res.__dict__, "F_DM": F_DM})
+    bumped = interval_errors(tr, stopped, part, damper=True)
+    assert int(np.argmax(bumped)) == tr.N - 1
+    assert bumped[-1] == pytest.approx(0.1, abs=base[-1] + 1e-9)
+    assert np.allclose(bumped[:-1], base[:-1], atol=1e-12)
+    np.testing.assert_array_equal(interval_errors(tr, stopped, part),
+                                  interval_errors(tr, res, part))  # fmt: skip
+
+
 def test_the_error_estimate_falls_with_the_interval_width(solved):
     """Equal intervals 40 -> 100: the largest error falls at least as width^2 (Radau
     degree 3 is of higher order; measured 0.027 % -> 0.001 %)."""
@@ -133,20 +155,30 @@ def test_no_refinement_when_switched_off():
 
 
 def test_a_refined_solution_replaces_the_previous_only_when_better(solved):
-    """Kept: converged, limits held as before, verified no worse (0.1 point), predicted
-    better; otherwise the reason is named."""
+    """Kept: converged, limits and the end condition held as before, verified no worse
+    (0.1 point), predicted better, or nearer the end condition the previous part missed;
+    otherwise the reason is named."""
     from dataclasses import replace
 
+    from shockopt.optimal.candidates import end_tolerance
     from shockopt.optimal.strategy import _rejected
 
-    _, _, res = solved
-    old = replace(res, verified_nrmse=0.0420, verified_limits_ok=True, verified_pv=2e-3)
+    pr, _, res = solved
+    s, tol = pr.solver, end_tolerance(pr.solver)
+    old = replace(res, verified_nrmse=0.0420, verified_limits_ok=True, verified_pv=2e-3,
+                  verified_end=tol / 10)  # fmt: skip
     better = replace(old, verified_nrmse=0.0425, verified_pv=1e-3)
-    assert _rejected(better, old) is None
-    assert _rejected(replace(better, status="failed"), old) == "did not converge"
-    assert "breaks a limit" in _rejected(replace(better, verified_limits_ok=False), old)
-    assert "local optimum" in _rejected(replace(better, verified_nrmse=0.0431), old)
-    assert _rejected(replace(better, verified_pv=2e-3), old) == "did not predict better"
+    assert _rejected(better, old, s) is None
+    assert _rejected(replace(better, status="failed"), old, s) == "did not converge"
+    assert "breaks a limit" in _rejected(replace(better, verified_limits_ok=False), old, s)
+    assert "local optimum" in _rejected(replace(better, verified_nrmse=0.0431), old, s)
+    assert _rejected(replace(better, verified_pv=2e-3), old, s) == "did not predict better"
+    assert "end condition" in _rejected(replace(better, verified_end=2 * tol), old, s)
     # a part that broke a limit before may be replaced by one that breaks one too
     broke = replace(old, verified_limits_ok=False)
-    assert _rejected(replace(better, verified_limits_ok=False), broke) is None
+    assert _rejected(replace(better, verified_limits_ok=False), broke, s) is None
+    # one that missed the end condition by one nearer it, even fitting worse
+    missed = replace(old, verified_end=5 * tol)
+    nearer = replace(better, verified_nrmse=0.0450, verified_pv=3e-3, verified_end=2 * tol)
+    assert _rejected(nearer, missed, s) is None
+    assert "local optimum" in _rejected(replace(nearer, verified_end=6 * tol), missed, s)

@@ -16,10 +16,12 @@ from shockopt.jobs.design import design, diagnosis
 from shockopt.optimal.backoff import MARGINS, tightened
 from shockopt.optimal.base import (
     FEASIBLE,
+    INFEASIBILITY_GROWTH,
     PROGRESS_INFEASIBILITY,
     PROGRESS_OBJECTIVE,
     progress_of,
 )
+from shockopt.optimal.candidates import end_tolerance
 from shockopt.optimal.strategy import initial_guess
 from shockopt.optimal.transcriptions import transcribe
 from shockopt.output.report import report_for
@@ -39,12 +41,12 @@ def trend(objective, inf_pr):
 def test_progress_is_read_from_the_last_quarter_of_the_iterations(o, i, do, di):
     """Stopped by its iteration limit: progressing when an infeasibility above FEASIBLE
     fell by the factor, or the objective fell by the fraction without the infeasibility
-    growing (above FEASIBLE); stalled otherwise.  Any other stop is a failure, whatever
-    the trend."""
+    growing by more than INFEASIBILITY_GROWTH (from FEASIBLE at least); stalled
+    otherwise.  Any other stop is a failure, whatever the trend."""
     t = trend([o, o * (1 - do)], [i, i * di])
     (o0, o1), (i0, i1) = t["objective"], t["inf_pr"]  # as stored (o * do rounds otherwise)
     fell = i0 > FEASIBLE and i1 * PROGRESS_INFEASIBILITY <= i0
-    lower = o0 - o1 >= PROGRESS_OBJECTIVE * o0 and i1 <= max(i0, FEASIBLE)
+    lower = o0 - o1 >= PROGRESS_OBJECTIVE * o0 and i1 <= INFEASIBILITY_GROWTH * max(i0, FEASIBLE)
     expected = "progressing" if fell or lower else "stalled"
     assert progress_of("Maximum_Iterations_Exceeded", t) == expected
     assert progress_of("Restoration_Failed", t) == "failed"
@@ -57,6 +59,17 @@ def test_a_crawl_on_a_feasible_point_is_stalled():
     crawled for 100 more iterations when counted as progressing."""
     crawl = trend([0.0017085, 0.0017082], [2.4e-7, 2.6e-10])
     assert progress_of("Maximum_Iterations_Exceeded", crawl) == "stalled"
+
+
+def test_an_objective_falling_while_the_infeasibility_wanders_is_progress():
+    """The last quarter of the terminal-peak sawtooth's refined 202-interval solve's first
+    100 iterations (measured): the objective 6 % lower, the infeasibility from 1.2e-5 to
+    3.5e-5.  Cut as stalled there, the refinement was lost; going on, it converged in
+    206.  An infeasibility 20 x higher is not progress, whatever the objective does."""
+    wander = trend([0.0915055, 0.0857181], [1.2079e-5, 3.4686e-5])
+    assert progress_of("Maximum_Iterations_Exceeded", wander) == "progressing"
+    away = trend([0.0915055, 0.0857181], [1.2079e-5, 2.4e-4])
+    assert progress_of("Maximum_Iterations_Exceeded", away) == "stalled"
 
 
 def test_a_fine_mesh_that_fails_from_the_coarse_solution_is_solved_from_the_guess(
@@ -95,10 +108,14 @@ def test_when_every_fine_optimum_verifies_worse_the_coarse_part_is_the_design(mo
     4.21 %), every start is tried, and the design is the coarse solution, said so as the
     fallback, not the best fine one.  That 40-interval part goes above 150 MPa between
     its points: it is backed off on its own mesh (it was returned above the limit), and
-    holds it."""
+    holds it.  (That part keeps 3.7 % of the peak at T, simulated: END_SLACK is raised
+    so that it counts as meeting the end condition, else it is no reference to compare
+    the fine parts with.)"""
+    import shockopt.optimal.candidates as candidates
     import shockopt.optimal.strategy as strategy
 
     monkeypatch.setattr(strategy, "WORSE_THAN_COARSE", -0.01)
+    monkeypatch.setattr(candidates, "END_SLACK", 50)
     tight = {"pressure_limit": "150 MPa", "limit_tolerance": 0}
     r = design(Problem(design=tight), baseline=False)
     coarse, stages = r.info["stages"][0], r.info["stages"]
@@ -187,9 +204,13 @@ KINDS = ["breech", "half_sine", "sawtooth", "trapezoid", "double_exp", "noisy_cs
 def test_every_target_kind_converges_at_the_default_mesh(kind):
     """Each built-in target kind and a noisy measured CSV, at the reference values with
     the reference's impulse: the optimizer converges at 100 intervals (whether the part
-    then holds every limit is the verification's verdict, not the solver's).  A part
-    that verifies worse than solver.explore_above (the half sine, the sawtooth) is the
-    best of the full mesh's starts, the reverse method's among them.  The sawtooth
+    then holds every limit is the verification's verdict, not the solver's), and the
+    part, simulated, meets the end condition: its damper force at T is within
+    candidates.end_tolerance of the peak (the trapezoid's best part at 100 intervals
+    kept 6.8 %, the sawtooth's 22 %, before the verification read it), as summary.json
+    says.  A part that verifies worse than solver.explore_above (the half sine, the
+    sawtooth) is the best of the full mesh's starts, the reverse method's among them,
+    those that meet the end condition first.  The sawtooth
     without the limits back-off, which comes after convergence (it takes 110
     iterations, 10-20 s here; the back-off has tests of its own, the sawtooth's a slow
     one)."""
@@ -198,6 +219,10 @@ def test_every_target_kind_converges_at_the_default_mesh(kind):
     assert r.verified is not None and r.ocp.verified_nrmse == pytest.approx(
         r.verified.metrics["nrmse"], abs=1e-9
     )
+    tol = end_tolerance(r.problem.solver)
+    end = design_summary(r)["end_condition"]
+    assert r.ocp.verified_end <= tol and end["met"]
+    assert end["verified_fraction_of_peak"] == pytest.approx(r.ocp.verified_end, rel=1e-9)
     fine = [s for s in r.info["stages"] if s["intervals"] == 100]
     if r.ocp.verified_nrmse > r.problem.solver.explore_above:
         assert any("reverse method's start" in s["stage"] for s in fine)
@@ -208,7 +233,14 @@ def test_every_target_kind_converges_at_the_default_mesh(kind):
             assert design_summary(r)["explored"] == said and said in report_for(r)
         done = [s for s in fine if s["status"] == "converged"]
         starts = [s for s in done if "backed off" not in s["stage"]]
-        ranked = min(starts, key=lambda s: (not s["verified_limits_ok"], s["verified_nrmse"]))
+        ranked = min(
+            starts,
+            key=lambda s: (
+                not s["verified_limits_ok"],
+                s["verified_end_force"] > tol,
+                s["verified_nrmse"],
+            ),
+        )
         # that start's part, backed off where it breaks a limit (within 0.1 point)
         assert abs(r.ocp.verified_nrmse - ranked["verified_nrmse"]) <= 1e-3
 
@@ -216,17 +248,18 @@ def test_every_target_kind_converges_at_the_default_mesh(kind):
 @pytest.mark.slow
 def test_the_sawtooth_part_holds_its_limits_and_is_not_worse_than_on_50_intervals():
     """The terminal-peak sawtooth (about 40 s): at 100 intervals its starts reach local
-    optima points apart (29.06 % from the coarse solution and the guess, 27.57 % from
-    the reverse method's start, both above the pressure and gap-rate limits between the
-    points).  The reverse start is tried (its fit is above explore_above), the best backed
-    off, going on while its pass progresses, until the part holds every limit; it
-    verifies within 0.1 point of the 50-interval design (27.73 %).  (The 200-interval
-    design does not: 28.40 %.  The 100-interval part meets the end condition, the damper
-    stopped at T, on its own mesh only, 8.5 % of its peak force left at T simulated; at
-    200 intervals every start, that part among them, reaches the same optimum.)"""
+    optima points apart (29.06 % from the guess, 27.57 % from the reverse method's start,
+    both above the pressure and gap-rate limits between the points).  The 27.57 % part
+    meets the end condition, the damper stopped at T, on its mesh only: simulated, it
+    keeps 22 % of the peak at T.  The reverse start is tried (the fit is above
+    explore_above), the best part that stops is backed off, going on while its pass
+    progresses, until it holds every limit; it verifies within 0.1 point of the
+    50-interval design (29.88 %, on a mesh refined to 77 intervals).  (Before the end
+    condition was verified: 27.60 % at 100 intervals, 28.40 % at 200.)"""
     coarse, fine = designed("sawtooth", 50), designed("sawtooth", 100)
     assert coarse.status == fine.status == "converged", fine.message
     assert fine.verified.limit_violations == [] and fine.info["backoff"]["factors"]
+    assert fine.ocp.verified_end <= end_tolerance(fine.problem.solver)
     assert fine.verified.metrics["nrmse"] <= coarse.verified.metrics["nrmse"] + 1e-3
 
 
@@ -240,6 +273,10 @@ def test_the_sawtooth_part_holds_its_limits_and_is_not_worse_than_on_50_interval
         # (10.1 % predicted), its event going on into a second pulse after T.  Slow since
         # its fit (10.8 %) is above explore_above: the reverse start too, 16 s
         pytest.param("double_exp", marks=pytest.mark.slow),
+        # 28.63 % on 200 (a mesh refined to 202: every 200-interval start kept 4.4 % of
+        # the peak at T, 28.39 %), 29.12 % on 100; 0.8 point worse before the end
+        # condition was verified.  About 60 s
+        pytest.param("sawtooth", marks=pytest.mark.slow),
     ],
 )  # fmt: skip
 def test_a_finer_mesh_is_not_worse(kind):

@@ -498,6 +498,8 @@ class SolverSpec(_Strict):
     # error-controlled mesh refinement (time transcription, shockopt.optimal.mesh): from
     # the intervals above, refine until the part's predicted and verified force differ by
     # at most mesh_tolerance (RMS over the predicted span, fraction of the target's peak)
+    # and its verified damper force at T is at most 20 x mesh_tolerance of the peak (the
+    # end condition, the damper stopped: optimal.candidates.END_SLACK)
     mesh_tolerance: Q("", gt=0, lt=0.1) = 1e-3
     refine_passes: Int = Field(4, ge=0, le=20)  # 0: no refinement
     max_intervals: Int = Field(1600, ge=10, le=20000)

@@ -85,6 +85,9 @@ class OcpResult:
     verified_nrmse: float | None = None
     verified_limits_ok: bool | None = None
     verified_pv: float | None = None
+    # the verified damper force at T / the target's peak: the end condition (the damper
+    # stopped, formulation.END_FORCE) as the part meets it
+    verified_end: float | None = None
     # every limit of the verified run (simulation.limits.check_limits rows, SI), by name
     verified_limits: dict | None = field(default=None, repr=False)
     mesh: np.ndarray | None = None  # the time transcription's interval bounds, t / T
@@ -184,9 +187,14 @@ def iteration_trend(stats: dict) -> dict:
 
 #: a solve stopped by its iteration limit is progressing when, over its last quarter,
 #: the infeasibility fell by PROGRESS_INFEASIBILITY x from above FEASIBLE, or the objective
-#: by PROGRESS_OBJECTIVE (relative) without the infeasibility growing above FEASIBLE
+#: by PROGRESS_OBJECTIVE (relative) with the infeasibility at most INFEASIBILITY_GROWTH x
+#: its value before (or FEASIBLE).  Not growing at all, the terminal-peak sawtooth's
+#: refined 202-interval solve, from a part that kept 4.4 % of the peak at T, was cut as
+#: stalled at 100 iterations: its objective 6 % lower over the last quarter, its
+#: infeasibility from 1.2e-5 to 3.5e-5.  Going on, it converged in 206
 PROGRESS_INFEASIBILITY = 2.0
 PROGRESS_OBJECTIVE = 1e-3
+INFEASIBILITY_GROWTH = 10.0
 #: an infeasibility below this is feasible (as a converged solution's violations): its
 #: falling further is no progress.  The profile breech's 200-interval start from the
 #: coarse solution crawled from its 70th iteration (the dual infeasibility fixed at
@@ -203,7 +211,8 @@ def progress_of(return_status: str, trend: dict) -> str:
         return "failed"
     o0, o1 = trend["objective"][-2:]
     i0, i1 = trend["inf_pr"][-2:]
-    lower = o0 - o1 >= PROGRESS_OBJECTIVE * abs(o0) and i1 <= max(i0, FEASIBLE)
+    grew = i1 > INFEASIBILITY_GROWTH * max(i0, FEASIBLE)
+    lower = o0 - o1 >= PROGRESS_OBJECTIVE * abs(o0) and not grew
     if (i0 > FEASIBLE and i1 * PROGRESS_INFEASIBILITY <= i0) or lower:
         return "progressing"
     return "stalled"

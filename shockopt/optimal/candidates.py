@@ -18,6 +18,27 @@ from shockopt.physics.shaft import Profile, machined_profile
 from shockopt.simulation.metrics import prediction_difference, simulation_metrics
 from shockopt.simulation.simulate import Gap, SimulationError, simulate
 
+#: a part meets the end condition at T (the damper stopped: formulation.END_FORCE, 0.1 %
+#: of the peak in the NLP) when its verified damper force at T is at most END_SLACK x
+#: ``solver.mesh_tolerance`` of the target's peak (2 % by default).  The collocation can
+#: meet the condition through the discretization error of its last interval alone: at
+#: 100 intervals the terminal-peak sawtooth's best part kept 22 % of the peak at T, the
+#: trapezoid's 6.8 %, at 50 the double exponential's 13 %, at 200 the sawtooth's 4.4 %,
+#: each within the predicted-vs-verified tolerance (the muzzle force barely showed it).
+#: Parts that stop: 0.05-0.8 % at 50-200 intervals, the breech's 1.06 % at 50
+END_SLACK = 20
+
+
+def end_tolerance(solver) -> float:
+    """The verified damper force at T (/ the target's peak) a part may keep: END_SLACK x
+    ``solver.mesh_tolerance``."""
+    return END_SLACK * solver.mesh_tolerance
+
+
+def meets_end(res: OcpResult, solver) -> bool:
+    """The part of ``res`` meets the end condition (verified, see END_SLACK)."""
+    return res.verified_end is not None and res.verified_end <= end_tolerance(solver)
+
 
 def part_of(problem: Problem, res: OcpResult) -> Profile:
     """The part of a solution: the optimized spline itself (profile transcription, reached
@@ -52,8 +73,9 @@ def simulate_part(problem: Problem, prof: Profile, error=(0.0, 0.0, 0.0, 0.0), b
 def verify(problem: Problem, res: OcpResult) -> Profile | None:
     """Simulate the solution's part with the problem's values and the solution's free
     parameters, and set its ``verified_*`` fields: the fit, whether every limit holds,
-    and the RMS difference of the predicted and the verified force over the predicted
-    span (all None when it cannot be simulated).  Returns the part."""
+    the RMS difference of the predicted and the verified force over the predicted
+    span, and the verified damper force at T (all None when it cannot be simulated).
+    Returns the part."""
     try:
         part = part_of(problem, res)
         sim = simulate_part(with_params(problem, res.params), part)
@@ -63,4 +85,5 @@ def verify(problem: Problem, res: OcpResult) -> Profile | None:
     res.verified_limits_ok = not sim.summary["limit_violations"]
     res.verified_pv = prediction_difference(problem.curve, res.t, res.F_n, sim)
     res.verified_limits = sim.summary["limits"]
+    res.verified_end = float(np.interp(res.t[-1], sim.t, sim.F_DM)) / problem.curve.peak
     return part

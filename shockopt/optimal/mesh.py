@@ -7,7 +7,15 @@ does) and the verification's unilateral pad.  So the estimate holds the collocat
 error and the part's own (its table between the collocation points).  The interval's
 error is the largest difference of the tracked force between the re-integration and
 the collocation at its collocation points, as a fraction of the target's peak (the
-unit of the nrmse).
+unit of the nrmse); with ``damper``, of the damper force too.  That is for a part that
+misses the end condition at T (the damper stopped, optimal.formulation.END_FORCE),
+which the collocation can meet by the discretization error of its last interval
+alone: the terminal-peak sawtooth's best part at 100 intervals stopped its damper from
+40 % of the peak to 0.1 % within the last 25 us, a drop the muzzle force barely
+showed (its re-integration kept 20 % of the peak at T).  Not always: on the
+reference's 40 intervals the damper force's largest errors (2.4 % of the peak) are
+just after impact, where the muzzle force's are 100 x smaller and the fit does not
+need the mesh.
 
 The verified run accumulates these local errors through the stroke (the part is a
 function of it): on the double exponential at 40 intervals the largest local error
@@ -35,9 +43,10 @@ MAX_SPLIT = 4
 RTOL, ATOL = 1e-10, 1e-12
 
 
-def _reintegration(law: str, tracked: str, part: Profile, tau, n: int) -> ca.Function:
+def _reintegration(law: str, forces, part: Profile, tau, n: int) -> ca.Function:
     """n intervals at once: (scaled start states (NX, n), rows (duration [s], the model
-    parameters) (1 + NP, n)) -> the tracked force at the collocation points (1, n * deg)."""
+    parameters) (1 + NP, n)) -> the ``forces`` (MODEL_OUTPUTS names) at the collocation
+    points (len(forces), n * deg)."""
     model = model_function(law, "unilateral")
     z, sigma, q = ca.SX.sym("z", NX), ca.SX.sym("sigma"), ca.SX.sym("q", 1 + NP)
     h = gap_expression("profile", np.column_stack(part.as_table()), z * SCALES, None, None)
@@ -45,7 +54,9 @@ def _reintegration(law: str, tracked: str, part: Profile, tau, n: int) -> ca.Fun
     dae = {"x": z, "p": q, "t": sigma, "ode": out[0] * q[0] / SCALES}  # sigma: 0-1
     opts = {"reltol": RTOL, "abstol": ATOL, "max_num_steps": 100000}
     one = ca.integrator("reintegrate", "cvodes", dae, 0.0, list(tau), opts)
-    force = ca.Function("force", [z, q], [out[MODEL_OUTPUTS.index(tracked)]])
+    force = ca.Function(
+        "force", [z, q], [ca.vertcat(*(out[MODEL_OUTPUTS.index(k)] for k in forces))]
+    )
     Z0, Q = ca.MX.sym("Z0", NX, n), ca.MX.sym("Q", 1 + NP, n)
     zf = one.map(n)(x0=Z0, p=Q)["xf"]  # (NX, n * deg)
     deg = len(tau)
@@ -53,11 +64,11 @@ def _reintegration(law: str, tracked: str, part: Profile, tau, n: int) -> ca.Fun
     return ca.Function("reintegrate_all", [Z0, Q], [force.map(n * deg)(zf, Qr)])
 
 
-def interval_errors(tr, res: OcpResult, part: Profile) -> np.ndarray:
+def interval_errors(tr, res: OcpResult, part: Profile, damper: bool = False) -> np.ndarray:
     """Per interval of ``tr`` (a :class:`~shockopt.optimal.collocation.TimeCollocation`)
-    and its solution ``res``: the largest difference of the tracked force between the
-    re-integration with ``part`` and the collocation, at the collocation points, / the
-    target's peak."""
+    and its solution ``res``: the largest difference of the tracked force (and with
+    ``damper`` of the damper force) between the re-integration with ``part`` and the
+    collocation, at the collocation points, / the target's peak."""
     f, N, deg = tr.formulation, tr.N, tr.deg
     T = float(res.t[-1])
     full = tr.grid_tau * T  # every interval's start and points, then T
@@ -66,10 +77,11 @@ def interval_errors(tr, res: OcpResult, part: Profile) -> np.ndarray:
     starts = np.arange(N) * (deg + 1)
     points = (starts[:, None] + np.arange(1, deg + 1)[None, :]).ravel()
     Q = np.vstack([tr.dtau * T, np.tile(res.param_vector[:, None], N)])
-    run = _reintegration(f.problem.model.damping_law, f.tracked, part, tr.tau[1:], N)
-    F_int = np.asarray(run(res.x[at][starts].T / SCALES[:, None], Q)).ravel()
-    F_col = getattr(res, f.tracked)[at][points]
-    return np.abs(F_int - F_col).reshape(N, deg).max(axis=1) / f.F_ref
+    forces = (f.tracked, "F_DM") if damper else (f.tracked,)
+    run = _reintegration(f.problem.model.damping_law, forces, part, tr.tau[1:], N)
+    F_int = np.asarray(run(res.x[at][starts].T / SCALES[:, None], Q))  # (forces, N * deg)
+    F_col = np.vstack([getattr(res, k)[at][points] for k in forces])
+    return np.abs(F_int - F_col).max(axis=0).reshape(N, deg).max(axis=1) / f.F_ref
 
 
 def refined_mesh(mesh: np.ndarray, errors: np.ndarray, tol: float, degree: int):

@@ -39,7 +39,7 @@ import numpy as np
 from shockopt.config.schema import Problem
 from shockopt.optimal.backoff import MARGINS, describe, holds_better, tightened
 from shockopt.optimal.base import Guess, OcpResult, Transcription, resample_guess, states_on
-from shockopt.optimal.candidates import part_of, verify, with_params
+from shockopt.optimal.candidates import end_tolerance, meets_end, part_of, verify, with_params
 from shockopt.optimal.collocation import TimeCollocation
 from shockopt.optimal.formulation import Formulation
 from shockopt.optimal.mesh import interval_errors, refined_mesh
@@ -194,17 +194,17 @@ def solve_on_mesh(
 ) -> OcpResult:
     """Solve on the problem's mesh, first on a coarser one (mesh continuation), keeping
     the best converged stage.  ``starts``: [(label, guess function of a transcription)].
-    The converged fine solution is refined (:func:`refine`), and with ``limits_backoff``
-    its path limits backed off where its part breaks them (:func:`back_off`).
 
     The fine mesh is solved from the coarse solution, then (when that fails, or its part
     verifies worse than the coarse one's, or worse than ``solver.explore_above``) from
-    each start in turn (:func:`_attempt`).  The result is the converged fine solution
-    whose part verifies best (holding the limits first); when none converged, or every
-    one verifies worse than the coarse solution's part (by WORSE_THAN_COARSE, or breaking
-    a limit it holds), the converged coarse one (``info['fallback']`` says so; backed
-    off too); else the last failure.  ``info['explored']`` says when a poor fit alone
-    asked for another start (the comment above WORSE_THAN_COARSE)."""
+    each start in turn (:func:`_attempt`).  The best converged fine solution
+    (:func:`_rank`) is refined (:func:`refine`), then compared with the coarse one: when
+    its part verifies worse (by WORSE_THAN_COARSE, or breaks a limit or the end
+    condition the coarse part holds), or none converged, the converged coarse solution
+    is the design (``info['fallback']``), else the fine one; with ``limits_backoff``
+    either is backed off where its part breaks a path limit (:func:`back_off`).  With
+    neither, the last failure.  ``info['explored']`` says when a poor fit alone asked
+    for another start (the comment above WORSE_THAN_COARSE)."""
     s = problem.solver
     coarse_n = max(10, round(s.coarse_fraction * s.intervals))
     tr, rc, trc, fine = transcribe(problem), None, None, []
@@ -225,20 +225,21 @@ def solve_on_mesh(
     fine += [(label, fn, False) for label, fn in starts]
     best, last = None, None
     for label, fn, near in fine:
-        exploring = best is not None and _good_enough(best, rc)  # only the poor fit asks
+        exploring = best is not None and _good_enough(best, rc, s)  # only the poor fit asks
         if (near and last.status == "converged") or (exploring and fn is starts[0][1]):
             continue  # a retry after a failure only; not the coarse solution's own start
         if exploring:
             info.setdefault("explored", _why_explored(name, s, best, label))
         last = _attempt(problem, tr, fn(tr), info, f"{name}, {s.intervals} intervals{label}",
                         verbose, near)  # fmt: skip
-        if last.status == "converged" and (best is None or _rank(last) < _rank(best)):
+        if last.status == "converged" and (best is None or _rank(last, s) < _rank(best, s)):
             best = last
-        if best is not None and _good_enough(best, rc) and _fit(best) <= s.explore_above:
+        if best is not None and _good_enough(best, rc, s) and _fit(best) <= s.explore_above:
             break
-    if best is not None and _good_enough(best, rc):
-        tr, best = refine(problem, tr, best, info, name, verbose)
+    tr, best = (tr, None) if best is None else refine(problem, tr, best, info, name, verbose)
+    if best is not None and _good_enough(best, rc, s):
         return back_off(problem, tr, best, info, name, verbose) if limits_backoff else best
+    info.pop("mesh", None)  # not the design's
     if rc is not None and rc.status == "converged":
         why = (f"every {s.intervals}-interval optimum verifies worse ({_fit(best):.2%} at "
                f"best, against {_fit(rc):.2%})" if best is not None  # a poor local optimum
@@ -259,17 +260,20 @@ def _fit(res: OcpResult) -> float:
     return np.inf if res.verified_nrmse is None else res.verified_nrmse
 
 
-def _rank(res: OcpResult) -> tuple:
-    """Parts that hold every limit first, then by the verified fit."""
-    return (not res.verified_limits_ok, _fit(res))
+def _rank(res: OcpResult, s) -> tuple:
+    """Parts that hold every limit first, then those that meet the end condition
+    (``candidates.meets_end``), then by the verified fit."""
+    return (not res.verified_limits_ok, not meets_end(res, s), _fit(res))
 
 
-def _good_enough(best: OcpResult, rc: OcpResult | None) -> bool:
-    """No other start is needed: there is no converged coarse solution to compare with,
-    or the fine part is not worse than the coarse one's (fit, and its limits)."""
-    if rc is None or rc.status != "converged":
+def _good_enough(best: OcpResult, rc: OcpResult | None, s) -> bool:
+    """No other start is needed: there is no converged coarse solution to compare with
+    (nor one whose part meets the end condition: its fit is not the event the problem
+    asks for), or the fine part is not worse than the coarse one's (fit, its limits and
+    the end condition, ``candidates.meets_end``)."""
+    if rc is None or rc.status != "converged" or not meets_end(rc, s):
         return True
-    worse_limits = rc.verified_limits_ok and not best.verified_limits_ok
+    worse_limits = not best.verified_limits_ok and rc.verified_limits_ok or not meets_end(best, s)
     return not worse_limits and _fit(best) <= _fit(rc) + WORSE_THAN_COARSE
 
 
@@ -321,9 +325,11 @@ REFINE_FRACTION = 0.25
 def refine(problem: Problem, tr, res: OcpResult, info: dict, name: str, verbose=False):
     """Error-controlled mesh refinement (:mod:`shockopt.optimal.mesh`) of a converged
     time-transcription solution, pass by pass, until its part's predicted-vs-verified
-    difference is within ``solver.mesh_tolerance``.  A pass's solution is kept only
-    when it converged, holds the limits the previous one held, verifies no worse than
-    it by WORSE_THAN_COARSE and predicts better; else the refinement stops there
+    difference is within ``solver.mesh_tolerance`` and the part meets the end condition
+    (``candidates.meets_end``).  A pass's solution is kept only when it converged, holds
+    the limits and the end condition the previous one held, and either comes nearer the
+    end condition the previous one missed or verifies no worse than it by
+    WORSE_THAN_COARSE and predicts better; else the refinement stops there
     (:func:`_rejected` says why).
     ``info['mesh']`` says how it ended."""
     s = problem.solver
@@ -332,10 +338,10 @@ def refine(problem: Problem, tr, res: OcpResult, info: dict, name: str, verbose=
     mesh = info["mesh"] = {"tolerance": s.mesh_tolerance, "initial_intervals": tr.N}
     for k in range(1, s.refine_passes + 1):
         pv = res.verified_pv
-        if pv is None or pv <= s.mesh_tolerance:
+        if pv is None or (pv <= s.mesh_tolerance and meets_end(res, s)):
             mesh["ended"] = "within the tolerance" if pv is not None else "not verified"
             break
-        errors = interval_errors(tr, res, part_of(problem, res))
+        errors = interval_errors(tr, res, part_of(problem, res), damper=not meets_end(res, s))
         local = errors.max() * min(REFINE_FRACTION, s.mesh_tolerance / pv)
         new = refined_mesh(tr.mesh, errors, local, tr.deg)
         if len(new) - 1 > s.max_intervals:
@@ -344,14 +350,19 @@ def refine(problem: Problem, tr, res: OcpResult, info: dict, name: str, verbose=
         trk = TimeCollocation(tr.formulation, s, new)
         label = f"{name}, refined mesh {k} ({trk.N} intervals)"
         rk = _attempt(problem, trk, refine_guess(problem, trk, res), info, label, verbose)
-        why = _rejected(rk, res)
+        why = _rejected(rk, res, s)
         if why:
             mesh["ended"] = f"refinement {k} {why}; the previous mesh's design is kept"
             break
         tr, res = trk, rk
     else:
         mesh["ended"] = "solver.refine_passes reached" if s.refine_passes else "no refinement"
-    mesh.update(final_intervals=tr.N, predicted_vs_verified=res.verified_pv)
+    mesh.update(
+        final_intervals=tr.N,
+        predicted_vs_verified=res.verified_pv,
+        end_force=res.verified_end,
+        end_tolerance=end_tolerance(s),
+    )
     return tr, res
 
 
@@ -360,13 +371,17 @@ def back_off(problem: Problem, tr, res: OcpResult, info: dict, name: str, verbos
     limit that the collocation holds at its points (the excursion between them), solve
     again on the same mesh with that limit tightened by the excursion
     (:mod:`shockopt.optimal.backoff`), warm, pass by pass (``solver.backoff_passes``).
-    A pass is kept when it converged and its part holds the limits, or breaks them by
-    less; else the previous solution stays.  ``info['backoff']``: the factors kept and
-    how it ended."""
-    s, factors = problem.solver, {}
+    Each pass starts from the previous one, also when that one was no better (its part
+    broke the limits by more): the trapezoid's part on its refined 104-interval mesh was
+    0.10 % above the pressure limit; backed off, it held the pressure but went 0.35 %
+    above the gap rate, which the next pass backs off too.  The result is the pass whose
+    part holds the limits or breaks them by least (or ``res``).  ``info['backoff']``: its
+    factors and how it ended."""
+    s = problem.solver
     if (not hasattr(tr, "tighten") or res.status != "converged" or res.warm is None
             or res.verified_limits_ok is not False):  # fmt: skip
         return res
+    best, kept, factors = res, {}, {}
     ended = "solver.backoff_passes used up" if s.backoff_passes else "solver.backoff_passes is 0"
     for k in range(1, s.backoff_passes + 1):
         tries = [tightened(res, factors, margin) for margin in MARGINS]
@@ -375,20 +390,20 @@ def back_off(problem: Problem, tr, res: OcpResult, info: dict, name: str, verbos
             break
         for new in tries:
             rk = _backed_off(problem, tr, res, new, info, f"{name}, limits backed off {k}", verbose)
-            if rk.status == "converged":
-                break
-        if rk.status != "converged" or not holds_better(rk, res):
-            ended = (
-                f"pass {k} {'did not converge' if rk.status != 'converged' else 'was no better'}"
-            )
-            tr.tighten(factors)
+            if rk.status == "converged" and holds_better(rk, res):
+                break  # else the wider margin: see MARGINS
+        if rk.status != "converged":
+            ended = f"pass {k} did not converge"
             break
         res, factors = rk, new
-        if res.verified_limits_ok:
+        if holds_better(res, best):
+            best, kept = res, factors
+        if best.verified_limits_ok:
             ended = "the part holds the path limits"
             break
-    info["backoff"] = {"factors": factors, "ended": ended}
-    return res
+    tr.tighten(kept)
+    info["backoff"] = {"factors": kept, "ended": ended}
+    return best
 
 
 def _backed_off(problem, tr, res, factors, info, label, verbose) -> OcpResult:
@@ -403,13 +418,17 @@ def _backed_off(problem, tr, res, factors, info, label, verbose) -> OcpResult:
                     warm=res.warm)  # fmt: skip
 
 
-def _rejected(new: OcpResult, old: OcpResult) -> str | None:
+def _rejected(new: OcpResult, old: OcpResult, s) -> str | None:
     """Why a refined solution does not replace the previous one (see :func:`refine`);
     None when it does."""
     if new.status != "converged" or new.verified_pv is None:
         return "did not converge" if new.status != "converged" else "could not be verified"
     if old.verified_limits_ok and not new.verified_limits_ok:
         return "breaks a limit the previous part held"
+    if meets_end(old, s) and not meets_end(new, s):
+        return "misses the end condition the previous part met"
+    if not meets_end(old, s) and new.verified_end < old.verified_end:
+        return None  # nearer the event the problem asks for, even when it fits worse
     if _fit(new) > _fit(old) + WORSE_THAN_COARSE:
         return (f"verified worse ({_fit(new):.2%} against {_fit(old):.2%}: another local "
                 "optimum)")  # fmt: skip
@@ -458,6 +477,7 @@ def _stage(name, r: OcpResult) -> dict:
         "verified_nrmse": r.verified_nrmse,
         "verified_limits_ok": r.verified_limits_ok,
         "predicted_vs_verified": r.verified_pv,
+        "verified_end_force": r.verified_end,
         "intervals": None if r.mesh is None else len(r.mesh) - 1,
         "trend": r.trend,
     }

@@ -343,10 +343,30 @@ def refinement_text(mesh: dict | None) -> str:
         return ""
     pv = mesh.get("predicted_vs_verified")
     pv = "not verified" if pv is None else f"{pv * 100:.3f} %"
+    end = ""
+    if mesh.get("end_tolerance") is not None:
+        end = f" and a verified damper force at T of at most {mesh['end_tolerance'] * 100:g} %"
     return (
         f" Mesh refinement to a predicted-vs-verified difference of at most "
-        f"{mesh['tolerance'] * 100:g} % of the peak: {mesh['initial_intervals']} -> "
+        f"{mesh['tolerance'] * 100:g} % of the peak{end}: {mesh['initial_intervals']} -> "
         f"{mesh['final_intervals']} intervals, {pv} ({mesh['ended']})."
+    )
+
+
+def end_condition_text(end: dict) -> str:
+    """The damper force left at T, predicted and verified, and the verdict."""
+    line = (
+        f"End of the event at T = {end['end_time_s'] * 1e3:.3f} ms (the damper stopped): "
+        f"damper force predicted {end['predicted_damper_force_N'] / 1e6:.3f} MN, verified "
+        f"{end['verified_damper_force_N'] / 1e6:.3f} MN, "
+        f"{end['verified_fraction_of_peak'] * 100:.2f} % of the target's peak"
+    )
+    if end["met"]:
+        return f"{line} (at most {end['tolerance_fraction_of_peak'] * 100:g} %)."
+    return (
+        f"{line}: **above {end['tolerance_fraction_of_peak'] * 100:g} %, the damper stopped "
+        "on the collocation mesh only** (the last intervals' discretization error; more "
+        "intervals, or a smaller solver.mesh_tolerance)."
     )
 
 
@@ -442,6 +462,8 @@ Free parameters:
 
 Predicted vs verified (RMS difference / target peak):
 {summary["predicted_vs_verified_nrmse"] * 100:.3f} %.
+
+{end_condition_text(summary["end_condition"])}
 
 Where the remaining mismatch sits (verified):
 {mismatch_analysis(problem, ver.trajectory.t, ver.trajectory.F_n)}

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from shockopt.optimal.candidates import END_SLACK, end_tolerance
 from shockopt.physics.model import stroke
 from shockopt.physics.parameters import free_key
 from shockopt.simulation.metrics import match_metrics, prediction_difference
@@ -108,6 +109,8 @@ def _optimal(r) -> dict:
         "predicted": predicted_metrics(p, res),
         **_verified(r),
         "predicted_vs_verified_nrmse": predicted_vs_verified(p, res, r.verified),
+        # the damper stopped at T (the NLP's end condition): predicted and verified
+        "end_condition": end_condition(p, res, r.verified),
         "reverse_method": None
         if r.baseline is None
         else {
@@ -163,3 +166,22 @@ def predicted_vs_verified(problem, res, ver) -> float:
     collocation knows nothing after its end time (the verified tail after T is in the
     verified nrmse)."""
     return prediction_difference(problem.curve, res.t, res.F_n, ver.trajectory)
+
+
+def end_condition(problem, res, ver) -> dict:
+    """The damper force at the solution's end time T, predicted and verified (the part
+    simulated), and whether the part meets the end condition: at most END_SLACK x
+    ``solver.mesh_tolerance`` of the target's peak (``optimal.candidates.meets_end``).
+    A part that keeps more stopped its damper on the mesh only."""
+    T, trj = float(res.t[-1]), ver.trajectory
+    verified = float(np.interp(T, trj.t, trj.F_DM))
+    share, tol = verified / problem.curve.peak, end_tolerance(problem.solver)
+    return {
+        "end_time_s": T,
+        "predicted_damper_force_N": float(res.F_DM[-1]),
+        "verified_damper_force_N": verified,
+        "verified_fraction_of_peak": share,
+        "tolerance_fraction_of_peak": tol,
+        "end_slack": END_SLACK,
+        "met": bool(share <= tol),
+    }
