@@ -222,7 +222,7 @@ def _print_design(r, where: Path) -> int:
         from shockopt.output.summaries import end_condition
 
         end = end_condition(r.problem, res, ver)
-        if not end["met"]:
+        if end is not None and not end["met"]:
             print(f"end condition: the verified damper force at T is "
                   f"{end['verified_fraction_of_peak'] * 100:.1f} % of the target's peak (at most "
                   f"{end['tolerance_fraction_of_peak'] * 100:g} %): the damper stopped on the "

@@ -87,6 +87,10 @@ def test_profile_design_of_the_reference_is_verified(profile_design):
     assert r.profile.stroke_m[0] == 0.0
     assert r.profile.stroke_m[-1] == pytest.approx(pr.design.stroke_limit)
     assert r.verified.limit_violations == []
+    # its NLP bounds the closing speed at the horizon's end, not the damper force: no end
+    # condition to verify (the time transcription's, optimal.candidates.END_SLACK)
+    assert r.ocp.verified_end is None and r.summary()["end_condition"] is None
+    assert "End of the event" not in r.report()
 
 
 def test_a_profile_part_above_the_pressure_limit_is_backed_off_until_it_holds():

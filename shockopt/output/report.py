@@ -353,8 +353,11 @@ def refinement_text(mesh: dict | None) -> str:
     )
 
 
-def end_condition_text(end: dict) -> str:
-    """The damper force left at T, predicted and verified, and the verdict."""
+def end_condition_text(end: dict | None) -> str:
+    """The damper force left at T, predicted and verified, and the verdict (empty when
+    the NLP has no such end condition)."""
+    if end is None:
+        return ""
     line = (
         f"End of the event at T = {end['end_time_s'] * 1e3:.3f} ms (the damper stopped): "
         f"damper force predicted {end['predicted_damper_force_N'] / 1e6:.3f} MN, verified "
@@ -463,7 +466,7 @@ Free parameters:
 Predicted vs verified (RMS difference / target peak):
 {summary["predicted_vs_verified_nrmse"] * 100:.3f} %.
 
-{end_condition_text(summary["end_condition"])}
+{end_condition_text(summary.get("end_condition"))}
 
 Where the remaining mismatch sits (verified):
 {mismatch_analysis(problem, ver.trajectory.t, ver.trajectory.F_n)}

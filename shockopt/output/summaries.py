@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from shockopt.optimal.candidates import END_SLACK, end_tolerance
+from shockopt.optimal.candidates import END_SLACK, end_force, end_tolerance
 from shockopt.physics.model import stroke
 from shockopt.physics.parameters import free_key
 from shockopt.simulation.metrics import match_metrics, prediction_difference
@@ -168,14 +168,17 @@ def predicted_vs_verified(problem, res, ver) -> float:
     return prediction_difference(problem.curve, res.t, res.F_n, ver.trajectory)
 
 
-def end_condition(problem, res, ver) -> dict:
+def end_condition(problem, res, ver) -> dict | None:
     """The damper force at the solution's end time T, predicted and verified (the part
     simulated), and whether the part meets the end condition: at most END_SLACK x
     ``solver.mesh_tolerance`` of the target's peak (``optimal.candidates.meets_end``).
-    A part that keeps more stopped its damper on the mesh only."""
-    T, trj = float(res.t[-1]), ver.trajectory
-    verified = float(np.interp(T, trj.t, trj.F_DM))
-    share, tol = verified / problem.curve.peak, end_tolerance(problem.solver)
+    A part that keeps more stopped its damper on the mesh only.  None for a solution
+    whose NLP has no such condition (the profile transcription, scenarios)."""
+    share = end_force(problem, res, ver.trajectory)
+    if share is None:
+        return None
+    T, tol = float(res.t[-1]), end_tolerance(problem.solver)
+    verified = share * problem.curve.peak
     return {
         "end_time_s": T,
         "predicted_damper_force_N": float(res.F_DM[-1]),
