@@ -16,12 +16,13 @@
    it), then from the reverse method's start.  IPOPT runs at most RESTART_ITER
    iterations at a time and goes on from where it stopped (warm) while progressing.
    Every stage is kept in ``info``; the result is the best-verified converged fine
-   solution, or the converged coarse one (``info['fallback']``) when no fine one
+   solution (the limits held first, then the end condition at T met by the simulated
+   part, ``candidates.meets_end``), refined (:func:`refine`,
+   :mod:`shockopt.optimal.mesh`: the time transcription, until its predicted and
+   verified force agree within ``solver.mesh_tolerance`` and its part meets the end
+   condition), or the converged coarse one (``info['fallback']``) when no fine one
    converged or every one verifies worse than it, never a failure when a stage
-   converged.  A coarse mesh above DIRECT_INTERVALS is itself solved
-   so.  The time transcription's result is then refined (:func:`refine`,
-   :mod:`shockopt.optimal.mesh`) until its predicted and verified force agree
-   within ``solver.mesh_tolerance``.
+   converged.  A coarse mesh above DIRECT_INTERVALS is itself solved so.
 3. Staging: with free static parameters, first with them fixed at the problem's
    values (clipped into their bounds), then free from that solution.
 4. Scenarios: the part for the problem's own values alone (1.-3., the free static
