@@ -9,7 +9,7 @@ noisy measured-looking CSV, each with the reference's impulse (27.5 kN s, which 
 impact momentum sets) and the reference values otherwise.  Each is designed with the
 default settings at each mesh.  One row per design: status, iterations, solve time,
 verified nrmse, the verified damper force at the end time T (the end condition: the
-damper stopped, met when at most optimal.strategy.END_SLACK x solver.mesh_tolerance
+damper stopped, met when at most optimal.candidates.END_SLACK x solver.mesh_tolerance
 of the peak), the intervals after the mesh refinement and the stages that did not
 converge.
 """

@@ -35,10 +35,15 @@ def end_tolerance(solver) -> float:
     return END_SLACK * solver.mesh_tolerance
 
 
+def end_met(share: float | None, solver) -> bool:
+    """A verified damper force at T of ``share`` of the peak meets the end condition (see
+    END_SLACK); None: the NLP has none (the profile transcription, :func:`end_force`)."""
+    return share is None or share <= end_tolerance(solver)
+
+
 def meets_end(res: OcpResult, solver) -> bool:
-    """The part of ``res`` meets the end condition (verified, see END_SLACK), or its NLP
-    has none (the profile transcription, see :func:`end_force`)."""
-    return res.verified_end is None or res.verified_end <= end_tolerance(solver)
+    """The part of ``res`` meets the end condition (:func:`end_met`)."""
+    return end_met(res.verified_end, solver)
 
 
 def end_force(problem: Problem, res: OcpResult, sim) -> float | None:

@@ -274,8 +274,8 @@ def _good_enough(best: OcpResult, rc: OcpResult | None, s) -> bool:
     the end condition, ``candidates.meets_end``)."""
     if rc is None or rc.status != "converged" or not meets_end(rc, s):
         return True
-    worse_limits = not best.verified_limits_ok and rc.verified_limits_ok or not meets_end(best, s)
-    return not worse_limits and _fit(best) <= _fit(rc) + WORSE_THAN_COARSE
+    worse = (rc.verified_limits_ok and not best.verified_limits_ok) or not meets_end(best, s)
+    return not worse and _fit(best) <= _fit(rc) + WORSE_THAN_COARSE
 
 
 #: IPOPT runs at most this many iterations at a time; a run its limit stopped while still

@@ -466,7 +466,7 @@ Free parameters:
 Predicted vs verified (RMS difference / target peak):
 {summary["predicted_vs_verified_nrmse"] * 100:.3f} %.
 
-{end_condition_text(summary.get("end_condition"))}
+{end_condition_text(summary["end_condition"])}
 
 Where the remaining mismatch sits (verified):
 {mismatch_analysis(problem, ver.trajectory.t, ver.trajectory.F_n)}

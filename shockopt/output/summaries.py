@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from shockopt.optimal.candidates import END_SLACK, end_force, end_tolerance
+from shockopt.optimal.candidates import END_SLACK, end_force, end_met, end_tolerance
 from shockopt.physics.model import stroke
 from shockopt.physics.parameters import free_key
 from shockopt.simulation.metrics import match_metrics, prediction_difference
@@ -177,14 +177,12 @@ def end_condition(problem, res, ver) -> dict | None:
     share = end_force(problem, res, ver.trajectory)
     if share is None:
         return None
-    T, tol = float(res.t[-1]), end_tolerance(problem.solver)
-    verified = share * problem.curve.peak
     return {
-        "end_time_s": T,
+        "end_time_s": float(res.t[-1]),
         "predicted_damper_force_N": float(res.F_DM[-1]),
-        "verified_damper_force_N": verified,
+        "verified_damper_force_N": share * problem.curve.peak,
         "verified_fraction_of_peak": share,
-        "tolerance_fraction_of_peak": tol,
+        "tolerance_fraction_of_peak": end_tolerance(problem.solver),
         "end_slack": END_SLACK,
-        "met": bool(share <= tol),
+        "met": end_met(share, problem.solver),
     }
