@@ -185,7 +185,8 @@ def cmd_report(args) -> int:
     if missing:
         raise ProblemError(f"{folder}: not a design folder of this shockopt version (missing "
                            f"{', '.join(missing)}); run shockopt design again")  # fmt: skip
-    with atomic_dir(folder) as tmp:  # the folder is replaced whole, or left as it was
+    # the folder is replaced whole, or left as it was; the user's files in it carried over
+    with atomic_dir(folder, keep=True) as tmp:
         shutil.copytree(folder, tmp, dirs_exist_ok=True)
         written = build_document(tmp, pdf=not args.no_pdf)
     _print_document(written, folder)

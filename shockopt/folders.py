@@ -11,7 +11,12 @@ loses no earlier result:
 - temporary folders carry the pid of their run; the next run into the same
   place removes those whose run is gone;
 - folders get the usual permissions (the umask), not the 0700 of ``mkdtemp``;
-- the destination is checked before any work (:func:`check_destination`).
+- the destination is checked before any work (:func:`check_destination`): a folder
+  that holds anything shockopt did not write is refused, never replaced.  A folder
+  shockopt wrote is known by its record, ``.shockopt-record.json``: the files it
+  wrote there.  A folder of an earlier shockopt (no record, a summary.json with its
+  provenance or its study) counts as shockopt's for the file kinds shockopt writes
+  (:data:`LEGACY_KINDS`); anything else in it is the user's.
 """
 
 from __future__ import annotations
@@ -32,8 +37,60 @@ _REPORT_FD: int | None = None  # the supervisor's pipe (shockopt.supervise)
 _TEMP = re.compile(r"^\.(?P<name>.+)\.(?P<kind>tmp|old)-(?P<pid>\d+)-")
 
 
+RECORD = ".shockopt-record.json"
+#: file kinds that a folder of a shockopt without records held
+LEGACY_KINDS = (".png", ".csv", ".json", ".md", ".html", ".pdf", ".dxf")
+
+
 class DestinationError(ValueError):
     """The output folder cannot be written; ``str(err)`` says why."""
+
+
+def _entries(folder: Path) -> set[str]:
+    """Every file and empty folder below ``folder``, as relative POSIX paths."""
+    out = set()
+    for p in folder.rglob("*"):
+        if p.is_dir() and not p.is_symlink() and any(p.iterdir()):
+            continue
+        out.add(p.relative_to(folder).as_posix())
+    return out - {RECORD}
+
+
+def written_by_shockopt(folder: Path) -> set[str] | None:
+    """The files shockopt wrote in ``folder`` (its record), None when it wrote none."""
+    record = folder / RECORD
+    if record.is_file():
+        try:
+            files = json.loads(record.read_text()).get("files")
+        except (OSError, ValueError, AttributeError):
+            return None
+        return set(files) if isinstance(files, list) else None
+    try:  # a folder of a shockopt without records: its summary names its provenance or study
+        summary = json.loads((folder / "summary.json").read_text())
+        legacy = isinstance(summary, dict) and bool({"provenance", "study"} & set(summary))
+    except (OSError, ValueError):
+        return None
+    if not legacy:
+        return None
+    return {e for e in _entries(folder) if e.endswith(LEGACY_KINDS)}
+
+
+def foreign_entries(folder: Path) -> list[str]:
+    """What ``folder`` holds that shockopt did not write (sorted; [] when none)."""
+    if not folder.is_dir():
+        return []
+    entries = _entries(folder)
+    ours = written_by_shockopt(folder) or set()
+    return sorted(entries - ours)
+
+
+def _record(tmp: Path, foreign=()) -> None:
+    """Write the folder's record: every file in it but the user's ``foreign`` ones."""
+    from shockopt import __version__
+
+    files = sorted(_entries(tmp) - set(foreign))
+    text = json.dumps({"written_by": "shockopt", "version": __version__, "files": files}, indent=1)
+    (tmp / RECORD).write_text(text + "\n")
 
 
 def report_temp_dirs_to(fd: int) -> None:
@@ -41,13 +98,37 @@ def report_temp_dirs_to(fd: int) -> None:
     _REPORT_FD = fd
 
 
-def check_destination(final: Path, key: str = "--out") -> None:
-    """Fail early (before hours of work) if ``final`` cannot become a result folder."""
+def resolved(final: Path) -> Path:
+    """The folder a result goes to: symbolic links followed (a link to a folder stays a
+    link, its folder gets the result)."""
+    final = Path(final)
+    return final.resolve() if final.is_symlink() else final
+
+
+def check_destination(final: Path, key: str = "--out", keep: bool = False) -> None:
+    """Fail early (before hours of work) if ``final`` cannot become a result folder:
+    not a folder name, a file, the working folder or one above it, below a file, not
+    writable, or (unless ``keep``: its contents are carried over) holding anything
+    shockopt did not write."""
     if "\0" in str(final):  # no folder has that name (the file system calls would raise)
         raise DestinationError(f"{key}: {str(final)!r} is not a folder name")
-    final = Path(final)
+    final = resolved(final)
+    here, whole = Path.cwd().resolve(), final.resolve()
+    if whole == here or here.is_relative_to(whole) or not whole.name:
+        raise DestinationError(
+            f"{key}: {str(final)!r} is the working folder or one above it; a result replaces "
+            f"its folder whole: name a new folder below it, e.g. {key} runs/first"
+        )
     if final.exists() and not final.is_dir():
         raise DestinationError(f"{key}: {final} exists and is not a folder; choose another path")
+    if not keep and (foreign := foreign_entries(final)):
+        shown = ", ".join(foreign[:3]) + (
+            f" and {len(foreign) - 3} more" if len(foreign) > 3 else ""
+        )
+        raise DestinationError(
+            f"{key}: {final} holds files shockopt did not write ({shown}); a result replaces "
+            "its folder whole: move them, or choose an empty or new folder"
+        )
     parent = final.parent
     while not parent.exists():
         parent = parent.parent
@@ -114,10 +195,14 @@ def _exchange(a: Path, b: Path) -> bool:
 
 
 @contextlib.contextmanager
-def atomic_dir(final: Path):
-    """Yield a temporary folder that replaces ``final`` when the block succeeds."""
-    final = Path(final)
-    check_destination(final)
+def atomic_dir(final: Path, keep: bool = False):
+    """Yield a temporary folder that replaces ``final`` when the block succeeds, with
+    its record of the files shockopt wrote.  ``keep``: the block carries the folder's
+    contents over (``shockopt report``), the user's files among them, which the record
+    then leaves out."""
+    final = resolved(final)
+    check_destination(final, keep=keep)
+    foreign = foreign_entries(final) if keep else []
     final.parent.mkdir(parents=True, exist_ok=True)
     clean_leftovers(final)
     tmp = Path(tempfile.mkdtemp(prefix=f".{final.name}.tmp-{os.getpid()}-", dir=final.parent))
@@ -127,6 +212,7 @@ def atomic_dir(final: Path):
     try:
         tmp.chmod(0o777 & ~_umask())
         yield tmp
+        _record(tmp, foreign)
     except BaseException:
         shutil.rmtree(tmp, ignore_errors=True)
         raise

@@ -123,12 +123,22 @@ def test_every_problem_file_loads_and_simulates(path, run_cli, tmp_path):
 
 
 def test_results_replace_whole_folders(run_cli, tmp_path):
+    """A folder shockopt wrote is replaced whole: a file of the earlier result that the
+    new run does not write is gone (the user's files are never: test_out_folders)."""
+    import json
+
+    from shockopt.folders import RECORD
+
     out = tmp_path / "sim"
-    out.mkdir()
-    (out / "stale.txt").write_text("from an older run")
     code, _, _ = run_cli("simulate", "problems/reference.yaml", "--gap", "1.2mm", "--out", out)
     assert code == 0
-    assert not (out / "stale.txt").exists() and (out / "summary.json").exists()
+    record = json.loads((out / RECORD).read_text())
+    (out / "stale.csv").write_text("from an older run")  # as if an older run wrote it
+    record["files"].append("stale.csv")
+    (out / RECORD).write_text(json.dumps(record))
+    code, _, _ = run_cli("simulate", "problems/reference.yaml", "--gap", "1.2mm", "--out", out)
+    assert code == 0
+    assert not (out / "stale.csv").exists() and (out / "summary.json").exists()
     assert [p.name for p in tmp_path.iterdir()] == ["sim"]  # no temporary folder left
 
 
