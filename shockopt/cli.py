@@ -132,10 +132,19 @@ def cmd_simulate(args) -> int:
             f"warning: this gap bottoms out: the stroke reached the limit "
             f"{problem.design.stroke_limit * 1e3:g} mm at {s['end_time_s'] * 1e3:.3f} ms"
         )
+    _land_warning(s.get("stroke_end_land"))
     print(f"wrote {out}/")
     return limits_verdict(
         s["limit_violations"], args.allow_limit_violations, "flagged in summary.json"
     )
+
+
+def _land_warning(land) -> None:
+    """A terminal line when the part's stroke-end land locks the damper."""
+    from shockopt.simulation.limits import describe_land
+
+    if land is not None and land["locks"]:
+        print(f"warning: {describe_land(land)}")
 
 
 ENDINGS = {
@@ -238,6 +247,7 @@ def _print_design(r, where: Path) -> int:
                   f"{worst['metrics']['nrmse'] * 100:.2f} %")  # fmt: skip
         if r.baseline is not None:
             print(f"reverse method, verified: nrmse {r.baseline.metrics['nrmse'] * 100:.2f} %")
+    _land_warning(ver.trajectory.summary.get("stroke_end_land"))
     allowed = r.status == "converged"
     return limits_verdict(ver.limit_violations, allowed, "not accepted, written to <out>-failed")
 

@@ -73,7 +73,9 @@ def _run_chunk(job) -> list[dict]:
             model = {k: v for k, v in values.items() if k not in GAP_INPUTS
                      and k != "gap_waviness_phase"}  # fmt: skip
             pr = problem.with_model(**model) if model else problem
-            sim = simulate_part(pr, part, machining_error(part, values, wavelength), balance=False)
+            sim = simulate_part(
+                pr, part, machining_error(part, values, wavelength), balance=False, limits=False
+            )
             row.update({k: sim.metrics[k] for k in metrics}, ended_by=sim.metrics["ended_by"])
         except (SimulationError, ValueError) as e:  # pydantic's errors are ValueErrors
             row["error"] = " ".join(str(e).split())[:200]
@@ -165,7 +167,7 @@ def run_tolerance(problem: Problem, part: Profile, workers=None, scheduler=None,
         sens, rows_chart = sens.result(), [f.result() for f in temps]
         machining = machining.result()
     rows = [r for chunk in chunks for r in chunk]
-    nominal = simulate_part(problem, part, balance=False).metrics
+    nominal = simulate_part(problem, part, balance=False, limits=False).metrics
     return ToleranceResult(problem, spec, rows, nominal, keys, metrics, sens, rows_chart,
                            machining)  # fmt: skip
 
@@ -241,9 +243,11 @@ def sensitivities(problem: Problem, part: Profile, keys) -> list[dict]:
 
     def run(key, delta):
         if key == "gap_offset":
-            return simulate_part(problem, part, (delta, 0.0, 0.0, 0.0), balance=False).metrics
+            return simulate_part(
+                problem, part, (delta, 0.0, 0.0, 0.0), balance=False, limits=False
+            ).metrics
         pr = problem.with_model(**{key: getattr(problem.model, key) + delta})
-        return simulate_part(pr, part, balance=False).metrics
+        return simulate_part(pr, part, balance=False, limits=False).metrics
 
     in_q = [c[1] for c in cols if c[1] is not None]
     slopes = iter(peak_slopes(problem, Gap.profile(*part.as_table()), in_q) if in_q else [])
@@ -282,7 +286,9 @@ def best_velocity(problem: Problem, part: Profile, T: float, lo: float, hi: floa
 
     def metrics(v):
         try:
-            m = simulate_part(pr.with_model(impact_velocity=float(v)), part, balance=False).metrics
+            m = simulate_part(
+                pr.with_model(impact_velocity=float(v)), part, balance=False, limits=False
+            ).metrics
         except (SimulationError, ValueError):
             return None
         return m if m["ended_by"] in ENDED_OK else None
@@ -339,7 +345,9 @@ def offset_limits(problem: Problem, part: Profile) -> dict:
     def ok(offset):
         try:
             machining_error(part, {"gap_offset": offset}, None)
-            m = simulate_part(problem, part, (offset, 0.0, 0.0, 0.0), balance=False).metrics
+            m = simulate_part(
+                problem, part, (offset, 0.0, 0.0, 0.0), balance=False, limits=False
+            ).metrics
         except (SimulationError, ValueError):
             return False
         return acceptable(spec, {**m, "error": ""})

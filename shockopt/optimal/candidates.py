@@ -77,12 +77,16 @@ def with_params(problem: Problem, params: dict) -> Problem:
     return problem.with_model(**apply_free(params, problem.model.shock_mass))
 
 
-def simulate_part(problem: Problem, prof: Profile, error=(0.0, 0.0, 0.0, 0.0), balance=True):
+def simulate_part(
+    problem: Problem, prof: Profile, error=(0.0, 0.0, 0.0, 0.0), balance=True, limits=True
+):
     """The part h(s) simulated with the problem's values, the whole pulse until the
     muzzle is unloaded; ``sim.metrics`` its match with the target.  ``error``: a
     machining error of the part (:class:`~shockopt.simulation.simulate.Gap`);
-    ``balance``: with the momentum and energy balance (see ``simulate``)."""
-    sim = simulate(problem, Gap.profile(*prof.as_table(), error=error), balance=balance)
+    ``balance``, ``limits``: with the momentum and energy balance, with the limits
+    checked on the continuous run (see ``simulate``)."""
+    gap = Gap.profile(*prof.as_table(), error=error)
+    sim = simulate(problem, gap, balance=balance, limits=limits)
     sim.metrics = simulation_metrics(problem, sim)
     return sim
 

@@ -182,6 +182,8 @@ def build_document(folder: Path, pdf: bool = True) -> dict:
     ok, criteria = verdict(summary)
     part_hash = sha256(folder / "profile.csv")
     tol = _tolerance(folder, part_hash)
+    from shockopt.simulation.limits import describe_land
+
     reached = summary.get("profile_reached_stroke_m") or float(profile["stroke_m"][-1])
     machining = tol["summary"].get("machining") if tol else None
     own = target_metrics(target, problem.get("pulse_threshold", 0.1))
@@ -207,7 +209,7 @@ def build_document(folder: Path, pdf: bool = True) -> dict:
                                                           "srs")},
         "srs": srs_rows, "tolerance": tol, "machining": machining,
         "machining_rows": machining_rows(profile, reached, machining),
-        "provenance": prov, "fmt": _fmt,
+        "provenance": prov, "fmt": _fmt, "land": describe_land(summary.get("stroke_end_land")),
         "files": {"profile.csv": part_hash, "shaft.dxf": sha256(folder / "shaft.dxf"),
                   "summary.json": sha256(folder / "summary.json")},
     }  # fmt: skip

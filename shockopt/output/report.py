@@ -199,6 +199,8 @@ def limits_table(limits: dict) -> str:
     from shockopt.simulation.limits import LIMIT_LABELS
 
     lines = [
+        "Each value is the extreme of the continuous run, between the output samples too.",
+        "",
         "| limit (verified run) | value | limit | margin [%] | holds |",
         "|---|---:|---:|---:|---|",
     ]
@@ -481,6 +483,7 @@ Active constraints and bounds at the optimum:
 {limits_table(summary["limits"])}
 
 {_violations_text(summary)}
+{land_note(summary.get("stroke_end_land"))}
 {scenarios_table(summary.get("scenarios"))}
 ![muzzle force](force.png)
 
@@ -497,6 +500,17 @@ The full profile is in `profile.csv`. {completion_note(problem, ver.profile)}
 
 {machining_table(problem, ver.profile)}
 """
+
+
+def land_note(land) -> str:
+    """The stroke-end land's sentence (a warning when the damper locks on it)."""
+    from shockopt.simulation.limits import describe_land
+
+    text = describe_land(land)
+    if text is None:
+        return ""
+    text = text[0].upper() + text[1:] + "."
+    return f"\n**Stroke-end land: {text}**\n" if land["locks"] else f"\nStroke-end land: {text}\n"
 
 
 def _violations_text(summary) -> str:
@@ -538,6 +552,7 @@ Where the idealization breaks:
 {limits_table(ver.trajectory.summary["limits"])}
 
 {_violations_text({"limit_violations": ver.limit_violations, "status": status})}
+{land_note(ver.trajectory.summary.get("stroke_end_land"))}
 
 ## Core shaft
 

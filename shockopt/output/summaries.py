@@ -57,6 +57,7 @@ def _verified(r) -> dict:
         "limits": s["limits"],
         "limit_violations": s["limit_violations"],
         "profile_reached_stroke_m": ver.profile.reached_m,
+        "stroke_end_land": s.get("stroke_end_land"),
     }
 
 

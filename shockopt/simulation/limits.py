@@ -1,7 +1,9 @@
 """Every design limit, checked on a simulated (verified) run.
 
-``check_limits(problem, sim, gap, p)`` returns one row per limit: the value the
-run reached, the limit, the margin (fraction of the limit; negative = broken)
+``check_limits(problem, sim, gap, p, ext)`` returns one row per limit: the value the
+run reached (its extreme on the continuous run, between the output samples too:
+:mod:`shockopt.simulation.extremes`; ``limit_extremes`` says what to search), the
+limit, the margin (fraction of the limit; negative = broken)
 and whether it holds within ``design.limit_tolerance``.  The rows go into
 summary.json and the report; :func:`violations` lists the broken ones, which
 make ``simulate`` and ``design`` exit non-zero unless the user allows them.
@@ -12,13 +14,25 @@ bounds, the recoil travel; for a profile h(s), that the run stays on the
 machined part, and its taper |dh/ds| (limited by ``design.taper_limit`` when
 given).  With ``solver.transcription: profile`` the gap rate is reported without
 a limit: the machining limits replace it.
+
+:func:`stroke_end_land` names a profile's last land (the completion of a design, or
+a profile that ends on a constant gap) and what it does if the piston reaches it:
+a land narrow enough locks the damper (the reverse method's 0.2 mm land took the
+chamber to 2.8 GPa in 2 us).
 """
 
 from __future__ import annotations
 
 import numpy as np
 
-from shockopt.physics.model import annulus_area, state, unpack
+from shockopt.physics.model import (
+    annulus_area,
+    chamber_pressure,
+    coefficient,
+    speed_power,
+    unpack,
+)
+from shockopt.simulation.extremes import Extreme
 
 #: name -> (label, display unit, factor SI -> display unit)
 LIMIT_LABELS = {
@@ -48,41 +62,125 @@ def _row(value, limit, kind, tol, broken=False):
     }
 
 
-def gap_rate(t, h) -> float:
-    """max |dh/dt| [m/s] along the run (differences between output samples)."""
-    dt = np.diff(t)
-    keep = dt > 0
-    return float(np.max(np.abs(np.diff(h)[keep] / dt[keep]), initial=0.0))
-
-
 def profile_taper(s, h) -> float:
     """max |dh/ds| [-] of a piecewise-linear profile."""
     return float(np.max(np.abs(np.diff(h) / np.diff(s)), initial=0.0))
 
 
-def check_limits(problem, sim, gap, p) -> dict:
-    """The limit rows of one simulated run (SI values), by name."""
+def _rate_limit(problem):
+    """A part designed as h(s) has the machining limits; the time transcription's h(t)
+    (and a schedule) the gap-rate limit."""
+    d = problem.design
+    return d.gap_rate_limit if problem.solver.transcription == "time" else None
+
+
+def limit_extremes(problem, gap, p) -> list[Extreme]:
+    """What the continuous run is searched for: each limited signal, max or min, and
+    the scale its tolerance is a fraction of (the limit; the value when none)."""
+    d = problem.design
+    area = float(np.pi * annulus_area(unpack(p)))
+    rows = [
+        Extreme("chamber_pressure", "pressure", 1.0, d.pressure_limit),
+        Extreme("damper_force", "damper_force", 1.0, d.pressure_limit * area),
+        Extreme("stroke", "stroke", 1.0, d.stroke_limit),
+        Extreme("min_gap", "gap", -1.0, d.gap_min),
+        Extreme("max_gap", "gap", 1.0, d.gap_max),
+        Extreme("recoil_travel", "recoil", 1.0, problem.model.recoil_length),
+    ]
+    if gap.mode == "profile":
+        rows.append(Extreme("gap_rate", "gap_rate", 1.0, _rate_limit(problem) or 0.0))
+    return rows
+
+
+def check_limits(problem, sim, gap, p, ext: dict) -> dict:
+    """The limit rows of one simulated run (SI values), by name; ``ext`` the extremes
+    of the continuous run (name -> (value, time)) that the rows judge."""
     d, tol = problem.design, problem.design.limit_tolerance
     area = np.pi * annulus_area(unpack(p))
-    # a part designed as h(s) has the machining limits; the time transcription's h(t)
-    # (and a schedule) the gap-rate limit
-    rate_limit = d.gap_rate_limit if problem.solver.transcription == "time" else None
+    value = {name: v for name, (v, _) in ext.items()}
+    value.setdefault("gap_rate", 0.0)  # a constant gap
     rows = {
-        "chamber_pressure": _row(sim.dp.max(), d.pressure_limit, "max", tol),
-        "damper_force": _row(sim.F_DM.max(), d.pressure_limit * area, "max", tol),
+        "chamber_pressure": _row(value["chamber_pressure"], d.pressure_limit, "max", tol),
+        "damper_force": _row(value["damper_force"], d.pressure_limit * area, "max", tol),
         "stroke": _row(
-            sim.stroke.max(), d.stroke_limit, "max", tol, sim.summary["ended_by"] == "stroke_limit"
+            value["stroke"], d.stroke_limit, "max", tol, sim.summary["ended_by"] == "stroke_limit"
         ),
-        "gap_rate": _row(gap_rate(sim.t, sim.h), rate_limit, "max", tol),
-        "min_gap": _row(sim.h.min(), d.gap_min, "min", tol),
-        "max_gap": _row(sim.h.max(), d.gap_max, "max", tol),
-        "recoil_travel": _row(state(sim.x, "x1").max(), problem.model.recoil_length, "max", tol),
+        "gap_rate": _row(value["gap_rate"], _rate_limit(problem), "max", tol),
+        "min_gap": _row(value["min_gap"], d.gap_min, "min", tol),
+        "max_gap": _row(value["max_gap"], d.gap_max, "max", tol),
+        "recoil_travel": _row(value["recoil_travel"], problem.model.recoil_length, "max", tol),
     }
+    for name, (_, when) in ext.items():
+        if name in rows:
+            rows[name]["at_s"] = float(when)
     if gap.mode == "profile":
         s, h = gap.table[:, 0], gap.table[:, 1]
-        rows["profile_coverage"] = _row(sim.stroke.max(), s[-1], "max", tol)
+        rows["profile_coverage"] = _row(value["stroke"], s[-1], "max", tol)
         rows["taper"] = _row(profile_taper(s, h), d.taper_limit, "max", tol)
     return rows
+
+
+def stroke_end_land(problem, sim, gap, p) -> dict | None:
+    """The profile's last land (its constant-gap end, held on to the stroke limit) and
+    what it does to the damper if the piston reaches it.
+
+    ``lock_speed_m_s``: the closing speed at which the land's quasi-static chamber
+    pressure C(h) V^n / (pi A) reaches the pressure limit.  When the run reaches the
+    land, ``arrival_speed_m_s`` (at the last output sample before it: the speed carried
+    into the land, whatever the damper does on its approach) and
+    ``arrival_pressure_Pa`` (quasi-static at that speed); ``locks``: it arrives faster
+    than the lock speed.  None when the profile
+    does not end on a land."""
+    s, h = gap.table[:, 0], gap.table[:, 1]
+    d, law = problem.design, problem.model.damping_law
+    flat = np.abs(h - h[-1]) <= 1e-12 * max(abs(h[-1]), 1e-3)
+    k = len(h) - 1
+    while k > 0 and flat[k - 1]:
+        k -= 1
+    start = float(s[k])
+    if d.stroke_limit - start <= 0 or gap.error[0] or gap.error[1]:
+        return None
+    pv = unpack(p)
+    C = float(coefficient(h[-1], p, law)[0])
+    n, v_eps = float(pv["n"]), float(pv["v_eps"])
+    A = float(np.pi * annulus_area(pv))
+    lock = float((d.pressure_limit * A / C) ** (1 / n))
+    out = {
+        "start_m": start,
+        "end_m": float(d.stroke_limit),
+        "gap_m": float(h[-1]),
+        "lock_speed_m_s": lock,
+        "reached": bool(sim.stroke.max() >= start),
+        "arrival_speed_m_s": None,
+        "arrival_pressure_Pa": None,
+        "locks": False,
+    }
+    if out["reached"]:  # the speed it carries into the land: at the last sample before
+        i = int(np.argmax(sim.stroke >= start))
+        V = float(sim.closing_speed[max(i - 1, 0)])
+        out["arrival_speed_m_s"] = V
+        out["arrival_pressure_Pa"] = float(chamber_pressure(C * speed_power(V, n, v_eps), pv))
+        out["locks"] = bool(out["arrival_pressure_Pa"] > d.pressure_limit)
+    return out
+
+
+def describe_land(land: dict | None) -> str | None:
+    """One sentence on the stroke-end land, in display units (None: no land)."""
+    if land is None:
+        return None
+    text = (
+        f"the part ends on a land of {land['gap_m'] * 1e3:.3f} mm from "
+        f"{land['start_m'] * 1e3:.2f} mm to the {land['end_m'] * 1e3:.0f} mm stroke limit; "
+        f"it reaches the pressure limit at a closing speed of "
+        f"{land['lock_speed_m_s']:.3g} m/s"
+    )
+    if not land["reached"]:
+        return text + "; the run does not reach it"
+    text += (
+        f"; the run reaches it at {land['arrival_speed_m_s']:.3g} m/s "
+        f"(quasi-static {land['arrival_pressure_Pa'] * 1e-6:.4g} MPa)"
+    )
+    return text + (": the damper locks on it" if land["locks"] else "")
 
 
 def violations(rows: dict) -> list[str]:

@@ -115,8 +115,8 @@ def simulation_metrics(problem, sim) -> dict:
         sim.t,
         sim.F_n,
         problem.simulation.pulse_threshold,
-        sim.stroke.max(),
-        sim.h.min(),
+        sim.summary.get("max_stroke_m", sim.stroke.max()),  # the continuous run's
+        sim.summary.get("min_gap_m", sim.h.min()),
     )
     m["ended_by"] = sim.summary["ended_by"]
     return m

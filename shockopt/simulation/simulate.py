@@ -16,6 +16,9 @@ unloaded (:class:`EndRule`); ``ended_by`` says how it ended:
 ``stroke_limit``     the stroke reached ``design.stroke_limit``: this gap
                      bottoms out (the event is cut there);
 ``time_limit``       still loaded at ``simulation.max_time``.
+The event is cut where it ended, between the output samples (integrated again from
+the last sample to the crossing), so its end and the states there do not depend on
+``simulation.output_step``.
 The closing speed returning to ~0 (the end of the damper's stroke, paper Sec. 3)
 is reported as ``closing_speed_zero_s`` but does not end the event.
 
@@ -44,7 +47,15 @@ from shockopt.physics.model import (
 )
 from shockopt.physics.parameters import NP, PARAM_NAMES
 from shockopt.physics.targets import zero_fraction
-from shockopt.simulation.limits import check_limits, violations
+from shockopt.simulation.extremes import (
+    SUBSTEPS,
+    TV_SIGNALS,
+    GapTable,
+    Stretch,
+    continuous_extremes,
+    schedule_rate,
+)
+from shockopt.simulation.limits import check_limits, limit_extremes, stroke_end_land, violations
 from shockopt.simulation.metrics import pulse_window
 from shockopt.simulation.trajectory import Trajectory
 
@@ -126,7 +137,9 @@ def gap_expression(gap_mode: str, table, x, tau, hp=None):
 
 @lru_cache(maxsize=32)
 def _event_function(law: str, gap_mode: str, tab) -> ca.Function:
-    """The model with its gap: (x, t, p, h_param) -> (xdot, h, F_n, F_DM, dp, F_res, V).
+    """The model with its gap: (x, t, p, h_param) -> (xdot, h, F_n, F_DM, dp, F_res, V,
+    rates), ``rates`` the time derivatives of the signals of
+    :data:`~shockopt.simulation.extremes.TV_SIGNALS` and, last, dh/dt.
 
     ``tab`` is the gap table as bytes (schedule or profile), None for a constant gap.
     """
@@ -137,81 +150,131 @@ def _event_function(law: str, gap_mode: str, tab) -> ca.Function:
     hp = ca.SX.sym("hp", NHP)
     h = gap_expression(gap_mode, table, x, tau, hp)
     xdot, F_n, F_DM, dp, F_res, V = model_function(law, "unilateral")(x, h, p)
-    return ca.Function("event", [x, tau, p, hp], [xdot, h, F_n, F_DM, dp, F_res, V])
+    signals = ca.vertcat(dp, F_DM, V, stroke(x), state(x, "x1"), h)  # TV_SIGNALS, then h
+    rates = ca.jtimes(signals, ca.vertcat(x, tau), ca.vertcat(xdot, 1))
+    return ca.Function("event", [x, tau, p, hp], [xdot, h, F_n, F_DM, dp, F_res, V, rates])
+
+
+def _quadratures(law, gap_mode, tab, x, tau, p, hp, balance: bool, extremes: bool):
+    """The integrands CVODES integrates beside the states: with ``balance`` the work
+    and impulse of the momentum and energy balance, with ``extremes`` the total
+    variation of every limited signal (:mod:`shockopt.simulation.extremes`)."""
+    xdot, _, F_n, F_DM, _, F_res, V, rates = _event_function(law, gap_mode, tab)(x, tau, p, hp)
+    quad = []
+    if balance:
+        quad += [
+            F_DM * V,  # damper work
+            F_n * (state(x, "v2") - state(x, "v1")),  # work absorbed by the pad (stored + lost)
+            F_res * state(x, "v1"),  # recoil work
+            F_res,  # impulse of the recoil resistance
+            F_n,  # impulse on the muzzle
+        ]
+    if extremes:
+        quad.append(ca.fabs(rates[: len(TV_SIGNALS)]))
+    return xdot, ca.vertcat(*quad)
+
+
+_CVODES = {"max_num_steps": 200000, "print_stats": False, "show_eval_warnings": False}
 
 
 @lru_cache(maxsize=32)
-def _integrator(law, gap_mode, samples, dt, rtol, atol, tab, balance=True) -> ca.Function:
-    """CVODES integrator over one chunk, with outputs at ``samples`` times; with
-    ``balance`` the work and impulse quadratures (error-controlled) beside the states."""
+def _integrator(
+    law, gap_mode, samples, dt, rtol, atol, tab, balance=True, extremes=False
+) -> ca.Function:
+    """CVODES integrator over one chunk, with outputs at ``samples`` times; the
+    quadratures of :func:`_quadratures` beside the states.
+
+    The balance's quadratures alone are error-controlled.  The total variations only
+    steer the search for the extremes (their values come from the states): they are
+    integrated on the steps the states' error control chooses.  Under error control
+    CVODES resolved every jump of |dg/dt| (at each profile point), 3 times slower on
+    the reference part and 200 times on a part with a narrow dip."""
     x = ca.SX.sym("x", NX)
     tau = ca.SX.sym("t")
     p = ca.SX.sym("p", NP)
     hp = ca.SX.sym("hp", NHP)
-    xdot, _, F_n, F_DM, _, F_res, V = _event_function(law, gap_mode, tab)(x, tau, p, hp)
-    quad = ca.vertcat(
-        F_DM * V,  # damper work
-        F_n * (state(x, "v2") - state(x, "v1")),  # work absorbed by the pad (stored + lost)
-        F_res * state(x, "v1"),  # recoil work
-        F_res,  # impulse of the recoil resistance
-        F_n,  # impulse on the muzzle
-    )
+    xdot, quad = _quadratures(law, gap_mode, tab, x, tau, p, hp, balance, extremes)
     dae = {"x": ca.vertcat(x, tau), "p": ca.vertcat(p, hp), "ode": ca.vertcat(xdot, 1)}
-    if balance:
+    if quad.numel():
         dae["quad"] = quad
     grid = (dt * np.arange(1, samples + 1)).tolist()
-    opts = {
-        "abstol": atol,
-        "reltol": rtol,
-        "max_num_steps": 200000,
-        "quad_err_con": True,
-        "print_stats": False,
-        "show_eval_warnings": False,
-    }
+    opts = {"abstol": atol, "reltol": rtol, "quad_err_con": not extremes, **_CVODES}
     return ca.integrator("shock_sim", "cvodes", dae, 0.0, grid, opts)
 
 
 @lru_cache(maxsize=32)
-def _output_function(law: str, gap_mode: str, tab, n: int) -> ca.Function:
-    """Gap and forces at n samples: (x[6, n], t[n], p, h_param) -> 5 x n."""
+def _sub_integrator(law, gap_mode, substeps, rtol, atol, tab) -> ca.Function:
+    """CVODES over a stretch of any duration (the last parameter) from any state, in
+    ``substeps`` equal sub-steps, with the total variations: the refinement of
+    :func:`shockopt.simulation.extremes.continuous_extremes`."""
     x = ca.SX.sym("x", NX)
     tau = ca.SX.sym("t")
     p = ca.SX.sym("p", NP)
     hp = ca.SX.sym("hp", NHP)
-    _, h, F_n, F_DM, dp, F_res, _ = _event_function(law, gap_mode, tab)(x, tau, p, hp)
-    fun = ca.Function("outputs", [x, tau, p, hp], [ca.vertcat(h, F_n, F_DM, dp, F_res)])
-    return fun.map(n)
+    duration = ca.SX.sym("duration")
+    xdot, quad = _quadratures(law, gap_mode, tab, x, tau, p, hp, False, True)
+    dae = {
+        "x": ca.vertcat(x, tau),
+        "p": ca.vertcat(p, hp, duration),
+        "ode": duration * ca.vertcat(xdot, 1),  # in the stretch's own time, 0 to 1
+        "quad": duration * quad,
+    }
+    grid = (np.arange(1, substeps + 1) / substeps).tolist()
+    opts = {"abstol": atol, "reltol": rtol, "quad_err_con": False, **_CVODES}
+    return ca.integrator("shock_refine", "cvodes", dae, 0.0, grid, opts)
+
+
+@lru_cache(maxsize=32)
+def _output_function(law: str, gap_mode: str, tab, n: int) -> ca.Function:
+    """Gap, forces and |dh/dt| at n samples: (x[6, n], t[n], p, h_param) -> 6 x n."""
+    x = ca.SX.sym("x", NX)
+    tau = ca.SX.sym("t")
+    p = ca.SX.sym("p", NP)
+    hp = ca.SX.sym("hp", NHP)
+    _, h, F_n, F_DM, dp, F_res, _, rates = _event_function(law, gap_mode, tab)(x, tau, p, hp)
+    out = ca.vertcat(h, F_n, F_DM, dp, F_res, ca.fabs(rates[len(TV_SIGNALS)]))
+    return ca.Function("outputs", [x, tau, p, hp], [out]).map(n)
 
 
 def _outputs(law, gap, tab, X, p, hp):
     """Forces and gap at every sample, through a map padded to whole chunks (a single
     sample, as at t = 0 or an interpolated end, through a map of one)."""
     n = len(X)
-    size = 1 if n == 1 else -(-n // CHUNK_SAMPLES) * CHUNK_SAMPLES
+    size = n if n <= SUBSTEPS + 1 else -(-n // CHUNK_SAMPLES) * CHUNK_SAMPLES
     Xp = np.vstack([X, np.repeat(X[-1:], size - n, axis=0)])
     out = _output_function(law, gap.mode, tab, size)(Xp[:, :NX].T, Xp[:, NX], p, hp)
     return np.asarray(out)[:, :n]
 
 
-def simulate(problem: Problem, gap: Gap, params=None, balance: bool = True) -> Trajectory:
+def simulate(
+    problem: Problem, gap: Gap, params=None, balance: bool = True, limits: bool = True
+) -> Trajectory:
     """Integrate the event until the muzzle is unloaded (see module docstring).
 
     ``balance=False`` leaves out the quadratures of the momentum and energy balance
     (their summary entries are None): the Monte Carlo's samples need only the force,
     and the quadratures' error control set the step size (523 CVODES steps of the
-    reference against 338, 3.0 ms against 1.3 ms a run at rtol 1e-5)."""
-    sim_opts, design = problem.simulation, problem.design
+    reference against 338, 3.0 ms against 1.3 ms a run at rtol 1e-5).
+    ``limits=False`` leaves out the limits (summary ``limits`` empty) and with them
+    the total variations that find each limit's extreme on the continuous run
+    (:mod:`shockopt.simulation.extremes`); the summary's maxima are then the samples'.
+    """
+    sim_opts = problem.simulation
     p = problem.model.param_vector() if params is None else np.asarray(params, dtype=float)
     law = problem.model.damping_law
     dt = sim_opts.output_step
     tab = gap.key()
-    F = _integrator(law, gap.mode, CHUNK_SAMPLES, dt, sim_opts.rtol, sim_opts.atol, tab, balance)
+    F = _integrator(
+        law, gap.mode, CHUNK_SAMPLES, dt, sim_opts.rtol, sim_opts.atol, tab, balance, limits
+    )
+    nb = len(BALANCE_QUADRATURES) if balance else 0
+    nq = nb + (len(TV_SIGNALS) if limits else 0)
     hp = gap.parameters()
     pv = np.append(p, hp)
     x0 = np.append(initial_state(p[PARAM_NAMES.index("V0")]), 0.0)
-    xs, qs = [x0[None, :]], [np.zeros((1, 5))]
+    xs, qs = [x0[None, :]], [np.zeros((1, nq))]
     outs = [_outputs(law, gap, tab, x0[None, :], p, hp)]
-    q_acc = np.zeros(5)
+    q_acc = np.zeros(nq)
     rule = EndRule.of(problem)
     while True:
         try:
@@ -219,7 +282,7 @@ def simulate(problem: Problem, gap: Gap, params=None, balance: bool = True) -> T
         except RuntimeError as e:
             raise SimulationError(f"CVODES failed at t = {x0[NX] * 1e3:.4g} ms: {e}") from None
         xc = np.asarray(res["xf"]).T
-        qc = (np.asarray(res["qf"]).T if balance else np.zeros((len(xc), 5))) + q_acc
+        qc = (np.asarray(res["qf"]).T if nq else np.zeros((len(xc), 0))) + q_acc
         if not np.all(np.isfinite(xc)):
             raise SimulationError(f"the integration diverged after t = {x0[NX] * 1e3:.4g} ms")
         xs.append(xc)
@@ -235,17 +298,69 @@ def simulate(problem: Problem, gap: Gap, params=None, balance: bool = True) -> T
         end = (min(int(np.searchsorted(X[:, NX], sim_opts.max_time)), len(X) - 1), "time_limit")
     k, ended_by = end
     X, Q, Y = X[: k + 1], Q[: k + 1], Y[:, : k + 1]
-    if ended_by == "stroke_limit" and k > 0:  # cut at the crossing, between samples
-        s = stroke(X)
-        f = zero_fraction(s[k - 1] - design.stroke_limit, s[k] - design.stroke_limit)
-        X[k] = X[k - 1] + f * (X[k] - X[k - 1])
+    if k > 0 and ended_by != "time_limit":  # cut where it ended, between the samples
+        f = rule.fraction(X[k - 1 : k + 1], Y[1, k - 1 : k + 1], ended_by)
+        refine, _ = _refiner(problem, gap, p)
+        there = refine(X[k - 1], f * (X[k, NX] - X[k - 1, NX]), 1) if f < 1 else None
+        X[k] = X[k - 1] + f * (X[k] - X[k - 1]) if there is None else there.x[-1]
         Q[k] = Q[k - 1] + f * (Q[k] - Q[k - 1])
         Y[:, k] = _outputs(law, gap, tab, X[k : k + 1], p, hp)[:, 0]
     sim = Trajectory(t=X[:, NX], x=X[:, :NX], h=Y[0], F_n=Y[1], F_DM=Y[2], dp=Y[3], F_res=Y[4])
-    sim.summary = _summary(sim, Q if balance else None, p, ended_by, problem, rule)
-    sim.summary["limits"] = check_limits(problem, sim, gap, p)
+    ext = None
+    if limits:
+        stretch = _stretch(X, Q[:, nb:], Y, _gap_table(gap))
+        refine, at_states = _refiner(problem, gap, p)
+        ext = continuous_extremes(stretch, limit_extremes(problem, gap, p), refine, at_states)
+        if gap.mode == "schedule":
+            ext["gap_rate"] = schedule_rate(gap.table, float(sim.t[-1]))
+    sim.summary = _summary(sim, Q[:, :nb] if balance else None, p, ended_by, problem, rule, ext)
+    sim.summary["limits"] = check_limits(problem, sim, gap, p, ext) if limits else {}
     sim.summary["limit_violations"] = violations(sim.summary["limits"])
+    if limits and gap.mode == "profile":
+        sim.summary["stroke_end_land"] = stroke_end_land(problem, sim, gap, p)
     return sim
+
+
+def _stretch(X, TV, Y, table=None) -> Stretch:
+    """The samples of a run (or of a refined stretch) as the extremes search reads them."""
+    signals = {
+        "pressure": Y[3],
+        "damper_force": Y[2],
+        "gap": Y[0],
+        "closing_speed": closing_speed(X[:, :NX]),
+        "stroke": stroke(X[:, :NX]),
+        "recoil": state(X[:, :NX], "x1"),
+        "gap_rate": Y[5],
+    }
+    return Stretch(t=X[:, NX], x=X, tv=TV, signals=signals, gap=table)
+
+
+def _refiner(problem: Problem, gap: Gap, p):
+    """(refine, at_states): refine(x0, duration, substeps), the Stretch of a run
+    integrated again from x0; at_states(X), the Stretch of the signals at states X."""
+    so, law, tab = problem.simulation, problem.model.damping_law, gap.key()
+    hp = gap.parameters()
+
+    def refine(x0, duration, substeps):
+        F = _sub_integrator(law, gap.mode, substeps, so.rtol, so.atol, tab)
+        try:
+            res = F(x0=x0, p=np.concatenate([p, hp, [duration]]))
+        except RuntimeError:  # the stretch keeps its bound
+            return None
+        X = np.vstack([x0[None, :], np.asarray(res["xf"]).T])
+        TV = np.vstack([np.zeros((1, len(TV_SIGNALS))), np.asarray(res["qf"]).T])
+        return _stretch(X, TV, _outputs(law, gap, tab, X, p, hp))
+
+    def at_states(X):
+        X = np.atleast_2d(X)
+        Y = np.hstack([_outputs(law, gap, tab, X[i : i + 1], p, hp) for i in range(len(X))])
+        return _stretch(X, np.zeros((len(X), len(TV_SIGNALS))), Y)
+
+    return refine, at_states
+
+
+def _gap_table(gap: Gap) -> GapTable | None:
+    return None if gap.mode == "constant" else GapTable(gap.mode, gap.table, gap.error)
 
 
 @dataclass(frozen=True)
@@ -275,6 +390,20 @@ class EndRule:
             problem.design.stroke_limit,
         )
 
+    def fraction(self, X2, F2, ended_by: str) -> float:
+        """Where between the last two samples the event ended (0-1, linear): the
+        stroke limit's crossing, or the last of the end conditions to come true."""
+        if ended_by == "stroke_limit":
+            s = stroke(X2[:, :NX]) - self.stroke_limit
+            return zero_fraction(s[0], s[1])
+        V = closing_speed(X2[:, :NX]) - self.end_speed
+        t = X2[:, NX] - self.not_before
+        F = F2 - self.unload_force
+        parts = [zero_fraction(-t[0], -t[1]) if t[0] < 0 else 0.0]
+        parts.append(zero_fraction(F[0], F[1]) if F[0] > 0 else 0.0)
+        parts.append(zero_fraction(V[0], V[1]) if V[0] > 0 else 0.0)
+        return max(parts)
+
     def find(self, X, F_n):
         """(k, reason) of the last sample of the event, or None while it goes on."""
         hit = np.flatnonzero(stroke(X[:, :NX]) >= self.stroke_limit)
@@ -301,7 +430,9 @@ def first_crossing_down(t, y, level):
     return float(t[k - 1] + (t[k] - t[k - 1]) * zero_fraction(y[k - 1] - level, y[k] - level))
 
 
-def _summary(sim: Trajectory, Q, p, ended_by, problem, rule: EndRule) -> dict:
+def _summary(sim: Trajectory, Q, p, ended_by, problem, rule: EndRule, ext=None) -> dict:
+    """The run's events and balances; its maxima on the continuous run when ``ext``
+    (:func:`continuous_extremes`) has them, else on the samples."""
     m_C, m_v, m_f, V0 = (p[PARAM_NAMES.index(k)] for k in ("m_C", "m_v", "m_f", "V0"))
     W_dm, W_pad, W_res, I_res, I_n = [np.nan] * 5 if Q is None else Q[-1]
     v_end = [state(sim.x[-1], k) for k in ("v1", "v2", "v3")]
@@ -324,11 +455,11 @@ def _summary(sim: Trajectory, Q, p, ended_by, problem, rule: EndRule) -> dict:
         "pulse_end_s": end,
         "pulse_threshold": thr,
         "impulse_Ns": float(I_n),
-        "max_stroke_m": float(sim.stroke.max()),
-        "max_pressure_Pa": float(sim.dp.max()),
-        "max_damper_force_N": float(sim.F_DM.max()),
-        "max_recoil_m": float(state(sim.x, "x1").max()),
-        "min_gap_m": float(sim.h.min()),
+        "max_stroke_m": _extreme(ext, "stroke", sim.stroke.max()),
+        "max_pressure_Pa": _extreme(ext, "chamber_pressure", sim.dp.max()),
+        "max_damper_force_N": _extreme(ext, "damper_force", sim.F_DM.max()),
+        "max_recoil_m": _extreme(ext, "recoil_travel", state(sim.x, "x1").max()),
+        "min_gap_m": _extreme(ext, "min_gap", sim.h.min()),
         "closing_speed_zero_s": first_crossing_down(sim.t, sim.closing_speed, rule.end_speed),
         "pad_separation_s": first_crossing_down(sim.t, d, 0.0),
         "final_muzzle_force_N": float(sim.F_n[-1]),
@@ -348,6 +479,12 @@ def _summary(sim: Trajectory, Q, p, ended_by, problem, rule: EndRule) -> dict:
     return out
 
 
+def _extreme(ext, name, sampled) -> float:
+    return float(ext[name][0] if ext else sampled)
+
+
+#: the momentum and energy balance's quadratures (see _quadratures)
+BALANCE_QUADRATURES = ("damper_work", "pad_work", "recoil_work", "recoil_impulse", "impulse")
 #: the summary's entries that come from the quadratures (None without the balance)
 BALANCE_KEYS = ("impulse_Ns", "recoil_impulse_Ns", "damper_work_J", "pad_work_J",
                 "recoil_work_J", "momentum_residual", "energy_residual")  # fmt: skip
