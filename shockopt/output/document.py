@@ -30,7 +30,7 @@ LIMITS = {
     "max_gap": ("largest gap", 1e3, "mm"),
     "recoil_travel": ("recoil travel", 1e3, "mm"),
     "profile_coverage": ("stroke within the profile", 1e3, "mm"),
-    "taper": ("profile taper |dh/ds|", 1e3, "um/mm"),
+    "taper": ("profile taper |dh/ds|", 1.0, "mm/mm"),
 }
 #: metric key -> (label, factor, unit, format)
 METRICS = (
@@ -44,8 +44,6 @@ METRICS = (
     ("duration_s", "pulse duration", 1e3, "ms", ".3f"),
     ("duration_error_s", "pulse duration error", 1e3, "ms", "+.3f"),
 )
-#: the machining table: a station every STATION of stroke [m], diameters to SHOP [m]
-STATION, SHOP = 1e-3, 1e-6
 
 
 def _csv(path: Path) -> dict[str, np.ndarray]:
@@ -127,20 +125,45 @@ def _metric_rows(cols: list[tuple[str, dict | None]]) -> list[list[str]]:
     return out
 
 
-def machining_rows(profile: dict, reached: float, tol: dict | None) -> list[list[str]]:
-    """Stations every STATION along the exercised land, its extrema and its end
-    (report.machining_stations), the gap and the diameter at shop precision (1 um),
-    with the diameter's tolerance band."""
-    from shockopt.output.report import machining_stations
+def scenario_table(summary: dict) -> tuple[list[str], list[list[str]]] | None:
+    """(header, rows) of the per-scenario table: the values set for each shot (the impact
+    velocity, design.per_shot) beside the fit; None without scenarios."""
+    from shockopt.physics.parameters import BY_KEY
 
-    s, h, d = profile["stroke_m"], profile["gap_m"], profile["shaft_diameter_m"]
-    pos = machining_stations(s, h, [reached], STATION)
-    band = "-" if not tol or not tol.get("diameter_m") else (
-        f"{tol['diameter_m'][0] * 1e3:+.3f} / {tol['diameter_m'][1] * 1e3:+.3f}")  # fmt: skip
-    dia = np.round(np.interp(pos, s, d) / SHOP) * SHOP
-    gap = np.interp(pos, s, h)
-    return [[f"{x * 1e3:.1f}", f"{g * 1e3:.3f}", f"{dd * 1e3:.3f}", band]
-            for x, g, dd in zip(pos, gap, dia, strict=True)]  # fmt: skip
+    rows = summary.get("scenarios")
+    if not rows:
+        return None
+    shots = [BY_KEY[k] for k in rows[0].get("per_shot", {})]
+    head = ["scenario", "weight", *[f"{p.label}, this shot [{p.display}]" for p in shots],
+            "nrmse [%]", "peak error [%]", "time-to-peak error [ms]", "limits"]  # fmt: skip
+    out = []
+    for r in rows:
+        m = r["verified"]
+        out.append([r["name"], f"{r['weight']:g}",
+                    *[f"{r['per_shot'][p.key] * p.factor:.4g}" for p in shots],
+                    f"{m['nrmse'] * 100:.2f}", f"{m['peak_error'] * 100:+.2f}",
+                    f"{m['time_to_peak_error_s'] * 1e3:+.3f}",
+                    ", ".join(r["limit_violations"]) or "all hold"])  # fmt: skip
+    return head, out
+
+
+def _machining_into_markdown(path: Path, rows, land_text: str) -> None:
+    """report.md's machining table, the same rows as report.html's (between its
+    markers; a report.md without them is left as it is)."""
+    from shockopt.output.machining import markdown
+
+    if not path.is_file():
+        return
+    text = path.read_text()
+    a, b = text.find(MD_BEGIN), text.find(MD_END)
+    if a < 0 or b < a:
+        return
+    block = f"{MD_BEGIN}\n{land_text}\n\n{markdown(rows)}\n"
+    path.write_text(text[:a] + block + text[b:])
+
+
+#: report.md's machining table lies between these (output/report.py writes them)
+MD_BEGIN, MD_END = "<!-- machining:begin -->", "<!-- machining:end -->"
 
 
 def _tolerance(folder: Path, profile_hash: str) -> dict | None:
@@ -175,17 +198,30 @@ def build_document(folder: Path, pdf: bool = True) -> dict:
     srs_rows = srs_figure(folder, target, traj, predicted)
     name = problem["name"]
     prov = summary.get("provenance", {})
-    title = [f"CORE SHAFT: {name}", f"shockopt {prov.get('shockopt_version', '?')}, "
-             f"commit {prov.get('git_commit') or '-'}", f"{prov.get('date_utc', '')}",
-             "diameter d(s) = 2 (R_p - h(s)) [mm], true scale"]  # fmt: skip
-    shaft_dxf(folder / "shaft.dxf", profile["stroke_m"], profile["shaft_diameter_m"], title)
-    ok, criteria = verdict(summary)
     part_hash = sha256(folder / "profile.csv")
     tol = _tolerance(folder, part_hash)
-    from shockopt.simulation.limits import describe_land
+    machining = tol["summary"].get("machining") if tol else None
+    from shockopt.output.machining import HEADER, land_sentence, machining_rows, stations
 
     reached = summary.get("profile_reached_stroke_m") or float(profile["stroke_m"][-1])
-    machining = tol["summary"].get("machining") if tol else None
+    radius = float(problem["model"]["gap_radius"]["value"])
+    band = machining.get("diameter_m") if machining else None
+    s_, h_ = profile["stroke_m"], profile["gap_m"]
+    rows = machining_rows(s_, h_, radius, reached, band)
+    land_text = land_sentence(s_, h_, radius, reached)
+    at = stations(s_, h_, min(reached, float(s_[-1])))
+    title = [f"CORE SHAFT: {name}", f"problem: {problem.get('source', name)}",
+             f"date: {prov.get('date_utc', '-')}",
+             f"shockopt {prov.get('shockopt_version', '?')}, "
+             f"commit {prov.get('git_commit') or '-'}",
+             f"profile.csv SHA-256: {part_hash}"]  # fmt: skip
+    shaft_dxf(folder / "shaft.dxf", s_, profile["shaft_diameter_m"], title,
+              list(zip(at, np.interp(at, s_, profile["shaft_diameter_m"]), strict=True)),
+              band)  # fmt: skip
+    ok, criteria = verdict(summary)
+    from shockopt.output.advice import advice
+    from shockopt.simulation.limits import describe_land
+
     own = target_metrics(target, problem.get("pulse_threshold", 0.1))
     cols = [("target", own), ("verified", summary["verified"])]
     if summary.get("predicted"):
@@ -201,6 +237,7 @@ def build_document(folder: Path, pdf: bool = True) -> dict:
         candidates.append((cmp["label"], cmp["verified"]))
     context = {
         "name": name, "problem": problem, "summary": summary, "ok": ok, "criteria": criteria,
+        "advice": advice(summary, criteria), "scenario_table": scenario_table(summary),
         "metrics": _metric_rows([c for c in cols if c[1] is not None]),
         "metric_heads": [c[0] for c in cols if c[1] is not None],
         "candidates": _metric_rows([c for c in candidates if c[1] is not None]),
@@ -208,13 +245,14 @@ def build_document(folder: Path, pdf: bool = True) -> dict:
         "images": {k: _img(folder / f"{k}.png") for k in ("force", "gap", "states", "scenarios",
                                                           "srs")},
         "srs": srs_rows, "tolerance": tol, "machining": machining,
-        "machining_rows": machining_rows(profile, reached, machining),
+        "machining_rows": rows, "machining_header": HEADER, "land_text": land_text,
         "provenance": prov, "fmt": _fmt, "land": describe_land(summary.get("stroke_end_land")),
         "files": {"profile.csv": part_hash, "shaft.dxf": sha256(folder / "shaft.dxf"),
                   "summary.json": sha256(folder / "summary.json")},
     }  # fmt: skip
     html = _render(context)
     (folder / "report.html").write_text(html)
+    _machining_into_markdown(folder / "report.md", rows, land_text)
     written = {"html": folder / "report.html", "pdf": None, "pdf_note": "not asked for"}
     if pdf:
         written["pdf"], written["pdf_note"] = print_pdf(

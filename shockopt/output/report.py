@@ -6,7 +6,7 @@ import numpy as np
 
 from shockopt.config.schema import Problem
 from shockopt.optimal.backoff import describe
-from shockopt.physics.model import shaft_diameter, stroke
+from shockopt.physics.model import stroke
 from shockopt.physics.parameters import BY_KEY, PARAMETERS, display
 
 DESIGN_ROWS = [
@@ -39,6 +39,8 @@ def describe_problem(problem: Problem) -> str:
             "mm^2/s at 100 degC)"
         )
     lines.append(f"target: {c.kind}")
+    if getattr(problem.target, "treatment", None):
+        lines.append(f"  measured curve: {problem.target.treatment}")
     lines.append(f"  {'peak':<34} {c.peak * 1e-6:>12.6g} MN")
     lines.append(f"  {'time to peak':<34} {c.time_to_peak * 1e3:>12.6g} ms")
     lines.append(f"  {'duration':<34} {c.duration * 1e3:>12.6g} ms")
@@ -103,29 +105,16 @@ def _metrics_rows(cols: list[tuple[str, dict | None]], threshold: float) -> str:
     return "\n".join(lines)
 
 
-def machining_stations(s, h, marks, step: float = 1e-3) -> np.ndarray:
-    """Stroke positions [m] to machine at: every ``step`` up to the last of ``marks``, the
-    profile's local extrema before it (where the diameter turns, so no dip falls between
-    rows) and the ``marks`` themselves."""
-    end = max(marks)
-    turns = s[np.flatnonzero(np.diff(np.sign(np.diff(h))) != 0) + 1]
-    return np.unique(np.concatenate([np.arange(0.0, end, step), turns[turns <= end], marks]))
+def machining_table(problem, prof) -> str:
+    """report.md's machining table (output/machining.py; the report document writes it
+    again between the markers, with the tolerance band once the part has one)."""
+    from shockopt.output.document import MD_BEGIN, MD_END
+    from shockopt.output.machining import land_sentence, machining_rows, markdown
 
-
-def machining_table(problem, prof, step: float = 1e-3) -> str:
-    """Core-shaft diameter along the land: every ``step`` of stroke [m], and at the
-    profile's local extrema (where the diameter turns) so no dip falls between rows."""
-    s, h = prof.stroke_m, prof.gap_m
-    pos = machining_stations(s, h, [prof.reached_m, s[-1]], step)
-    gap = np.interp(pos, s, h)
-    dia = shaft_diameter(gap, problem.model.gap_radius)
-    lines = [
-        "| axial position from land entry [mm] | gap [mm] | shaft diameter [mm] |",
-        "|---:|---:|---:|",
-    ]
-    for a, g, d in zip(pos, gap, dia, strict=True):
-        lines.append(f"| {a * 1e3:.1f} | {g * 1e3:.4f} | {d * 1e3:.4f} |")
-    return "\n".join(lines)
+    R = problem.model.gap_radius
+    rows = machining_rows(prof.stroke_m, prof.gap_m, R, prof.reached_m)
+    land = land_sentence(prof.stroke_m, prof.gap_m, R, prof.reached_m)
+    return f"{MD_BEGIN}\n{land}\n\n{markdown(rows)}\n{MD_END}"
 
 
 def transcription_text(problem) -> str:

@@ -11,12 +11,18 @@ from shockopt.simulation.metrics import match_metrics, prediction_difference
 
 
 def design_summary(r) -> dict:
-    """The summary of a :class:`~shockopt.jobs.design.DesignResult`, whatever its status."""
+    """The summary of a :class:`~shockopt.jobs.design.DesignResult`, whatever its status,
+    with the acceptance criteria it is judged by."""
+    from shockopt.output.record import acceptance_of
+
     if r.status in ("failed", "unattainable"):
-        return _failure(r)
-    if r.method == "reverse":
-        return _reverse(r)
-    return _optimal(r)
+        out = _failure(r)
+    elif r.method == "reverse":
+        out = _reverse(r)
+    else:
+        out = _optimal(r)
+    out["acceptance"] = acceptance_of(r.problem)
+    return out
 
 
 def _failure(r) -> dict:

@@ -22,14 +22,13 @@ def save_design(r, folder: Path, pdf: bool = True) -> Path:
     Failed or unattainable: summary.json and report.md with the diagnosis, no profile.
     A verified run that breaks a limit: the complete folder, marked NOT accepted.
     """
-    from shockopt.output.record import acceptance_of, write_record
+    from shockopt.output.record import write_record
     from shockopt.output.report import report_for
     from shockopt.provenance import stamp
 
     target = folder if r.status == "converged" else failed_dir(folder)
     with atomic_dir(target) as tmp:
         summary = r.summary()
-        summary["acceptance"] = acceptance_of(r.problem)
         summary["provenance"] = stamp(r.problem)
         if r.compared is not None:
             summary["compared"] = {k: v for k, v in r.compared.items() if k != "trajectory"}
