@@ -41,15 +41,39 @@ from shockopt.simulation.simulate import simulate as _simulate
 from shockopt.simulation.trajectory import Trajectory as Trajectory
 
 
-def simulate(problem: Problem, gap=None, *, profile=None, schedule=None) -> Trajectory:
+def _length(value, name: str) -> float:
+    """A length [m] from a quantity string ('1.2 mm') or a pint quantity; a bare
+    number is refused, as on the command line (1.2 would be 1.2 m)."""
+    import re
+
+    from shockopt.config.units import NUMBER, to_si
+
+    hint = f"give e.g. {name}='1.2 mm', a pint quantity, or {name}_m=0.0012 in metres"
+    if isinstance(value, str) and re.fullmatch(rf"\s*{NUMBER}\s*", value) is None:
+        try:
+            return to_si(value, "m")
+        except ValueError as e:
+            raise ProblemError(f"{name}: {e}") from None
+    if hasattr(value, "to") and hasattr(value, "magnitude"):  # a pint quantity
+        try:
+            return float(value.to("m").magnitude)
+        except Exception:  # noqa: BLE001 - pint's dimensionality error, of any registry
+            raise ProblemError(f"{name}: {value} is not a length; {hint}") from None
+    raise ProblemError(f"{name}: {value!r} has no unit (it would be metres); {hint}")
+
+
+def simulate(problem: Problem, gap=None, *, gap_m=None, profile=None, schedule=None) -> Trajectory:
     """Simulate the shock event with CVODES, the whole pulse until the muzzle unloads.
 
     Parameters
     ----------
     problem : Problem
         From :func:`load_problem` or :func:`reference_problem`.
-    gap : float, optional
-        A constant throttle gap [m].
+    gap : str or pint quantity, optional
+        A constant throttle gap with its unit, e.g. ``"1.2 mm"``; a bare number is
+        refused (it would be metres), as on the command line.
+    gap_m : float, optional
+        The same in metres.
     profile : Profile or (array, array), optional
         The core-shaft profile h(s): a design's ``result.profile`` or (stroke_m, gap_m).
     schedule : (array, array), optional
@@ -64,15 +88,19 @@ def simulate(problem: Problem, gap=None, *, profile=None, schedule=None) -> Traj
 
     Examples
     --------
-    >>> traj = shockopt.simulate(shockopt.reference_problem(), gap=1.2e-3)
+    >>> traj = shockopt.simulate(shockopt.reference_problem(), gap="1.2 mm")
     >>> traj.summary["ended_by"], traj["muzzle_force_N"].max() > 9e6
     ('pad_separation', True)
+    >>> shockopt.simulate(shockopt.reference_problem(), gap_m=1.2e-3).metrics["nrmse"] < 0.3
+    True
     """
-    given = [g for g in (gap, profile, schedule) if g is not None]
+    given = [g for g in (gap, gap_m, profile, schedule) if g is not None]
     if len(given) > 1:
-        raise ValueError("give at most one of gap, profile, schedule")
-    if gap is not None:
-        g = gap if isinstance(gap, Gap) else Gap.constant(float(gap))
+        raise ValueError("give at most one of gap, gap_m, profile, schedule")
+    if gap_m is not None:
+        g = Gap.constant(float(gap_m))
+    elif gap is not None:
+        g = gap if isinstance(gap, Gap) else Gap.constant(_length(gap, "gap"))
     elif profile is not None:
         table = profile.as_table() if isinstance(profile, Profile) else profile
         g = Gap.profile(*map(np.asarray, table))

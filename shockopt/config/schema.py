@@ -138,6 +138,11 @@ class ModelSpec(_Strict):
                 f"rod_radius: must be smaller than cylinder_radius "
                 f"({self.cylinder_radius:g} m), got {self.rod_radius:g} m"
             )
+        if self.gap_radius >= self.cylinder_radius:
+            raise ValueError(
+                f"gap_radius: the orifice bore must lie inside the cylinder: smaller than "
+                f"cylinder_radius ({self.cylinder_radius:g} m), got {self.gap_radius:g} m"
+            )
         if self.recoil_length >= self.recuperator_length:
             raise ValueError(
                 f"recoil_length: must be smaller than recuperator_length "
@@ -297,22 +302,49 @@ class TrapezoidTarget(_Target):
 
 
 class CsvTarget(_Target):
+    """A measured (or tabulated) curve.  ``filter``: a channel frequency class of SAE
+    J211 / ISO 6487 (physics/filters.py), applied before anything reads the curve, so
+    its peak and time to peak are the filtered curve's.  Noise below zero (a measured
+    channel about its zero line) is accepted and clipped to 0 after filtering: the pad
+    only pushes; ``treatment`` says what was done."""
+
     kind: Literal["csv"]
     file: str
-    data: Any = None  # filled on load: (time_s, force_N) rows
+    filter: Literal["CFC1000", "CFC600", "CFC180", "CFC60"] | None = None
+    data: Any = None  # filled on load: (time_s, force_N) rows, filtered and clipped
+    treatment: str | None = None  # filled on load: the filter and the clipping, in words
 
     corridor: CorridorSpec | None = None
 
     @model_validator(mode="after")
     def _load(self, info: ValidationInfo):
+        from shockopt.physics.filters import cfc_filter
+
         try:
             data, _ = _table(info, self.file, ("time_s", "force_N"), "force")
         except ValueError as e:
             raise ValueError(f"file: {e}") from None
-        if np.any(data[:, 1] < 0) or data[:, 1].max() <= 0:
-            where = (Path((info.context or {}).get("base_dir", ".")) / self.file).resolve()
-            raise ValueError(f"file: {where}: force_N must be >= 0 with a positive peak")
+        where = (Path((info.context or {}).get("base_dir", ".")) / self.file).resolve()
+        words = []
+        if self.filter is not None:
+            try:
+                data[:, 1] = cfc_filter(data[:, 0], data[:, 1], self.filter)
+            except ValueError as e:
+                raise ValueError(f"{e} ({where})") from None
+            words.append(f"filtered {self.filter} (SAE J211 / ISO 6487, zero phase)")
+        peak = data[:, 1].max()
+        if peak <= 0:
+            raise ValueError(f"file: {where}: force_N needs a positive peak")
+        below = data[:, 1] < 0
+        if below.any():
+            low = data[:, 1].min()
+            words.append(
+                f"{int(below.sum())} samples below zero (down to {low / peak * 100:.2f} % of "
+                "the peak) clipped to 0"
+            )
+            data[:, 1] = np.maximum(data[:, 1], 0.0)
         object.__setattr__(self, "data", data)
+        object.__setattr__(self, "treatment", "; ".join(words) or None)
         return self
 
     def curve(self):
@@ -379,9 +411,12 @@ class GapSpec(_Strict):
 
         key = self.mode
         h = np.array([self.constant]) if key == "constant" else self.table[:, 1]
+        file = getattr(self, key) if key != "constant" else None
         if np.any(h >= gap_radius):
+            i = int(np.argmax(h))
+            where = "" if file is None else f" {file}, data row {i + 2}, gap_m:"
             raise ValueError(
-                f"{key}: a gap of {h.max() * 1e3:g} mm does not fit the orifice bore "
+                f"{key}:{where} a gap of {h.max() * 1e3:g} mm does not fit the orifice bore "
                 f"(gap_radius {gap_radius * 1e3:g} mm): the gap must be smaller than it"
             )
         if self.diameter is not None:
@@ -389,7 +424,8 @@ class GapSpec(_Strict):
             if err.max() > 1e-6:
                 i = int(np.argmax(err))
                 raise ValueError(
-                    f"{key}: shaft_diameter_m {self.diameter[i]:.9g} m (data row {i + 2}) "
+                    f"{key}: {file}, data row {i + 2}: shaft_diameter_m "
+                    f"{self.diameter[i]:.9g} m "
                     f"disagrees with 2 (gap_radius - gap_m) = "
                     f"{shaft_diameter(h[i], gap_radius):.9g} m of this problem's model"
                 )
@@ -426,8 +462,11 @@ class DesignSpec(_Strict):
     limit_tolerance: Q("", ge=0, le=0.1) = 1e-3
     objective: Literal["muzzle_force", "damper_force"] = "muzzle_force"
     regularization: Q("", ge=0) = 1e-6  # weight of the gap-variation term (ocp.py)
-    # the profile transcription: machining limits on the part h(s) (none by default)
-    taper_limit: Q("", gt=0) | None = None  # |dh/ds|
+    # machining limits on the part h(s): the taper |dh/ds| (both transcriptions; a
+    # turned shaft's flank; null: none; by default 0.5 mm/mm = 27 degrees from the axis
+    # with the time transcription, none with the profile transcription: see
+    # Problem._default_taper), and the curvature (the profile transcription; none)
+    taper_limit: Q("", gt=0) | None = None
     curvature_limit: Q("1/m", gt=0) | None = None  # |d2h/ds2|
     # several scenarios: the worst scenario's fit (epigraph) or their weighted mean
     robust: Literal["worst", "mean"] = "worst"
@@ -551,7 +590,9 @@ class SimulationSpec(_Strict):
     pulse_threshold: Q("", gt=0, lt=1) = 0.1
 
 
-NAME_PATTERN = r"^[A-Za-z0-9][A-Za-z0-9_.-]{0,63}$"
+#: a problem's name becomes its folder name: letters of any script, digits, '_', '.', '-'
+#: (no path separator, no space), starting with a letter or digit; NFC-normalized
+NAME_PATTERN = r"^[^\W_][\w.-]{0,63}$"
 
 
 # ----------------------------------------------------------------------- scenarios
@@ -611,9 +652,13 @@ class ScenariosSpec(_Strict):
         return out
 
 
+#: the time transcription's taper limit |dh/ds| when the file gives none (Problem._default_taper)
+DEFAULT_TAPER = 0.5
+
+
 class Problem(_Strict):
     # the name becomes a folder name: no path separators, no '..'
-    name: Annotated[str, Field(pattern=NAME_PATTERN)] = "reference"
+    name: str = "reference"
     description: str = ""
     model: ModelSpec = ModelSpec()
     target: TargetSpec = BreechTarget(kind="breech")
@@ -624,6 +669,34 @@ class Problem(_Strict):
     scenarios: ScenariosSpec | None = None
     tolerances: TolerancesSpec | None = None  # shockopt tolerance (config/tolerances.py)
     source: str = "<built-in reference problem>"
+
+    @field_validator("name", mode="before")
+    @classmethod
+    def _name(cls, v):
+        import re
+        import unicodedata
+
+        if not isinstance(v, str):
+            raise ValueError("expected a text")
+        v = unicodedata.normalize("NFC", v)
+        if not re.fullmatch(NAME_PATTERN, v):
+            raise ValueError(
+                "it names the output folder: letters (any script), digits, '_', '.' and "
+                "'-', starting with a letter or digit, at most 64 characters"
+            )
+        return v
+
+    @model_validator(mode="after")
+    def _default_taper(self):
+        """design.taper_limit when the file does not give it: 0.5 mm/mm (DEFAULT_TAPER)
+        with the time transcription, none with the profile transcription, whose shared
+        part of several scenarios (single shooting) does not converge with the taper
+        rows active (0.5 and 1.0 mm/mm on robust.yaml, 2 and 3 pad batches: CasADi's SQP
+        stops, 'search direction too small', 1e-6 to 4e-3 over the limit)."""
+        d = self.design
+        if "taper_limit" not in d.model_fields_set and self.solver.transcription == "time":
+            object.__setattr__(self, "design", d.model_copy(update={"taper_limit": DEFAULT_TAPER}))
+        return self
 
     @model_validator(mode="after")
     def _consistent(self):
@@ -733,7 +806,12 @@ class Problem(_Strict):
 
 # --------------------------------------------------------------------------- load
 def reference_problem() -> Problem:
-    """The reference problem of model.md (all defaults)."""
+    """The reference problem of the model notes (docs/model.md): every default.
+
+    >>> p = shockopt.reference_problem()
+    >>> p.name, p.model.impact_velocity, p.design.gap_rate_limit   # SI: m/s, m/s
+    ('reference', 15.0, 5.0)
+    """
     return Problem()
 
 
@@ -748,6 +826,19 @@ def read_yaml_mapping(path: Path, keys: str) -> dict:
 
 
 def load_problem(path: str | Path) -> Problem:
+    """A problem file (YAML), validated, every value in SI.
+
+    Values may carry units (``impact_velocity: 15 m/s``, ``gap_min: 0.2 mm``); a key
+    left out takes the reference value.  Bad input raises :class:`ProblemError`, whose
+    text names the file, the key path and what is allowed.
+
+    >>> p = shockopt.load_problem("problems/reference.yaml")
+    >>> p.design.gap_min                  # 0.2 mm in the file
+    0.0002
+    >>> shockopt.load_problem("missing.yaml")
+    Traceback (most recent call last):
+    shockopt.config.schema.ProblemError: missing.yaml: ...
+    """
     path = Path(path)
     label = str(path)
     raw = read_yaml_mapping(path, "name, model, target, ...")

@@ -1,9 +1,11 @@
 """Reading input files safely: YAML mappings and numeric CSV tables.
 
 Every failure raises :class:`InputFileError` whose text names the file and says
-what is wrong and what is allowed: a file that is not UTF-8 text, YAML that
-uses anchors/aliases (an alias bomb expands to gigabytes), repeats a key (the
-last one would silently win), nests deeper than ``MAX_DEPTH``; a CSV without
+what is wrong and what is allowed: a file that is not UTF-8 text, YAML whose
+anchors and aliases expand to more than ``MAX_VALUES`` values (an alias bomb
+expands to gigabytes; anchors, aliases and merge keys that share blocks are
+fine), repeats a key (the last one would silently win), nests deeper than
+``MAX_DEPTH``; a CSV without
 the expected columns, with a non-numeric or non-finite value (with its line).
 A 10^6-row CSV is read in about a second (numpy's parser; the slow row-by-row
 scan only runs to locate an error).
@@ -19,6 +21,9 @@ import yaml
 
 MAX_BYTES = 200 * 1024 * 1024  # no input file of shockopt is anywhere near this
 MAX_DEPTH = 40  # problem files nest 3-4 levels
+#: values a YAML file may hold once its aliases are expanded (the reference problem:
+#: about 60; a 50-scenario file with shared blocks a few thousand)
+MAX_VALUES = 100_000
 
 
 class InputFileError(ValueError):
@@ -52,17 +57,24 @@ def read_text(path: Path, what: str = "file") -> str:
 
 
 class _StrictLoader(yaml.SafeLoader):
-    """SafeLoader without aliases, without duplicate keys, with a depth limit."""
+    """SafeLoader without duplicate keys, with a depth limit and a limit on the size
+    its aliases expand to."""
 
     _depth = 0
 
+    def get_single_node(self):
+        node = super().get_single_node()
+        if node is not None and _expanded_size(node, {}) > MAX_VALUES:
+            raise yaml.MarkedYAMLError(
+                problem=f"its anchors and aliases (&name, *name) expand to more than "
+                f"{MAX_VALUES} values (an alias bomb?); share fewer or smaller blocks",
+                problem_mark=node.start_mark,
+            )
+        return node
+
     def compose_node(self, parent, index):
         if self.check_event(yaml.AliasEvent):
-            ev = self.peek_event()
-            raise yaml.MarkedYAMLError(
-                problem="anchors and aliases (&name, *name) are not allowed in shockopt files",
-                problem_mark=ev.start_mark,
-            )
+            return super().compose_node(parent, index)
         self._depth += 1
         try:
             if self._depth > MAX_DEPTH:
@@ -75,6 +87,8 @@ class _StrictLoader(yaml.SafeLoader):
             self._depth -= 1
 
     def construct_mapping(self, node, deep=False):
+        if isinstance(node, yaml.MappingNode):
+            self.flatten_mapping(node)  # merge keys (<<: *block) first, as SafeLoader does
         seen = {}
         for key_node, _ in node.value:
             key = self.construct_object(key_node, deep=True)
@@ -92,6 +106,22 @@ class _StrictLoader(yaml.SafeLoader):
                 )
             seen[key] = key_node.start_mark.line
         return super().construct_mapping(node, deep=deep)
+
+
+def _expanded_size(node, memo: dict) -> int:
+    """Values under ``node`` with every alias expanded (memoized: the graph is shared)."""
+    key = id(node)
+    if key not in memo:
+        memo[key] = MAX_VALUES + 1  # a cycle (a recursive alias) is too big
+        if isinstance(node, yaml.MappingNode):
+            total = 1 + sum(_expanded_size(k, memo) + _expanded_size(v, memo)
+                            for k, v in node.value)  # fmt: skip
+        elif isinstance(node, yaml.SequenceNode):
+            total = 1 + sum(_expanded_size(v, memo) for v in node.value)
+        else:
+            total = 1
+        memo[key] = min(total, MAX_VALUES + 1)
+    return memo[key]
 
 
 def read_yaml_mapping(path: Path, keys: str) -> dict:

@@ -78,6 +78,36 @@ class DesignResult:
     elapsed_s: float = 0.0
     document: dict | None = None  # what save() wrote of the report document (its PDF)
     compared: dict | None = None  # a user's part verified beside the design (compare_profile)
+    folder: Path | None = None  # where save() wrote it
+
+    def __repr__(self) -> str:
+        head = f"DesignResult({self.problem.name!r}, {self.method}, {self.status}"
+        if self.verified is None:
+            return head + (f": {self.message[:80]}" if self.message else "") + ")"
+        m = self.verified.metrics
+        broken = len(self.verified.limit_violations)
+        limits = "limits hold" if not broken else f"{broken} limit(s) broken"
+        where = f", folder {self.folder}" if self.folder else ""
+        return (
+            f"{head}, verified nrmse {m['nrmse'] * 100:.2f} %, peak error "
+            f"{m['peak_error'] * 100:+.2f} %, {limits}, "
+            f"{'MEETS' if self.met else 'does not meet'} the acceptance criteria{where})"
+        )
+
+    @property
+    def criteria(self) -> list[dict]:
+        """The report's first page as rows: every acceptance criterion and design limit
+        (what, required, value, margin, ok) on the verified run ([] without one)."""
+        from shockopt.output.document import verdict
+
+        return verdict(self.summary())[1] if self.verified is not None else []
+
+    @property
+    def met(self) -> bool:
+        """A design whose verified run meets every criterion and limit (``criteria``)."""
+        from shockopt.output.document import verdict
+
+        return self.ok and self.verified is not None and verdict(self.summary())[0]
 
     def compare_profile(self, path, part) -> None:
         """Verify a user's part (a Profile read from ``path``) with the same values as the
@@ -146,7 +176,8 @@ class DesignResult:
         ``pdf=False``: report.html without report.pdf."""
         from shockopt.output.writers import save_design
 
-        return save_design(self, Path(folder), pdf)
+        self.folder = save_design(self, Path(folder), pdf)
+        return self.folder
 
     def report(self) -> str:
         """The Markdown report (what ``report.md`` holds)."""

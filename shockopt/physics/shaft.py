@@ -31,6 +31,13 @@ class Profile:
     gap_m: np.ndarray
     reached_m: float  # deepest stroke of the nominal event; beyond it the gap is held
 
+    def __repr__(self) -> str:
+        h = self.gap_m * 1e3
+        return (
+            f"Profile({len(self.stroke_m)} points to {self.stroke_m[-1] * 1e3:.1f} mm, gap "
+            f"{h.min():.3f}-{h.max():.3f} mm, held from {self.reached_m * 1e3:.2f} mm)"
+        )
+
     def diameter_m(self, gap_radius: float) -> np.ndarray:
         return shaft_diameter(self.gap_m, gap_radius)
 

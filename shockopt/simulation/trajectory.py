@@ -1,7 +1,7 @@
 """``Trajectory``: named signals with units on one time base (a simulated or a
 predicted shock event), after python-control's ``TimeResponseData``.
 
->>> traj = shockopt.simulate(problem, gap=1.2e-3)
+>>> traj = shockopt.simulate(problem, gap="1.2 mm")
 >>> traj["muzzle_force_N"].max(), traj.summary["ended_by"]
 >>> traj.sample("stroke_m", [1e-3, 2e-3])   # any signal on any grid
 >>> traj.to_csv("trajectories.csv"); traj.plot("force.png", problem.curve)
@@ -40,6 +40,14 @@ class Trajectory:
     kind: str = "simulated"
     summary: dict = field(default_factory=dict)
     metrics: dict | None = None
+
+    def __repr__(self) -> str:
+        ended = self.summary.get("ended_by")
+        fit = f", nrmse {self.metrics['nrmse'] * 100:.2f} %" if self.metrics else ""
+        return (
+            f"Trajectory({self.kind}, {len(self.t)} samples to {self.t[-1] * 1e3:.3f} ms, "
+            f"peak {self.F_n.max() * 1e-6:.3f} MN{fit}" + (f", ended by {ended})" if ended else ")")
+        )
 
     @property
     def stroke(self):
