@@ -62,7 +62,7 @@ def test_reference_design_meets_acceptance(reference_design):
     header = (out / "profile.csv").read_text().splitlines()[0]
     assert header == "stroke_m,gap_m,shaft_diameter_m"
     report = (out / "report.md").read_text()
-    assert "machining table" in report and "shaft diameter [mm]" in report
+    assert "machining table" in report and "diameter d [mm]" in report
 
 
 def test_profile_is_machinable_and_inside_the_bounds(ref, reference_design):
@@ -105,13 +105,17 @@ def test_deterministic(ref):
 
 
 def test_known_gap_schedule_is_recovered(ref, tmp_path):
-    """A target simulated with a known h(t) is matched to verified nrmse <= 1 %."""
+    """A target simulated with a known h(t) is matched to verified nrmse <= 1 %.  Without
+    the taper limit: the known schedule's part is steeper than the default 0.5 mm/mm
+    near impact (it moves while the closing speed is still 0), so no part under it
+    reproduces that target (1.07 % with it)."""
     t = np.linspace(0, 0.012, 25)
     h = 1e-3 * (1.2 + 0.3 * np.sin(2 * np.pi * t / 0.012) + 0.4 * t / 0.012)
     sim = simulate(ref, Gap.schedule(t, h))
     rows = "\n".join(f"{a:.10g},{b:.10g}" for a, b in zip(sim.t, sim.F_n, strict=True))
     (tmp_path / "target.csv").write_text("time_s,force_N\n" + rows + "\n")
-    problem = validate({"target": {"kind": "csv", "file": "target.csv"}}, "known", tmp_path)
+    raw = {"target": {"kind": "csv", "file": "target.csv"}, "design": {"taper_limit": None}}
+    problem = validate(raw, "known", tmp_path)
     res, _ = solve_optimal(problem)
     assert res.status == "converged"
     assert verify(problem, res).metrics["nrmse"] <= 0.01
@@ -145,9 +149,13 @@ CONSTRAINTS = [
 @pytest.mark.parametrize("name,change,ratio", CONSTRAINTS, ids=[c[0] for c in CONSTRAINTS])
 def test_constraint_is_active_and_holds(ref, name, change, ratio):
     """The constrained optimum holds the constraint at its bound; released from there,
-    the optimizer leaves the bound and improves the fit: the constraint binds."""
-    res = _solve_small(variant(ref, design=change))
-    free = _solve_small(ref, start=res)
+    the optimizer leaves the bound and improves the fit: the constraint binds.  Each
+    against the optimum without the default taper limit, which alone keeps the gap
+    above 0.6 mm and the cannon's final speed near 11.2 m/s (the shipped designs hold
+    the taper: tests/test_workshop.py)."""
+    base = variant(ref, design={"taper_limit": None})
+    res = _solve_small(variant(base, design=change))
+    free = _solve_small(base, start=res)
     value = ratio(res, ref)
     if name == "gap_rate":
         assert value <= 1.0 * (1 + 1e-6) and value >= 0.99
@@ -221,7 +229,7 @@ def test_cut_short_solve_fails_and_looks_like_no_success(tmp_path, run_cli):
 
     out = tmp_path / "design"
     out.mkdir()
-    (out / "summary.json").write_text('{"status": "converged", "earlier": true}')
+    (out / "summary.json").write_text('{"status": "converged", "earlier": true, "provenance": {}}')
     f = tmp_path / "short.yaml"
     f.write_text(yaml.safe_dump({"solver": {"max_iter": 3}}))
     code, stdout, _ = run_cli("design", f, "--out", out)
@@ -251,7 +259,8 @@ def test_codesign_beats_gap_alone(codesign, reference_design):
     _, ref_s = reference_design
     s = codesign
     assert s["status"] == "converged"
-    assert s["verified"]["nrmse"] <= 0.035
+    # 3.52 % measured with the default taper limit (2.92 % without it, before the limit)
+    assert s["verified"]["nrmse"] <= 0.036
     assert s["verified"]["nrmse"] < ref_s["verified"]["nrmse"]
     assert s["predicted_vs_verified_nrmse"] <= 0.01
     problem = load_problem(ROOT / "problems/codesign.yaml")
@@ -359,10 +368,10 @@ def test_verified_limit_violation_is_not_presented_as_a_result(tmp_path, run_cli
     )
     out = tmp_path / "design"
     out.mkdir()
-    (out / "summary.json").write_text('{"earlier": true}')
+    (out / "summary.json").write_text('{"earlier": true, "provenance": {}}')
     code, _, err = run_cli("design", f, "--out", out, "--quiet", "--no-pdf")
     assert code == 4 and "peak chamber pressure" in err and "above its limit 150 MPa" in err
-    assert json.loads((out / "summary.json").read_text()) == {"earlier": True}
+    assert json.loads((out / "summary.json").read_text()) == {"earlier": True, "provenance": {}}
     s = json.loads((tmp_path / "design-failed" / "summary.json").read_text())
     assert s["status"] == "limit_violated" and not s["limits"]["chamber_pressure"]["ok"]
     assert s["limits"]["chamber_pressure"]["value"] > 150e6

@@ -126,7 +126,9 @@ def test_a_refined_transcription_on_equal_bounds_is_the_uniform_one(solved):
     assert np.allclose(trm.pack(initial_guess(pr, trm)[0]), w, rtol=1e-12, atol=1e-12)
     both = [ca.Function("nlp", [t.nlp["x"], t.nlp["p"]], [t.nlp["f"], t.nlp["g"]])
             for t in (tr, trm)]  # fmt: skip
-    (f0, g0), (f1, g1) = (fn(w, t.Ft) for fn, t in zip(both, (tr, trm), strict=True))
+    (f0, g0), (f1, g1) = (
+        fn(w, np.append(t.Ft, t.taper_factor)) for fn, t in zip(both, (tr, trm), strict=True)
+    )
     assert float(f1) == pytest.approx(float(f0), rel=1e-10)
     np.testing.assert_allclose(np.asarray(g1), np.asarray(g0), rtol=1e-9, atol=1e-9)
 

@@ -39,7 +39,8 @@ def test_the_force_jacobian_matches_finite_differences_where_the_dynamics_are_sm
     gap = Gap.profile(*part.as_table())
     sim, F, J = force_jacobian(ref, gap, COLUMNS)
     _, fn, q0 = force_samples(ref, gap)
-    assert np.allclose(F, sim.F_n, rtol=1e-9, atol=1e-3)  # the same run, sample by sample
+    # the same run, sample by sample (but the last: the run is cut between two samples)
+    assert np.allclose(F[:-1], sim.F_n[:-1], rtol=1e-9, atol=1e-3)
     smooth = sim.t <= 8e-3
     for j, col in enumerate(COLUMNS):
         d = 1e-5 * abs(q0[col]) if q0[col] else 1e-8  # 10 nm of gap offset
@@ -54,17 +55,25 @@ def test_the_force_jacobian_matches_finite_differences_where_the_dynamics_are_sm
 
 def test_the_peak_slope_matches_independent_simulations(ref, part):
     """Central differences of whole simulations (their own end detection) give the
-    sensitivities' slope of the peak, for model values and for a gap offset."""
+    sensitivities' slope of the peak, for model values and for a gap offset.
+
+    The simulations are the force-only ones the tolerance analysis runs (limits=False:
+    the balance's quadratures under error control, as in the sensitivities' graph).  With
+    the limits' total variations, whose integration leaves the step choice to the states
+    alone, a step of 1e-4 of K moved the peak by 2 % more than its slope: both runs are
+    within 1.4e-7 of a run at rtol 1e-11, but their step patterns differ."""
+
+    def peak(problem, error=(0.0, 0.0, 0.0, 0.0)):
+        return simulate_part(problem, part, error, limits=False).metrics["peak_error"]
+
     g = peak_slopes(ref, Gap.profile(*part.as_table()), COLUMNS)
     for j, key in enumerate(("consistency", "pad_stiffness", "impact_velocity")):
         v = getattr(ref.model, key)
         d = 1e-4 * v
-        up = simulate_part(ref.with_model(**{key: v + d}), part).metrics["peak_error"]
-        down = simulate_part(ref.with_model(**{key: v - d}), part).metrics["peak_error"]
+        up, down = peak(ref.with_model(**{key: v + d})), peak(ref.with_model(**{key: v - d}))
         assert g[j] == pytest.approx((up - down) / (2 * d), rel=1e-2)
     d = 1e-7  # 0.1 um of gap offset
-    up = simulate_part(ref, part, (d, 0, 0, 0)).metrics["peak_error"]
-    down = simulate_part(ref, part, (-d, 0, 0, 0)).metrics["peak_error"]
+    up, down = peak(ref, (d, 0, 0, 0)), peak(ref, (-d, 0, 0, 0))
     assert g[3] == pytest.approx((up - down) / (2 * d), rel=1e-2)
     # the signs a test engineer expects: thicker oil and a faster shot raise the peak,
     # a wider gap lowers it

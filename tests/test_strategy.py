@@ -4,6 +4,7 @@ one still progressing goes on, a finer mesh is not worse than the coarser one.""
 from __future__ import annotations
 
 import functools
+import re
 from pathlib import Path
 from types import SimpleNamespace
 
@@ -116,10 +117,12 @@ def test_when_every_fine_optimum_verifies_worse_the_coarse_part_is_the_design(mo
 
     monkeypatch.setattr(strategy, "WORSE_THAN_COARSE", -0.01)
     monkeypatch.setattr(candidates, "END_SLACK", 50)
-    tight = {"pressure_limit": "150 MPa", "limit_tolerance": 0}
+    # without the taper limit, as it was measured (with 0.5 mm/mm its third fine start,
+    # the reverse method's, runs to 500 iterations)
+    tight = {"pressure_limit": "150 MPa", "limit_tolerance": 0, "taper_limit": None}
     r = design(Problem(design=tight), baseline=False)
     coarse, stages = r.info["stages"][0], r.info["stages"]
-    fine = [s for s in stages if s["intervals"] == 100]
+    fine = [s for s in stages if s["intervals"] == 100 and "backed off" not in s["stage"]]
     assert "coarse mesh" in coarse["stage"] and coarse["status"] == "converged"
     assert len(fine) == 3 and all(st["status"] == "converged" for st in fine)
     assert "40-interval solution is the design" in r.info["fallback"]
@@ -297,29 +300,39 @@ def test_max_iter_0_evaluates_the_start_only():
 
 # ----------------------------------------------------------------------- limits back-off
 def _tight(backoff_passes: int) -> Problem:
-    """The reference with its pressure limit active (150 MPa) and no tolerance."""
+    """The reference with its pressure limit active (150 MPa) and no tolerance, without
+    the taper limit, as measured (with the default 0.5 mm/mm its part takes two passes,
+    pressure x0.9983 then x0.9980)."""
     return Problem(
-        design={"pressure_limit": "150 MPa", "limit_tolerance": 0},
+        design={"pressure_limit": "150 MPa", "limit_tolerance": 0, "taper_limit": None},
         solver={"intervals": 40, "continuation": False, "backoff_passes": backoff_passes},
     )
 
 
 def test_a_part_above_a_path_limit_between_the_points_is_backed_off_until_it_holds():
-    """The collocation holds 150 MPa at its points, its part goes above it between them.
-    Solved again with the limit scaled by limit / verified peak (warm, one pass), the part
-    holds it with no tolerance, at a fit within 0.01 point, and the stages say so."""
+    """The collocation holds 150 MPa and 5 mm/ms at its points; its part, as machined
+    (linear between the points) and judged on the continuous run, goes above both
+    between them: at 40 intervals the gap rate by 29 % (the piston meets a chord at the
+    speed it had at its start, where the speed falls steeply).  Solved again with each
+    limit scaled, warm, the part holds both with no tolerance.  The first pass scales by
+    limit / verified value; the next ones on the secant through the passes (the gap rate
+    went 5.17 -> 5.04 -> 5.006 mm/ms over three proportional passes and stayed 0.12 %
+    above; on the secant it holds after three).  The fit moves by 0.06 point: the gap
+    rate backed off to 0.74 of its limit at the points."""
     plain, backed = design(_tight(0), baseline=False), design(_tight(3), baseline=False)
-    peak = plain.verified.trajectory.summary["limits"]["chamber_pressure"]["value"]
-    assert plain.status == "limit_violated" and peak > 150e6
+    rows = plain.verified.trajectory.summary["limits"]
+    peak, rate = rows["chamber_pressure"]["value"], rows["gap_rate"]["value"]
+    assert plain.status == "limit_violated" and peak > 150e6 and rate > 1.25 * 5.0
     assert backed.status == "converged" and backed.verified.limit_violations == []
     assert backed.verified.trajectory.summary["limits"]["chamber_pressure"]["value"] <= 150e6
+    assert backed.verified.trajectory.summary["limits"]["gap_rate"]["value"] <= 5.0
     passes = [s for s in backed.info["stages"] if "limits backed off" in s["stage"]]
-    assert len(passes) == 1 and passes[0]["status"] == "converged"
-    factor = backed.info["backoff"]["factors"]["pressure"]
-    assert factor == pytest.approx(150e6 / peak * (1 - MARGINS[0]), rel=1e-9)
+    assert 1 <= len(passes) <= 3 and all(p["status"] == "converged" for p in passes)
+    first = re.search(r"pressure x([0-9.]+)", passes[0]["stage"]).group(1)
+    assert float(first) == pytest.approx(150e6 / peak * (1 - MARGINS[0]), abs=1e-4)
     assert backed.info["backoff"]["ended"] == "the part holds the path limits"
     nrmse = (plain.verified.metrics["nrmse"], backed.verified.metrics["nrmse"])
-    assert abs(nrmse[1] - nrmse[0]) <= 1e-4, nrmse
+    assert abs(nrmse[1] - nrmse[0]) <= 1e-3, nrmse
 
 
 def test_the_half_sine_part_holds_its_limits_after_the_back_off():
@@ -331,10 +344,13 @@ def test_the_half_sine_part_holds_its_limits_after_the_back_off():
     stages = r.info["stages"]
     backed = [i for i, s in enumerate(stages) if "limits backed off" in s["stage"]]
     assert backed and stages[backed[-1]]["verified_limits_ok"]
-    before = stages[backed[0] - 1]
-    assert before["status"] == "converged" and before["verified_limits_ok"] is False
+    # the part it backed off: the last converged stage before it (another start may have
+    # been tried and failed in between)
+    before = [st for st in stages[: backed[0]] if st["status"] == "converged"][-1]
+    assert before["verified_limits_ok"] is False
     assert abs(r.verified.metrics["nrmse"] - before["verified_nrmse"]) <= 1e-3
-    assert set(r.info["backoff"]["factors"]) <= {"pressure", "gap_rate"}
+    # the time transcription's path limits (the part's taper too: 0.5 mm/mm by default)
+    assert set(r.info["backoff"]["factors"]) <= {"pressure", "gap_rate", "taper"}
 
 
 def _limits(**rows):

@@ -23,6 +23,7 @@ PATH_LIMITS = {
     "gap_rate": "gap_rate",
     "stroke": "stroke",
     "recoil_travel": "recoil_travel",
+    "taper": "taper",  # the machined part's |dh/ds| (both transcriptions)
 }
 #: a back-off aims this far inside the limit (below design.limit_tolerance, 1e-3 by
 #: default, so that the part lands within it, and on it with limit_tolerance 0); a pass
@@ -38,11 +39,20 @@ def excess(res: OcpResult) -> float:
     return max((-r["margin"] for r in rows.values() if r["margin"] is not None), default=0.0)
 
 
-def tightened(res: OcpResult, factors: dict, margin: float = MARGINS[0]) -> dict | None:
+def tightened(
+    res: OcpResult, factors: dict, margin: float = MARGINS[0], previous=None
+) -> dict | None:
     """The path-limit factors for the next pass: ``factors`` (those of ``res``'s solve),
     each exceeded path limit's scaled by limit / verified value x (1 - margin).  None when
     the part holds every limit, or breaks one that is not a collocated path limit (the
-    gap bounds hold between the points; a bottoming-out no factor undoes)."""
+    gap bounds hold between the points; a bottoming-out no factor undoes).
+
+    ``previous``: (factors, verified limit rows) of the pass before ``res``.  Where that
+    pass had another factor for a limit and another verified value, the factor comes
+    from the secant through both passes when it is tighter (:func:`_secant`): the
+    verified value does not scale with the bound.  On the reference at 40 intervals with
+    the pressure at 150 MPa the gap rate went 5.17 -> 5.04 -> 5.006 mm/ms over three
+    proportional passes (factors 0.773, 0.748, 0.742) and stayed 0.12 % above."""
     rows = res.verified_limits
     if res.verified_limits_ok or not rows:
         return None
@@ -57,7 +67,29 @@ def tightened(res: OcpResult, factors: dict, margin: float = MARGINS[0]) -> dict
     for k, r in over.items():  # the pressure's and the damper force's are the same
         name = PATH_LIMITS[k]
         ratios[name] = min(ratios.get(name, 1.0), r["limit"] / r["value"] * (1 - margin))
-    return {**factors, **{n: factors.get(n, 1.0) * q for n, q in ratios.items()}}
+    out = {**factors, **{n: factors.get(n, 1.0) * q for n, q in ratios.items()}}
+    if previous is not None:
+        for k, r in over.items():
+            name = PATH_LIMITS[k]
+            f = _secant(previous, k, factors.get(name, 1.0), r, margin)
+            if f is not None:
+                out[name] = min(out[name], f)
+    return out
+
+
+def _secant(previous, key, f_now, row, margin) -> float | None:
+    """The factor at which the verified value of limit ``key`` lands on limit x
+    (1 - margin), on the secant through the previous pass and this one (None when they
+    do not define one that tightens); at most halving the factor in one pass."""
+    f_before = previous[0].get(PATH_LIMITS[key], 1.0)
+    r_before = previous[1].get(key) if previous[1] else None
+    if r_before is None or abs(f_now - f_before) < 1e-12:
+        return None
+    slope = (row["value"] - r_before["value"]) / (f_now - f_before)
+    if slope <= 0:
+        return None
+    f = f_now + (row["limit"] * (1 - margin) - row["value"]) / slope
+    return max(f, 0.5 * f_now) if f < f_now else None
 
 
 def holds_better(new: OcpResult, old: OcpResult) -> bool:

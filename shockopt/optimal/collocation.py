@@ -46,7 +46,14 @@ from shockopt.optimal.base import (
     violations_by_name,
 )
 from shockopt.optimal.formulation import PATH_CONSTRAINTS, Formulation
-from shockopt.physics.model import INDEX, NX, SCALES, initial_state, model_function
+from shockopt.physics.model import (
+    INDEX,
+    NX,
+    SCALES,
+    closing_speed,
+    initial_state,
+    model_function,
+)
 from shockopt.physics.parameters import PARAM_NAMES
 
 H_SCALE = 1e-3  # m: the gap state is ln(h / H_SCALE)
@@ -112,9 +119,10 @@ class TimeCollocation(Transcription):
         Xk, Xc = ca.SX.sym("Xk", NZ), ca.SX.sym("Xc", NZ, deg)
         U, P = ca.SX.sym("U"), ca.SX.sym("P", len(f.free))
         Ft, T = ca.SX.sym("Ft", deg), ca.SX.sym("T")  # target at the points [N], end time
+        taper_factor = ca.SX.sym("taper_factor")  # the back-off's factor on the taper limit
         p = f.params(P)
         Z = ca.horzcat(Xk, Xc)
-        eqs, paths, fit, reg = [], [], 0, 0
+        eqs, paths, tapers, fit, reg = [], [], [], 0, 0
         for j in range(deg):
             xj = Xc[:NX, j] * SCALES
             hj = ca.exp(Xc[NX, j]) * H_SCALE
@@ -126,10 +134,15 @@ class TimeCollocation(Transcription):
             reg += self.B[j] * dtau * (LN_RATE * U) ** 2  # (d ln h / d tau)^2
             values = f.path_values(xj, hj * LN_RATE * U, T, out)
             paths.append(ca.vertcat(*[values[c.name] for c in PATH_CONSTRAINTS]))
-        rate_start = f.gap_rate(ca.exp(Xk[NX]) * H_SCALE * LN_RATE * U, T)
+            tapers += f.taper(hj * LN_RATE * U, T, V, taper_factor)
+        h0 = ca.exp(Xk[NX]) * H_SCALE
+        rate_start = f.gap_rate(h0 * LN_RATE * U, T)
+        # the taper at the interval's start too: at impact V = 0, and the part's first chord
+        # (from s = 0) is twice as steep as dh/dt / V at the first point
+        tapers += f.taper(h0 * LN_RATE * U, T, closing_speed(Xk[:NX] * SCALES), taper_factor)
         return ca.Function(
             "interval",
-            [Xk, Xc, U, P, Ft, T, width],
+            [Xk, Xc, U, P, Ft, T, width, taper_factor],
             [
                 ca.vertcat(*eqs),
                 ca.mtimes(Z, ca.DM(self.D)),
@@ -137,6 +150,7 @@ class TimeCollocation(Transcription):
                 reg,
                 ca.horzcat(*paths),
                 rate_start,
+                ca.vertcat(*tapers) if tapers else ca.DM.zeros(0, 1),
             ],
         )
 
@@ -163,8 +177,9 @@ class TimeCollocation(Transcription):
         Xk, Xc = ca.MX.sym("Xk", NZ, N), ca.MX.sym("Xc", NZ, deg * N)
         U, XN, P = ca.MX.sym("U", 1, N), ca.MX.sym("XN", NZ), ca.MX.sym("P", nf)
         Tm, Ts, p_sym, Ft_all, tail = self._target()
-        eqs, x_end, fit, reg, path, rate0 = self._interval().map(N)(
-            Xk, Xc, U, P, Ft_all, Tm, ca.DM(self.dtau).T
+        taper_factor = ca.MX.sym("taper_factor")
+        eqs, x_end, fit, reg, path, rate0, taper = self._interval().map(N)(
+            Xk, Xc, U, P, Ft_all, Tm, ca.DM(self.dtau).T, taper_factor
         )
         # nrmse^2 over the target's duration D: the event's [0, T] and the tail after T
         D = f.problem.curve.duration
@@ -184,21 +199,27 @@ class TimeCollocation(Transcription):
             ("gap_rate", ca.vec(rate0), -1.0, 1.0),
             *terminal,
         ]
+        if f.problem.design.taper_limit is not None:  # the machined part's |dh/ds|
+            rows.append(("taper", ca.vec(taper), -ca.inf, 0.0))
         self.g, self.g_names, self.lbg, self.ubg = stack_rows(rows)
         self._bounds0 = (self.lbg.copy(), self.ubg.copy())
         w = ca.vertcat(ca.vec(Xk), ca.vec(Xc), ca.vec(U), XN, P, Ts)
         J = fit_total + f.regularization * ca.sum2(reg)
-        self.nlp = {"x": w, "p": ca.vec(p_sym), "f": J, "g": self.g}
-        self.fit_fun = ca.Function("fit", [w, ca.vec(p_sym)], [fit_total])
+        self.nlp = {"x": w, "p": ca.vertcat(ca.vec(p_sym), taper_factor), "f": J, "g": self.g}
+        self.taper_factor = 1.0
+        self.fit_fun = ca.Function("fit", [w, ca.vec(p_sym), taper_factor], [fit_total])
         self.sizes = (NZ * N, NZ * deg * N, N, NZ, nf, int(f.free_end_time))
         self._variable_bounds()
 
     def tighten(self, factors: dict) -> None:
         """Scale the bounds of the named path constraints (``PATH_CONSTRAINTS`` names:
         stroke, pressure, gap_rate) by their factors, at every collocation point (and the
-        gap rate at the interval starts); {} restores the problem's own limits."""
+        gap rate at the interval starts too), and the taper limit by its factor (an NLP
+        parameter: its rows are bounded by 0); {} restores the problem's own limits."""
         names = [c.name for c in PATH_CONSTRAINTS]
-        self.lbg, self.ubg = scaled_bounds(self.g_names, *self._bounds0, factors, names)
+        others = {k: v for k, v in factors.items() if k != "taper"}
+        self.lbg, self.ubg = scaled_bounds(self.g_names, *self._bounds0, others, names)
+        self.taper_factor = float(factors.get("taper", 1.0))
 
     def _path_bounds(self):
         lo = np.tile([c.lower for c in PATH_CONSTRAINTS], self.deg * self.N)
@@ -246,7 +267,8 @@ class TimeCollocation(Transcription):
         """``warm``: a previous result's ``warm`` (its iterate and multipliers, and its last
         barrier parameter) to go on from where that solve stopped (see
         :func:`warm_options`); ``guess`` is then not read."""
-        args = {"p": self.Ft, "lbx": self.lbx, "ubx": self.ubx, "lbg": self.lbg, "ubg": self.ubg}
+        p = np.append(self.Ft, self.taper_factor)
+        args = {"p": p, "lbx": self.lbx, "ubx": self.ubx, "lbg": self.lbg, "ubg": self.ubg}
         if warm is None:
             args["x0"] = self.pack(guess)
         sol, st, elapsed = run_ipopt("shock_ocp", self.nlp, self.solver, self._solvers, args,
@@ -286,7 +308,7 @@ class TimeCollocation(Transcription):
         )  # fmt: skip
         return OcpResult(
             **solver_fields(sol, st, elapsed, viol),
-            fit_nrmse=float(np.sqrt(float(self.fit_fun(w, self.Ft)))),
+            fit_nrmse=float(np.sqrt(float(self.fit_fun(w, self.Ft, self.taper_factor)))),
             t=t,
             x=x,
             h=h,

@@ -68,6 +68,8 @@ PATH_CONSTRAINTS = (
 #: instead made the gap close fast at the end of the stroke: the part broke the gap-rate
 #: limit by 60 %
 END_FORCE = 1e-3
+#: the closing speed's guard in the taper constraint [m/s] (Formulation.taper)
+TAPER_SPEED = 1e-5
 
 
 @dataclass(frozen=True)
@@ -158,6 +160,23 @@ class Formulation:
             "recoil_travel": state(x, "x1") / pr.model.recoil_length,
             "gap_rate": self.gap_rate(dh_dtau, T),
         }
+
+    def taper(self, dh_dtau, T, V, factor=1.0):
+        """The machined part's taper |dh/ds| = |dh/dt| / V <= factor x taper limit, as two
+        rows <= 0: +-dh/dt - factor x limit x sqrt(V^2 + TAPER_SPEED^2), over limit x V0.
+        Multiplied out, not divided by the closing speed, which is 0 at impact and below
+        the smoothing speed v_eps at the end (divided, the rows' derivatives reached
+        1 / TAPER_SPEED there and starts that converge without the limit failed); guarded
+        by V + v_eps instead of the root, the reference part's last chords were twice as
+        steep as the limit.  ``factor``: the back-off's (an NLP parameter).  [] without
+        a taper limit."""
+        pr, d = self.problem, self.problem.design
+        if d.taper_limit is None:
+            return []
+        dh_dt = dh_dtau / T
+        allowed = factor * d.taper_limit * ca.sqrt(V**2 + TAPER_SPEED**2)
+        scale = d.taper_limit * pr.model.impact_velocity
+        return [(dh_dt - allowed) / scale, (-dh_dt - allowed) / scale]
 
     def gap_rate(self, dh_dtau, T):
         """The scaled gap-rate constraint value: dh/dt / rate limit, dh/dt = dh/dtau / T."""

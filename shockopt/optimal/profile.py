@@ -217,7 +217,7 @@ class ProfileCollocation(Transcription):
         """Scale the bounds of the named path constraints (of PATHS; the others, such as
         the gap rate, are not this transcription's) by their factors, at every point of
         every scenario; {} restores the problem's own limits (strategy.back_off)."""
-        self._factors = {k: v for k, v in factors.items() if k in PATHS}
+        self._factors = {k: v for k, v in factors.items() if k in PATHS or k == "taper"}
 
     def _bounds(self, built) -> tuple:
         """(lbg, ubg) of a built NLP with the backed-off path limits."""

@@ -37,6 +37,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from shockopt import progress
 from shockopt.config.schema import Problem
 from shockopt.optimal.backoff import MARGINS, describe, holds_better, tightened
 from shockopt.optimal.base import Guess, OcpResult, Transcription, resample_guess, states_on
@@ -203,12 +204,11 @@ def solve_on_mesh(
     its part verifies worse (by WORSE_THAN_COARSE, or breaks a limit or the end
     condition the coarse part holds), or none converged, the converged coarse solution
     is the design (``info['fallback']``), else the fine one; with ``limits_backoff``
-    either is backed off where its part breaks a path limit (:func:`back_off`).  With
-    neither, the last failure.  ``info['explored']`` says when a poor fit alone asked
-    for another start (the comment above WORSE_THAN_COARSE)."""
-    s = problem.solver
+    either is backed off where its part breaks a path limit (:func:`back_off`; a fine part
+    above a limit first, :func:`_backed_off_fine`).  With neither, the last failure.
+    ``info['explored']``: a poor fit alone asked for another start (WORSE_THAN_COARSE)."""
+    s, tr, rc, trc, fine = problem.solver, transcribe(problem), None, None, []
     coarse_n = max(10, round(s.coarse_fraction * s.intervals))
-    tr, rc, trc, fine = transcribe(problem), None, None, []
     if s.continuation and coarse_n < s.intervals:
         coarse = problem.model_copy(update={"solver": s.model_copy(update={"intervals": coarse_n})})
         if coarse_n > DIRECT_INTERVALS:  # the coarse mesh by continuation too (backed off)
@@ -218,8 +218,7 @@ def solve_on_mesh(
             label = f"{name}, coarse mesh ({coarse_n} intervals)"
             rc = _attempt(problem, trc, starts[0][1](trc), info, label, verbose)
         if rc.status == "converged":
-            again = lambda tr: refine_guess(problem, tr, rc)  # noqa: E731
-            label = " from the coarse solution"
+            again, label = (lambda tr: refine_guess(problem, tr, rc)), " from the coarse solution"
             fine.append((label, again, False))
             if tr.curvature_retry:
                 fine.append((f"{label}, {CURVATURE_TEST}", again, True))
@@ -240,16 +239,39 @@ def solve_on_mesh(
     tr, best = (tr, None) if best is None else refine(problem, tr, best, info, name, verbose)
     if best is not None and _good_enough(best, rc, s):
         return back_off(problem, tr, best, info, name, verbose) if limits_backoff else best
-    info.pop("mesh", None)  # not the design's
+    if best is not None and limits_backoff and best.verified_limits_ok is False:
+        best, good = _backed_off_fine(problem, tr, best, rc, info, name, verbose)
+        if good:
+            return best
+    info.pop("mesh", None)
     if rc is not None and rc.status == "converged":
-        why = (f"every {s.intervals}-interval optimum verifies worse ({_fit(best):.2%} at "
-               f"best, against {_fit(rc):.2%})" if best is not None  # a poor local optimum
-               else f"on {s.intervals} intervals no start converged")  # fmt: skip
+        why = _why_fallback(s, best, rc)
         info["fallback"] = f"{name}: the {coarse_n}-interval solution is the design ({why})"
         if limits_backoff and trc is not None:  # (a continued coarse mesh was backed off)
             return back_off(coarse, trc, rc, info, f"{name}, {coarse_n} intervals", verbose)
         return rc
     return best or last
+
+
+def _why_fallback(s, best, rc) -> str:
+    if best is None:
+        return f"on {s.intervals} intervals no start converged"
+    worse = "breaks a limit" if best.verified_limits_ok is False else "verifies worse"
+    fits = f"{_fit(best):.2%} at best, against {_fit(rc):.2%}"
+    return f"every {s.intervals}-interval optimum {worse} ({fits})"
+
+
+def _backed_off_fine(problem, tr, best, rc, info, name, verbose):
+    """(the fine part backed off, whether it now beats the coarse one): a fine part that
+    breaks a path limit between its points (judged on the continuous run) may hold them
+    backed off and still fit better.  The co-design's 100-interval part verified at
+    3.51 % above the gap-rate limit, against the coarse part's 3.59 %, and was left for
+    the coarse one before this; backed off it holds them at 3.52 %."""
+    backed = back_off(problem, tr, best, info, name, verbose)
+    good = _good_enough(backed, rc, problem.solver)
+    if not good:
+        info.pop("backoff", None)
+    return backed, good
 
 
 def _why_explored(name: str, s, best: OcpResult, label: str) -> str:
@@ -314,7 +336,7 @@ def _attempt(problem, tr, guess, info, name, verbose, near_solution=False, warm=
     res.mesh = getattr(tr, "mesh", None)
     if res.status == "converged":
         verify(problem, res)
-    info["stages"].append({**_stage(name, res), "restarts": restarts})
+    _record(info, {**_stage(name, res), "restarts": restarts})
     return res
 
 
@@ -382,10 +404,10 @@ def back_off(problem: Problem, tr, res: OcpResult, info: dict, name: str, verbos
     if (not hasattr(tr, "tighten") or res.status != "converged" or res.warm is None
             or res.verified_limits_ok is not False):  # fmt: skip
         return res
-    best, kept, factors = res, {}, {}
+    best, kept, factors, previous = res, {}, {}, None
     ended = "solver.backoff_passes used up" if s.backoff_passes else "solver.backoff_passes is 0"
     for k in range(1, s.backoff_passes + 1):
-        tries = [tightened(res, factors, margin) for margin in MARGINS]
+        tries = [tightened(res, factors, margin, previous) for margin in MARGINS]
         if tries[0] is None:
             ended = "a limit that no back-off moves is broken"
             break
@@ -396,6 +418,7 @@ def back_off(problem: Problem, tr, res: OcpResult, info: dict, name: str, verbos
         if rk.status != "converged":
             ended = f"pass {k} did not converge"
             break
+        previous = (factors, res.verified_limits)
         res, factors = rk, new
         if holds_better(res, best):
             best, kept = res, factors
@@ -466,6 +489,12 @@ def refine_guess(problem: Problem, tr: Transcription, rc: OcpResult):
     return g
 
 
+def _record(info: dict, entry: dict) -> None:
+    """A stage into ``info['stages']``, and to the progress display."""
+    info["stages"].append(entry)
+    progress.stage(entry)
+
+
 def _stage(name, r: OcpResult) -> dict:
     return {
         "stage": name,
@@ -499,14 +528,15 @@ def _solve_scenarios(problem: Problem, verbose: bool) -> tuple[OcpResult, dict]:
     if start and res0.status == "converged":
         tr0 = ProfileShooting(Formulation.of(nominal), problem.solver)
         res0 = tr0.solve(Guess(None, None, None, start, res0.profile), verbose)
-        info["stages"].append(_stage("nominal values only: with the static parameters, "
+        _record(info, _stage("nominal values only: with the static parameters, "
                                      "single shooting", res0))  # fmt: skip
     info["nominal_only"] = res0
     f = Formulation.of(problem)
     if res0.status != "converged" or (len(f.scenarios) == 1 and f.nominal_index() == 0):
         return _with_totals(res0, info)  # one scenario with the problem's own values
     tr = ProfileShooting(f, problem.solver)
-    res = tr.solve(Guess(None, None, None, dict(res0.params), res0.profile), verbose)
     n, how = len(f.scenarios), problem.design.robust
-    info["stages"].append(_stage(f"one part for {n} scenarios ({how}), single shooting", res))
+    progress.say(f"one part for {n} scenarios ({how}), single shooting: solving ...")
+    res = tr.solve(Guess(None, None, None, dict(res0.params), res0.profile), verbose)
+    _record(info, _stage(f"one part for {n} scenarios ({how}), single shooting", res))
     return _with_totals(res, info)

@@ -39,7 +39,10 @@ from shockopt.simulation.simulate import (
 def force_samples(problem: Problem, gap: Gap, params=None):
     """(the nominal run, a CasADi Function q -> the muzzle force at the run's samples,
     the nominal q), q = (p, hp): the run's chunks as one graph, its end held."""
-    sim = simulate(problem, gap, params)
+    # the same integration as the graph's (the balance, no limits' variations), so that
+    # the graph reproduces the run sample by sample; its last sample is the grid's, one
+    # step past the run's cut end
+    sim = simulate(problem, gap, params, limits=False)
     if sim.summary["ended_by"] == "stroke_limit":
         raise SimulationError("the run bottoms out: its metrics have no derivative there")
     so, law = problem.simulation, problem.model.damping_law
