@@ -170,7 +170,13 @@ def cmd_design(args) -> int:
             f"({s.intervals} intervals, degree {s.degree})...",
             flush=True,
         )
-    result = design(problem, args.method, allow_violations=args.allow_limit_violations)
+    from shockopt import progress
+
+    line = _progress_line() if not args.quiet else None
+    with progress.shown_by(line):
+        result = design(problem, args.method, allow_violations=args.allow_limit_violations)
+    if line is not None:
+        print("\r\033[K", end="", file=sys.stderr, flush=True)  # the line gives way
     if compare is not None and result.verified is not None:
         result.compare_profile(args.compare, compare)
     where = result.save(out, pdf=not args.no_pdf)
@@ -351,6 +357,31 @@ def cmd_tolerance(args) -> int:
     return EXIT_OK
 
 
+def _progress_line():
+    """The solve's progress on one line of stderr when it is a terminal (the stage, its
+    iterations, the best verified fit so far), else None."""
+    import os
+    import re
+
+    if not sys.stderr.isatty():
+        return None
+    best = [None]
+
+    def show(text):
+        m = re.search(r"verified ([0-9.]+) %", text)
+        if m:
+            fit = float(m.group(1))
+            best[0] = fit if best[0] is None else min(best[0], fit)
+        head = f"best so far {best[0]:.2f} % | " if best[0] is not None else ""
+        try:  # the terminal it is printed on
+            width = os.get_terminal_size(sys.stderr.fileno()).columns - 1
+        except OSError:
+            width = 99
+        print(f"\r\033[K{(head + text)[:width]}", end="", file=sys.stderr, flush=True)
+
+    return show
+
+
 def _progress_bar():
     """A progress bar on stderr when it is a terminal, else nothing."""
     show = sys.stderr.isatty()
@@ -381,8 +412,17 @@ def _allow(p):
     )
 
 
+class _OneLineParser(argparse.ArgumentParser):
+    """argparse with one line on a usage error (naming the option and where to read
+    more) instead of its usage block; exit 2 as for any bad input."""
+
+    def error(self, message):
+        print(f"error: {self.prog}: {message} (see {self.prog} --help)", file=sys.stderr)
+        raise SystemExit(2)
+
+
 def build_parser() -> argparse.ArgumentParser:
-    ap = argparse.ArgumentParser(
+    ap = _OneLineParser(
         prog="shockopt",
         description="Design the throttle core shaft of a hydraulic shock wave simulator.",
     )

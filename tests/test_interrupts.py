@@ -30,7 +30,9 @@ def earlier(tmp_path):
     """An earlier result in place: the folder a new run would replace."""
     out = tmp_path / "runs" / "design"
     out.mkdir(parents=True)
-    (out / "summary.json").write_text('{"status": "converged", "earlier": true}\n')
+    (out / "summary.json").write_text(
+        '{"status": "converged", "earlier": true, "provenance": {}}\n'
+    )
     (out / "profile.csv").write_text("stroke_m,gap_m\n0,1e-3\n0.1,1e-3\n")
     return out
 
@@ -232,7 +234,7 @@ def test_ctrl_c_during_a_tolerance_analysis_stops_its_dask_cluster(tmp_path):
                  "    consistency: {rel_std: 5 %}\n")  # fmt: skip
     out = tmp_path / "tolerance"
     out.mkdir()
-    (out / "summary.json").write_text('{"earlier": true}\n')
+    (out / "summary.json").write_text('{"earlier": true, "provenance": {}}\n')
     earlier = snapshot(out)
     profile = ROOT / "results" / "reference" / "design" / "profile.csv"
     proc = start("tolerance", f, "--profile", profile, "--out", out, "--workers", "2")

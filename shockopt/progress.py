@@ -1,0 +1,35 @@
+"""Progress of long runs for a person at a terminal: the stage, its iterations, the
+best verified fit so far.  Silent unless a sink is installed: the command line installs
+one on a terminal without ``--quiet`` (cli._progress_line); the API and the tests see
+nothing."""
+
+from __future__ import annotations
+
+import contextlib
+
+_sink = None
+
+
+@contextlib.contextmanager
+def shown_by(sink):
+    """Send progress to ``sink(text)`` within the block."""
+    global _sink
+    before, _sink = _sink, sink
+    try:
+        yield
+    finally:
+        _sink = before
+
+
+def say(text: str) -> None:
+    if _sink is not None:
+        _sink(text)
+
+
+def stage(entry: dict) -> None:
+    """A finished solve stage (strategy's stage record)."""
+    if _sink is None:
+        return
+    fit = entry.get("verified_nrmse")
+    fit = f", verified {fit * 100:.2f} %" if fit is not None else ""
+    say(f"{entry['stage']}: {entry['status']}, {entry['iterations']} iterations{fit}")
