@@ -14,7 +14,8 @@ Runs, through the command line exactly as a user would (user runs without
       --out results/reference/tolerance
   shockopt report results/reference/design   (now with the tolerance analysis of its part)
 and renders the first page of results/reference/design/report.pdf to
-results/reference/report-page1.png (poppler's pdftoppm) for the README.
+results/reference/report-page1.png (poppler's pdftoppm) for the README, whose
+results block it then writes from the summaries (benchmarks/readme_figures.py).
 """
 
 from __future__ import annotations
@@ -58,3 +59,5 @@ if __name__ == "__main__":
                         "results/reference/report-page1"], check=True)  # fmt: skip
     else:
         sys.exit("no report.pdf or no pdftoppm: install chromium and poppler-utils")
+    # the README's figures of these results, written from them (tests check the block)
+    subprocess.run([sys.executable, "benchmarks/readme_figures.py"], check=True)

@@ -1,0 +1,143 @@
+"""The README's figures of the shipped results, written from results/ (never by hand).
+
+    python benchmarks/readme_figures.py        # rewrite the README's block from results/
+
+``benchmarks/regenerate_results.py`` runs it last; ``tests/test_readme_figures.py``
+checks that the README's block is what results/ gives, so the two cannot drift.
+The block lies between ``<!-- results:begin -->`` and ``<!-- results:end -->``.
+"""
+
+from __future__ import annotations
+
+import json
+import re
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parent.parent
+BEGIN, END = "<!-- results:begin -->", "<!-- results:end -->"
+
+
+def _summary(root: Path, folder: str) -> dict:
+    return json.loads((root / "results" / folder / "summary.json").read_text())
+
+
+def _pct(x: float, spec: str = ".2f") -> str:
+    return format(x * 100, spec)
+
+
+def render(root: Path = ROOT) -> str:
+    """The block, from results/ under ``root``."""
+    ref, co = _summary(root, "reference/design"), _summary(root, "codesign/design")
+    rev, rob = _summary(root, "reference/reverse"), _summary(root, "robust/design")
+    tol = _summary(root, "reference/tolerance")
+    mesh = co["mesh"].get("refinement")
+    if mesh and mesh["final_intervals"] != mesh["initial_intervals"]:
+        refined = (
+            f" (mesh refined {mesh['initial_intervals']} -> {mesh['final_intervals']} intervals)"
+        )
+    elif co.get("fallback"):
+        m = re.search(r"the (\d+)-interval solution", co["fallback"])
+        refined = f" (its {m.group(1)}-interval part, see below)" if m else " (see below)"
+    else:
+        refined = ""
+
+    def row(label, s, pv=True):
+        v = s["verified"]
+        pvv = _pct(s["predicted_vs_verified_nrmse"]) if pv else "-"
+        return f"| {label} | {_pct(v['nrmse'])} | {_pct(v['peak_error'], '+.1f')} | {pvv} |"
+
+    lim = rev["limits"]
+    land = rev["stroke_end_land"]
+    pressure = lim["chamber_pressure"]["value"] * 1e-6
+    rate = lim["gap_rate"]["value"]
+    reached = ref["profile_reached_stroke_m"] * 1e3
+    held = ref["stroke_end_land"]["gap_m"] * 1e3
+    rows = sorted(rob["scenarios"], key=lambda r: -r["verified"]["nrmse"])
+    worst = rows[0]
+    nominal = next(r for r in rob["scenarios"] if r["name"] == "K x1 k_p x1")
+    low = [r for r in rob["scenarios"] if r["verified"]["peak_error"] < -0.10]
+    d_lo, d_hi = (x * 1e6 for x in tol["machining"]["diameter_m"])
+    nr = tol["metrics"]["nrmse"]
+    pk = tol["metrics"]["peak_error"]
+    lines = [
+        BEGIN,
+        "| reference target (9.5 MN haversine in 1.5 ms, decay 2.2 ms, 10 ms) | verified nrmse "
+        "[% of peak] | peak error [%] | predicted vs verified [%] |",
+        "|---|---:|---:|---:|",
+        row("optimal h(t), the problem's 500/6400 kg split and pad", ref),
+        row(f"co-design: h(t) + pad stiffness, pad damping, mass split{refined}", co),
+        row("the paper's reverse method (rigid-pad idealization)", rev, pv=False),
+        "",
+        *(
+            [f"The co-design's part is its coarse mesh's: {co['fallback']}.", ""]
+            if co.get("fallback")
+            else []
+        ),
+        "Every figure is of the whole pulse: the verified run goes on past the target's",
+        "10 ms until the muzzle is unloaded, and the error after the target's end counts.",
+        "Every limit is judged on the continuous run, between the output samples too",
+        "(`simulation/extremes.py`). The reverse method's part locks the damper on its",
+        f"{land['gap_m'] * 1e3:.1f} mm stroke-end land: the chamber reaches {pressure:.0f} MPa "
+        f"against {lim['chamber_pressure']['limit'] * 1e-6:.0f} MPa",
+        f"for about 2 us, and its near-vertical step into the land makes the gap change at "
+        f"{rate:.3g} mm/ms",
+        f"(limit {lim['gap_rate']['limit']:g} mm/ms). It is shown as the paper's baseline with "
+        "`--allow-limit-violations`,",
+        "flagged in its summary and report.",
+        "",
+        "The profile covers the whole usable stroke. The nominal event strokes to "
+        f"{reached:.1f} mm;",
+        f"from there to the {ref['limits']['stroke']['limit'] * 1e3:.0f} mm stroke limit the "
+        f"shaft continues at the gap reached ({held:.3f} mm, a",
+        "cylindrical land). That is shockopt's completion rule for the part no nominal event",
+        "exercises, and the report says where it begins and that the damper does not lock on it.",
+        "",
+        "One part for nine operating scenarios (`problems/robust.yaml`: the oil consistency K",
+        "and the pad stiffness each x {0.9, 1.0, 1.1}, worst case, the impact velocity chosen",
+        "per shot within 14-16 m/s), verified with each scenario's values: the worst scenario",
+        f"({worst['name']}) at {_pct(worst['verified']['nrmse'])} %, the nominal at "
+        f"{_pct(nominal['verified']['nrmse'])} %; the part designed for the nominal values",
+        f"alone reaches {_pct(rob['nominal_only_design_worst_nrmse'])} % on the same scenarios. "
+        + (
+            f"In {len(low)} scenarios the peak is "
+            f"{_pct(-max(r['verified']['peak_error'] for r in low), '.1f')}-"
+            f"{_pct(-min(r['verified']['peak_error'] for r in low), '.1f')} % low, outside the "
+            "default +-10 %: the worst-case objective weighs the nrmse, not the peak."
+            if low
+            else "Every scenario's peak is within the default +-10 %."
+        ),
+        "",
+        f"Tolerance analysis of the reference part (`problems/tolerance.yaml`): yield "
+        f"{_pct(tol['yield'], '.1f')} % of {tol['samples']} samples;",
+        f"nrmse median {_pct(nr['median'])} %, 95th percentile {_pct(nr['p95'])} %; peak error "
+        f"{_pct(pk['min'], '+.1f')} % to {_pct(pk['max'], '+.1f')} %. The diameter",
+        f"tolerance that keeps the nominal shot within the criteria: {d_lo:+.0f} / {d_hi:+.0f} um.",
+        "Sensitivities, per step of each input (the three largest in the peak error): "
+        + "; ".join(
+            f"{r['input']} per {r['per']}: peak error {_pct(r['d_peak_error_per_step'], '+.2f')}"
+            f", nrmse {_pct(r['d_nrmse_per_step'], '+.2f')} points"
+            for r in sorted(tol["sensitivities"], key=lambda r: -abs(r["d_peak_error_per_step"]))[
+                :3
+            ]
+        )
+        + ".",
+        END,
+    ]
+    return "\n".join(lines)
+
+
+def block_of(text: str) -> str:
+    m = re.search(re.escape(BEGIN) + r".*?" + re.escape(END), text, flags=re.S)
+    if m is None:
+        raise SystemExit(f"README.md has no {BEGIN} ... {END} block")
+    return m.group(0)
+
+
+def update(readme: Path = ROOT / "README.md") -> None:
+    text = readme.read_text()
+    readme.write_text(text.replace(block_of(text), render(readme.parent)))
+
+
+if __name__ == "__main__":
+    update()
+    print("README.md: the results block rewritten from results/")
