@@ -4,7 +4,7 @@ Everything that moves in shockopt (the forward simulator, the optimal-control
 transcription, the reverse method, the sweeps and the tests) evaluates the
 functions of this module; no other module writes an equation of motion or a
 damping law.  Sign convention, states and reference values: see
-``../shared/design/model.md``.  Positive is the direction of impact.
+``docs/model.md``.  Positive is the direction of impact.
 
 Entry points
 ------------
