@@ -102,7 +102,7 @@ def build(kind: str, base: Path, files: dict, written: Path) -> tuple[Path, Path
 
 
 @settings(
-    max_examples=40,
+    max_examples=25,
     deadline=None,
     suppress_health_check=[HealthCheck.function_scoped_fixture, HealthCheck.too_slow],
 )

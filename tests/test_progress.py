@@ -39,7 +39,7 @@ def _on_a_terminal(args, cwd) -> str:
     return out.decode(errors="replace")
 
 
-@pytest.mark.parametrize("quiet", [False, True])
+@pytest.mark.parametrize("quiet", [False, pytest.param(True, marks=pytest.mark.slow)])
 def test_the_design_shows_its_progress_on_a_terminal_only(tmp_path, quiet):
     (tmp_path / "small.yaml").write_text(SMALL)
     args = ["design", "small.yaml", "--out", "d", "--no-pdf"] + (["--quiet"] if quiet else [])
