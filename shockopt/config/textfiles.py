@@ -114,8 +114,8 @@ def _expanded_size(node, memo: dict) -> int:
     if key not in memo:
         memo[key] = MAX_VALUES + 1  # a cycle (a recursive alias) is too big
         if isinstance(node, yaml.MappingNode):
-            total = 1 + sum(_expanded_size(k, memo) + _expanded_size(v, memo)
-                            for k, v in node.value)  # fmt: skip
+            pairs = node.value
+            total = 1 + sum(_expanded_size(k, memo) + _expanded_size(v, memo) for k, v in pairs)
         elif isinstance(node, yaml.SequenceNode):
             total = 1 + sum(_expanded_size(v, memo) for v in node.value)
         else:

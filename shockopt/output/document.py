@@ -134,17 +134,49 @@ def scenario_table(summary: dict) -> tuple[list[str], list[list[str]]] | None:
     if not rows:
         return None
     shots = [BY_KEY[k] for k in rows[0].get("per_shot", {})]
-    head = ["scenario", "weight", *[f"{p.label}, this shot [{p.display}]" for p in shots],
-            "nrmse [%]", "peak error [%]", "time-to-peak error [ms]", "limits"]  # fmt: skip
+    head = [
+        "scenario",
+        "weight",
+        *[f"{p.label}, this shot [{p.display}]" for p in shots],
+        *("nrmse [%]", "peak error [%]", "time-to-peak error [ms]", "limits"),
+    ]
     out = []
     for r in rows:
         m = r["verified"]
-        out.append([r["name"], f"{r['weight']:g}",
-                    *[f"{r['per_shot'][p.key] * p.factor:.4g}" for p in shots],
-                    f"{m['nrmse'] * 100:.2f}", f"{m['peak_error'] * 100:+.2f}",
-                    f"{m['time_to_peak_error_s'] * 1e3:+.3f}",
-                    ", ".join(r["limit_violations"]) or "all hold"])  # fmt: skip
+        shot = [f"{r['per_shot'][p.key] * p.factor:.4g}" for p in shots]
+        fit = [f"{m['nrmse'] * 100:.2f}", f"{m['peak_error'] * 100:+.2f}"]
+        late = f"{m['time_to_peak_error_s'] * 1e3:+.3f}"
+        limits = ", ".join(r["limit_violations"]) or "all hold"
+        out.append([r["name"], f"{r['weight']:g}", *shot, *fit, late, limits])
     return head, out
+
+
+def _part_documents(folder, summary, problem, profile, part_hash, machining) -> dict:
+    """The workshop's documents of the part: the drawing (shaft.dxf) written, and the
+    machining table's rows and the land's sentence for the reports (output/machining.py)."""
+    from shockopt.output.drawing import shaft_dxf
+    from shockopt.output.machining import HEADER, land_sentence, machining_rows, stations
+
+    prov, name = summary.get("provenance", {}), problem["name"]
+    reached = summary.get("profile_reached_stroke_m") or float(profile["stroke_m"][-1])
+    radius = float(problem["model"]["gap_radius"]["value"])
+    band = machining.get("diameter_m") if machining else None
+    s, h, d = profile["stroke_m"], profile["gap_m"], profile["shaft_diameter_m"]
+    at = stations(s, h, min(reached, float(s[-1])))
+    title = [
+        f"CORE SHAFT: {name}",
+        f"problem: {problem.get('source', name)}",
+        f"date: {prov.get('date_utc', '-')}",
+        f"shockopt {prov.get('shockopt_version', '?')}, commit {prov.get('git_commit') or '-'}",
+        f"profile.csv SHA-256: {part_hash}",
+    ]
+    dimensioned = list(zip(at, np.interp(at, s, d), strict=True))
+    shaft_dxf(folder / "shaft.dxf", s, d, title, dimensioned, band)
+    return {
+        "machining_rows": machining_rows(s, h, radius, reached, band),
+        "machining_header": HEADER,
+        "land_text": land_sentence(s, h, radius, reached),
+    }
 
 
 def _machining_into_markdown(path: Path, rows, land_text: str) -> None:
@@ -184,7 +216,6 @@ def _tolerance(folder: Path, profile_hash: str) -> dict | None:
 def build_document(folder: Path, pdf: bool = True) -> dict:
     """Write report.html (and report.pdf, srs.png, srs.csv, shaft.dxf) into the design
     folder; returns what was written and, for a missing PDF, why."""
-    from shockopt.output.drawing import shaft_dxf
     from shockopt.output.srs_plot import srs_figure
     from shockopt.provenance import sha256
 
@@ -201,23 +232,7 @@ def build_document(folder: Path, pdf: bool = True) -> dict:
     part_hash = sha256(folder / "profile.csv")
     tol = _tolerance(folder, part_hash)
     machining = tol["summary"].get("machining") if tol else None
-    from shockopt.output.machining import HEADER, land_sentence, machining_rows, stations
-
-    reached = summary.get("profile_reached_stroke_m") or float(profile["stroke_m"][-1])
-    radius = float(problem["model"]["gap_radius"]["value"])
-    band = machining.get("diameter_m") if machining else None
-    s_, h_ = profile["stroke_m"], profile["gap_m"]
-    rows = machining_rows(s_, h_, radius, reached, band)
-    land_text = land_sentence(s_, h_, radius, reached)
-    at = stations(s_, h_, min(reached, float(s_[-1])))
-    title = [f"CORE SHAFT: {name}", f"problem: {problem.get('source', name)}",
-             f"date: {prov.get('date_utc', '-')}",
-             f"shockopt {prov.get('shockopt_version', '?')}, "
-             f"commit {prov.get('git_commit') or '-'}",
-             f"profile.csv SHA-256: {part_hash}"]  # fmt: skip
-    shaft_dxf(folder / "shaft.dxf", s_, profile["shaft_diameter_m"], title,
-              list(zip(at, np.interp(at, s_, profile["shaft_diameter_m"]), strict=True)),
-              band)  # fmt: skip
+    part = _part_documents(folder, summary, problem, profile, part_hash, machining)
     ok, criteria = verdict(summary)
     from shockopt.output.advice import advice
     from shockopt.simulation.limits import describe_land
@@ -245,14 +260,14 @@ def build_document(folder: Path, pdf: bool = True) -> dict:
         "images": {k: _img(folder / f"{k}.png") for k in ("force", "gap", "states", "scenarios",
                                                           "srs")},
         "srs": srs_rows, "tolerance": tol, "machining": machining,
-        "machining_rows": rows, "machining_header": HEADER, "land_text": land_text,
+        **part,
         "provenance": prov, "fmt": _fmt, "land": describe_land(summary.get("stroke_end_land")),
         "files": {"profile.csv": part_hash, "shaft.dxf": sha256(folder / "shaft.dxf"),
                   "summary.json": sha256(folder / "summary.json")},
     }  # fmt: skip
     html = _render(context)
     (folder / "report.html").write_text(html)
-    _machining_into_markdown(folder / "report.md", rows, land_text)
+    _machining_into_markdown(folder / "report.md", part["machining_rows"], part["land_text"])
     written = {"html": folder / "report.html", "pdf": None, "pdf_note": "not asked for"}
     if pdf:
         written["pdf"], written["pdf_note"] = print_pdf(

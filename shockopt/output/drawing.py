@@ -54,16 +54,21 @@ def _draw(ezdxf, path, stroke_m, diameter_m, title, stations, band):
     msp.add_line((s[0] - 0.05 * span, 0), (s[-1] + 0.05 * span, 0), dxfattribs={"layer": "CENTER"})
     top = r.max() + 3 * h
     msp.add_line((s[0], -top), (s[0], top), dxfattribs={"layer": "NOTES"})
-    msp.add_text("DATUM A: s = 0, the station in the orifice at impact", height=h,
-                 dxfattribs={"layer": "NOTES"}).set_placement((s[0], top + 6 * h))  # fmt: skip
+    msp.add_text(
+        "DATUM A: s = 0, the station in the orifice at impact",
+        height=h,
+        dxfattribs={"layer": "NOTES"},
+    ).set_placement((s[0], top + 6 * h))
     _dimensions(msp, stations, band, r.max(), h)
     y = -top - 2 * h
     msp.add_line((s[0], y), (s[0] + 0.3 * span, y), dxfattribs={"layer": "NOTES"})
     tip = s[0] + 0.3 * span
-    msp.add_lwpolyline([(tip - 2 * h, y + h), (tip, y), (tip - 2 * h, y - h)],
-                       dxfattribs={"layer": "NOTES"})  # fmt: skip
-    msp.add_text("STROKE DIRECTION (+s)", height=h,
-                 dxfattribs={"layer": "NOTES"}).set_placement((tip + h, y - h / 2))  # fmt: skip
+    msp.add_lwpolyline(
+        [(tip - 2 * h, y + h), (tip, y), (tip - 2 * h, y - h)], dxfattribs={"layer": "NOTES"}
+    )
+    msp.add_text("STROKE DIRECTION (+s)", height=h, dxfattribs={"layer": "NOTES"}).set_placement(
+        (tip + h, y - h / 2)
+    )
     _title_block(msp, title, band, (s[0], y - 4 * h), h, span)
     doc.saveas(path)
 
@@ -76,16 +81,25 @@ def _dimensions(msp, stations, band, r_max, h):
     for s_m, d_m in stations:
         x, rx = s_m * 1e3, d_m * 1e3 / 2
         dim = msp.add_linear_dim(
-            base=(x, 0.0), p1=(x, -rx), p2=(x, rx), angle=90, dimstyle=DIMSTYLE,
-            override=override, dxfattribs=attribs,
-        )  # fmt: skip
+            base=(x, 0.0),
+            p1=(x, -rx),
+            p2=(x, rx),
+            angle=90,
+            dimstyle=DIMSTYLE,
+            override=override,
+            dxfattribs=attribs,
+        )
         if band is not None:  # the tolerance on d: upper +, lower as a positive number
             dim.set_tolerance(band[1] * 1e3, -band[0] * 1e3, hfactor=0.7, dec=3)
         dim.render()
-        msp.add_ordinate_x_dim(feature_location=(x, rx), offset=(0.0, r_max - rx + 3 * h),
-                               origin=(0.0, 0.0), dimstyle=DIMSTYLE,
-                               override={**override, "dimdec": 3},
-                               dxfattribs=attribs).render()  # fmt: skip
+        msp.add_ordinate_x_dim(
+            feature_location=(x, rx),
+            offset=(0.0, r_max - rx + 3 * h),
+            origin=(0.0, 0.0),
+            dimstyle=DIMSTYLE,
+            override={**override, "dimdec": 3},
+            dxfattribs=attribs,
+        ).render()
 
 
 def _title_block(msp, title, band, origin, h, span):
@@ -100,8 +114,11 @@ def _title_block(msp, title, band, origin, h, span):
     x0, y0 = origin
     width = max(0.9 * span, 60 * h * 0.6)
     height = (1.6 * len(lines) + 1) * h
-    msp.add_lwpolyline([(x0, y0), (x0 + width, y0), (x0 + width, y0 - height), (x0, y0 - height)],
-                       close=True, dxfattribs={"layer": "TITLE"})  # fmt: skip
+    msp.add_lwpolyline(
+        [(x0, y0), (x0 + width, y0), (x0 + width, y0 - height), (x0, y0 - height)],
+        close=True,
+        dxfattribs={"layer": "TITLE"},
+    )
     for k, line in enumerate(lines):
         msp.add_text(line, height=h * 0.8, dxfattribs={"layer": "TITLE"}).set_placement(
             (x0 + h * 0.5, y0 - (1.4 + 1.6 * k) * h)

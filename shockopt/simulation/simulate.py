@@ -353,8 +353,7 @@ def _refiner(problem: Problem, gap: Gap, p):
 
     def at_states(X):
         X = np.atleast_2d(X)
-        Y = np.hstack([_outputs(law, gap, tab, X[i : i + 1], p, hp) for i in range(len(X))])
-        return _stretch(X, np.zeros((len(X), len(TV_SIGNALS))), Y)
+        return _stretch(X, np.zeros((len(X), len(TV_SIGNALS))), _outputs(law, gap, tab, X, p, hp))
 
     return refine, at_states
 
