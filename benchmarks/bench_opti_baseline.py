@@ -26,7 +26,7 @@ from shockopt.config.schema import reference_problem
 from shockopt.jobs.design import verify
 from shockopt.optimal.base import OcpResult
 from shockopt.optimal.strategy import duration_matched_gap, solve_optimal
-from shockopt.physics.model import NX, SCALES, closing_speed, initial_state, model_function, stroke
+from shockopt.physics.model import closing_speed, model_function, stroke
 from shockopt.simulation.simulate import Gap, simulate
 
 N, DEG = 100, 3
@@ -37,7 +37,8 @@ def opti_design(problem, limits: bool = True):
     ``limits``: the stroke and pressure limits at every point (model.md's had none)."""
     d, m, curve = problem.design, problem.model, problem.curve
     D, peak, p = curve.duration, curve.peak, m.param_vector()
-    model = model_function(m.damping_law, "contact")
+    model = model_function(m.shock, "contact")
+    NX, SCALES, initial_state = m.shock.nx, m.shock.scales, m.shock.initial_state
     tau = np.array([0.0, *ca.collocation_points(DEG, "radau")])
     C = np.zeros((DEG + 1, DEG + 1))  # C[r, j]: d/dtau of basis r at point j
     B = np.zeros(DEG + 1)  # quadrature weights

@@ -82,13 +82,26 @@ def _out(args, default: Path) -> Path:
     return out
 
 
+def _print_adequacy(a: dict | None, how: str) -> None:
+    """The model's adequacy on the terminal: one line, and a warning line each."""
+    from shockopt.simulation.adequacy import one_line
+
+    if a is None:
+        return
+    print(f"adequacy ({how}): {one_line(a)}")
+    for w in a["warnings"]:
+        print(f"warning: adequacy: {w}")
+
+
 def cmd_check(args) -> int:
     from shockopt.optimal.attainability import check_target
     from shockopt.output.report import describe_problem
+    from shockopt.simulation.adequacy import estimate
 
     problem = _load(args.problem)
     print(describe_problem(problem))
     checks = check_target(problem)
+    _print_adequacy(estimate(problem), "quasi-static: the target's peak at V0, before any solve")
     print("attainability (before any solve):")
     for c in checks:
         print(f"  {c.name}: {'ok' if c.ok else 'FAILS'}: {c.detail}")
@@ -133,6 +146,7 @@ def cmd_simulate(args) -> int:
             f"{problem.design.stroke_limit * 1e3:g} mm at {s['end_time_s'] * 1e3:.3f} ms"
         )
     _land_warning(s.get("stroke_end_land"))
+    _print_adequacy(s.get("adequacy"), f"on this run, {problem.model.describe_submodels()}")
     print(f"wrote {out}/")
     return limits_verdict(
         s["limit_violations"], args.allow_limit_violations, "flagged in summary.json"
@@ -254,6 +268,8 @@ def _print_design(r, where: Path) -> int:
         if r.baseline is not None:
             print(f"reverse method, verified: nrmse {r.baseline.metrics['nrmse'] * 100:.2f} %")
     _land_warning(ver.trajectory.summary.get("stroke_end_land"))
+    model = r.problem.model.describe_submodels()
+    _print_adequacy(ver.trajectory.summary.get("adequacy"), f"on the verified run, {model}")
     allowed = r.status == "converged"
     return limits_verdict(ver.limit_violations, allowed, "not accepted, written to <out>-failed")
 

@@ -9,6 +9,10 @@
 3. Invert F = C(h) V^n pointwise for h(t) (within the gap bounds), and map it
    through the stroke s(t) = integral of V to the core-shaft profile h(s).
 
+The method keeps the paper's idealized damper: laminar, viscous, incompressible.  A
+problem's kinetic loss and compressible oil column are left out of the inversion (a
+note says so); the verification simulates them.
+
 ``reverse_design(problem)`` returns the schedule, the profile, the mass split
 and the notes where the idealization breaks; the caller verifies the profile
 with the full model (:func:`shockopt.simulation.simulate.simulate`).
@@ -23,12 +27,12 @@ import numpy as np
 
 from shockopt.config.schema import Problem
 from shockopt.physics.model import (
+    BODIES,
     INDEX,
-    NX,
+    PAPER,
+    ShockModel,
     closing_speed,
     gap_for_coefficient,
-    initial_state,
-    model_function,
     rigid_pad_function,
     speed_power,
     unpack,
@@ -72,7 +76,7 @@ def reverse_design(problem: Problem, min_moving_mass: float = 10.0) -> ReverseDe
         if not ok_split:
             m_v = float(np.clip(m_v, min_moving_mass, m.shock_mass - min_moving_mass))
             m_f = m.shock_mass - m_v
-        p = m.param_vector(m_v=m_v, m_f=m_f)
+        p = m.param_vector(m_v=m_v, m_f=m_f, zeta=0.0)  # the paper's damper
         x, Fr = _idealized_motion(t, F, x, p)
         R_new = float(np.trapezoid(Fr, t))
         converged = abs(R_new - R) < 1e-9 * curve.impulse
@@ -80,6 +84,12 @@ def reverse_design(problem: Problem, min_moving_mass: float = 10.0) -> ReverseDe
         if converged:
             break
     impulse = curve.impulse
+    if m.kinetic_loss > 0 or m.shock.column:
+        notes.append(
+            "the reverse method inverts the paper's idealized damper (laminar, viscous, "
+            "incompressible): the problem's kinetic loss and compressible oil column are "
+            "left out of it (the verification simulates them)"
+        )
     V_t = m.shock_mass * m.impact_velocity / (m.recoil_mass + m.shock_mass)
     if not ok_split:
         notes.append(
@@ -122,7 +132,7 @@ def rigid_start(p) -> np.ndarray:
     """The state just after impact on a rigid pad: the moving block's momentum is
     shared with the cannon at once (v1 = v2 = m_v V0 / (m_C + m_v))."""
     par = unpack(p)
-    x = initial_state(par["V0"])
+    x = PAPER.initial_state(par["V0"])
     v = par["m_v"] * par["V0"] / (par["m_C"] + par["m_v"])
     x[INDEX["v1"]] = x[INDEX["v2"]] = v
     return x
@@ -134,7 +144,7 @@ def _idealized_motion(t, F, x_prev, p):
 
     The accelerations depend on the motion only through the recoil resistance, taken
     along the previous iterate ``x_prev`` (None: the cannon at rest).  Returns
-    (states (N, NX), the recoil resistance along them).
+    (the body states (N, nx), the recoil resistance along them).
     """
     x0 = rigid_start(p)
     if x_prev is None:
@@ -142,9 +152,9 @@ def _idealized_motion(t, F, x_prev, p):
     f = rigid_pad_function().map(t.size)
     xdot, F_res = f(x_prev.T, F[None, :], np.repeat(np.asarray(p)[:, None], t.size, 1))
     acc = np.asarray(xdot).T
-    x = np.empty((t.size, NX))
-    for pos, vel in (("x1", "v1"), ("x2", "v2"), ("x3", "v3")):
-        i, j = INDEX[pos], INDEX[vel]
+    x = np.empty((t.size, PAPER.nx))
+    for b in BODIES:
+        i, j = INDEX[b.position], INDEX[b.velocity]
         x[:, j] = x0[j] + _cumtrapz(acc[:, j], t)
         x[:, i] = x0[i] + _cumtrapz(x[:, j], t)
     # the recoil resistance along the new motion (for R and the next iterate)
@@ -163,12 +173,13 @@ def simulate_idealized(problem: Problem, t, h, m_v: float, m_f: float):
     :mod:`shockopt.physics.model`), used to check it.  Returns (t, F_DM, V).
     """
     m = problem.model
-    p = m.param_vector(m_v=m_v, m_f=m_f)
-    x = ca.SX.sym("x", NX)
+    p = m.param_vector(m_v=m_v, m_f=m_f, zeta=0.0)  # the paper's damper
+    ideal = ShockModel(m.damping_law)
+    x = ca.SX.sym("x", ideal.nx)
     tau = ca.SX.sym("tau")
     grid = np.asarray(t, dtype=float)
     h_of = gap_expression("schedule", np.column_stack([grid, h]), x, tau, None)
-    out = model_function(m.damping_law, "rigid")(x, h_of, ca.DM(p))
+    out = ideal.function("rigid")(x, h_of, ca.DM(p))
     ode = ca.vertcat(out[0], 1)
     sim = ca.integrator(
         "ideal",
@@ -181,4 +192,4 @@ def simulate_idealized(problem: Problem, t, h, m_v: float, m_f: float):
     x0 = np.append(rigid_start(p), 0.0)
     X = np.column_stack([x0, np.asarray(sim(x0=x0)["xf"])]).T
     fF = ca.Function("F", [x, tau], [out[2]]).map(len(grid))
-    return grid, np.asarray(fF(X[:, :NX].T, X[:, NX])).ravel(), closing_speed(X[:, :NX])
+    return grid, np.asarray(fF(X[:, :-1].T, X[:, -1])).ravel(), closing_speed(X[:, :-1])

@@ -164,8 +164,13 @@ def test_a_design_land_that_the_run_does_not_reach_is_named_without_a_lock():
     p = problem.model.param_vector()
     pv = unpack(p)
     C = coefficient(1e-3, p, problem.model.damping_law)[0]
-    at_lock = chamber_pressure(C * speed_power(land["lock_speed_m_s"], pv["n"], 0.0), pv)
-    assert float(at_lock) == pytest.approx(problem.design.pressure_limit, rel=1e-9)
+    V = land["lock_speed_m_s"]
+    at_lock = chamber_pressure(C * speed_power(V, pv["n"], 0.0), pv)
+    # the lock speed inverts the gap's law numerically (physics/damper.gap_flow), which
+    # rounds the pressure at the viscous drop of v_eps as the forward law rounds V^n:
+    # both differ from the exact power law by O((v_eps / V)^(2n))
+    rounding = (pv["v_eps"] / V) ** (2 * pv["n"])
+    assert float(at_lock) == pytest.approx(problem.design.pressure_limit, rel=rounding)
 
 
 @settings(max_examples=200, deadline=None)

@@ -9,7 +9,7 @@ import pytest
 from shockopt.config.schema import Problem, ProblemError, load_problem
 from shockopt.jobs.design import design
 from shockopt.optimal.spline import StrokeSpline
-from shockopt.physics.model import INDEX, NX, model_function
+from shockopt.physics.model import INDEX, PAPER, model_function
 from shockopt.simulation.metrics import rms_difference
 
 
@@ -62,7 +62,7 @@ def test_smooth_pad_is_within_its_rounding_of_the_unilateral_pad():
     smooth, exact = model_function("paper", "smooth"), model_function("paper", "unilateral")
     # the smooth pad rounds max(0, k d + c d'); here d' = 0 (cannon and block together)
     for d in (-1e-3, -1e-5, 1e-6, 1e-4, 5e-3):
-        x = np.zeros(NX)
+        x = np.zeros(PAPER.nx)
         x[INDEX["x2"]] = d
         x[INDEX["v1"]] = x[INDEX["v2"]] = x[INDEX["v3"]] = 15.0
         F_s, F_u = float(smooth(x, 1e-3, p)[1]), float(exact(x, 1e-3, p)[1])

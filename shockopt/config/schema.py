@@ -111,6 +111,15 @@ class ModelSpec(_Strict):
     friction: Q("N", ge=0) = 10500.0  # eq. (9), firing angle 0
     recoil_length: Q("m", gt=0) = 1.0  # admissible recoil travel, assumption
     speed_smoothing: Q("m/s", gt=0, le=0.1) = 1e-3  # v_eps of the smooth V^n
+    # beyond the paper (docs/model.md, "Beyond the paper"): the gap jet's kinetic loss
+    # (entrance ~0.5 + exit ~1.0; 0 = the paper), the compressible oil column (no bulk
+    # modulus: incompressible, the paper), the oil's density and heat for the heating
+    kinetic_loss: Q("", ge=0, le=10) = 0.0  # zeta
+    bulk_modulus: Q("Pa", gt=0) | None = None  # beta0, the tangent modulus at 0 bar
+    bulk_modulus_slope: Q("", gt=1, le=20) = 7.0  # k = d beta / d p
+    oil_column: Q("m", gt=0) = 0.12  # the oil column's length at stroke 0
+    oil_density: Q("kg/m^3", gt=0) = 870.0  # rho0
+    oil_specific_heat: Q("J/(kg*K)", gt=0) = 1900.0  # c_p
     # the oil's temperature: with it, K follows the oil law (physics/oil.py) from
     # consistency at oil.reference_temperature; without it, K is consistency
     oil_temperature: Temperature | None = None
@@ -155,11 +164,42 @@ class ModelSpec(_Strict):
         symbol, e.g. ``param_vector(m_v=119.0, m_f=6781.0)``."""
         v = {p.symbol: getattr(self, p.key) for p in PARAMETERS if p.symbol is not None}
         v["K"] = self.effective_consistency
+        v["beta0"] = self.bulk_modulus or 0.0  # unused by an incompressible model
         unknown = set(override) - set(v)
         if unknown:
             raise KeyError(f"not parameter symbols: {sorted(unknown)}; see PARAM_NAMES")
         v.update(override)
         return np.array([v[k] for k in PARAM_NAMES], dtype=float)
+
+    @property
+    def shock(self):
+        """The submodels (:class:`shockopt.physics.model.ShockModel`) these values use."""
+        from shockopt.physics.model import ShockModel
+
+        return ShockModel(self.damping_law, self.bulk_modulus is not None)
+
+    @property
+    def is_paper(self) -> bool:
+        """The paper's idealized damper: no kinetic loss, incompressible oil."""
+        return self.kinetic_loss == 0 and self.bulk_modulus is None
+
+    def describe_submodels(self) -> str:
+        """One line: which effects beyond the paper the model has, with their values."""
+        if self.is_paper:
+            return (
+                "the paper's idealized damper (laminar, viscous, incompressible oil; no "
+                "kinetic loss)"
+            )
+        zeta = self.kinetic_loss
+        parts = [f"kinetic loss zeta = {zeta:g}" if zeta else "no kinetic loss"]
+        if self.bulk_modulus is None:
+            parts.append("incompressible oil")
+        else:
+            parts.append(
+                f"compressible oil column (beta0 = {self.bulk_modulus * 1e-9:.4g} GPa, slope "
+                f"{self.bulk_modulus_slope:g}, {self.oil_column * 1e3:.4g} mm at stroke 0)"
+            )
+        return "beyond the paper: " + ", ".join(parts)
 
     @property
     def shock_mass(self) -> float:
@@ -725,6 +765,7 @@ class Problem(_Strict):
                         f"design.free.{name}.{end}: {value:g} {FREEABLE[name]} is not a "
                         f"valid model value ({where or 'model'}: {why})"
                     ) from None
+        self._check_column()
         self._check_scenarios()
         t = self.tolerances
         if t is not None and "oil_temperature" in t.inputs and m.oil_temperature is None:
@@ -739,6 +780,33 @@ class Problem(_Strict):
                 "(raise output_step or lower max_time)"
             )
         return self
+
+    def _check_column(self):
+        """The compressible column's values: a column longer than the stroke, and no
+        scenario, tolerance or free parameter on a column the model does not have."""
+        m = self.model
+        if m.bulk_modulus is not None and m.oil_column <= self.design.stroke_limit:
+            raise ValueError(
+                f"model.oil_column: {m.oil_column * 1e3:g} mm of oil must be longer than "
+                f"design.stroke_limit ({self.design.stroke_limit * 1e3:g} mm): the piston "
+                "would reach the end of the chamber"
+            )
+        if m.bulk_modulus is not None:
+            return
+        column = [p.key for p in PARAMETERS if p.submodel == "column"]
+        uses = [("design.free", self.design.free)]
+        if self.scenarios is not None:
+            uses.append(("scenarios.grid", self.scenarios.grid))
+            for i, case in enumerate(self.scenarios.cases):
+                uses.append((f"scenarios.cases[{i}].model", case.model))
+        if self.tolerances is not None:
+            uses.append(("tolerances.inputs", self.tolerances.inputs))
+        for where, keys in uses:
+            for key in set(keys) & set(column):
+                raise ValueError(
+                    f"{where}.{key}: the model's oil is incompressible (no "
+                    "model.bulk_modulus); give model.bulk_modulus to model the oil column"
+                )
 
     def _check_scenarios(self):
         profile = self.solver.transcription == "profile"

@@ -41,10 +41,10 @@ class Guess:
     """An initial guess on a transcription's grid (SI)."""
 
     t: np.ndarray  # the grid times
-    x: np.ndarray  # (len(t), NX) states
+    x: np.ndarray  # (len(t), nx) states
     h: np.ndarray  # (len(t),) gap
     params: dict = field(default_factory=dict)  # free parameters (SI), by model key
-    # the profile transcription: x (scenarios, len(t), NX), h (scenarios, len(t)) and
+    # the profile transcription: x (scenarios, len(t), nx), h (scenarios, len(t)) and
     # the profile (stroke [m], gap [m]) the states were simulated with
     profile: tuple | None = None
 
@@ -130,25 +130,26 @@ def resample_guess(tr: Transcription, t, x, h, params=None, T=None) -> Guess:
 
 def states_on(tg, t, x) -> np.ndarray:
     """States x(t) interpolated at the times tg; after t[-1] the bodies keep their
-    final velocities."""
-    from shockopt.physics.model import INDEX, STATES
+    final velocities (and a field state its final value)."""
+    from shockopt.physics.states import BODIES, INDEX
 
     t = np.asarray(t)
-    xg = np.column_stack([np.interp(tg, t, x[:, i]) for i in range(len(STATES))])
+    xg = np.column_stack([np.interp(tg, t, x[:, i]) for i in range(x.shape[1])])
     late = tg > t[-1]
-    for pos, vel in (("x1", "v1"), ("x2", "v2"), ("x3", "v3")):
-        i, j = INDEX[pos], INDEX[vel]
+    for b in BODIES:
+        i, j = INDEX[b.position], INDEX[b.velocity]
         xg[late, i] = x[-1, i] + x[-1, j] * (tg[late] - t[-1])
     return xg
 
 
-def signals_on(law: str, pad: str, x, h, pvec):
-    """(F_n, F_DM, dp, F_res) of the model at the points x (len, NX), h (len)."""
+def signals_on(model, pad: str, x, h, pvec):
+    """(F_n, F_DM, dp, F_res) of the model (a ShockModel) at the points x (len, nx),
+    h (len)."""
     from shockopt.physics.model import model_function
 
     n = len(x)
-    model = model_function(law, pad).map(n)
-    _, F_n, F_DM, dp, F_res, _ = model(x.T, h[None, :], np.repeat(pvec[:, None], n, 1))
+    f = model_function(model, pad).map(n)
+    _, F_n, F_DM, dp, F_res, _ = f(x.T, h[None, :], np.repeat(pvec[:, None], n, 1))
     return tuple(np.asarray(v).ravel() for v in (F_n, F_DM, dp, F_res))
 
 

@@ -48,17 +48,12 @@ from shockopt.optimal.base import (
 from shockopt.optimal.formulation import PATH_CONSTRAINTS, Formulation
 from shockopt.physics.model import (
     INDEX,
-    NX,
-    SCALES,
     closing_speed,
-    initial_state,
-    model_function,
 )
 from shockopt.physics.parameters import PARAM_NAMES
 
 H_SCALE = 1e-3  # m: the gap state is ln(h / H_SCALE)
 LN_RATE = 10.0  # scale of the control: d ln h / d tau = LN_RATE * U
-NZ = NX + 1  # scaled states and ln h
 IPOPT_DEFAULTS = {
     # MX graph of mapped SX interval functions: building the expanded (all-SX)
     # NLP costs more here (0.8 s at 100 intervals) than it saves
@@ -91,6 +86,9 @@ class TimeCollocation(Transcription):
         if len(formulation.scenarios) != 1:
             raise NotImplementedError("the time-domain transcription handles one scenario")
         self.formulation, self.solver = formulation, solver
+        self.model = formulation.problem.model.shock  # the submodels, its states
+        self.nx, self.scales = self.model.nx, self.model.scales
+        self.nz = self.nx + 1  # scaled states and ln h
         N = solver.intervals if mesh is None else len(mesh) - 1
         self.mesh = np.arange(N + 1) / N if mesh is None else np.asarray(mesh, float)
         # equal intervals: exactly 1 / N (the solve is sensitive to the last bit, see below)
@@ -115,8 +113,8 @@ class TimeCollocation(Transcription):
         f, deg, width = self.formulation, self.deg, ca.SX.sym("dtau")  # its width in t / T
         # equal intervals: the width as the constant it is (the same graph, the same path)
         dtau = width if self.refined else 1.0 / self.N
-        model = model_function(f.problem.model.damping_law, "contact")
-        Xk, Xc = ca.SX.sym("Xk", NZ), ca.SX.sym("Xc", NZ, deg)
+        model = self.model.function("contact")
+        Xk, Xc = ca.SX.sym("Xk", self.nz), ca.SX.sym("Xc", self.nz, deg)
         U, P = ca.SX.sym("U"), ca.SX.sym("P", len(f.free))
         Ft, T = ca.SX.sym("Ft", deg), ca.SX.sym("T")  # target at the points [N], end time
         taper_factor = ca.SX.sym("taper_factor")  # the back-off's factor on the taper limit
@@ -124,22 +122,24 @@ class TimeCollocation(Transcription):
         Z = ca.horzcat(Xk, Xc)
         eqs, paths, tapers, fit, reg = [], [], [], 0, 0
         for j in range(deg):
-            xj = Xc[:NX, j] * SCALES
-            hj = ca.exp(Xc[NX, j]) * H_SCALE
+            xj = Xc[: self.nx, j] * self.scales
+            hj = ca.exp(Xc[self.nx, j]) * H_SCALE
             xdot, F_n, F_DM, dp, _, V = model(xj, hj, p)
             out = {"F_n": F_n, "F_DM": F_DM, "dp": dp, "V": V}
-            rhs = ca.vertcat(xdot * T / SCALES, LN_RATE * U)
+            rhs = ca.vertcat(xdot * T / self.scales, LN_RATE * U)
             eqs.append(ca.mtimes(Z, ca.DM(self.C[:, j])) / dtau - rhs)
             fit += self.B[j] * dtau * ((out[f.tracked] - Ft[j]) / f.F_ref) ** 2
             reg += self.B[j] * dtau * (LN_RATE * U) ** 2  # (d ln h / d tau)^2
             values = f.path_values(xj, hj * LN_RATE * U, T, out)
             paths.append(ca.vertcat(*[values[c.name] for c in PATH_CONSTRAINTS]))
             tapers += f.taper(hj * LN_RATE * U, T, V, taper_factor)
-        h0 = ca.exp(Xk[NX]) * H_SCALE
+        h0 = ca.exp(Xk[self.nx]) * H_SCALE
         rate_start = f.gap_rate(h0 * LN_RATE * U, T)
         # the taper at the interval's start too: at impact V = 0, and the part's first chord
         # (from s = 0) is twice as steep as dh/dt / V at the first point
-        tapers += f.taper(h0 * LN_RATE * U, T, closing_speed(Xk[:NX] * SCALES), taper_factor)
+        tapers += f.taper(
+            h0 * LN_RATE * U, T, closing_speed(Xk[: self.nx] * self.scales), taper_factor
+        )
         return ca.Function(
             "interval",
             [Xk, Xc, U, P, Ft, T, width, taper_factor],
@@ -174,8 +174,8 @@ class TimeCollocation(Transcription):
 
     def _build(self):
         f, N, deg, nf = self.formulation, self.N, self.deg, len(self.formulation.free)
-        Xk, Xc = ca.MX.sym("Xk", NZ, N), ca.MX.sym("Xc", NZ, deg * N)
-        U, XN, P = ca.MX.sym("U", 1, N), ca.MX.sym("XN", NZ), ca.MX.sym("P", nf)
+        Xk, Xc = ca.MX.sym("Xk", self.nz, N), ca.MX.sym("Xc", self.nz, deg * N)
+        U, XN, P = ca.MX.sym("U", 1, N), ca.MX.sym("XN", self.nz), ca.MX.sym("P", nf)
         Tm, Ts, p_sym, Ft_all, tail = self._target()
         taper_factor = ca.MX.sym("taper_factor")
         eqs, x_end, fit, reg, path, rate0, taper = self._interval().map(N)(
@@ -186,14 +186,14 @@ class TimeCollocation(Transcription):
         fit_total = ca.sum2(fit) * Tm / D + tail
         Psx = ca.SX.sym("Ps", nf)
         self.pfun = ca.Function("params", [Psx], [f.params(Psx)])
-        x0 = initial_state(self.pfun(P)[PARAM_NAMES.index("V0")])
-        xN, hN = XN[:NX] * SCALES, ca.exp(XN[NX]) * H_SCALE
-        F_DM_end = model_function(f.problem.model.damping_law, "contact")(xN, hN, self.pfun(P))[2]
+        x0 = self.model.initial_state(self.pfun(P)[PARAM_NAMES.index("V0")])
+        xN, hN = XN[: self.nx] * self.scales, ca.exp(XN[self.nx]) * H_SCALE
+        F_DM_end = self.model.function("contact")(xN, hN, self.pfun(P))[2]
         end_speed, *terminal = f.terminal(xN, damper_force=F_DM_end)
         rows = [  # this order is IPOPT's: it changes its path (pivoting), keep it
             ("collocation", ca.vec(eqs), 0.0, 0.0),
             ("continuity", ca.vec(ca.horzcat(Xk[:, 1:], XN) - x_end), 0.0, 0.0),
-            ("initial state", Xk[:NX, 0] - x0 / ca.DM(SCALES), 0.0, 0.0),
+            ("initial state", Xk[: self.nx, 0] - x0 / ca.DM(self.scales), 0.0, 0.0),
             end_speed,
             ("path", ca.vec(path), *self._path_bounds()),
             ("gap_rate", ca.vec(rate0), -1.0, 1.0),
@@ -208,7 +208,7 @@ class TimeCollocation(Transcription):
         self.nlp = {"x": w, "p": ca.vertcat(ca.vec(p_sym), taper_factor), "f": J, "g": self.g}
         self.taper_factor = 1.0
         self.fit_fun = ca.Function("fit", [w, ca.vec(p_sym), taper_factor], [fit_total])
-        self.sizes = (NZ * N, NZ * deg * N, N, NZ, nf, int(f.free_end_time))
+        self.sizes = (self.nz * N, self.nz * deg * N, N, self.nz, nf, int(f.free_end_time))
         self._variable_bounds()
 
     def tighten(self, factors: dict) -> None:
@@ -234,8 +234,8 @@ class TimeCollocation(Transcription):
     def _variable_bounds(self):
         f, N, deg = self.formulation, self.N, self.deg
         d = f.problem.design
-        zlo = np.array([-np.inf] * NX + [np.log(d.gap_min / H_SCALE)])
-        zhi = np.array([np.inf] * NX + [np.log(d.gap_max / H_SCALE)])
+        zlo = np.array([-np.inf] * self.nx + [np.log(d.gap_min / H_SCALE)])
+        zhi = np.array([np.inf] * self.nx + [np.log(d.gap_max / H_SCALE)])
         zlo[INDEX["v1"]] = 0.0  # the cannon never moves backward
         n_static = len(f.free) + int(f.free_end_time)
         lbx = [np.tile(zlo, N), np.tile(zlo, deg * N), -np.full(N, np.inf), zlo]
@@ -246,11 +246,11 @@ class TimeCollocation(Transcription):
     # ------------------------------------------------------------------ solve
     def pack(self, guess: Guess) -> np.ndarray:
         f, N, deg = self.formulation, self.N, self.deg
-        Z = np.column_stack([guess.x / SCALES, np.log(guess.h / H_SCALE)])  # (grid, NZ)
+        Z = np.column_stack([guess.x / self.scales, np.log(guess.h / H_SCALE)])  # (grid, self.nz)
         idx = np.arange(N * (deg + 1)).reshape(N, deg + 1)
         # ln h is linear inside an interval (d ln h/d tau = LN_RATE U): make the guess so
-        lnh = Z[np.append(idx[:, 0], N * (deg + 1)), NX]
-        Z[idx, NX] = lnh[:-1, None] + self.tau[None, :] * np.diff(lnh)[:, None]
+        lnh = Z[np.append(idx[:, 0], N * (deg + 1)), self.nx]
+        Z[idx, self.nx] = lnh[:-1, None] + self.tau[None, :] * np.diff(lnh)[:, None]
         Xk = Z[idx[:, 0]].T
         Xc = np.concatenate([Z[idx[k, 1:]].T for k in range(N)], axis=1)
         U = np.diff(lnh) / self.dtau / LN_RATE if self.refined else np.diff(lnh) * N / LN_RATE
@@ -279,8 +279,8 @@ class TimeCollocation(Transcription):
         """(t, scaled states and ln h on the grid (without duplicates), P, T)."""
         N, deg = self.N, self.deg
         n1, n2, n3, n4, nf, nT = self.sizes
-        Xk = w[:n1].reshape(NZ, N, order="F")
-        Xc = w[n1 : n1 + n2].reshape(NZ, deg * N, order="F")
+        Xk = w[:n1].reshape(self.nz, N, order="F")
+        Xc = w[n1 : n1 + n2].reshape(self.nz, deg * N, order="F")
         XN = w[n1 + n2 + n3 : n1 + n2 + n3 + n4]
         # IPOPT may relax the bounds by ~1e-8
         P = np.clip(w[n1 + n2 + n3 + n4 : n1 + n2 + n3 + n4 + nf], 0.0, 1.0)
@@ -289,7 +289,7 @@ class TimeCollocation(Transcription):
         cols = []
         for k in range(N):
             cols += [Xk[:, k : k + 1], Xc[:, k * deg : (k + 1) * deg]]
-        Z = np.concatenate([*cols, XN[:, None]], axis=1).T  # (grid, NZ)
+        Z = np.concatenate([*cols, XN[:, None]], axis=1).T  # (grid, self.nz)
         t = self.grid_tau * T
         unique = np.concatenate([[True], np.diff(t) > 0])  # Radau: last point = next start
         return t[unique], Z[unique], P, T
@@ -298,10 +298,10 @@ class TimeCollocation(Transcription):
         f = self.formulation
         w, g = np.asarray(sol["x"]).ravel(), np.asarray(sol["g"]).ravel()
         t, Z, P, T = self._unpack(w)
-        x, h = Z[:, :NX] * SCALES, np.exp(Z[:, NX]) * H_SCALE
+        x, h = Z[:, : self.nx] * self.scales, np.exp(Z[:, self.nx]) * H_SCALE
         U = w[self.sizes[0] + self.sizes[1] : self.sizes[0] + self.sizes[1] + self.N]
         pvec = np.asarray(self.pfun(P)).ravel()
-        F_n, F_DM, dp, F_res = signals_on(f.problem.model.damping_law, "contact", x, h, pvec)
+        F_n, F_DM, dp, F_res = signals_on(self.model, "contact", x, h, pvec)
         viol = violations_by_name(
             self.g_names, self.lbg, self.ubg, g, w, self.lbx, self.ubx,
             [c.name for c in PATH_CONSTRAINTS],

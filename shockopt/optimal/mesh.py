@@ -32,33 +32,33 @@ import casadi as ca
 import numpy as np
 
 from shockopt.optimal.base import OcpResult
-from shockopt.physics.model import MODEL_OUTPUTS, NX, SCALES, model_function
+from shockopt.physics.model import MODEL_OUTPUTS, ShockModel
 from shockopt.physics.parameters import NP
 from shockopt.physics.shaft import Profile
 from shockopt.simulation.simulate import gap_expression
 
 #: an interval is split into at most this many
 MAX_SPLIT = 4
-#: CVODES tolerances of the re-integration, on the scaled states (x / SCALES)
+#: CVODES tolerances of the re-integration, on the scaled states (x / the states' scales)
 RTOL, ATOL = 1e-10, 1e-12
 
 
-def _reintegration(law: str, forces, part: Profile, tau, n: int) -> ca.Function:
-    """n intervals at once: (scaled start states (NX, n), rows (duration [s], the model
+def _reintegration(sm: ShockModel, forces, part: Profile, tau, n: int) -> ca.Function:
+    """n intervals at once: (scaled start states (nx, n), rows (duration [s], the model
     parameters) (1 + NP, n)) -> the ``forces`` (MODEL_OUTPUTS names) at the collocation
     points (len(forces), n * deg)."""
-    model = model_function(law, "unilateral")
-    z, sigma, q = ca.SX.sym("z", NX), ca.SX.sym("sigma"), ca.SX.sym("q", 1 + NP)
-    h = gap_expression("profile", np.column_stack(part.as_table()), z * SCALES, None, None)
-    out = model(z * SCALES, h, q[1:])
-    dae = {"x": z, "p": q, "t": sigma, "ode": out[0] * q[0] / SCALES}  # sigma: 0-1
+    model, nx, scales = sm.function("unilateral"), sm.nx, sm.scales
+    z, sigma, q = ca.SX.sym("z", nx), ca.SX.sym("sigma"), ca.SX.sym("q", 1 + NP)
+    h = gap_expression("profile", np.column_stack(part.as_table()), z * scales, None, None)
+    out = model(z * scales, h, q[1:])
+    dae = {"x": z, "p": q, "t": sigma, "ode": out[0] * q[0] / scales}  # sigma: 0-1
     opts = {"reltol": RTOL, "abstol": ATOL, "max_num_steps": 100000}
     one = ca.integrator("reintegrate", "cvodes", dae, 0.0, list(tau), opts)
     force = ca.Function(
         "force", [z, q], [ca.vertcat(*(out[MODEL_OUTPUTS.index(k)] for k in forces))]
     )
-    Z0, Q = ca.MX.sym("Z0", NX, n), ca.MX.sym("Q", 1 + NP, n)
-    zf = one.map(n)(x0=Z0, p=Q)["xf"]  # (NX, n * deg)
+    Z0, Q = ca.MX.sym("Z0", nx, n), ca.MX.sym("Q", 1 + NP, n)
+    zf = one.map(n)(x0=Z0, p=Q)["xf"]  # (nx, n * deg)
     deg = len(tau)
     Qr = ca.repmat(Q, deg, 1).reshape((1 + NP, n * deg))
     return ca.Function("reintegrate_all", [Z0, Q], [force.map(n * deg)(zf, Qr)])
@@ -78,8 +78,9 @@ def interval_errors(tr, res: OcpResult, part: Profile, damper: bool = False) -> 
     points = (starts[:, None] + np.arange(1, deg + 1)[None, :]).ravel()
     Q = np.vstack([tr.dtau * T, np.tile(res.param_vector[:, None], N)])
     forces = (f.tracked, "F_DM") if damper else (f.tracked,)
-    run = _reintegration(f.problem.model.damping_law, forces, part, tr.tau[1:], N)
-    F_int = np.asarray(run(res.x[at][starts].T / SCALES[:, None], Q))  # (forces, N * deg)
+    sm = f.problem.model.shock
+    run = _reintegration(sm, forces, part, tr.tau[1:], N)
+    F_int = np.asarray(run(res.x[at][starts].T / sm.scales[:, None], Q))  # (forces, N * deg)
     F_col = np.vstack([getattr(res, k)[at][points] for k in forces])
     return np.abs(F_int - F_col).max(axis=0).reshape(N, deg).max(axis=1) / f.F_ref
 

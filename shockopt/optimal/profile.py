@@ -64,7 +64,7 @@ from shockopt.optimal.base import (
 from shockopt.optimal.collocation import collocation_coefficients, run_ipopt, warm_state
 from shockopt.optimal.formulation import Formulation
 from shockopt.optimal.spline import H_SCALE, StrokeSpline
-from shockopt.physics.model import NX, SCALES, initial_state, model_function, stroke
+from shockopt.physics.model import stroke
 from shockopt.physics.parameters import PARAM_NAMES
 
 GRADING = 0.25  # half of the intervals over this fraction of the target's duration
@@ -127,6 +127,8 @@ class ProfileCollocation(Transcription):
         if formulation.free_end_time:
             raise NotImplementedError("the profile transcription runs over a fixed horizon")
         self.formulation, self.solver = formulation, solver
+        self.model = formulation.problem.model.shock  # the scenarios share its submodels
+        self.nx, self.scales = self.model.nx, self.model.scales
         self.N, self.deg = solver.intervals, solver.degree
         self.S = len(formulation.scenarios)
         tau = ca.collocation_points(self.deg, solver.scheme)
@@ -152,18 +154,18 @@ class ProfileCollocation(Transcription):
     def _interval(self, W: int) -> ca.Function:
         """One interval of one scenario: collocation, end state, fit, path, strokes."""
         f, deg = self.formulation, self.deg
-        model = model_function(f.problem.model.damping_law, "smooth")
-        Xk, Xc = ca.SX.sym("Xk", NX), ca.SX.sym("Xc", NX, deg)
+        model = self.model.function("smooth")
+        Xk, Xc = ca.SX.sym("Xk", self.nx), ca.SX.sym("Xc", self.nx, deg)
         cw, k0, p = ca.SX.sym("cw", W), ca.SX.sym("k0"), ca.SX.sym("p", len(PARAM_NAMES))
         Ft, inv_F, dtau = ca.SX.sym("Ft", deg), ca.SX.sym("inv_F"), ca.SX.sym("dtau")
         Z, H = ca.horzcat(Xk, Xc), ca.SX.sym("T")
         eqs, paths, strokes, fit = [], [], [], 0
         for j in range(deg):
-            xj = Xc[:, j] * SCALES
+            xj = Xc[:, j] * self.scales
             hj = ca.exp(self.spline.window_value(stroke(xj), cw, k0)) * H_SCALE
             xdot, F_n, F_DM, dp, _, V = model(xj, hj, p)
             out = {"F_n": F_n, "F_DM": F_DM, "dp": dp, "V": V}
-            eqs.append(ca.mtimes(Z, ca.DM(self.C[:, j])) / dtau - xdot * H / SCALES)
+            eqs.append(ca.mtimes(Z, ca.DM(self.C[:, j])) / dtau - xdot * H / self.scales)
             fit += self.B[j] * dtau * ((out[f.tracked] - Ft[j]) * inv_F) ** 2
             values = f.path_values(xj, 0.0, H, out)
             paths.append(ca.vertcat(*[values[name] for name in PATHS]))
@@ -179,8 +181,8 @@ class ProfileCollocation(Transcription):
         """Variables, rows and the fit of scenario i."""
         f, N, deg = self.formulation, self.N, self.deg
         sc = f.scenarios[i]
-        Xk, Xc = ca.MX.sym(f"Xk{i}", NX, N), ca.MX.sym(f"Xc{i}", NX, deg * N)
-        XN = ca.MX.sym(f"XN{i}", NX)
+        Xk, Xc = ca.MX.sym(f"Xk{i}", self.nx, N), ca.MX.sym(f"Xc{i}", self.nx, deg * N)
+        XN = ca.MX.sym(f"XN{i}", self.nx)
         p = self._pfun[i](P)
         # each interval's window of coefficients is a variable of its own, tied to c by
         # linear rows: the Hessian is then block-diagonal but for those rows
@@ -194,17 +196,17 @@ class ProfileCollocation(Transcription):
             ca.DM(np.diff(self.edges)).T, H,
         )  # fmt: skip
         fit = fit * H / curve.duration  # nrmse^2 over the target's duration
-        x0 = initial_state(p[PARAM_NAMES.index("V0")])
+        x0 = self.model.initial_state(p[PARAM_NAMES.index("V0")])
         # not V(T) = 0: see the module docstring; nor the pad unloading at the horizon's
         # end (1.2 x the target's duration, after it): it changed the nominal part that
         # robust.yaml's shooting starts from, and that took 53 SQP iterations instead of 14
-        _, *terminal = f.terminal(XN * SCALES, unloading=False)
+        _, *terminal = f.terminal(XN * self.scales, unloading=False)
         lo, hi = self.spline.window_strokes(k0, W)
         lim = f.problem.design.stroke_limit
         rows = [
             ("collocation", ca.vec(eqs), 0.0, 0.0),
             ("continuity", ca.vec(ca.horzcat(Xk[:, 1:], XN) - x_end), 0.0, 0.0),
-            ("initial state", Xk[:, 0] - x0 / ca.DM(SCALES), 0.0, 0.0),
+            ("initial state", Xk[:, 0] - x0 / ca.DM(self.scales), 0.0, 0.0),
             ("window coefficients", ties, 0.0, 0.0),
             *terminal,
             ("path", ca.vec(path), *self._path_bounds()),
@@ -277,7 +279,7 @@ class ProfileCollocation(Transcription):
 
     # ------------------------------------------------------------------ solve
     def windows_for(self, x) -> tuple:
-        """Window placement for states x (S, grid, NX): hashable (k0 per scenario, W)."""
+        """Window placement for states x (S, grid, nx): hashable (k0 per scenario, W)."""
         N, deg = self.N, self.deg
         idx = np.arange(N)[:, None] * (deg + 1) + np.arange(deg + 2)[None, :]
         strokes = [stroke(xi)[idx] for xi in x]  # (N, deg + 2): the points and the next start
@@ -294,7 +296,7 @@ class ProfileCollocation(Transcription):
         c = self.spline.fit(*guess.profile, *self.ln_bounds)
         W = built["W"]
         for xi, k0 in zip(guess.x, built["k0"], strict=True):
-            X = xi / SCALES
+            X = xi / self.scales
             Xc = np.concatenate([X[idx[k, 1:]].T for k in range(N)], axis=1)
             cw = np.concatenate([c[int(k) : int(k) + W] for k in k0])
             parts += [X[idx[:, 0]].T.ravel(order="F"), Xc.ravel(order="F"), cw, X[-1]]
@@ -368,13 +370,15 @@ class ProfileCollocation(Transcription):
         """Per scenario the states on the whole grid (SI); the coefficients; P."""
         N, deg, out, i = self.N, self.deg, [], 0
         for size in built["sizes"]:
-            Xk = w[i : i + NX * N].reshape(NX, N, order="F")
-            Xc = w[i + NX * N : i + NX * N * (deg + 1)].reshape(NX, deg * N, order="F")
-            XN = w[i + size - NX : i + size]
+            Xk = w[i : i + self.nx * N].reshape(self.nx, N, order="F")
+            Xc = w[i + self.nx * N : i + self.nx * N * (deg + 1)].reshape(
+                self.nx, deg * N, order="F"
+            )
+            XN = w[i + size - self.nx : i + size]
             cols = []
             for k in range(N):
                 cols += [Xk[:, k : k + 1], Xc[:, k * deg : (k + 1) * deg]]
-            out.append(np.concatenate([*cols, XN[:, None]], axis=1).T * SCALES)
+            out.append(np.concatenate([*cols, XN[:, None]], axis=1).T * self.scales)
             i += size
         K, nf = self.spline.n, len(self.formulation.free)
         c = w[len(w) - K - nf : len(w) - nf]
@@ -393,7 +397,7 @@ class ProfileCollocation(Transcription):
             x_grid = xs[i]
             x = x_grid[keep]
             h = self.spline.gap(stroke(x), c)
-            F_n, F_DM, dp, F_res = signals_on(f.problem.model.damping_law, "smooth", x, h, pvec)
+            F_n, F_DM, dp, F_res = signals_on(self.model, "smooth", x, h, pvec)
             scen.append({
                 "name": sc.name, "weight": sc.weight, "fit_nrmse": float(fits[i]),
                 "t": self.grid_tau[keep] * self.horizon, "x": x, "h": h, "F_n": F_n, "F_DM": F_DM,

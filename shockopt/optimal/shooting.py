@@ -45,7 +45,7 @@ from shockopt.optimal.base import (
 from shockopt.optimal.formulation import Formulation
 from shockopt.optimal.profile import PATHS, SMOOTHING, part_rows, roughness
 from shockopt.optimal.spline import H_SCALE, StrokeSpline
-from shockopt.physics.model import NX, initial_state, model_function, stroke
+from shockopt.physics.model import stroke
 from shockopt.physics.parameters import NP, PARAM_NAMES
 
 HORIZON = 2.0  # x the longest target duration (1.2 cut a 15 ms event of soft oil)
@@ -103,6 +103,7 @@ class ProfileShooting:
 
     def __init__(self, formulation: Formulation, solver):
         self.formulation, self.solver = formulation, solver
+        self.model = formulation.problem.model.shock  # the scenarios share its submodels
         durations = [sc.problem.curve.duration for sc in formulation.scenarios]
         self.horizon = max(solver.horizon, HORIZON) * max(durations)
         d = formulation.problem.design
@@ -127,7 +128,7 @@ class ProfileShooting:
         sc = self.formulation.scenarios[i]
         # the target spec object itself (the scenarios of a grid share the problem's; a
         # case with its own target has its own); problem.curve is built anew at each call
-        key = (id(sc.problem.target), sc.problem.model.damping_law, grid)
+        key = (id(sc.problem.target), sc.problem.model.shock, grid)
         if key not in self._cache:
             self._cache[key] = _event_integrator(self, sc.problem, grid)
         return self._cache[key]
@@ -143,12 +144,12 @@ class ProfileShooting:
         return ca.vertcat(*[parts[k] for k in self.formulation.free])
 
     def _event(self, i, c, p):
-        """Scenario i's states (OUTPUT_SAMPLES, NX) and path values (len(PATHS), ...)
+        """Scenario i's states (OUTPUT_SAMPLES, nx) and path values (len(PATHS), ...)
         on the output grid for the coefficients c."""
         F, path = self._integrator(i, True)
-        x0 = np.append(initial_state(p[PARAM_NAMES.index("V0")]), 0.0)
+        x0 = np.append(self.model.initial_state(p[PARAM_NAMES.index("V0")]), 0.0)
         xf = np.asarray(F(x0=x0, p=np.concatenate([c, p, np.zeros(len(PATHS))]))["xf"]).T
-        x = np.vstack([x0[None, :NX], xf[:, :NX]])
+        x = np.vstack([x0[None, :-1], xf[:, :-1]])
         return x, np.asarray(path(x.T, c, p))
 
     def _start(self, P, c0):
@@ -173,7 +174,7 @@ class ProfileShooting:
         Ps, Pi = ca.MX.sym("Ps", len(self.shared)), ca.MX.sym("Pi", len(self.per_shot), S)
         for i, shift in enumerate(start):
             p = self._pfun[i](self._scaled(Ps, Pi[:, i]))
-            x0 = ca.vertcat(initial_state(p[PARAM_NAMES.index("V0")]), 0.0)
+            x0 = ca.vertcat(self.model.initial_state(p[PARAM_NAMES.index("V0")]), 0.0)
             js = [j for j in range(len(PATHS)) if (i, j) in active]
             F = self._integrator(i, False)[0]
             qf = F(x0=x0, p=ca.vertcat(c, p, shift))["qf"][[0, *[1 + j for j in js]], -1]
@@ -271,7 +272,7 @@ class ProfileShooting:
         for i, sc in enumerate(f.scenarios):
             p, x = self._param_vector(i, Pv[i]), xs[i]
             h = self.spline.gap(stroke(x), c)
-            F_n, F_DM, dp, F_res = signals_on(f.problem.model.damping_law, "smooth", x, h, p)
+            F_n, F_DM, dp, F_res = signals_on(self.model, "smooth", x, h, p)
             Ft = sc.problem.curve.force(t)
             fit = np.sqrt(np.trapezoid(({"F_n": F_n, "F_DM": F_DM}[f.tracked] - Ft) ** 2, t)
                           / sc.problem.curve.duration) / sc.problem.curve.peak  # fmt: skip
@@ -295,10 +296,10 @@ class ProfileShooting:
 def _event_integrator(tr: ProfileShooting, problem, grid: bool):
     """CVODES over [0, horizon] for one target (see the module docstring)."""
     f, curve, H = tr.formulation, problem.curve, tr.horizon
-    x, tau = ca.SX.sym("x", NX), ca.SX.sym("t")
+    x, tau = ca.SX.sym("x", tr.model.nx), ca.SX.sym("t")
     c, p = ca.SX.sym("c", tr.spline.n), ca.SX.sym("p", NP)
     h = ca.exp(tr.spline.window_value(stroke(x), c, 0)) * H_SCALE  # every coefficient
-    xdot, F_n, F_DM, dp, _, V = model_function(problem.model.damping_law, "smooth")(x, h, p)
+    xdot, F_n, F_DM, dp, _, V = problem.model.shock.function("smooth")(x, h, p)
     out = {"F_n": F_n, "F_DM": F_DM, "dp": dp, "V": V}
     tt = np.linspace(0.0, curve.duration, TARGET_SAMPLES)
     table = ca.interpolant("target", "bspline", [tt], curve.force(tt))

@@ -260,6 +260,7 @@ def build_document(folder: Path, pdf: bool = True) -> dict:
         "images": {k: _img(folder / f"{k}.png") for k in ("force", "gap", "states", "scenarios",
                                                           "srs")},
         "srs": srs_rows, "tolerance": tol, "machining": machining,
+        "adequacy_rows": adequacy_rows(summary.get("adequacy")),
         **part,
         "provenance": prov, "fmt": _fmt, "land": describe_land(summary.get("stroke_end_land")),
         "files": {"profile.csv": part_hash, "shaft.dxf": sha256(folder / "shaft.dxf"),
@@ -274,6 +275,12 @@ def build_document(folder: Path, pdf: bool = True) -> dict:
             folder / "report.html", folder / "report.pdf"
         )
     return written
+
+
+def adequacy_rows(adequacy: dict | None) -> list | None:
+    from shockopt.simulation.adequacy import table_rows
+
+    return None if adequacy is None else table_rows(adequacy)
 
 
 def _render(context: dict) -> str:

@@ -34,9 +34,18 @@ def problem_record(problem) -> dict:
     value (``given``) or it is the reference default of model.md."""
     m = problem.model
     given = m.model_fields_set
-    model = {p.key: {"label": p.label, "value": getattr(m, p.key), "si": p.si,
-                     "display": p.display, "factor": p.factor, "given": p.key in given}
-             for p in PARAMETERS}  # fmt: skip
+    model = {
+        p.key: {
+            "label": p.label,
+            "value": getattr(m, p.key),
+            "si": p.si,
+            "display": p.display,
+            "factor": p.factor,
+            "given": p.key in given,
+        }
+        for p in PARAMETERS
+        if p.used_by(m.shock)
+    }
     return {
         "name": problem.name,
         "description": problem.description,

@@ -23,9 +23,9 @@ def describe_problem(problem: Problem) -> str:
     lines = [f"problem: {problem.name}  ({problem.source})"]
     if problem.description:
         lines.append(f"  {problem.description.strip()}")
-    lines.append(f"damping law: {m.damping_law}")
+    lines.append(f"damping law: {m.damping_law}; {m.describe_submodels()}")
     lines.append("model:")
-    for row in PARAMETERS:
+    for row in (r for r in PARAMETERS if r.used_by(m.shock)):
         value = getattr(m, row.key) * row.factor
         lines.append(f"  {row.label:<34} {value:>12.6g} {row.display}")
     lines.append(f"  {'shock mass m_v + m_f':<34} {m.shock_mass:>12.6g} kg")
@@ -427,6 +427,7 @@ Status: **{summary["status"]}**. Problem file: `{problem.source}`.
   {m.gap_radius * 1e3:g} mm; the core shaft passing through it has diameter 2 (R_p - h), the
   annular gap is r in [R_p - h, R_p].
 
+{adequacy_section(problem, summary.get("adequacy"))}
 ## Attainability
 
 {checks}
@@ -514,6 +515,54 @@ def _violations_text(summary) -> str:
     return head + "\n" + "\n".join(f"- {b}" for b in broken)
 
 
+def adequacy_section(problem, adequacy: dict | None, what: str = "This fit") -> str:
+    """'Model and its adequacy': the submodels with their values, the adequacy table of
+    the verified run and its warnings (markdown)."""
+    from shockopt.physics.parameters import BY_KEY, display
+    from shockopt.simulation.adequacy import table_rows
+
+    m = problem.model
+    if m.is_paper:
+        head = (
+            f"**{what} is that of the paper's idealized damper**: laminar, viscous, "
+            "incompressible oil, no kinetic loss of the gap jet (docs/model.md, 'Beyond the "
+            "paper'). Where the rows below leave its assumptions, a real machine departs from it."
+        )
+    else:
+        head = f"{what} is that of a model beyond the paper: {m.describe_submodels()}."
+    keys = ["kinetic_loss", "oil_density", "oil_specific_heat"]
+    if m.bulk_modulus is not None:
+        keys[1:1] = ["bulk_modulus", "bulk_modulus_slope", "oil_column"]
+    values = "\n".join(f"| {BY_KEY[k].label} | {display(k, getattr(m, k))} |" for k in keys)
+    out = f"""## Model and its adequacy
+
+{head}
+
+| submodel value | value |
+|---|---|
+| damping law | {m.damping_law} |
+| oil | {"compressible column" if m.bulk_modulus is not None else "incompressible"} |
+{values}
+"""
+    if adequacy is None:
+        return out
+    rows = "\n".join(f"| {name} [{unit}] | {value} |" for name, value, unit in table_rows(adequacy))
+    warnings = "\n".join(f"- **{w}**" for w in adequacy["warnings"]) or "- none"
+    return (
+        out
+        + f"""
+On the verified run (definitions and thresholds: docs/model.md, 'Adequacy'):
+
+| quantity | value |
+|---|---|
+{rows}
+
+Where the run leaves the model's assumptions:
+{warnings}
+"""
+    )
+
+
 def reverse_report(problem, rd, ver, status: str = "converged") -> str:
     notes = "\n".join(f"- {n}" for n in rd.notes) or "- none"
     verdict = (
@@ -530,6 +579,7 @@ Mass split from the target impulse and momentum, eqs. (47)-(49): moving block
 Where the idealization breaks:
 {notes}
 
+{adequacy_section(problem, ver.trajectory.summary.get("adequacy"), "This profile's fit")}
 ## Verified by the full model (pad, recoil resistance), profile h(s)
 
 {_metrics_rows([("reverse method, verified", ver.metrics)], problem.simulation.pulse_threshold)}

@@ -64,7 +64,30 @@ def _verified(r) -> dict:
         "limit_violations": s["limit_violations"],
         "profile_reached_stroke_m": ver.profile.reached_m,
         "stroke_end_land": s.get("stroke_end_land"),
+        "model": model_block(r.problem),
+        "adequacy": s.get("adequacy"),
     }
+
+
+def model_block(problem) -> dict:
+    """The submodels a result used, with their values (SI): summary.json ``model``."""
+    m = problem.model
+    out = {
+        "damping_law": m.damping_law,
+        "paper_idealization": m.is_paper,
+        "kinetic_loss": m.kinetic_loss,
+        "compressible_column": m.bulk_modulus is not None,
+        "oil_density_kg_m3": m.oil_density,
+        "oil_specific_heat_J_kgK": m.oil_specific_heat,
+        "description": m.describe_submodels(),
+    }
+    if m.bulk_modulus is not None:
+        out.update(
+            bulk_modulus_Pa=m.bulk_modulus,
+            bulk_modulus_slope=m.bulk_modulus_slope,
+            oil_column_m=m.oil_column,
+        )
+    return out
 
 
 def _reverse(r) -> dict:

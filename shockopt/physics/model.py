@@ -1,27 +1,30 @@
 """The shock-event model, written once as CasADi expressions.
 
 Everything that moves in shockopt (the forward simulator, the optimal-control
-transcription, the reverse method, the sweeps and the tests) evaluates the
+transcriptions, the reverse method, the sweeps and the tests) evaluates the
 functions of this module; no other module writes an equation of motion or a
-damping law.  Sign convention, states and reference values: see
-``docs/model.md``.  Positive is the direction of impact.
+damping law.  Sign convention, states and reference values: ``docs/model.md``.
+Positive is the direction of impact.
 
 Entry points
 ------------
-``STATES`` -- the named states (unit, scale); :func:`state`, :func:`stroke`,
-    :func:`closing_speed`, :func:`pad_compression` read them from any array or
-    CasADi vector, :func:`initial_state` is the state at impact.
-``model_function(law, pad)`` -- a cached :class:`casadi.Function`
-    ``(x[NX], h, p[NP]) -> (xdot[NX], F_n, F_DM, dp, F_res, V)``.
-``DAMPING_LAWS`` -- name -> C(h, p) of eq. (45) or of the annular law; a new law
-    is one function and one entry here.
+:class:`ShockModel` -- which submodels a problem uses (the damping law, whether the
+    oil column is compressible); its ``states`` (each with its role,
+    :mod:`shockopt.physics.states`), ``initial_state(V0)`` and ``function(pad)``, a
+    cached :class:`casadi.Function` ``(x[nx], h, p[NP]) -> (xdot, F_n, F_DM, dp, F_res,
+    V)``, and ``flow_function(pad)`` (the gap flow and the energy terms).
+:func:`state`, :func:`stroke`, :func:`closing_speed`, :func:`pad_compression` read
+    states from any array or CasADi vector.
+``DAMPING_LAWS`` (:mod:`shockopt.physics.damper`) -- name -> C(h, p) of eq. (45) or of
+    the annular law; the gap's pressure drop with the kinetic loss is written there.
 ``PAD_MODELS`` -- how the elastic pad is modelled: ``unilateral`` (simulation),
     ``contact`` and ``smooth`` (the two transcriptions), ``rigid`` (the reverse
     method's idealization).
 The parameter vector ``p`` is :data:`shockopt.physics.parameters.PARAM_NAMES`.
 
-Adding a state (oil compressibility, a gas spring) is one row of ``STATES``,
-its equation in :func:`motion`, and its parameters in the parameter table.
+Adding a state is a submodel: its module in ``physics/`` (as :mod:`.column`), a
+``field`` state in :mod:`.states`, its rate and outputs in :func:`damper_model`, and its
+parameters in the parameter table.
 """
 
 from __future__ import annotations
@@ -32,33 +35,78 @@ from functools import cache
 import casadi as ca
 import numpy as np
 
+from shockopt.physics import column
+from shockopt.physics.damper import (  # noqa: F401  (the model's public names)
+    DAMPING_LAWS,
+    annulus_area,
+    damping_coefficient,
+    gap_flow,
+    gap_speed,
+    local_damping,
+    mean_gap_radius,
+    piston_area,
+    pressure_drop,
+    reynolds,
+    shaft_diameter,
+    shaft_radius,
+    speed_power,
+    viscous_drop,
+)
 from shockopt.physics.parameters import NP, PARAM_NAMES
+from shockopt.physics.states import BODIES, BODY_STATES, COLUMN_STATE, INDEX, State  # noqa: F401
 
 
 @dataclass(frozen=True)
-class State:
-    name: str
-    label: str
-    unit: str
-    scale: float  # typical magnitude: the optimizer scales by it
+class ShockModel:
+    """The submodels a problem uses: its damping law, and whether the oil column is
+    compressible (``model.bulk_modulus`` given: one more state, z).  The kinetic loss
+    is a value (``model.kinetic_loss``, 0 = the paper), not a structure.  Hashable: the
+    cache key of every CasADi function built for it."""
+
+    law: str = "paper"
+    column: bool = False
+
+    @property
+    def states(self) -> tuple[State, ...]:
+        return BODY_STATES + ((COLUMN_STATE,) if self.column else ())
+
+    @property
+    def nx(self) -> int:
+        return len(self.states)
+
+    @property
+    def scales(self) -> np.ndarray:
+        return np.array([s.scale for s in self.states])
+
+    def initial_state(self, V0):
+        """At impact: the cannon at rest, both blocks at V0, the pad just touching, the
+        oil column at rest (z = 0).  A numpy vector for a number V0, a CasADi vector
+        for a symbolic one."""
+        moving = {b.velocity for b in BODIES if b.moves_at_impact}
+        values = [V0 if s.name in moving else 0.0 for s in self.states]
+        if isinstance(V0, int | float | np.floating):
+            return np.array(values, dtype=float)
+        return ca.vertcat(*values)
+
+    def function(self, pad: str = "unilateral") -> ca.Function:
+        """The model as a CasADi Function (x, h, p) -> MODEL_OUTPUTS."""
+        return _model_function(self, pad)
+
+    def flow_function(self, pad: str = "unilateral") -> ca.Function:
+        """(x, h, p) -> FLOW_OUTPUTS: the gap flow and the energy terms."""
+        return _flow_function(self, pad)
+
+    def describe(self) -> str:
+        oil = "compressible oil column" if self.column else "incompressible oil (the paper)"
+        return f"damping law {self.law}, {oil}"
 
 
-#: cannon (x1, v1), moving block with the pad (x2, v2), fixed block (x3, v3), SI
-STATES = (
-    State("x1", "cannon position", "m", 0.1),
-    State("v1", "cannon velocity", "m/s", 15.0),
-    State("x2", "moving block position", "m", 0.1),
-    State("v2", "moving block velocity", "m/s", 15.0),
-    State("x3", "fixed block position", "m", 0.1),
-    State("v3", "fixed block velocity", "m/s", 15.0),
-)
-NX = len(STATES)
-INDEX = {s.name: i for i, s in enumerate(STATES)}
-SCALES = np.array([s.scale for s in STATES])
+#: the paper's model: the three bodies, incompressible oil
+PAPER = ShockModel()
 
 
 def state(x, name: str):
-    """One named state of x: a column of an (N, NX) array, or an entry of a vector."""
+    """One named state of x: a column of an (N, nx) array, or an entry of a vector."""
     i = INDEX[name]
     if isinstance(x, np.ndarray):
         return x[..., i]
@@ -80,16 +128,6 @@ def pad_compression(x):
     return state(x, "x2") - state(x, "x1")
 
 
-def initial_state(V0):
-    """At impact: the cannon at rest, both blocks at V0, the pad just touching.
-
-    A numpy vector for a number V0, a CasADi vector for a symbolic one."""
-    values = [V0 if s.name in ("v2", "v3") else 0.0 for s in STATES]
-    if isinstance(V0, int | float | np.floating):
-        return np.array(values, dtype=float)
-    return ca.vertcat(*values)
-
-
 # Smoothing of the cannon's stick/slip in the optimizer (pad "contact"): the
 # resistance blends from min(F_n, F_r) at rest to F_r when recoiling, over
 # these scales.  They only act in the first microseconds of the event.
@@ -100,85 +138,6 @@ _STICK_FORCE = 1e3  # [N]
 def unpack(p) -> dict:
     """Name the entries of a parameter vector (CasADi or numpy)."""
     return {name: p[i] for i, name in enumerate(PARAM_NAMES)}
-
-
-def annulus_area(p: dict):
-    """A = R_c^2 - r_rod^2 [m^2]; the piston area is pi A (eq. 42)."""
-    return p["R_c"] ** 2 - p["r_rod"] ** 2
-
-
-def shaft_radius(h, R_p):
-    """Core-shaft radius [m] where the gap is h: the fixed orifice bore R_p less h.
-
-    The one geometry of the throttle (model.md, decided 2026-12-13): the bore of
-    radius R_p (``gap_radius``) is fixed, the shaft passing through it has radius
-    R_p - h(s), the annulus is r in [R_p - h, R_p].
-    """
-    return R_p - h
-
-
-def shaft_diameter(h, R_p):
-    """Machined core-shaft diameter [m]: 2 (R_p - h)."""
-    return 2 * shaft_radius(h, R_p)
-
-
-def mean_gap_radius(h, R_p):
-    """Mean radius of the annulus, R_m = R_p - h/2 [m]."""
-    return R_p - h / 2
-
-
-def _paper_law(h, p: dict):
-    """C(h) of eq. (45), as published (leading factor 2 pi, see model.md)."""
-    K, n, L, R_p = p["K"], p["n"], p["L"], p["R_p"]
-    A = annulus_area(p)
-    b = h / 2
-    den = (
-        2
-        * n
-        * (
-            (2 * n + 2) / (2 * n + 1) * R_p * b ** (1 / n + 2)
-            + b ** (1 / n + 3) * (11 * n**2 + 12 * n + 3) / ((2 * n + 1) * (3 * n + 1))
-        )
-    )
-    return 2 * ca.pi * K * L * A * (A * (n + 1)) ** n / den**n
-
-
-def _annular_law(h, p: dict):
-    """C(h) from profile (35) integrated over the annulus r in [R_p - h, R_p] between
-    the core shaft and the fixed bore, with Q = pi A V (42):
-    F = pi A K L [A V (2n+1) / (4 n R_m b^(2+1/n))]^n, R_m = R_p - b, b = h/2."""
-    K, n, L = p["K"], p["n"], p["L"]
-    A = annulus_area(p)
-    b = h / 2
-    R_m = mean_gap_radius(h, p["R_p"])
-    return ca.pi * A * K * L * (A * (2 * n + 1) / (4 * n * R_m * b ** (2 + 1 / n))) ** n
-
-
-#: damping law name (``model.damping_law``) -> C(h, p) [N (s/m)^n]
-DAMPING_LAWS = {"paper": _paper_law, "annular": _annular_law}
-
-
-def damping_coefficient(h, p: dict, law: str):
-    """Damping coefficient C(h) [N (s/m)^n] of F_DM = C V^n (eq. 46)."""
-    try:
-        return DAMPING_LAWS[law](h, p)
-    except KeyError:
-        raise ValueError(f"damping law must be one of {tuple(DAMPING_LAWS)}, got {law!r}") from None
-
-
-def speed_power(V, n, v_eps):
-    """Smooth odd form of V^n: V (V^2 + v_eps^2)^((n-1)/2).
-
-    Equal to V^n to relative (1-n)/2 (v_eps/V)^2 for V >> v_eps, zero at
-    V = 0 with the finite slope v_eps^(n-1) there, so neither CVODES nor IPOPT
-    meets the unbounded derivative of V^n at V = 0.
-    """
-    return V * (V**2 + v_eps**2) ** ((n - 1) / 2)
-
-
-def damper_force(h, V, p: dict, law: str):
-    """F_DM = C(h) V^n, eq. (46), V = v3 - v2 the closing speed."""
-    return damping_coefficient(h, p, law) * speed_power(V, p["n"], p["v_eps"])
 
 
 def chamber_pressure(F_DM, p: dict):
@@ -262,35 +221,65 @@ def forces_and_motion(x, F_DM, p: dict, pad: str):
     return F_n, F_res, motion(x, F_n, F_DM, F_res, p)
 
 
-def dynamics(x, h, p: dict, law: str, pad: str):
-    """The model with the throttle gap h: forces and xdot, as a dict of expressions."""
+def damper_model(x, h, p: dict, model: ShockModel, pad: str) -> dict:
+    """The damper as a submodel: its force, the chamber pressure, the gap flow q (volume
+    flow over A_p) and the rates of its field states.
+
+    Incompressible (the paper's assumption): q = V and F_DM = A_p dp(V, h), eq. (46) with
+    the kinetic loss.  Compressible column (:mod:`shockopt.physics.column`): the
+    pressure comes from the column's state z and the stroke, the flow from the gap's
+    law dp(q, h) = p, and F_DM = A_p p."""
     V = closing_speed(x)
-    F_DM = damper_force(h, V, p, law)
-    F_n, F_res, xdot = forces_and_motion(x, F_DM, p, pad)
+    if not model.column:
+        P = pressure_drop(V, h, p, model.law)
+        return {"F_DM": piston_area(p) * P, "dp": P, "q": V, "V": V, "rates": []}
+    z, s = state(x, "z"), stroke(x)
+    P = column.pressure(z, s, p, unilateral=pad == "unilateral")
+    q = gap_flow(P, h, p, model.law)
+    rates = [column.drain_rate(q, z, s, p)]
+    return {"F_DM": piston_area(p) * P, "dp": P, "q": q, "V": V, "rates": rates}
+
+
+def dynamics(x, h, p: dict, model: ShockModel, pad: str):
+    """The model with the throttle gap h: forces and xdot, as a dict of expressions."""
+    damper = damper_model(x, h, p, model, pad)
+    F_n, F_res, xdot = forces_and_motion(x, damper["F_DM"], p, pad)
     return {
-        "xdot": xdot,
+        "xdot": ca.vertcat(xdot, *damper["rates"]),
         "F_n": F_n,
-        "F_DM": F_DM,
-        "dp": chamber_pressure(F_DM, p),
+        "F_DM": damper["F_DM"],
+        "dp": damper["dp"],
         "F_res": F_res,
-        "V": V,
+        "V": damper["V"],
     }
 
 
 MODEL_OUTPUTS = ("xdot", "F_n", "F_DM", "dp", "F_res", "V")
+#: the gap flow q [m/s], the oil's speed in the gap u [m/s], its Reynolds number, the
+#: viscous and the kinetic pressure rho0 u^2 / 2 [Pa], the local damping dF_DM/dq
+#: [N s/m], the power the gap dissipates [W], the energy the oil stores [J], the column's
+#: stiffness [N/m], the stroke its compression takes up [m] (with the model's modulus;
+#: for incompressible oil the quasi-static estimate at TEXTBOOK_BULK_MODULUS) and the
+#: jet's throttling temperature rise p / (rho0 c_p) [K]
+FLOW_OUTPUTS = ("q", "u", "reynolds", "viscous", "kinetic", "damping", "dissipation", "stored",
+                "stiffness", "compression", "jet_heating")  # fmt: skip
+
+
+def _symbols(model: ShockModel, pad: str):
+    """(x, h, p) symbols of a model function, once the pad and the law are checked."""
+    if pad not in PAD_MODELS:
+        raise ValueError(f"pad must be one of {PAD_MODELS}, got {pad!r}")
+    if model.law not in DAMPING_LAWS:
+        raise ValueError(f"damping law must be one of {tuple(DAMPING_LAWS)}, got {model.law!r}")
+    return ca.SX.sym("x", model.nx), ca.SX.sym("h"), ca.SX.sym("p", NP)
 
 
 @cache
-def model_function(law: str, pad: str = "unilateral") -> ca.Function:
-    """The model as a CasADi Function (x, h, p) -> MODEL_OUTPUTS."""
-    if pad not in PAD_MODELS:
-        raise ValueError(f"pad must be one of {PAD_MODELS}, got {pad!r}")
-    x = ca.SX.sym("x", NX)
-    h = ca.SX.sym("h")
-    p = ca.SX.sym("p", NP)
-    out = dynamics(x, h, unpack(p), law, pad)
+def _model_function(model: ShockModel, pad: str) -> ca.Function:
+    x, h, p = _symbols(model, pad)
+    out = dynamics(x, h, unpack(p), model, pad)
     return ca.Function(
-        f"shock_{law}_{pad}",
+        f"shock_{model.law}_{pad}{'_column' if model.column else ''}",
         [x, h, p],
         [out[k] for k in MODEL_OUTPUTS],
         ["x", "h", "p"],
@@ -298,17 +287,75 @@ def model_function(law: str, pad: str = "unilateral") -> ca.Function:
     )
 
 
+def model_function(law: str | ShockModel, pad: str = "unilateral") -> ca.Function:
+    """The model as a CasADi Function (x, h, p) -> MODEL_OUTPUTS (given a law's name:
+    the paper's incompressible oil)."""
+    return _model_function(law if isinstance(law, ShockModel) else ShockModel(law), pad)
+
+
+#: the bulk modulus the adequacy figures take for an incompressible model: a mineral
+#: hydraulic oil's tangent modulus near 0 bar, 1.4-1.8 GPa (model.md)
+TEXTBOOK_BULK_MODULUS = 1.6e9
+
+
+@cache
+def _flow_function(model: ShockModel, pad: str) -> ca.Function:
+    x, h, p = _symbols(model, pad)
+    par = unpack(p)
+    d = damper_model(x, h, par, model, pad)
+    q, P, s = d["q"], d["dp"], stroke(x)
+    if model.column:
+        z = state(x, "z")
+        dissipation = column.dissipation(q, P, z, s, par)
+        stored = column.stored_energy(z, s, par)
+        stiff = column.stiffness(P, s, par)
+        compression = s - z
+    else:
+        # the modulus a problem gives (an estimate), else the textbook's
+        given = ca.if_else(par["beta0"] > 0, par["beta0"], TEXTBOOK_BULK_MODULUS)
+        textbook = {**par, "beta0": given}
+        dissipation, stored = d["F_DM"] * q, 0 * q
+        stiff = column.stiffness(P, s, textbook)
+        compression = column.quasi_static_compression(P, s, textbook)
+    u = gap_speed(q, h, par)
+    out = [q, u, reynolds(u, h, par), viscous_drop(q, h, par, model.law)]
+    out += [par["rho0"] * u**2 / 2, local_damping(q, h, par, model.law), dissipation, stored]
+    out += [stiff, compression, ca.fmax(P, 0) / (par["rho0"] * par["c_oil"])]
+    return ca.Function("flow", [x, h, p], out, ["x", "h", "p"], list(FLOW_OUTPUTS))
+
+
 @cache
 def rigid_pad_function() -> ca.Function:
     """The rigid-pad model driven by a prescribed damper force (the reverse method):
     (x, F_DM, p) -> (xdot, F_res)."""
-    x = ca.SX.sym("x", NX)
+    x = ca.SX.sym("x", PAPER.nx)
     F_DM = ca.SX.sym("F_DM")
     p = ca.SX.sym("p", NP)
     _, F_res, xdot = forces_and_motion(x, F_DM, unpack(p), "rigid")
     return ca.Function(
         "rigid_pad", [x, F_DM, p], [xdot, F_res], ["x", "F_DM", "p"], ["xdot", "F_res"]
     )
+
+
+@cache
+def gap_law_function(law: str) -> ca.Function:
+    """The gap's quasi-static law, incompressible: (q, P, h, p) -> (dp(q, h) [Pa], the
+    flow q(P, h) [m/s] a pressure P drives), with the kinetic loss."""
+    q, P, h = ca.SX.sym("q"), ca.SX.sym("P"), ca.SX.sym("h")
+    p = ca.SX.sym("p", NP)
+    par = unpack(p)
+    out = [pressure_drop(q, h, par, law), gap_flow(P, h, par, law)]
+    return ca.Function(f"gap_law_{law}", [q, P, h, p], out, ["q", "P", "h", "p"], ["dp", "flow"])
+
+
+def quasi_static_pressure(V, h, p_vec, law: str) -> float:
+    """The chamber pressure [Pa] of a closing speed V through the gap h, incompressible."""
+    return float(gap_law_function(law)(V, 0.0, h, p_vec)[0])
+
+
+def pressure_speed(P, h, p_vec, law: str) -> float:
+    """The closing speed [m/s] at which the gap h holds the pressure P, incompressible."""
+    return float(gap_law_function(law)(0.0, P, h, p_vec)[1])
 
 
 @cache

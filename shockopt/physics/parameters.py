@@ -27,6 +27,11 @@ class Parameter:
     display: str  # report unit
     factor: float  # SI value * factor = value in the display unit
     freeable: bool = False
+    submodel: str = ""  # 'column': a value of the compressible oil column alone
+
+    def used_by(self, shock) -> bool:
+        """Whether a model of these submodels (a ShockModel) reads this value."""
+        return self.submodel != "column" or shock.column
 
 
 PARAMETERS = (
@@ -49,6 +54,14 @@ PARAMETERS = (
     Parameter("friction", "F_fr", "friction, eq. (9)", "N", "N", 1.0),
     Parameter("recoil_length", None, "admissible recoil travel", "m", "mm", 1e3),
     Parameter("speed_smoothing", "v_eps", "smoothing speed of V^n", "m/s", "m/s", 1.0),
+    # beyond the paper (docs/model.md): the gap jet's kinetic loss, the compressible
+    # column (no bulk modulus: incompressible, the paper), the heating figures
+    Parameter("kinetic_loss", "zeta", "kinetic loss coefficient zeta", "", "-", 1.0),
+    Parameter("bulk_modulus", "beta0", "bulk modulus beta0", "Pa", "GPa", 1e-9, False, "column"),
+    Parameter("bulk_modulus_slope", "k_beta", "modulus slope k", "", "-", 1.0, False, "column"),
+    Parameter("oil_column", "l_oil", "oil column at stroke 0", "m", "mm", 1e3, True, "column"),
+    Parameter("oil_density", "rho0", "oil density rho0", "kg/m^3", "kg/m^3", 1.0),
+    Parameter("oil_specific_heat", "c_oil", "oil specific heat c_p", "J/(kg*K)", "kJ/(kg K)", 1e-3),
 )  # fmt: skip
 
 BY_KEY = {p.key: p for p in PARAMETERS}
@@ -77,4 +90,5 @@ def free_key(key: str) -> str:
 def display(key: str, value: float) -> str:
     """The value in its report unit, e.g. '510 MN/m'."""
     p = BY_KEY[key]
-    return f"{value * p.factor:.6g} {p.display}"
+    unit = "" if p.display == "-" else f" {p.display}"
+    return f"{value * p.factor:.6g}{unit}"

@@ -58,7 +58,7 @@ class Stretch:
     """A stretch of the run on its samples: times, states and the signals there."""
 
     t: np.ndarray  # (N,)
-    x: np.ndarray  # (N, NX + 1): the states and the time state
+    x: np.ndarray  # (N, nx + 1): the states and the time state
     tv: np.ndarray  # (N, len(TV_SIGNALS)): the cumulative total variations
     signals: dict  # name -> (N,) values: TV_SIGNALS, 'gap' and 'gap_rate' (|dh/dt|)
     gap: GapTable | None = None  # the gap's own total variation (None: constant)

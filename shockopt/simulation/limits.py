@@ -27,9 +27,8 @@ import numpy as np
 
 from shockopt.physics.model import (
     annulus_area,
-    chamber_pressure,
-    coefficient,
-    speed_power,
+    pressure_speed,
+    quasi_static_pressure,
     unpack,
 )
 from shockopt.simulation.extremes import Extreme
@@ -125,9 +124,9 @@ def stroke_end_land(problem, sim, gap, p) -> dict | None:
     what it does to the damper if the piston reaches it.
 
     ``lock_speed_m_s``: the closing speed at which the land's quasi-static chamber
-    pressure C(h) V^n / (pi A) reaches the pressure limit.  When the run reaches the
-    land, ``arrival_speed_m_s`` (at the last output sample before it: the speed carried
-    into the land, whatever the damper does on its approach) and
+    pressure dp(V, h) (C(h) V^n / A_p with the kinetic loss) reaches the pressure
+    limit.  When the run reaches the land, ``arrival_speed_m_s`` (at the last output
+    sample before it: the speed carried into the land, whatever the damper does on its approach) and
     ``arrival_pressure_Pa`` (quasi-static at that speed); ``locks``: it arrives faster
     than the lock speed.  None when the profile
     does not end on a land."""
@@ -140,11 +139,7 @@ def stroke_end_land(problem, sim, gap, p) -> dict | None:
     start = float(s[k])
     if d.stroke_limit - start <= 0 or gap.error[0] or gap.error[1]:
         return None
-    pv = unpack(p)
-    C = float(coefficient(h[-1], p, law)[0])
-    n, v_eps = float(pv["n"]), float(pv["v_eps"])
-    A = float(np.pi * annulus_area(pv))
-    lock = float((d.pressure_limit * A / C) ** (1 / n))
+    lock = pressure_speed(d.pressure_limit, h[-1], p, law)
     out = {
         "start_m": start,
         "end_m": float(d.stroke_limit),
@@ -159,7 +154,7 @@ def stroke_end_land(problem, sim, gap, p) -> dict | None:
         i = int(np.argmax(sim.stroke >= start))
         V = float(sim.closing_speed[max(i - 1, 0)])
         out["arrival_speed_m_s"] = V
-        out["arrival_pressure_Pa"] = float(chamber_pressure(C * speed_power(V, n, v_eps), pv))
+        out["arrival_pressure_Pa"] = quasi_static_pressure(V, h[-1], p, law)
         out["locks"] = bool(out["arrival_pressure_Pa"] > d.pressure_limit)
     return out
 

@@ -23,7 +23,6 @@ import casadi as ca
 import numpy as np
 
 from shockopt.config.schema import Problem
-from shockopt.physics.model import NX, initial_state
 from shockopt.physics.parameters import NP, PARAM_NAMES
 from shockopt.simulation.simulate import (
     CHUNK_SAMPLES,
@@ -45,18 +44,18 @@ def force_samples(problem: Problem, gap: Gap, params=None):
     sim = simulate(problem, gap, params, limits=False)
     if sim.summary["ended_by"] == "stroke_limit":
         raise SimulationError("the run bottoms out: its metrics have no derivative there")
-    so, law = problem.simulation, problem.model.damping_law
+    so, model = problem.simulation, problem.model.shock
     tab = gap.key()
-    F = _integrator(law, gap.mode, CHUNK_SAMPLES, so.output_step, so.rtol, so.atol, tab)
-    out = _output_function(law, gap.mode, tab, CHUNK_SAMPLES)
-    out0 = _output_function(law, gap.mode, tab, 1)
+    F = _integrator(model, gap.mode, CHUNK_SAMPLES, so.output_step, so.rtol, so.atol, tab)
+    out = _output_function(model, gap.mode, tab, CHUNK_SAMPLES)
+    out0 = _output_function(model, gap.mode, tab, 1)
     q = ca.MX.sym("q", NP + NHP)
     p, hp = q[:NP], q[NP:]
-    x = ca.vertcat(initial_state(p[PARAM_NAMES.index("V0")]), 0)
-    forces = [out0(x[:NX], x[NX], p, hp)[1, :]]
+    x = ca.vertcat(model.initial_state(p[PARAM_NAMES.index("V0")]), 0)
+    forces = [out0(x[:-1], x[-1], p, hp)[1, :]]
     for _ in range(-(-(len(sim.t) - 1) // CHUNK_SAMPLES)):
         xf = F(x0=x, p=q)["xf"]
-        forces.append(out(xf[:NX, :], xf[NX, :], p, hp)[1, :])
+        forces.append(out(xf[:-1, :], xf[-1, :], p, hp)[1, :])
         x = xf[:, -1]
     Fn = ca.horzcat(*forces).T[: len(sim.t)]
     p0 = problem.model.param_vector() if params is None else np.asarray(params, float)

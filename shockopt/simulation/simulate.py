@@ -37,16 +37,17 @@ import numpy as np
 
 from shockopt.config.schema import GapSpec, Problem
 from shockopt.physics.model import (
-    NX,
+    BODIES,
+    FLOW_OUTPUTS,
+    ShockModel,
     closing_speed,
-    initial_state,
-    model_function,
     pad_compression,
     state,
     stroke,
 )
 from shockopt.physics.parameters import NP, PARAM_NAMES
 from shockopt.physics.targets import zero_fraction
+from shockopt.simulation.adequacy import adequacy
 from shockopt.simulation.extremes import (
     SUBSTEPS,
     TV_SIGNALS,
@@ -136,7 +137,7 @@ def gap_expression(gap_mode: str, table, x, tau, hp=None):
 
 
 @lru_cache(maxsize=32)
-def _event_function(law: str, gap_mode: str, tab) -> ca.Function:
+def _event_function(model: ShockModel, gap_mode: str, tab) -> ca.Function:
     """The model with its gap: (x, t, p, h_param) -> (xdot, h, F_n, F_DM, dp, F_res, V,
     rates), ``rates`` the time derivatives of the signals of
     :data:`~shockopt.simulation.extremes.TV_SIGNALS` and, last, dh/dt.
@@ -144,26 +145,28 @@ def _event_function(law: str, gap_mode: str, tab) -> ca.Function:
     ``tab`` is the gap table as bytes (schedule or profile), None for a constant gap.
     """
     table = None if tab is None else np.frombuffer(tab).reshape(-1, 2)
-    x = ca.SX.sym("x", NX)
+    x = ca.SX.sym("x", model.nx)
     tau = ca.SX.sym("t")
     p = ca.SX.sym("p", NP)
     hp = ca.SX.sym("hp", NHP)
     h = gap_expression(gap_mode, table, x, tau, hp)
-    xdot, F_n, F_DM, dp, F_res, V = model_function(law, "unilateral")(x, h, p)
+    xdot, F_n, F_DM, dp, F_res, V = model.function("unilateral")(x, h, p)
     signals = ca.vertcat(dp, F_DM, V, stroke(x), state(x, "x1"), h)  # TV_SIGNALS, then h
     rates = ca.jtimes(signals, ca.vertcat(x, tau), ca.vertcat(xdot, 1))
     return ca.Function("event", [x, tau, p, hp], [xdot, h, F_n, F_DM, dp, F_res, V, rates])
 
 
-def _quadratures(law, gap_mode, tab, x, tau, p, hp, balance: bool, extremes: bool):
+def _quadratures(model, gap_mode, tab, x, tau, p, hp, balance: bool, extremes: bool):
     """The integrands CVODES integrates beside the states: with ``balance`` the work
     and impulse of the momentum and energy balance, with ``extremes`` the total
     variation of every limited signal (:mod:`shockopt.simulation.extremes`)."""
-    xdot, _, F_n, F_DM, _, F_res, V, rates = _event_function(law, gap_mode, tab)(x, tau, p, hp)
+    xdot, h, F_n, F_DM, _, F_res, V, rates = _event_function(model, gap_mode, tab)(x, tau, p, hp)
     quad = []
     if balance:
+        flow = dict(zip(FLOW_OUTPUTS, model.flow_function("unilateral")(x, h, p), strict=True))
         quad += [
             F_DM * V,  # damper work
+            flow["dissipation"],  # the part of it the gap dissipates (the rest: stored)
             F_n * (state(x, "v2") - state(x, "v1")),  # work absorbed by the pad (stored + lost)
             F_res * state(x, "v1"),  # recoil work
             F_res,  # impulse of the recoil resistance
@@ -179,7 +182,7 @@ _CVODES = {"max_num_steps": 200000, "print_stats": False, "show_eval_warnings": 
 
 @lru_cache(maxsize=32)
 def _integrator(
-    law, gap_mode, samples, dt, rtol, atol, tab, balance=True, extremes=False
+    model, gap_mode, samples, dt, rtol, atol, tab, balance=True, extremes=False
 ) -> ca.Function:
     """CVODES integrator over one chunk, with outputs at ``samples`` times; the
     quadratures of :func:`_quadratures` beside the states.
@@ -189,11 +192,11 @@ def _integrator(
     integrated on the steps the states' error control chooses.  Under error control
     CVODES resolved every jump of |dg/dt| (at each profile point), 3 times slower on
     the reference part and 200 times on a part with a narrow dip."""
-    x = ca.SX.sym("x", NX)
+    x = ca.SX.sym("x", model.nx)
     tau = ca.SX.sym("t")
     p = ca.SX.sym("p", NP)
     hp = ca.SX.sym("hp", NHP)
-    xdot, quad = _quadratures(law, gap_mode, tab, x, tau, p, hp, balance, extremes)
+    xdot, quad = _quadratures(model, gap_mode, tab, x, tau, p, hp, balance, extremes)
     dae = {"x": ca.vertcat(x, tau), "p": ca.vertcat(p, hp), "ode": ca.vertcat(xdot, 1)}
     if quad.numel():
         dae["quad"] = quad
@@ -203,16 +206,16 @@ def _integrator(
 
 
 @lru_cache(maxsize=32)
-def _sub_integrator(law, gap_mode, substeps, rtol, atol, tab) -> ca.Function:
+def _sub_integrator(model, gap_mode, substeps, rtol, atol, tab) -> ca.Function:
     """CVODES over a stretch of any duration (the last parameter) from any state, in
     ``substeps`` equal sub-steps, with the total variations: the refinement of
     :func:`shockopt.simulation.extremes.continuous_extremes`."""
-    x = ca.SX.sym("x", NX)
+    x = ca.SX.sym("x", model.nx)
     tau = ca.SX.sym("t")
     p = ca.SX.sym("p", NP)
     hp = ca.SX.sym("hp", NHP)
     duration = ca.SX.sym("duration")
-    xdot, quad = _quadratures(law, gap_mode, tab, x, tau, p, hp, False, True)
+    xdot, quad = _quadratures(model, gap_mode, tab, x, tau, p, hp, False, True)
     dae = {
         "x": ca.vertcat(x, tau),
         "p": ca.vertcat(p, hp, duration),
@@ -225,24 +228,24 @@ def _sub_integrator(law, gap_mode, substeps, rtol, atol, tab) -> ca.Function:
 
 
 @lru_cache(maxsize=32)
-def _output_function(law: str, gap_mode: str, tab, n: int) -> ca.Function:
-    """Gap, forces and |dh/dt| at n samples: (x[6, n], t[n], p, h_param) -> 6 x n."""
-    x = ca.SX.sym("x", NX)
+def _output_function(model: ShockModel, gap_mode: str, tab, n: int) -> ca.Function:
+    """Gap, forces and |dh/dt| at n samples: (x[nx, n], t[n], p, h_param) -> 6 x n."""
+    x = ca.SX.sym("x", model.nx)
     tau = ca.SX.sym("t")
     p = ca.SX.sym("p", NP)
     hp = ca.SX.sym("hp", NHP)
-    _, h, F_n, F_DM, dp, F_res, _, rates = _event_function(law, gap_mode, tab)(x, tau, p, hp)
+    _, h, F_n, F_DM, dp, F_res, _, rates = _event_function(model, gap_mode, tab)(x, tau, p, hp)
     out = ca.vertcat(h, F_n, F_DM, dp, F_res, ca.fabs(rates[len(TV_SIGNALS)]))
     return ca.Function("outputs", [x, tau, p, hp], [out]).map(n)
 
 
-def _outputs(law, gap, tab, X, p, hp):
+def _outputs(model, gap, tab, X, p, hp):
     """Forces and gap at every sample, through a map padded to whole chunks (a single
     sample, as at t = 0 or an interpolated end, through a map of one)."""
     n = len(X)
     size = n if n <= SUBSTEPS + 1 else -(-n // CHUNK_SAMPLES) * CHUNK_SAMPLES
     Xp = np.vstack([X, np.repeat(X[-1:], size - n, axis=0)])
-    out = _output_function(law, gap.mode, tab, size)(Xp[:, :NX].T, Xp[:, NX], p, hp)
+    out = _output_function(model, gap.mode, tab, size)(Xp[:, :-1].T, Xp[:, -1], p, hp)
     return np.asarray(out)[:, :n]
 
 
@@ -261,51 +264,51 @@ def simulate(
     """
     sim_opts = problem.simulation
     p = problem.model.param_vector() if params is None else np.asarray(params, dtype=float)
-    law = problem.model.damping_law
+    model = problem.model.shock
     dt = sim_opts.output_step
     tab = gap.key()
     F = _integrator(
-        law, gap.mode, CHUNK_SAMPLES, dt, sim_opts.rtol, sim_opts.atol, tab, balance, limits
+        model, gap.mode, CHUNK_SAMPLES, dt, sim_opts.rtol, sim_opts.atol, tab, balance, limits
     )
     nb = len(BALANCE_QUADRATURES) if balance else 0
     nq = nb + (len(TV_SIGNALS) if limits else 0)
     hp = gap.parameters()
     pv = np.append(p, hp)
-    x0 = np.append(initial_state(p[PARAM_NAMES.index("V0")]), 0.0)
+    x0 = np.append(model.initial_state(p[PARAM_NAMES.index("V0")]), 0.0)
     xs, qs = [x0[None, :]], [np.zeros((1, nq))]
-    outs = [_outputs(law, gap, tab, x0[None, :], p, hp)]
+    outs = [_outputs(model, gap, tab, x0[None, :], p, hp)]
     q_acc = np.zeros(nq)
     rule = EndRule.of(problem)
     while True:
         try:
             res = F(x0=x0, p=pv)
         except RuntimeError as e:
-            raise SimulationError(f"CVODES failed at t = {x0[NX] * 1e3:.4g} ms: {e}") from None
+            raise SimulationError(f"CVODES failed at t = {x0[-1] * 1e3:.4g} ms: {e}") from None
         xc = np.asarray(res["xf"]).T
         qc = (np.asarray(res["qf"]).T if nq else np.zeros((len(xc), 0))) + q_acc
         if not np.all(np.isfinite(xc)):
-            raise SimulationError(f"the integration diverged after t = {x0[NX] * 1e3:.4g} ms")
+            raise SimulationError(f"the integration diverged after t = {x0[-1] * 1e3:.4g} ms")
         xs.append(xc)
         qs.append(qc)
-        outs.append(_outputs(law, gap, tab, xc, p, hp))
+        outs.append(_outputs(model, gap, tab, xc, p, hp))
         X, Y = np.vstack(xs), np.hstack(outs)
         end = rule.find(X, Y[1])
-        if end is not None or X[-1, NX] >= sim_opts.max_time:
+        if end is not None or X[-1, -1] >= sim_opts.max_time:
             break
         x0, q_acc = xc[-1], qc[-1]
     Q = np.vstack(qs)
     if end is None:
-        end = (min(int(np.searchsorted(X[:, NX], sim_opts.max_time)), len(X) - 1), "time_limit")
+        end = (min(int(np.searchsorted(X[:, -1], sim_opts.max_time)), len(X) - 1), "time_limit")
     k, ended_by = end
     X, Q, Y = X[: k + 1], Q[: k + 1], Y[:, : k + 1]
     if k > 0 and ended_by != "time_limit":  # cut where it ended, between the samples
         f = rule.fraction(X[k - 1 : k + 1], Y[1, k - 1 : k + 1], ended_by)
         refine, _ = _refiner(problem, gap, p)
-        there = refine(X[k - 1], f * (X[k, NX] - X[k - 1, NX]), 1) if f < 1 else None
+        there = refine(X[k - 1], f * (X[k, -1] - X[k - 1, -1]), 1) if f < 1 else None
         X[k] = X[k - 1] + f * (X[k] - X[k - 1]) if there is None else there.x[-1]
         Q[k] = Q[k - 1] + f * (Q[k] - Q[k - 1])
-        Y[:, k] = _outputs(law, gap, tab, X[k : k + 1], p, hp)[:, 0]
-    sim = Trajectory(t=X[:, NX], x=X[:, :NX], h=Y[0], F_n=Y[1], F_DM=Y[2], dp=Y[3], F_res=Y[4])
+        Y[:, k] = _outputs(model, gap, tab, X[k : k + 1], p, hp)[:, 0]
+    sim = Trajectory(t=X[:, -1], x=X[:, :-1], h=Y[0], F_n=Y[1], F_DM=Y[2], dp=Y[3], F_res=Y[4])
     ext = None
     if limits:
         stretch = _stretch(X, Q[:, nb:], Y, _gap_table(gap))
@@ -318,6 +321,8 @@ def simulate(
     sim.summary["limit_violations"] = violations(sim.summary["limits"])
     if limits and gap.mode == "profile":
         sim.summary["stroke_end_land"] = stroke_end_land(problem, sim, gap, p)
+    if balance and limits:  # a verified run: how far the model's assumptions hold
+        sim.summary["adequacy"] = adequacy(problem, sim, p)
     return sim
 
 
@@ -327,33 +332,33 @@ def _stretch(X, TV, Y, table=None) -> Stretch:
         "pressure": Y[3],
         "damper_force": Y[2],
         "gap": Y[0],
-        "closing_speed": closing_speed(X[:, :NX]),
-        "stroke": stroke(X[:, :NX]),
-        "recoil": state(X[:, :NX], "x1"),
+        "closing_speed": closing_speed(X[:, :-1]),
+        "stroke": stroke(X[:, :-1]),
+        "recoil": state(X[:, :-1], "x1"),
         "gap_rate": Y[5],
     }
-    return Stretch(t=X[:, NX], x=X, tv=TV, signals=signals, gap=table)
+    return Stretch(t=X[:, -1], x=X, tv=TV, signals=signals, gap=table)
 
 
 def _refiner(problem: Problem, gap: Gap, p):
     """(refine, at_states): refine(x0, duration, substeps), the Stretch of a run
     integrated again from x0; at_states(X), the Stretch of the signals at states X."""
-    so, law, tab = problem.simulation, problem.model.damping_law, gap.key()
+    so, model, tab = problem.simulation, problem.model.shock, gap.key()
     hp = gap.parameters()
 
     def refine(x0, duration, substeps):
-        F = _sub_integrator(law, gap.mode, substeps, so.rtol, so.atol, tab)
+        F = _sub_integrator(model, gap.mode, substeps, so.rtol, so.atol, tab)
         try:
             res = F(x0=x0, p=np.concatenate([p, hp, [duration]]))
         except RuntimeError:  # the stretch keeps its bound
             return None
         X = np.vstack([x0[None, :], np.asarray(res["xf"]).T])
         TV = np.vstack([np.zeros((1, len(TV_SIGNALS))), np.asarray(res["qf"]).T])
-        return _stretch(X, TV, _outputs(law, gap, tab, X, p, hp))
+        return _stretch(X, TV, _outputs(model, gap, tab, X, p, hp))
 
     def at_states(X):
         X = np.atleast_2d(X)
-        return _stretch(X, np.zeros((len(X), len(TV_SIGNALS))), _outputs(law, gap, tab, X, p, hp))
+        return _stretch(X, np.zeros((len(X), len(TV_SIGNALS))), _outputs(model, gap, tab, X, p, hp))
 
     return refine, at_states
 
@@ -393,10 +398,10 @@ class EndRule:
         """Where between the last two samples the event ended (0-1, linear): the
         stroke limit's crossing, or the last of the end conditions to come true."""
         if ended_by == "stroke_limit":
-            s = stroke(X2[:, :NX]) - self.stroke_limit
+            s = stroke(X2[:, :-1]) - self.stroke_limit
             return zero_fraction(s[0], s[1])
-        V = closing_speed(X2[:, :NX]) - self.end_speed
-        t = X2[:, NX] - self.not_before
+        V = closing_speed(X2[:, :-1]) - self.end_speed
+        t = X2[:, -1] - self.not_before
         F = F2 - self.unload_force
         parts = [zero_fraction(-t[0], -t[1]) if t[0] < 0 else 0.0]
         parts.append(zero_fraction(F[0], F[1]) if F[0] > 0 else 0.0)
@@ -405,15 +410,15 @@ class EndRule:
 
     def find(self, X, F_n):
         """(k, reason) of the last sample of the event, or None while it goes on."""
-        hit = np.flatnonzero(stroke(X[:, :NX]) >= self.stroke_limit)
-        V = closing_speed(X[:, :NX])
-        done = (X[:, NX] >= self.not_before) & (F_n <= self.unload_force) & (V <= self.end_speed)
+        hit = np.flatnonzero(stroke(X[:, :-1]) >= self.stroke_limit)
+        V = closing_speed(X[:, :-1])
+        done = (X[:, -1] >= self.not_before) & (F_n <= self.unload_force) & (V <= self.end_speed)
         over = np.flatnonzero(done)
         if hit.size and (not over.size or hit[0] <= over[0]):
             return int(hit[0]), "stroke_limit"
         if over.size:
             k = int(over[0])
-            return k, "pad_separation" if pad_compression(X[k, :NX]) <= 0 else "muzzle_unloaded"
+            return k, "pad_separation" if pad_compression(X[k, :-1]) <= 0 else "muzzle_unloaded"
         return None
 
 
@@ -432,13 +437,15 @@ def first_crossing_down(t, y, level):
 def _summary(sim: Trajectory, Q, p, ended_by, problem, rule: EndRule, ext=None) -> dict:
     """The run's events and balances; its maxima on the continuous run when ``ext``
     (:func:`continuous_extremes`) has them, else on the samples."""
-    m_C, m_v, m_f, V0 = (p[PARAM_NAMES.index(k)] for k in ("m_C", "m_v", "m_f", "V0"))
-    W_dm, W_pad, W_res, I_res, I_n = [np.nan] * 5 if Q is None else Q[-1]
-    v_end = [state(sim.x[-1], k) for k in ("v1", "v2", "v3")]
-    P0 = (m_v + m_f) * V0
-    P_end = m_C * v_end[0] + m_v * v_end[1] + m_f * v_end[2]
-    KE0 = 0.5 * (m_v + m_f) * V0**2
-    KE_end = 0.5 * (m_C * v_end[0] ** 2 + m_v * v_end[1] ** 2 + m_f * v_end[2] ** 2)
+    W_dm, D, W_pad, W_res, I_res, I_n = [np.nan] * 6 if Q is None else Q[-1]
+    masses = [p[PARAM_NAMES.index(b.mass)] for b in BODIES]
+    v0 = problem.model.shock.initial_state(p[PARAM_NAMES.index("V0")])
+    v0, v_end = ([state(x, b.velocity) for b in BODIES] for x in (v0, sim.x[-1]))
+    P0 = sum(m * v for m, v in zip(masses, v0, strict=True))
+    P_end = sum(m * v for m, v in zip(masses, v_end, strict=True))
+    KE0 = sum(0.5 * m * v**2 for m, v in zip(masses, v0, strict=True))
+    KE_end = sum(0.5 * m * v**2 for m, v in zip(masses, v_end, strict=True))
+    E_oil = float(stored_energy(problem, sim, p)) if Q is not None else np.nan
     d = pad_compression(sim.x)
     thr = problem.simulation.pulse_threshold
     start, end = pulse_window(sim.t, sim.F_n, thr)
@@ -462,20 +469,30 @@ def _summary(sim: Trajectory, Q, p, ended_by, problem, rule: EndRule, ext=None) 
         "closing_speed_zero_s": first_crossing_down(sim.t, sim.closing_speed, rule.end_speed),
         "pad_separation_s": first_crossing_down(sim.t, d, 0.0),
         "final_muzzle_force_N": float(sim.F_n[-1]),
-        "final_cannon_velocity_m_s": float(v_end[0]),
-        "final_moving_block_velocity_m_s": float(v_end[1]),
-        "final_fixed_block_velocity_m_s": float(v_end[2]),
+        **{
+            f"final_{b.name.replace(' ', '_')}_velocity_m_s": float(v)
+            for b, v in zip(BODIES, v_end, strict=True)
+        },
         "recoil_impulse_Ns": float(I_res),
         "kinetic_energy_lost_J": float(KE0 - KE_end),
         "damper_work_J": float(W_dm),
+        "dissipated_energy_J": float(D),
+        "oil_stored_energy_J": E_oil,
         "pad_work_J": float(W_pad),
         "recoil_work_J": float(W_res),
         "momentum_residual": float((P_end + I_res - P0) / P0),
-        "energy_residual": float((KE0 - KE_end - W_dm - W_pad - W_res) / KE0),
+        "energy_residual": float((KE0 - KE_end - D - E_oil - W_pad - W_res) / KE0),
     }
     if Q is None:  # simulated without the balance
         out.update(dict.fromkeys(BALANCE_KEYS))
     return out
+
+
+def stored_energy(problem: Problem, sim: Trajectory, p, k: int = -1) -> float:
+    """The energy the oil stores at sample k of a run [J] (0: incompressible)."""
+    flow = problem.model.shock.flow_function("unilateral")
+    out = flow(sim.x[k], sim.h[k], p)
+    return float(out[FLOW_OUTPUTS.index("stored")])
 
 
 def _extreme(ext, name, sampled) -> float:
@@ -483,7 +500,15 @@ def _extreme(ext, name, sampled) -> float:
 
 
 #: the momentum and energy balance's quadratures (see _quadratures)
-BALANCE_QUADRATURES = ("damper_work", "pad_work", "recoil_work", "recoil_impulse", "impulse")
+BALANCE_QUADRATURES = (
+    "damper_work",
+    "dissipation",
+    "pad_work",
+    "recoil_work",
+    "recoil_impulse",
+    "impulse",
+)
 #: the summary's entries that come from the quadratures (None without the balance)
-BALANCE_KEYS = ("impulse_Ns", "recoil_impulse_Ns", "damper_work_J", "pad_work_J",
-                "recoil_work_J", "momentum_residual", "energy_residual")  # fmt: skip
+BALANCE_KEYS = ("impulse_Ns", "recoil_impulse_Ns", "damper_work_J", "dissipated_energy_J",
+                "oil_stored_energy_J", "pad_work_J", "recoil_work_J", "momentum_residual",
+                "energy_residual")  # fmt: skip

@@ -13,7 +13,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from shockopt.physics.model import STATES, closing_speed, state, stroke
+from shockopt.physics.model import closing_speed, state, stroke
+from shockopt.physics.states import ALL_STATES
 
 
 def _column(name: str, unit: str) -> str:
@@ -22,7 +23,7 @@ def _column(name: str, unit: str) -> str:
 
 @dataclass
 class Trajectory:
-    """One event: states x (N, NX) and the forces on the times t (all SI).
+    """One event: states x (N, nx) and the forces on the times t (all SI).
 
     ``kind`` is 'simulated' (CVODES, the independent verification) or 'predicted'
     (the collocation solution); ``summary`` holds the events, the balance checks and
@@ -31,7 +32,7 @@ class Trajectory:
     """
 
     t: np.ndarray
-    x: np.ndarray  # (N, NX): the states of model.STATES
+    x: np.ndarray  # (N, nx): the states of the model (ShockModel.states)
     h: np.ndarray  # gap [m]
     F_n: np.ndarray  # muzzle (pad) force [N]
     F_DM: np.ndarray  # damper force [N]
@@ -69,7 +70,7 @@ class Trajectory:
             "gap_m": self.h,
             "recoil_resistance_N": self.F_res,
         }
-        for st in STATES:
+        for st in ALL_STATES[: self.x.shape[1]]:  # the bodies, then any field state
             cols[_column(st.name, st.unit)] = state(self.x, st.name)
         return cols
 

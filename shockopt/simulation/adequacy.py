@@ -1,0 +1,209 @@
+"""How far the model's assumptions hold on a run: the ``adequacy`` block.
+
+The paper's damper is laminar, viscous, incompressible and isothermal.  Along a
+verified run (or, before any solving, at the quasi-static design point of the target's
+peak: :func:`estimate`) this reports the gap-flow speed, its Reynolds number, the jet's
+kinetic pressure against the viscous one, the oil column's time constant and the stroke
+its compression takes up, and the heating; each quantity is a CasADi expression of the
+model (:meth:`shockopt.physics.model.ShockModel.flow_function`).  ``warnings`` says, in
+a sentence with the value and the threshold, which assumption the run leaves.
+
+Thresholds (docs/model.md, "Adequacy"): the kinetic pressure over 10 % of the viscous
+one while the damper carries over 5 % of its peak force (when the model has no kinetic
+loss); a gap Reynolds number over 2000 (no turbulent friction law is modelled, so this
+warning stays); the column's time constant over 10 % of the target's rise time (when the
+oil is incompressible); a heating that changes the oil's consistency by over 10 % by
+its Walther law (``model.oil``).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from shockopt.physics.model import FLOW_OUTPUTS, INDEX, TEXTBOOK_BULK_MODULUS, piston_area, unpack
+from shockopt.physics.oil import kinematic_viscosity
+
+KINETIC_RATIO = 0.1  # kinetic over viscous pressure above which the jet loss matters
+LOADED = 0.05  # the damper carries over this fraction of its peak force
+REYNOLDS = 2000.0  # laminar below (plane channel flow, ~2000-3000)
+TIME_CONSTANT = 0.1  # fraction of the target's rise time
+CONSISTENCY_CHANGE = 0.1  # fraction of K that heating may change unnoticed
+
+
+#: the block's rows as reports show them: (key, label, unit, factor from SI, format)
+ROWS = (
+    ("max_gap_flow_speed_m_s", "largest gap-flow speed u", "m/s", 1.0, ".4g"),
+    ("max_reynolds", "largest gap Reynolds number", "-", 1.0, ".4g"),
+    (
+        "kinetic_pressure_ratio_at_peak",
+        "kinetic / viscous pressure at the damper's peak",
+        "-",
+        1.0,
+        ".3g",
+    ),
+    (
+        "max_kinetic_pressure_ratio",
+        "kinetic / viscous pressure, largest while loaded",
+        "-",
+        1.0,
+        ".3g",
+    ),
+    ("compressibility_time_constant_s", "oil column's time constant", "ms", 1e3, ".3g"),
+    ("stroke_taken_by_compression_m", "stroke taken by the oil's compression", "mm", 1e3, ".3g"),
+    ("max_throttling_temperature_rise_K", "jet's throttling temperature rise", "K", 1.0, ".3g"),
+    ("dissipated_energy_J", "energy dissipated", "kJ", 1e-3, ".4g"),
+    ("mean_temperature_rise_K", "mean temperature rise of the oil column", "K", 1.0, ".3g"),
+)
+
+
+def table_rows(a: dict) -> list[tuple[str, str, str]]:
+    """(label, value, unit) of every row of an adequacy block, for the reports."""
+    return [(label, format(a[k] * f, fmt), unit) for k, label, unit, f, fmt in ROWS]
+
+
+def one_line(a: dict) -> str:
+    """The block in one line, for the terminal."""
+    return (
+        f"gap flow up to {a['max_gap_flow_speed_m_s']:.4g} m/s (Re {a['max_reynolds']:.4g}), "
+        f"kinetic/viscous pressure {a['kinetic_pressure_ratio_at_peak']:.3g} at the peak "
+        f"({a['max_kinetic_pressure_ratio']:.3g} at most), column time constant "
+        f"{a['compressibility_time_constant_s'] * 1e3:.3g} ms, compression "
+        f"{a['stroke_taken_by_compression_m'] * 1e3:.3g} mm of stroke, jet heating up to "
+        f"{a['max_throttling_temperature_rise_K']:.3g} K, "
+        f"{a['dissipated_energy_J'] * 1e-3:.4g} kJ dissipated "
+        f"({a['mean_temperature_rise_K']:.3g} K over the column)"
+    )
+
+
+def flow_along(problem, x, h, p) -> dict:
+    """FLOW_OUTPUTS of the problem's model at states x (N, nx) and gaps h (N)."""
+    f = problem.model.shock.flow_function("unilateral").map(len(h))
+    out = f(np.asarray(x).T, np.asarray(h)[None, :], np.repeat(np.asarray(p)[:, None], len(h), 1))
+    return {k: np.asarray(v).ravel() for k, v in zip(FLOW_OUTPUTS, out, strict=True)}
+
+
+def adequacy(problem, sim, p) -> dict:
+    """The adequacy block of a simulated run (SI values, ``warnings``)."""
+    flow = flow_along(problem, sim.x, sim.h, p)
+    F = sim.F_DM
+    i_pk = int(np.argmax(F))
+    loaded = F >= LOADED * F[i_pk]
+    ratio = flow["kinetic"] / np.maximum(flow["viscous"], 1e-30)
+    tau = flow["damping"] / flow["stiffness"]
+    dissipated = sim.summary.get("dissipated_energy_J")
+    if dissipated is None or not np.isfinite(dissipated):
+        dissipated = float(np.trapezoid(flow["dissipation"], sim.t))
+    out = {
+        "max_gap_flow_speed_m_s": float(np.max(np.abs(flow["u"]))),
+        "max_reynolds": float(np.max(flow["reynolds"])),
+        "kinetic_pressure_ratio_at_peak": float(ratio[i_pk]),
+        "max_kinetic_pressure_ratio": float(np.max(ratio[loaded])),
+        "compressibility_time_constant_s": float(tau[i_pk]),
+        "stroke_taken_by_compression_m": float(np.max(flow["compression"])),
+        "max_throttling_temperature_rise_K": float(np.max(flow["jet_heating"])),
+        "dissipated_energy_J": float(dissipated),
+        "mean_temperature_rise_K": float(dissipated / column_heat_capacity(problem, p)),
+    }
+    out["warnings"] = warnings(problem, out)
+    return out
+
+
+def column_heat_capacity(problem, p) -> float:
+    """rho0 A_p column c_p [J/K]: the oil column that takes up a shot's heat."""
+    par = unpack(p)
+    return float(par["rho0"] * piston_area(par) * par["l_oil"] * par["c_oil"])
+
+
+def estimate(problem) -> dict:
+    """The adequacy figures at the quasi-static design point, before any solving: the
+    damper carries the target's peak force at the impact velocity (the largest closing
+    speed of the stroke) through the gap that passes it, at stroke 0, the column at rest
+    (its modulus the problem's, else the textbook's).  The energy is what the momentum
+    leaves to dissipate when the train ends at its common velocity (eqs. 47-49)."""
+    from shockopt.physics.model import ShockModel, pressure_speed
+
+    m, d, curve = problem.model, problem.design, problem.curve
+    p = m.param_vector()
+    V, P = m.impact_velocity, curve.peak / float(piston_area(unpack(p)))
+    lo, hi = np.log(d.gap_min), np.log(d.gap_max)
+    for _ in range(60):  # the gap whose quasi-static pressure at V is the peak's
+        mid = (lo + hi) / 2
+        lo, hi = (mid, hi) if pressure_speed(P, np.exp(mid), p, m.damping_law) < V else (lo, mid)
+    h = float(np.exp((lo + hi) / 2))
+    incompressible = ShockModel(m.damping_law)
+    x = np.zeros(incompressible.nx)
+    x[INDEX["v3"]] = V  # the closing speed V = v3 - v2
+    f = incompressible.flow_function("unilateral")
+    flow = {k: float(v) for k, v in zip(FLOW_OUTPUTS, f(x, h, p), strict=True)}
+    energy = 0.5 * m.shock_mass * V**2 * m.recoil_mass / (m.recoil_mass + m.shock_mass)
+    out = {
+        "gap_m": h,
+        "max_gap_flow_speed_m_s": abs(flow["u"]),
+        "max_reynolds": flow["reynolds"],
+        "kinetic_pressure_ratio_at_peak": flow["kinetic"] / flow["viscous"],
+        "max_kinetic_pressure_ratio": flow["kinetic"] / flow["viscous"],
+        "compressibility_time_constant_s": flow["damping"] / flow["stiffness"],
+        "stroke_taken_by_compression_m": flow["compression"],
+        "max_throttling_temperature_rise_K": flow["jet_heating"],
+        "dissipated_energy_J": float(energy),
+        "mean_temperature_rise_K": float(energy / column_heat_capacity(problem, p)),
+    }
+    out["warnings"] = warnings(problem, out)
+    return out
+
+
+def _consistency_drop(problem, rise: float) -> float:
+    """The fraction by which the oil's consistency falls when it warms by ``rise`` K
+    from its temperature (``model.oil_temperature``, else the oil's reference one)."""
+    m, o = problem.model, problem.model.oil
+    T0 = m.oil_temperature if m.oil_temperature is not None else o.reference_temperature
+    nu = [kinematic_viscosity(T, o.viscosity_40C, o.viscosity_100C) for T in (T0, T0 + rise)]
+    return float(1 - nu[1] / nu[0])
+
+
+def warnings(problem, a: dict) -> list[str]:
+    """The sentences of the adequacy block: each names the assumption, the value and
+    the threshold, and what would model it."""
+    m, out = problem.model, []
+    if m.kinetic_loss == 0 and a["max_kinetic_pressure_ratio"] > KINETIC_RATIO:
+        ratio, at_peak = a["max_kinetic_pressure_ratio"], a["kinetic_pressure_ratio_at_peak"]
+        out.append(
+            f"the gap jet's kinetic pressure rho u^2/2 reaches {ratio:.3g} "
+            f"times the viscous pressure drop ({at_peak:.3g} at the "
+            f"damper's peak force; it matters above {KINETIC_RATIO:g}): the model has no "
+            "kinetic loss (set model.kinetic_loss, about 1.5 for entrance and exit)"
+        )
+    if a["max_reynolds"] > REYNOLDS:
+        out.append(
+            f"the gap flow is not laminar: its Reynolds number reaches {a['max_reynolds']:.4g} "
+            f"(laminar below about {REYNOLDS:g}); the damping laws assume laminar flow and no "
+            "turbulent friction law is modelled (a calibrated consistency and kinetic loss "
+            "take it in only approximately)"
+        )
+    rise = problem.curve.time_to_peak
+    tau = a["compressibility_time_constant_s"]
+    if m.bulk_modulus is None and tau > TIME_CONSTANT * rise:
+        out.append(
+            f"the oil column's time constant {tau * 1e3:.3g} ms is {tau / rise * 100:.3g} % of "
+            f"the target's {rise * 1e3:.3g} ms rise (it matters above {TIME_CONSTANT * 100:g} %) "
+            f"and its compression takes up about {a['stroke_taken_by_compression_m'] * 1e3:.3g} "
+            f"mm of stroke (at {TEXTBOOK_BULK_MODULUS * 1e-9:g} GPa): the model's oil is "
+            "incompressible (set model.bulk_modulus and model.oil_column)"
+        )
+    jet = _consistency_drop(problem, a["max_throttling_temperature_rise_K"] / 2)
+    if jet > CONSISTENCY_CHANGE:
+        out.append(
+            f"throttling heats the oil by up to {a['max_throttling_temperature_rise_K']:.3g} K "
+            f"as it passes the gap (p / rho c_p); halfway along the land its consistency "
+            f"would be {jet * 100:.3g} % lower (over {CONSISTENCY_CHANGE * 100:g} %): the "
+            "model keeps the oil's viscosity at its temperature"
+        )
+    shot = _consistency_drop(problem, a["mean_temperature_rise_K"])
+    if shot > CONSISTENCY_CHANGE:
+        out.append(
+            f"each shot heats the oil column by {a['mean_temperature_rise_K']:.3g} K on average "
+            f"({a['dissipated_energy_J'] * 1e-3:.4g} kJ dissipated): without cooling, the next "
+            f"shot's consistency is {shot * 100:.3g} % lower (over {CONSISTENCY_CHANGE * 100:g} %; "
+            "give each shot's model.oil_temperature)"
+        )
+    return out
