@@ -193,3 +193,87 @@ def test_a_model_with_the_effects_does_not_warn_of_them(ref):
     text = " ".join(a["warnings"])
     assert "kinetic pressure" not in text and "time constant" not in text
     assert "not laminar" in text  # no turbulent friction law: the warning stays
+
+
+# ------------------------------------------------------------------------- inputs
+PROFILE = {"transcription": "profile"}
+COLUMN_USES = [
+    ({"scenarios": {"grid": {"bulk_modulus": [0.9, 1.1]}}, "solver": PROFILE}, "scenarios.grid"),
+    ({"design": {"free": {"oil_column": {"min": 0.11, "max": 0.2}}}}, "design.free"),
+    ({"tolerances": {"inputs": {"bulk_modulus": {"rel_std": 0.1}}}}, "tolerances.inputs"),
+]
+
+
+@pytest.mark.parametrize("extra, where", COLUMN_USES)
+def test_column_values_without_a_column_are_refused_by_name(tmp_path, run_cli, extra, where):
+    """A scenario, free parameter or tolerance of the oil column on incompressible oil."""
+    import yaml
+
+    path = tmp_path / "p.yaml"
+    path.write_text(yaml.safe_dump(extra))
+    code, out, err = run_cli("check", path)
+    assert code == 2 and where in err and "model.bulk_modulus" in err
+    assert "Traceback" not in err and len(err.strip().splitlines()) == 1
+
+
+def test_a_column_shorter_than_the_stroke_is_refused(tmp_path, run_cli):
+    path = tmp_path / "p.yaml"
+    path.write_text("model: {bulk_modulus: 1.6 GPa, oil_column: 90 mm}\n")
+    code, _, err = run_cli("check", path)
+    assert code == 2 and "model.oil_column" in err and "stroke_limit" in err
+
+
+# ------------------------------------------------------------------------ designs
+MACHINE = Path(__file__).parent.parent / "problems/machine.yaml"
+
+
+def _design(problem, **solver):
+    from shockopt.jobs.design import design
+
+    problem = problem.model_copy(update={"solver": problem.solver.model_copy(update=solver)})
+    return design(problem, baseline=False)
+
+
+def _resimulated_nrmse(problem, r) -> float:
+    """The part simulated again, independently: at a 5 us output step, tighter."""
+    prof = r.profile
+    again = with_settings(problem, {}, output_step=5e-6, rtol=1e-10, atol=1e-12)
+    sim = simulate(again, Gap.profile(prof.stroke_m, prof.gap_m))
+    return _metrics(again, sim)["nrmse"]
+
+
+def test_the_machine_problem_designs_and_verifies_with_both_effects():
+    """problems/machine.yaml (kinetic loss 1.5, 1.6 GPa, 120 mm), time transcription:
+    at or below 6.7 %, predicted and verified within 0.1 point, re-simulated within 0.2."""
+    from shockopt.config.schema import load_problem
+
+    problem = load_problem(MACHINE)
+    r = _design(problem)
+    assert r.status == "converged", r.message
+    v = r.verified.metrics["nrmse"]
+    assert v <= 0.067 and abs(r.ocp.fit_nrmse - v) < 1e-3
+    assert abs(_resimulated_nrmse(problem, r) - v) < 2e-3
+    a = r.verified.trajectory.summary["adequacy"]
+    assert not any("kinetic pressure" in w or "time constant" in w for w in a["warnings"])
+
+
+@pytest.mark.slow
+def test_the_profile_transcription_does_better_with_both_effects():
+    from shockopt.config.schema import load_problem
+
+    problem = load_problem(MACHINE)
+    r = _design(problem, transcription="profile")
+    assert r.status == "converged", r.message
+    v = r.verified.metrics["nrmse"]
+    assert v <= 0.067 and abs(r.ocp.fit_nrmse - v) < 1e-3
+    assert abs(_resimulated_nrmse(problem, r) - v) < 2e-3
+
+
+@pytest.mark.slow
+def test_the_kinetic_loss_alone_designs_at_the_papers_quality(ref):
+    """kinetic_loss 1.5: the part of h(s) at or below 4.6 % (the paper's model: 4.4 %)."""
+    problem = ref.with_model(kinetic_loss=1.5)
+    r = _design(problem, transcription="profile")
+    assert r.status == "converged", r.message
+    assert r.verified.metrics["nrmse"] <= 0.046
+    assert abs(r.ocp.fit_nrmse - r.verified.metrics["nrmse"]) < 1e-3

@@ -123,7 +123,7 @@ class DesignResult:
             self.compared = {"file": str(path), "error": str(e)}
             return
         self.compared = {"file": str(Path(path).resolve()), "sha256": sha256(Path(path)),
-                         "label": f"{Path(path).name}, verified", "verified": sim.metrics,
+                         "label": f"{path}, verified", "verified": sim.metrics,
                          "limit_violations": sim.summary["limit_violations"],
                          "trajectory": sim}  # fmt: skip
 

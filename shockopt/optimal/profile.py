@@ -64,7 +64,7 @@ from shockopt.optimal.base import (
 from shockopt.optimal.collocation import collocation_coefficients, run_ipopt, warm_state
 from shockopt.optimal.formulation import Formulation
 from shockopt.optimal.spline import H_SCALE, StrokeSpline
-from shockopt.physics.model import stroke
+from shockopt.physics.model import closing_speed, stroke
 from shockopt.physics.parameters import PARAM_NAMES
 
 GRADING = 0.25  # half of the intervals over this fraction of the target's duration
@@ -201,6 +201,14 @@ class ProfileCollocation(Transcription):
         # end (1.2 x the target's duration, after it): it changed the nominal part that
         # robust.yaml's shooting starts from, and that took 53 SQP iterations instead of 14
         _, *terminal = f.terminal(XN * self.scales, unloading=False)
+        # but the blocks no longer close at the horizon's end (V <= simulation.end_speed,
+        # the verification's end of the event): otherwise the event may go on creeping
+        # after the horizon, where the fit does not see it (the machine problem's part
+        # crept at 0.45 m/s at 12 ms and on to 100 ms: 6.08 % predicted, 6.52 % verified;
+        # with the row 6.13 % both; the reference's part is unchanged, 4.42 %)
+        V0 = sc.problem.model.impact_velocity
+        V_end = closing_speed(XN * self.scales) / V0
+        terminal.append(("final creep", V_end, -np.inf, sc.problem.simulation.end_speed / V0))
         lo, hi = self.spline.window_strokes(k0, W)
         lim = f.problem.design.stroke_limit
         rows = [
