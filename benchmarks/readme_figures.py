@@ -121,9 +121,49 @@ def render(root: Path = ROOT) -> str:
             ]
         )
         + ".",
+        "",
+        *machine_lines(root, ref),
         END,
     ]
     return "\n".join(lines)
+
+
+def machine_lines(root: Path, ref: dict) -> list[str]:
+    """Beyond the paper: the reference part on the machine's model, beside the part
+    designed with its kinetic loss and compressible column (problems/machine.yaml)."""
+    mach = _summary(root, "machine/design")
+    m, a = mach["model"], ref["adequacy"]
+    on_machine = mach["compared"]["verified"]
+
+    def row(label, on, v):
+        return f"| {label} | {on} | {_pct(v['nrmse'])} | {_pct(v['peak_error'], '+.1f')} |"
+
+    return [
+        "Beyond the paper's damper (`problems/machine.yaml`: kinetic loss zeta = "
+        f"{m['kinetic_loss']:g}, a compressible {m['oil_column_m'] * 1e3:.0f} mm oil column of",
+        f"{m['bulk_modulus_Pa'] * 1e-9:g} GPa). The reference design is exact for the paper's "
+        "idealized damper, and its report says so: on its",
+        f"verified run the gap jet reaches {a['max_gap_flow_speed_m_s']:.0f} m/s (Reynolds "
+        f"number {a['max_reynolds']:.0f}), its kinetic pressure is "
+        f"{a['kinetic_pressure_ratio_at_peak']:.1f} times the viscous one",
+        f"at the damper's peak ({a['max_kinetic_pressure_ratio']:.1f} at most), the oil "
+        f"column's time constant is {a['compressibility_time_constant_s'] * 1e3:.2f} ms, and "
+        f"{a['dissipated_energy_J'] * 1e-3:.0f} kJ heat the column by "
+        f"{a['mean_temperature_rise_K']:.0f} K.",
+        "",
+        "| part | verified on | nrmse [% of peak] | peak error [%] |",
+        "|---|---|---:|---:|",
+        row(
+            "the reference part (designed on the paper's model)",
+            "the paper's model",
+            ref["verified"],
+        ),
+        row("the reference part", "the machine's model", on_machine),
+        row("the part designed with both effects", "the machine's model", mach["verified"]),
+        "",
+        "![the reference part and the machine's part on the machine's model]"
+        "(results/machine/design/force.png)",
+    ]
 
 
 def block_of(text: str) -> str:

@@ -8,6 +8,8 @@ Runs, through the command line exactly as a user would (user runs without
   shockopt design problems/reference.yaml --method reverse --allow-limit-violations
       --out results/reference/reverse
   shockopt design problems/codesign.yaml --out results/codesign/design
+  shockopt design problems/machine.yaml --compare results/reference/design/profile.csv
+      --out results/machine/design
   shockopt design problems/robust.yaml --out results/robust/design
   shockopt sweep problems/studies/<study>.yaml --out results/studies/<study>
   shockopt tolerance problems/tolerance.yaml --profile results/reference/design/profile.csv
@@ -46,6 +48,9 @@ if __name__ == "__main__":
     rev = ("--method", "reverse", "--allow-limit-violations", "--out", "results/reference/reverse")
     run("design", "problems/reference.yaml", *rev)
     run("design", "problems/codesign.yaml", "--quiet", "--out", "results/codesign/design")
+    # beyond the paper: the machine's part, with the reference part verified beside it
+    ref_part = ("--compare", "results/reference/design/profile.csv")
+    run("design", "problems/machine.yaml", "--quiet", *ref_part, "--out", "results/machine/design")
     run("design", "problems/robust.yaml", "--quiet", "--out", "results/robust/design")
     for study in sorted((ROOT / "problems" / "studies").glob("*.yaml")):
         out = f"results/studies/{study.stem}"
