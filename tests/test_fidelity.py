@@ -199,7 +199,13 @@ def test_a_model_with_the_effects_does_not_warn_of_them(ref):
 PROFILE = {"transcription": "profile"}
 COLUMN_USES = [
     ({"scenarios": {"grid": {"bulk_modulus": [0.9, 1.1]}}, "solver": PROFILE}, "scenarios.grid"),
-    ({"design": {"free": {"oil_column": {"min": 0.11, "max": 0.2}}}}, "design.free"),
+    (
+        {
+            "scenarios": {"cases": [{"name": "soft", "model": {"oil_column": 0.2}}]},
+            "solver": PROFILE,
+        },
+        "scenarios.cases[0].model",
+    ),
     ({"tolerances": {"inputs": {"bulk_modulus": {"rel_std": 0.1}}}}, "tolerances.inputs"),
 ]
 

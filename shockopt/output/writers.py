@@ -9,6 +9,7 @@ import numpy as np
 from shockopt.folders import atomic_dir, write_csv, write_json
 from shockopt.physics.model import state, stroke
 from shockopt.physics.shaft import strictly_increasing
+from shockopt.physics.states import ALL_STATES, BODIES
 from shockopt.plotting import MM, MN, MPA, MS, force_plot, panels_plot
 
 
@@ -130,9 +131,16 @@ def _design_plots(tmp: Path, problem, res, ver, rev, compared=None) -> None:
         f"{problem.name}: throttle gap",
     )
     v_lines = []
-    for name, body in (("v1", "cannon v1"), ("v2", "moving block v2"), ("v3", "fixed block v3")):
-        v_lines.append((f"{body}, verified", sim.t * MS, state(sim.x, name), "-"))
-        v_lines.append((f"{body}, predicted", res.t * MS, state(res.x, name), "--"))
+    for b in BODIES:
+        body = f"{b.name} {b.velocity}"
+        v_lines.append((f"{body}, verified", sim.t * MS, state(sim.x, b.velocity), "-"))
+        v_lines.append((f"{body}, predicted", res.t * MS, state(res.x, b.velocity), "--"))
+    # field states measured as a length (the oil column's z) beside the stroke
+    fields = [st for st in ALL_STATES[: sim.x.shape[1]] if st.role == "field" and st.unit == "m"]
+    z_lines = []
+    for st in fields:
+        label = f"{st.name}: {st.label}, verified"
+        z_lines.append((label, sim.t * MS, state(sim.x, st.name) * MM, "-."))
     panels_plot(
         tmp / "states.png",
         [
@@ -143,6 +151,7 @@ def _design_plots(tmp: Path, problem, res, ver, rev, compared=None) -> None:
                 "lines": [
                     ("verified", sim.t * MS, sim.stroke * MM, "-"),
                     ("predicted", res.t * MS, stroke(res.x) * MM, "--"),
+                    *z_lines,
                     (
                         "stroke limit",
                         np.array([0, sim.t[-1] * MS]),

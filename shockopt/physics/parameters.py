@@ -59,7 +59,9 @@ PARAMETERS = (
     Parameter("kinetic_loss", "zeta", "kinetic loss coefficient zeta", "", "-", 1.0),
     Parameter("bulk_modulus", "beta0", "bulk modulus beta0", "Pa", "GPa", 1e-9, False, "column"),
     Parameter("bulk_modulus_slope", "k_beta", "modulus slope k", "", "-", 1.0, False, "column"),
-    Parameter("oil_column", "l_oil", "oil column at stroke 0", "m", "mm", 1e3, True, "column"),
+    # not freeable: the column's compliance only slows the rise, so a design frees it to
+    # its shortest (the stroke limit), and the 100-interval stage then stalls at that bound
+    Parameter("oil_column", "l_oil", "oil column at stroke 0", "m", "mm", 1e3, False, "column"),
     Parameter("oil_density", "rho0", "oil density rho0", "kg/m^3", "kg/m^3", 1.0),
     Parameter("oil_specific_heat", "c_oil", "oil specific heat c_p", "J/(kg*K)", "kJ/(kg K)", 1e-3),
 )  # fmt: skip
