@@ -122,10 +122,12 @@ def pressure_drop(q, h, p: dict, law: str):
     return viscous_drop(q, h, p, law) + kinetic
 
 
-#: Newton steps of :func:`gap_flow`: from its start the residual of ln dp falls below
-#: 1e-12 in 5 steps over n 0.3-2, either term 1e-6 to 1e12 times the other (2e5 random
-#: cases, tests/test_fidelity.py checks the closed form of n = 1)
-FLOW_NEWTON_STEPS = 6
+#: Newton steps of :func:`gap_flow`: from its start the residual of ln dp is at most
+#: 0.47, 0.055, 1.3e-3, 8.7e-7 and 3.6e-13 after 0-4 steps over n 0.3-2, a and b over
+#: 15 and 18 decades, P over 13 (2e5 random cases; tests/test_fidelity.py checks the
+#: closed form of n = 1).  Each step costs the NLP's derivatives: 6 made the machine
+#: problem's IPOPT iterations 2.2 times the paper model's
+FLOW_NEWTON_STEPS = 4
 
 
 def gap_flow(P, h, p: dict, law: str):
