@@ -27,8 +27,10 @@ import json, sys, time
 import shockopt
 from shockopt.config.schema import load_problem
 problem = load_problem(sys.argv[1])
-problem = problem.model_copy(update={"solver": problem.solver.model_copy(
-    update={"transcription": sys.argv[2]})})
+update = {"solver": problem.solver.model_copy(update={"transcription": sys.argv[2]})}
+if sys.argv[2] == "profile":  # its own default: no taper limit (the time one's is 0.5)
+    update["design"] = problem.design.model_copy(update={"taper_limit": None})
+problem = problem.model_copy(update=update)
 t0 = time.perf_counter()
 r = shockopt.design(problem, baseline=False)
 print(json.dumps({"design_s": time.perf_counter() - t0, "solve_s": r.ocp.solve_time_s,

@@ -95,22 +95,18 @@ def test_profile_design_of_the_reference_is_verified(profile_design):
 
 def test_a_profile_part_above_the_pressure_limit_is_backed_off_until_it_holds():
     """50 intervals: the collocation holds 250 MPa at its points, the part goes above it
-    between them.  The back-off passes, warm from the solution's windows, iterate and
-    multipliers: the part holds every limit, at a fit within 0.01 point.  (One pass
-    before the horizon's end held the creep, profile.py "final creep"; since, the
-    20-interval coarse stage stalls, the 50-interval part starts from the guess and
-    takes three passes.)"""
+    between them (252.7 MPa).  One back-off pass, warm from the solution's windows,
+    iterate and multipliers: the part holds every limit, at a fit within 0.01 point."""
     r = design(profile_problem(intervals=50), baseline=False)
     stages = r.info["stages"]
-    before = [s for s in stages if s["stage"].startswith("gap, 50 intervals")]
+    before = [s for s in stages if s["stage"].endswith("50 intervals from the coarse solution")]
     passes = [s for s in stages if "limits backed off" in s["stage"]]
     assert before[0]["status"] == "converged" and before[0]["verified_limits_ok"] is False
     assert r.status == "converged" and r.verified.limit_violations == []
-    assert 1 <= len(passes) <= 3
-    assert r.info["backoff"]["ended"] == "the part holds the path limits"
+    assert len(passes) == 1 and r.info["backoff"]["ended"] == "the part holds the path limits"
     assert set(r.info["backoff"]["factors"]) == {"pressure"}
     assert r.info["backoff"]["factors"]["pressure"] < 250 / 252
-    assert r.verified.metrics["nrmse"] < before[0]["verified_nrmse"] + 1e-4  # costs no fit
+    assert abs(r.verified.metrics["nrmse"] - before[0]["verified_nrmse"]) < 1e-4
 
 
 @pytest.mark.slow

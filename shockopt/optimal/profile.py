@@ -149,6 +149,7 @@ class ProfileCollocation(Transcription):
                       for sc in formulation.scenarios]  # fmt: skip
         self._built = {}
         self._factors = {}  # the path limits backed off (tighten)
+        self._creep_held, self._creep_bounds = False, None  # see _creeps
 
     # ------------------------------------------------------------------ build
     def _interval(self, W: int) -> ca.Function:
@@ -201,14 +202,10 @@ class ProfileCollocation(Transcription):
         # end (1.2 x the target's duration, after it): it changed the nominal part that
         # robust.yaml's shooting starts from, and that took 53 SQP iterations instead of 14
         _, *terminal = f.terminal(XN * self.scales, unloading=False)
-        # but the blocks no longer close at the horizon's end (V <= simulation.end_speed,
-        # the verification's end of the event): otherwise the event may go on creeping
-        # after the horizon, where the fit does not see it (the machine problem's part
-        # crept at 0.45 m/s at 12 ms and on to 100 ms: 6.08 % predicted, 6.52 % verified;
-        # with the row 6.13 % both; the reference's part is unchanged, 4.42 %)
-        V0 = sc.problem.model.impact_velocity
-        V_end = closing_speed(XN * self.scales) / V0
-        terminal.append(("final creep", V_end, -np.inf, sc.problem.simulation.end_speed / V0))
+        # the closing speed at the horizon's end, held (see _hold_creep) only when a
+        # solution's event goes on creeping after the horizon
+        V_end = closing_speed(XN * self.scales) / sc.problem.model.impact_velocity
+        terminal.append(("final creep", V_end, -np.inf, np.inf))
         lo, hi = self.spline.window_strokes(k0, W)
         lim = f.problem.design.stroke_limit
         rows = [
@@ -230,8 +227,31 @@ class ProfileCollocation(Transcription):
         self._factors = {k: v for k, v in factors.items() if k in PATHS or k == "taper"}
 
     def _bounds(self, built) -> tuple:
-        """(lbg, ubg) of a built NLP with the backed-off path limits."""
-        return scaled_bounds(built["names"], built["lbg"], built["ubg"], self._factors, PATHS)
+        """(lbg, ubg) of a built NLP with the backed-off path limits, and the closing
+        speed at the horizon's end held at simulation.end_speed once a solution crept."""
+        lbg, ubg = scaled_bounds(built["names"], built["lbg"], built["ubg"], self._factors, PATHS)
+        if self._creep_held:
+            i, ubg = 0, np.array(ubg, dtype=float)
+            for name, n in built["names"]:
+                if name == "final creep":
+                    ubg[i : i + n] = self._creep_bounds
+                i += n
+        return lbg, ubg
+
+    def _creeps(self, res) -> bool:
+        """Whether a solution's events still close at the horizon's end, faster than the
+        verification's end of the event (simulation.end_speed): they would go on creeping
+        after it, where the fit does not see them.  The machine problem's part crept at
+        0.45 m/s at 12 ms and on to 100 ms, 6.08 % predicted, 6.52 % verified; held, 6.13 %
+        both.  Held from the start instead, the kinetic loss alone took another path to a
+        part of 4.78 % instead of 4.05 %, whose own events do not creep."""
+        if self._creep_held:
+            return False
+        ends = [closing_speed(sc["x"][-1]) for sc in res.scenarios]
+        limits = [sc.problem.simulation.end_speed for sc in self.formulation.scenarios]
+        speeds = [sc.problem.model.impact_velocity for sc in self.formulation.scenarios]
+        self._creep_bounds = np.array([v / V0 for v, V0 in zip(limits, speeds, strict=True)])
+        return any(e > v for e, v in zip(ends, limits, strict=True))
 
     def _path_bounds(self):
         lo = np.tile([PATH_BOUNDS[n][0] for n in PATHS], self.deg * self.N)
@@ -336,6 +356,10 @@ class ProfileCollocation(Transcription):
             res.warm = {**warm_state(sol, st), "windows": windows}
             warm = None
             x_grid = np.stack([sc.pop("x_grid") for sc in res.scenarios])
+            if res.status == "converged" and self._creeps(res):
+                self._creep_held = True  # solved again from the solution, the speed held
+                warm = {**res.warm}
+                continue
             if res.status != "converged" or not self._window_active(built, sol):
                 return res
             windows = self.windows_for(x_grid)
