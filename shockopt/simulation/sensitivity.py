@@ -34,6 +34,41 @@ from shockopt.simulation.simulate import (
     simulate,
 )
 
+#: the signals a graph may give: the model's output row (simulate._output_function), or
+#: the stroke from the states
+SIGNALS = {"muzzle_force_N": 1, "damper_force_N": 2, "pressure_Pa": 3, "stroke_m": None}
+
+
+def signal_graph(
+    problem: Problem, gap: Gap, samples: int, signals=("muzzle_force_N",), balance=True
+):
+    """A CasADi Function q -> the ``signals`` (samples, len(signals)) on the output grid
+    from t = 0, q = (p, hp): the event's chunks as one graph, whatever ends it (CVODES'
+    forward sensitivities give its Jacobian).  ``balance``: with the balance's
+    quadratures, so that the graph integrates on the steps of a verified run."""
+    from shockopt.physics.model import stroke
+
+    so, model = problem.simulation, problem.model.shock
+    tab = gap.key()
+    dt = so.output_step
+    F = _integrator(model, gap.mode, CHUNK_SAMPLES, dt, so.rtol, so.atol, tab, balance)
+    out = _output_function(model, gap.mode, tab, CHUNK_SAMPLES)
+    out0 = _output_function(model, gap.mode, tab, 1)
+    q = ca.MX.sym("q", NP + NHP)
+    p, hp = q[:NP], q[NP:]
+
+    def rows(x, y):
+        out = [stroke(x) if SIGNALS[k] is None else y[SIGNALS[k], :] for k in signals]
+        return ca.vertcat(*out)
+
+    x = ca.vertcat(model.initial_state(p[PARAM_NAMES.index("V0")]), 0)
+    parts = [rows(x[:-1], out0(x[:-1], x[-1], p, hp))]
+    for _ in range(-(-(samples - 1) // CHUNK_SAMPLES)):
+        xf = F(x0=x, p=q)["xf"]
+        parts.append(rows(xf[:-1, :], out(xf[:-1, :], xf[-1, :], p, hp)))
+        x = xf[:, -1]
+    return ca.Function("signals", [q], [ca.horzcat(*parts).T[:samples, :]])
+
 
 def force_samples(problem: Problem, gap: Gap, params=None):
     """(the nominal run, a CasADi Function q -> the muzzle force at the run's samples,
@@ -44,22 +79,9 @@ def force_samples(problem: Problem, gap: Gap, params=None):
     sim = simulate(problem, gap, params, limits=False)
     if sim.summary["ended_by"] == "stroke_limit":
         raise SimulationError("the run bottoms out: its metrics have no derivative there")
-    so, model = problem.simulation, problem.model.shock
-    tab = gap.key()
-    F = _integrator(model, gap.mode, CHUNK_SAMPLES, so.output_step, so.rtol, so.atol, tab)
-    out = _output_function(model, gap.mode, tab, CHUNK_SAMPLES)
-    out0 = _output_function(model, gap.mode, tab, 1)
-    q = ca.MX.sym("q", NP + NHP)
-    p, hp = q[:NP], q[NP:]
-    x = ca.vertcat(model.initial_state(p[PARAM_NAMES.index("V0")]), 0)
-    forces = [out0(x[:-1], x[-1], p, hp)[1, :]]
-    for _ in range(-(-(len(sim.t) - 1) // CHUNK_SAMPLES)):
-        xf = F(x0=x, p=q)["xf"]
-        forces.append(out(xf[:-1, :], xf[-1, :], p, hp)[1, :])
-        x = xf[:, -1]
-    Fn = ca.horzcat(*forces).T[: len(sim.t)]
+    fn = signal_graph(problem, gap, len(sim.t))
     p0 = problem.model.param_vector() if params is None else np.asarray(params, float)
-    return sim, ca.Function("F_n", [q], [Fn]), np.append(p0, gap.parameters())
+    return sim, fn, np.append(p0, gap.parameters())
 
 
 def force_jacobian(problem: Problem, gap: Gap, columns=None, params=None):

@@ -1,0 +1,262 @@
+"""The machine from its shots: fit model values to measured shots of known parts.
+
+``calibrate(spec, problem, shots)`` minimizes the weighted least squares of every given
+channel of every shot, each channel normalized by its own measured peak and by its
+number of samples (so that each channel weighs as its nrmse^2), over the values in
+``fit``, inside their bounds.  Each shot is the problem with the shot's impact velocity
+(and oil temperature) and part; the model runs over the shot's whole record.
+
+The Jacobian is exact: CVODES' forward sensitivities through the event's graph
+(:func:`shockopt.simulation.sensitivity.signal_graph`), one column per fitted value;
+scipy's ``least_squares`` (trust-region reflective, bounded) iterates on it.  Several
+starts (``starts``): the problem's own values, then values drawn around them with a fixed
+seed (a factor of 1/2-2, or a quarter of the bounds for a value at 0); the best is kept.
+
+At the solution the Gauss-Newton covariance s^2 (J^T J)^-1, s^2 the residual variance,
+gives each value's standard error and 95 % interval (Student's t) and the correlations.
+A value is *not identified* when its interval's half-width exceeds IDENTIFIED_HALF_WIDTH
+of its value or it correlates beyond IDENTIFIED_CORRELATION with another: the shots do
+not separate it, and the report says so instead of printing it with false precision.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, field
+
+import casadi as ca
+import numpy as np
+
+from shockopt.physics.parameters import BY_KEY, NP, PARAM_NAMES
+from shockopt.simulation.sensitivity import signal_graph
+from shockopt.simulation.simulate import NHP, Gap
+
+#: a value is not identified beyond these (see the module docstring)
+IDENTIFIED_HALF_WIDTH = 0.5
+IDENTIFIED_CORRELATION = 0.95
+#: residual evaluations of one start (each with its Jacobian)
+MAX_EVALUATIONS = 60
+#: CVODES tolerances of the fit's runs and sensitivities (the verification's are 1e-8):
+#: measured on three synthetic shots with 1 % noise, the fitted values moved by less
+#: than a tenth of their standard errors against 1e-8, at a third of the time
+FIT_RTOL, FIT_ATOL = 1e-6, 1e-8
+
+
+@dataclass
+class ShotModel:
+    """One shot's model: the graph q -> channels on the output grid, its Jacobian in
+    the fitted values, the interpolation onto the shot's samples."""
+
+    shot: object
+    problem: object
+    q0: np.ndarray  # the shot's parameter vector and gap parameters
+    scale: np.ndarray  # q[sym] = value x scale (the consistency at the shot's temperature)
+    columns: list[int]  # the fitted values' slots in q
+    channels: list[str]
+    function: ca.Function  # (values) -> (grid values, Jacobian)
+    grid: np.ndarray
+
+    def evaluate(self, values: np.ndarray):
+        """(model channels at the shot's samples (n, c), their Jacobian (n, c, k)),
+        filtered as the measured channels were."""
+        Y, J = self.function(values)
+        Y = np.asarray(Y)
+        J = np.asarray(J).reshape(Y.shape[0], Y.shape[1], len(values), order="F")
+        t, filt = self.shot.t, self.shot.filtered
+        columns = [Y[:, c] for c in range(Y.shape[1])]
+        columns += [J[:, c, k] for c in range(Y.shape[1]) for k in range(len(values))]
+        on_shot = np.column_stack([_resampled(t, self.grid, y, filt) for y in columns])
+        n, c = len(t), Y.shape[1]
+        return on_shot[:, :c], on_shot[:, c:].reshape(n, c, len(values))
+
+
+def _resampled(t, grid, y, filt):
+    """y on the grid, at the shot's times t, and filtered by the class ``filt``."""
+    out = np.interp(t, grid, y)
+    if filt is None:
+        return out
+    from shockopt.physics.filters import cfc_filter
+
+    return cfc_filter(t, out, filt)
+
+
+def shot_model(problem, shot, fit: list[str]) -> ShotModel:
+    """The problem at the shot's impact velocity (and oil temperature), over its record."""
+    changes = {"impact_velocity": shot.spec.impact_velocity}
+    if shot.spec.oil_temperature is not None:
+        changes["oil_temperature"] = shot.spec.oil_temperature
+    pr = problem.with_model(**changes)
+    fast = pr.simulation.model_copy(update={"rtol": FIT_RTOL, "atol": FIT_ATOL})
+    pr = pr.model_copy(update={"simulation": fast})
+    gap = Gap.profile(shot.part.stroke_m, shot.part.gap_m)
+    dt = pr.simulation.output_step
+    samples = int(np.ceil(shot.t[-1] / dt)) + 1
+    channels = list(shot.channels)
+    graph = signal_graph(pr, gap, samples, channels, balance=False)
+    q0 = np.append(pr.model.param_vector(), gap.parameters())
+    columns = [PARAM_NAMES.index(BY_KEY[k].symbol) for k in fit]
+    base = np.array([getattr(problem.model, k) for k in fit], dtype=float)
+    scale = np.array([q0[c] / b if b else 1.0 for c, b in zip(columns, base, strict=True)])
+    v = ca.MX.sym("v", len(fit))
+    E = np.zeros((NP + NHP, len(fit)))
+    E[columns, range(len(fit))] = scale
+    keep = np.ones(NP + NHP)
+    keep[columns] = 0.0
+    Y = graph(q0 * keep + ca.mtimes(ca.DM(E), v))
+    fn = ca.Function("shot", [v], [Y, ca.jacobian(ca.vec(Y), v)])
+    return ShotModel(shot, pr, q0, scale, columns, channels, fn, dt * np.arange(samples))
+
+
+@dataclass
+class Calibration:
+    """The fit's outcome (SI values; see summary())."""
+
+    fit: list[str]
+    initial: np.ndarray
+    values: np.ndarray
+    std: np.ndarray
+    ci95: np.ndarray  # (k, 2)
+    correlation: np.ndarray
+    condition_number: float
+    identified: list[bool]
+    shots: list[dict]  # per shot: label, nrmse per channel before and after, curves
+    starts: list[dict]
+    cost: float
+    dof: int
+    elapsed_s: float
+    notes: list[str] = field(default_factory=list)
+
+
+def _residuals(models, spec, values):
+    """(normalized residual vector, its Jacobian, per shot (channels at the samples))."""
+    rs, Js, fitted = [], [], []
+    for m, s in zip(models, spec.shots, strict=True):
+        Y, dY = m.evaluate(values)
+        fitted.append(Y)
+        for c, name in enumerate(m.channels):
+            meas = m.shot.channels[name]
+            w = np.sqrt(s.weight / len(meas)) / max(np.max(np.abs(meas)), 1e-30)
+            rs.append(w * (Y[:, c] - meas))
+            Js.append(w * dY[:, c, :])
+    return np.concatenate(rs), np.vstack(Js), fitted
+
+
+def _starts(spec, x0: np.ndarray, lo: np.ndarray, hi: np.ndarray) -> list[np.ndarray]:
+    rng = np.random.default_rng(spec.seed)
+    out = [np.clip(x0, lo, hi)]
+    for _ in range(spec.starts - 1):
+        factor = np.exp(rng.uniform(np.log(0.5), np.log(2.0), len(x0)))
+        at_zero = rng.uniform(lo, lo + 0.25 * (np.minimum(hi, 10 * np.maximum(lo, 1)) - lo))
+        out.append(np.clip(np.where(x0 > 0, x0 * factor, at_zero), lo, hi))
+    return out
+
+
+def calibrate(spec, problem, shots) -> Calibration:
+    """Fit ``spec.fit`` to the shots (see the module docstring)."""
+    from scipy.optimize import least_squares
+    from scipy.stats import t as student
+
+    t0 = time.perf_counter()
+    models = [shot_model(problem, s, spec.fit) for s in shots]
+    x0 = np.array([getattr(problem.model, k) for k in spec.fit], dtype=float)
+    lo, hi = (np.array([spec.bounds_of(k)[i] for k in spec.fit]) for i in (0, 1))
+    typical = np.where(x0 != 0, np.abs(x0), np.maximum(hi - lo, 1e-30) / 10)
+    cache = {}
+
+    def both(u):
+        key = u.tobytes()
+        if key not in cache:
+            cache.clear()
+            r, J, _ = _residuals(models, spec, u * typical)
+            cache[key] = (r, J * typical[None, :])
+        return cache[key]
+
+    runs = []
+    for start in _starts(spec, x0, lo, hi):
+        try:
+            sol = least_squares(
+                lambda u: both(u)[0],
+                start / typical,
+                jac=lambda u: both(u)[1],
+                bounds=(lo / typical, hi / typical),
+                method="trf",
+                x_scale="jac",
+                xtol=1e-10,
+                ftol=1e-12,
+                gtol=1e-10,
+                max_nfev=MAX_EVALUATIONS,
+            )
+        except RuntimeError as e:  # CVODES failed at this start
+            runs.append({"start": start.tolist(), "ok": False, "message": str(e)[:200]})
+            continue
+        cost, nfev = float(2 * sol.cost), int(sol.nfev)
+        runs.append(
+            {
+                "start": start.tolist(),
+                "ok": True,
+                "cost": cost,
+                "nfev": nfev,
+                "status": int(sol.status),
+                "x": sol.x,
+            }
+        )
+    good = [r for r in runs if r["ok"]]
+    if not good:
+        raise RuntimeError(f"every start failed: {runs[0]['message']}")
+    best = min(good, key=lambda r: r["cost"])
+    values = best["x"] * typical
+    r, J, fitted = _residuals(models, spec, values)
+    _, _, before = _residuals(models, spec, x0)
+    m, k = len(r), len(values)
+    dof = max(m - k, 1)
+    s2 = float(r @ r) / dof
+    Ju = J * typical[None, :]  # in the scaled values: J^T J of one conditioning
+    cov = s2 * np.linalg.pinv(Ju.T @ Ju) * np.outer(typical, typical)
+    std = np.sqrt(np.maximum(np.diag(cov), 0.0))
+    half = student.ppf(0.975, dof) * std
+    with np.errstate(invalid="ignore", divide="ignore"):
+        corr = cov / np.outer(std, std)
+    corr = np.where(np.isfinite(corr), corr, 0.0)
+    Js = J * np.maximum(np.abs(values), typical)[None, :]  # relative changes of each value
+    cond = float(np.linalg.cond(Js.T @ Js))
+    offdiag = np.abs(corr - np.diag(np.diag(corr)))
+    narrow = half <= IDENTIFIED_HALF_WIDTH * np.maximum(np.abs(values), 1e-30)
+    separate = offdiag.max(axis=1, initial=0.0) <= IDENTIFIED_CORRELATION
+    identified = [bool(a and b) for a, b in zip(narrow, separate, strict=True)]
+    for run in runs:
+        run.pop("x", None)
+    records = [_shot_record(mo, b, a) for mo, b, a in zip(models, before, fitted, strict=True)]
+    return Calibration(
+        fit=list(spec.fit),
+        initial=x0,
+        values=values,
+        std=std,
+        ci95=np.column_stack([values - half, values + half]),
+        correlation=corr,
+        condition_number=cond,
+        identified=identified,
+        shots=records,
+        starts=runs,
+        cost=float(r @ r),
+        dof=dof,
+        elapsed_s=time.perf_counter() - t0,
+    )
+
+
+def _shot_record(model: ShotModel, before, after) -> dict:
+    shot, out = model.shot, {"before": {}, "after": {}}
+    for c, name in enumerate(model.channels):
+        meas = shot.channels[name]
+        peak = max(np.max(np.abs(meas)), 1e-30)
+        for key, Y in (("before", before), ("after", after)):
+            out[key][name] = float(np.sqrt(np.mean((Y[:, c] - meas) ** 2)) / peak)
+    return {
+        "label": shot.label,
+        "impact_velocity_m_s": shot.spec.impact_velocity,
+        "samples": len(shot.t),
+        "nrmse_before": out["before"],
+        "nrmse_after": out["after"],
+        "t": shot.t,
+        "measured": {k: shot.channels[k] for k in model.channels},
+        "fitted": {k: after[:, c] for c, k in enumerate(model.channels)},
+    }
