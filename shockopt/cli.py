@@ -373,6 +373,39 @@ def cmd_tolerance(args) -> int:
     return EXIT_OK
 
 
+def cmd_calibrate(args) -> int:
+    from shockopt.config.shots import load_shots
+    from shockopt.folders import atomic_dir
+    from shockopt.jobs.calibrate import calibrate
+    from shockopt.output import calibration
+
+    path = Path(args.shots)
+    spec, problem, shots = load_shots(path)
+    out = _out(args, Path("shockopt-runs") / path.stem / "calibration")
+    starts = f"{spec.starts} start{'s' * (spec.starts > 1)}"
+    print(f"{path}: fitting {', '.join(spec.fit)} to {len(shots)} shots ({starts})...", flush=True)
+    try:
+        cal = calibrate(spec, problem, shots)
+    except RuntimeError as e:
+        raise Failure(f"{path}: the fit failed: {e}") from None
+    with atomic_dir(out) as tmp:
+        s = calibration.write(tmp, cal, spec, problem, str(path), path.parent / spec.problem)
+    for key, p in s["parameters"].items():
+        lo, hi = p["ci95"]
+        flag = "" if p["identified"] else "  (not identified)"
+        interval = f"95 %: {lo:.5g} to {hi:.5g}"
+        print(f"  {key}: {p['initial']:.5g} -> {p['value']:.5g} ({interval}) {p['unit']}{flag}")
+    for line in s["not_identified"]:
+        print(f"warning: {line}")
+    worst = max(max(sh["nrmse_after"].values()) for sh in s["shots"])
+    fit = f"residual rms {s['residual_rms'] * 100:.3g} %, worst channel nrmse {worst * 100:.2f} %"
+    print(
+        f"fit: {fit}, {s['elapsed_s']:.1f} s; wrote {out}/ (calibrated.yaml: the problem with "
+        "the fitted values)"
+    )
+    return EXIT_OK
+
+
 def _progress_line():
     """The solve's progress on one line of stderr when it is a terminal (the stage, its
     iterations, the best verified fit so far), else None."""
@@ -497,6 +530,11 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--scheduler", help="address of a running Dask scheduler to use instead")
     p.add_argument("--out", help="output folder (default shockopt-runs/<problem>/tolerance)")
     p.set_defaults(func=cmd_tolerance)
+
+    p = sub.add_parser("calibrate", help="fit model values to measured shots of known parts")
+    p.add_argument("shots", help="shots YAML file (problem, fit, shots)")
+    p.add_argument("--out", help="output folder (default shockopt-runs/<shots>/calibration)")
+    p.set_defaults(func=cmd_calibrate)
     return ap
 
 

@@ -121,6 +121,7 @@ class Calibration:
     identified: list[bool]
     shots: list[dict]  # per shot: label, nrmse per channel before and after, curves
     starts: list[dict]
+    reasons: list[str]  # a sentence for each value the shots do not identify
     cost: float
     dof: int
     elapsed_s: float
@@ -226,7 +227,7 @@ def calibrate(spec, problem, shots) -> Calibration:
     for run in runs:
         run.pop("x", None)
     records = [_shot_record(mo, b, a) for mo, b, a in zip(models, before, fitted, strict=True)]
-    return Calibration(
+    cal = Calibration(
         fit=list(spec.fit),
         initial=x0,
         values=values,
@@ -237,10 +238,40 @@ def calibrate(spec, problem, shots) -> Calibration:
         identified=identified,
         shots=records,
         starts=runs,
+        reasons=[],
         cost=float(r @ r),
         dof=dof,
         elapsed_s=time.perf_counter() - t0,
     )
+    cal.reasons = not_identified(cal)
+    return cal
+
+
+def not_identified(cal) -> list[str]:
+    """A sentence for each value the shots do not identify: why, with the figures."""
+    out = []
+    for i, key in enumerate(cal.fit):
+        if cal.identified[i]:
+            continue
+        why = []
+        half = (cal.ci95[i, 1] - cal.ci95[i, 0]) / 2
+        size = max(abs(cal.values[i]), 1e-30)
+        if half > IDENTIFIED_HALF_WIDTH * size:
+            limit = IDENTIFIED_HALF_WIDTH * 100
+            why.append(
+                f"its 95 % interval is +-{half / size * 100:.0f} % of its value (more "
+                f"than {limit:g} %)"
+            )
+        for j, other in enumerate(cal.fit):
+            r = cal.correlation[i, j]
+            if j != i and abs(r) > IDENTIFIED_CORRELATION:
+                limit = IDENTIFIED_CORRELATION
+                why.append(
+                    f"it correlates with {other} at {r:+.3f} (beyond +-{limit:g}): "
+                    "the shots move both together"
+                )
+        out.append(f"{key}: not identified by these shots: {'; '.join(why)}")
+    return out
 
 
 def _shot_record(model: ShotModel, before, after) -> dict:

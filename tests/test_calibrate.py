@@ -1,0 +1,220 @@
+"""shockopt calibrate: shots made by shockopt's own simulator from known values, with
+noise, fitted back; the readers (CSV, TDMS) and their errors; identifiability."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from shockopt.config.schema import load_problem
+from shockopt.config.shots import load_shots
+from shockopt.jobs.calibrate import calibrate
+from shockopt.simulation.simulate import Gap, simulate
+
+ROOT = Path(__file__).parent.parent
+MACHINE = ROOT / "problems/machine.yaml"
+PARTS = {
+    "a": ROOT / "results/reference/design/profile.csv",
+    "b": ROOT / "results/machine/design/profile.csv",
+}
+#: the machine the shots come from, unlike problems/machine.yaml's textbook values: the
+#: worked example's (benchmarks/example_shots.py writes it beside its shots)
+TRUE = json.loads((ROOT / "results/calibration/shots/truth.json").read_text())
+FIT = list(TRUE)
+NOISE = 0.01  # of each channel's peak
+
+
+def part_gap(name: str) -> Gap:
+    d = np.loadtxt(PARTS[name], delimiter=",", skiprows=1)
+    return Gap.profile(d[:, 0], d[:, 1])
+
+
+def true_run(V: float, part: str, step: float = 1e-5):
+    pr = load_problem(MACHINE).with_model(**TRUE, impact_velocity=V)
+    pr = pr.model_copy(
+        update={"simulation": pr.simulation.model_copy(update={"output_step": step})}
+    )
+    return pr, simulate(pr, part_gap(part), limits=False)
+
+
+def write_shots(folder: Path, shots, fit=FIT, seed=1, channels=("F", "P")) -> Path:
+    """CSV shots of the true machine with noise, and their shots file."""
+    rng = np.random.default_rng(seed)
+    rows = []
+    for i, (V, part) in enumerate(shots):
+        _, sim = true_run(V, part)
+        n = min(len(sim.t), 1500)
+        cols = {"time_s": sim.t[:n]}
+        if "F" in channels:
+            cols["muzzle_force_N"] = sim.F_n[:n] + rng.normal(0, NOISE * sim.F_n.max(), n)
+        if "P" in channels:
+            cols["pressure_Pa"] = sim.dp[:n] + rng.normal(0, NOISE * sim.dp.max(), n)
+        name = f"shot{i + 1}.csv"
+        table = np.column_stack(list(cols.values()))
+        np.savetxt(folder / name, table, delimiter=",", header=",".join(cols), comments="")
+        rows.append(f"  - {{file: {name}, impact_velocity: {V} m/s, part: {PARTS[part]}}}")
+    path = folder / "shots.yaml"
+    head = f"problem: {MACHINE}\nfit: [{', '.join(fit)}]\nstarts: 1\nshots:\n"
+    path.write_text(head + "\n".join(rows) + "\n")
+    return path
+
+
+@pytest.fixture(scope="module")
+def three_shots(tmp_path_factory):
+    folder = tmp_path_factory.mktemp("shots")
+    path = write_shots(folder, [(12.0, "a"), (15.0, "a"), (14.0, "b")])
+    spec, problem, shots = load_shots(path)
+    return path, problem, calibrate(spec, problem, shots)
+
+
+def test_the_fitted_values_come_back_inside_their_intervals(three_shots):
+    _, _, cal = three_shots
+    for i, key in enumerate(cal.fit):
+        lo, hi = cal.ci95[i]
+        assert lo <= TRUE[key] <= hi, (key, cal.values[i], (lo, hi))
+    # the fit reaches the noise: every channel's nrmse is the 1 % noise's
+    for shot in cal.shots:
+        for ch, after in shot["nrmse_after"].items():
+            assert 0.8 * NOISE < after < 1.2 * NOISE, (shot["label"], ch, after)
+            assert shot["nrmse_before"][ch] > 3 * NOISE  # the textbook values miss
+
+
+def test_held_out_shots_are_predicted_within_1_5_percent(three_shots):
+    """Another velocity on part a, another on part b: the calibrated model against the
+    true machine's noise-free curve."""
+    _, problem, cal = three_shots
+    fitted = problem.with_model(**dict(zip(cal.fit, cal.values, strict=True)))
+    for V, part in ((13.0, "a"), (16.0, "b")):
+        truth_pr, truth = true_run(V, part, 2e-5)
+        sim = simulate(fitted.with_model(impact_velocity=V), part_gap(part), limits=False)
+        F = np.interp(truth.t, sim.t, sim.F_n, right=0.0)
+        nrmse = np.sqrt(np.mean((F - truth.F_n) ** 2)) / truth.F_n.max()
+        assert nrmse < 0.015, (V, part, nrmse)
+
+
+def test_a_design_on_the_calibrated_model_is_as_good_on_the_true_machine(three_shots, tmp_path):
+    """Within 0.5 point of the design made on the true machine itself."""
+    from shockopt.jobs.design import design, verify_profile
+
+    path, problem, cal = three_shots
+    true_pr = problem.with_model(**TRUE)
+    fitted = problem.with_model(**dict(zip(cal.fit, cal.values, strict=True)))
+    own = design(true_pr, baseline=False)
+    ours = design(fitted, baseline=False)
+    assert own.status == ours.status == "converged"
+    on_truth = verify_profile(true_pr, ours.profile).metrics["nrmse"]
+    assert on_truth < own.verified.metrics["nrmse"] + 0.005
+
+
+def test_the_command_writes_a_calibrated_problem_that_designs(three_shots, tmp_path, run_cli):
+    path = three_shots[0]
+    out = tmp_path / "cal"
+    code, text, err = run_cli("calibrate", path, "--out", out)
+    assert code == 0, err
+    s = json.loads((out / "summary.json").read_text())
+    assert set(s["parameters"]) == set(FIT) and s["condition_number"] > 1
+    for p in s["parameters"].values():
+        assert {"value", "initial", "std_error", "ci95"} <= set(p)
+    assert len(s["shots"]) == 3 and all((out / f"shot{i}.png").is_file() for i in (1, 2, 3))
+    code, _, err = run_cli("check", out / "calibrated.yaml")
+    assert code == 0, err
+    calibrated = load_problem(out / "calibrated.yaml")
+    assert calibrated.model.kinetic_loss == pytest.approx(s["parameters"]["kinetic_loss"]["value"])
+    assert "not identified" in (out / "report.html").read_text()  # K and n, see below
+
+
+def test_one_shot_of_one_part_cannot_separate_k_and_n_and_the_report_says_so(tmp_path, run_cli):
+    """The power law's K and n move together at the shear rates of one shot: the fit
+    reports them as not identified, with their correlation, instead of their digits."""
+    path = write_shots(tmp_path, [(15.0, "a")], fit=["consistency", "flow_index"])
+    out = tmp_path / "cal"
+    code, text, err = run_cli("calibrate", path, "--out", out)
+    assert code == 0, err
+    s = json.loads((out / "summary.json").read_text())
+    assert not s["parameters"]["consistency"]["identified"]
+    assert not s["parameters"]["flow_index"]["identified"]
+    assert abs(s["correlation"]["matrix"][0][1]) > 0.95
+    html = (out / "report.html").read_text()
+    assert "correlates with flow_index" in html and "not identified" in text
+
+
+# ------------------------------------------------------------------------ readers
+def test_a_tdms_shot_reads_as_its_csv(tmp_path):
+    """LabVIEW TDMS (written by npTDMS): time in ms, force in kN, mapped by channels."""
+    from nptdms import ChannelObject, TdmsWriter
+
+    path = write_shots(tmp_path, [(14.0, "a")], channels=("F",))
+    csv = np.loadtxt(tmp_path / "shot1.csv", delimiter=",", skiprows=1)
+    with TdmsWriter(tmp_path / "run7.tdms") as w:
+        t, F = (
+            ChannelObject("shock", "t", csv[:, 0] * 1e3),
+            ChannelObject("shock", "F", csv[:, 1] * 1e-3),
+        )
+        w.write_segment([t, F])
+    text = path.read_text().replace(
+        "{file: shot1.csv,",
+        "{file: run7.tdms, group: shock, channels: {time_s: {column: t, unit: ms}, "
+        "muzzle_force_N: {column: F, unit: kN}},",
+    )
+    (tmp_path / "tdms.yaml").write_text(text)
+    _, _, (a,) = load_shots(path)
+    _, _, (b,) = load_shots(tmp_path / "tdms.yaml")
+    assert np.allclose(a.t, b.t, rtol=1e-12) and np.allclose(
+        a.channels["muzzle_force_N"], b.channels["muzzle_force_N"], rtol=1e-12
+    )
+
+
+BAD = [
+    ("fit: [viscosity]", "fit", "cannot be fitted"),
+    ("shots: []", "shots", "at least 1"),
+    ("problem: nope.yaml", "problem", "no problem file"),
+]
+
+
+@pytest.mark.parametrize("change, where, what", BAD)
+def test_a_bad_shots_file_is_one_message(tmp_path, run_cli, change, where, what):
+    path = write_shots(tmp_path, [(14.0, "a")], channels=("F",))
+    key = change.split(":")[0]
+    lines = [ln for ln in path.read_text().splitlines() if not ln.startswith(f"{key}:")]
+    if key == "shots":
+        lines = [ln for ln in lines if not ln.startswith("  - ")]
+    path.write_text("\n".join([*lines, change]) + "\n")
+    code, _, err = run_cli("calibrate", path, "--out", tmp_path / "out")
+    assert code == 2 and where in err and what in err, err
+    assert "Traceback" not in err and len(err.strip().splitlines()) == 1
+    assert not (tmp_path / "out").exists()
+
+
+@settings(max_examples=25, deadline=None)
+@given(row=st.integers(2, 400), value=st.sampled_from(["nan", "x", "", "1e400", "--"]))
+def test_a_bad_row_of_a_shot_is_named(tmp_path_factory, row, value):
+    """Any row of a shot's CSV corrupted: one message naming the file and the row."""
+    from shockopt.config.schema import ProblemError
+
+    folder = tmp_path_factory.mktemp("bad")
+    path = write_shots(folder, [(14.0, "a")], channels=("F",))
+    lines = (folder / "shot1.csv").read_text().splitlines()
+    cells = lines[row].split(",")
+    cells[1] = value
+    lines[row] = ",".join(cells)
+    (folder / "shot1.csv").write_text("\n".join(lines) + "\n")
+    with pytest.raises(ProblemError) as e:
+        load_shots(path)
+    message = str(e.value)
+    assert "shot1.csv" in message and (f"row {row}" in message or f"line {row + 1}" in message)
+
+
+def test_ctrl_c_during_the_fit_stops_within_a_second(three_shots, tmp_path):
+    from test_interrupts import interrupt_after, start
+
+    out = tmp_path / "cal"
+    proc = start("calibrate", three_shots[0], "--out", out)
+    elapsed, _, err = interrupt_after(proc, 4.0)  # the fit runs about 10 s
+    assert proc.returncode == 130 and elapsed < 1.0, (elapsed, err)
+    assert "interrupted" in err and "Traceback" not in err
+    assert not out.exists() and [p.name for p in tmp_path.iterdir()] == []
