@@ -123,9 +123,52 @@ def render(root: Path = ROOT) -> str:
         + ".",
         "",
         *machine_lines(root, ref),
+        "",
+        *calibration_lines(root),
         END,
     ]
     return "\n".join(lines)
+
+
+def calibration_lines(root: Path) -> list[str]:
+    """From test shots to the machine: the worked example's fitted values."""
+    from shockopt.physics.parameters import BY_KEY
+
+    cal = _summary(root, "calibration/fit")
+    true = _true_values(root)
+    lines = [
+        "From test shots (`results/calibration/shots`: three synthetic shots of a machine "
+        "unlike the textbook,",
+        "1 % noise, two parts, 12-15 m/s; `shockopt calibrate`, "
+        f"{cal['elapsed_s']:.0f} s): the fitted values and their 95 % intervals.",
+        "",
+        "| value | textbook start | fitted | 95 % interval | the machine's | identified |",
+        "|---|---:|---:|---|---:|---|",
+    ]
+    for key, p in cal["parameters"].items():
+        row = BY_KEY[key]
+        f = row.factor
+        unit = "" if row.display == "-" else f" {row.display}"
+        lo, hi = p["ci95"]
+        lines.append(
+            f"| {row.label} | {p['initial'] * f:.4g}{unit} | {p['value'] * f:.4g}{unit} | "
+            f"{lo * f:.4g} to {hi * f:.4g} | {true[key] * f:.4g}{unit} | "
+            f"{'yes' if p['identified'] else '**no**'} |"
+        )
+    worst = max(max(s["nrmse_after"].values()) for s in cal["shots"])
+    before = max(max(s["nrmse_before"].values()) for s in cal["shots"])
+    lines += [
+        "",
+        f"Every channel of every shot: nrmse {before * 100:.1f} % at the textbook values, "
+        f"{worst * 100:.2f} % fitted (the noise is 1 %).",
+        *(f"Not identified: {w}." for w in cal["not_identified"]),
+    ]
+    return lines
+
+
+def _true_values(root: Path) -> dict:
+    """The machine the example's shots come from (benchmarks/example_shots.py)."""
+    return json.loads((root / "results/calibration/shots/truth.json").read_text())
 
 
 def machine_lines(root: Path, ref: dict) -> list[str]:

@@ -11,6 +11,8 @@ Runs, through the command line exactly as a user would (user runs without
   shockopt design problems/machine.yaml --compare results/reference/design/profile.csv
       --out results/machine/design
   shockopt design problems/robust.yaml --out results/robust/design
+  python benchmarks/example_shots.py   (synthetic shots of a machine, 1 % noise)
+  shockopt calibrate results/calibration/shots/shots.yaml --out results/calibration/fit
   shockopt sweep problems/studies/<study>.yaml --out results/studies/<study>
   shockopt tolerance problems/tolerance.yaml --profile results/reference/design/profile.csv
       --out results/reference/tolerance
@@ -52,6 +54,9 @@ if __name__ == "__main__":
     ref_part = ("--compare", "results/reference/design/profile.csv")
     run("design", "problems/machine.yaml", "--quiet", *ref_part, "--out", "results/machine/design")
     run("design", "problems/robust.yaml", "--quiet", "--out", "results/robust/design")
+    # from test shots to the machine: the worked example's shots, then their calibration
+    subprocess.run([sys.executable, "benchmarks/example_shots.py"], check=True)
+    run("calibrate", "results/calibration/shots/shots.yaml", "--out", "results/calibration/fit")
     for study in sorted((ROOT / "problems" / "studies").glob("*.yaml")):
         out = f"results/studies/{study.stem}"
         run("sweep", str(study.relative_to(ROOT)), "--jobs", "2", "--out", out)
