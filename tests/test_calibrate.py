@@ -111,6 +111,7 @@ def test_a_design_on_the_calibrated_model_is_as_good_on_the_true_machine(three_s
     assert on_truth < own.verified.metrics["nrmse"] + 0.005
 
 
+@pytest.mark.slow
 def test_the_command_writes_a_calibrated_problem_that_designs(three_shots, tmp_path, run_cli):
     path = three_shots[0]
     out = tmp_path / "cal"
@@ -190,14 +191,25 @@ def test_a_bad_shots_file_is_one_message(tmp_path, run_cli, change, where, what)
     assert not (tmp_path / "out").exists()
 
 
+@pytest.fixture(scope="module")
+def one_shot(tmp_path_factory) -> Path:
+    folder = tmp_path_factory.mktemp("one")
+    write_shots(folder, [(14.0, "a")], channels=("F",))
+    return folder
+
+
 @settings(max_examples=25, deadline=None)
 @given(row=st.integers(2, 400), value=st.sampled_from(["nan", "x", "", "1e400", "--"]))
-def test_a_bad_row_of_a_shot_is_named(tmp_path_factory, row, value):
+def test_a_bad_row_of_a_shot_is_named(tmp_path_factory, one_shot, row, value):
     """Any row of a shot's CSV corrupted: one message naming the file and the row."""
+    import shutil
+
     from shockopt.config.schema import ProblemError
 
     folder = tmp_path_factory.mktemp("bad")
-    path = write_shots(folder, [(14.0, "a")], channels=("F",))
+    for name in ("shots.yaml", "shot1.csv"):
+        shutil.copy(one_shot / name, folder / name)
+    path = folder / "shots.yaml"
     lines = (folder / "shot1.csv").read_text().splitlines()
     cells = lines[row].split(",")
     cells[1] = value

@@ -508,6 +508,10 @@ class DesignSpec(_Strict):
     # Problem._default_taper), and the curvature (the profile transcription; none)
     taper_limit: Q("", gt=0) | None = None
     curvature_limit: Q("1/m", gt=0) | None = None  # |d2h/ds2|
+    # the second cut of a shot part (CSV stroke_m, gap_m, relative to the problem file):
+    # a lathe only removes material, the gap designed is at least that part's everywhere
+    recut_of: str | None = None
+    recut_table: Any = None  # filled on load: (stroke_m, gap_m) rows of that part
     # several scenarios: the worst scenario's fit (epigraph) or their weighted mean
     robust: Literal["worst", "mean"] = "worst"
     end_time: Literal["target", "free"] = "target"
@@ -516,6 +520,22 @@ class DesignSpec(_Strict):
     # free parameters set anew for every scenario (the impact velocity is set per shot on
     # the stand); the others in ``free`` are one value shared by all scenarios
     per_shot: list[Literal["impact_velocity"]] = Field(default_factory=list)
+
+    @model_validator(mode="after")
+    def _recut(self, info: ValidationInfo):
+        if self.recut_of is not None and self.recut_table is None:
+            try:
+                columns, optional = ("stroke_m", "gap_m"), ("shaft_diameter_m",)
+                tab, _ = _table(info, self.recut_of, columns, "gap", optional)
+            except ValueError as e:
+                raise ValueError(f"recut_of: {e}") from None
+            object.__setattr__(self, "recut_table", tab)
+        return self
+
+    def recut_gap(self, s):
+        """The shot part's gap at the strokes s (its end values held beyond it)."""
+        tab = np.asarray(self.recut_table)
+        return np.interp(s, tab[:, 0], tab[:, 1])
 
     @field_validator("free", mode="before")
     @classmethod

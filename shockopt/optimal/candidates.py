@@ -14,7 +14,7 @@ from shockopt.config.schema import Problem
 from shockopt.optimal.base import OcpResult
 from shockopt.physics.model import stroke
 from shockopt.physics.parameters import apply_free
-from shockopt.physics.shaft import Profile, machined_profile
+from shockopt.physics.shaft import Profile, machined_profile, recut
 from shockopt.simulation.metrics import prediction_difference, simulation_metrics
 from shockopt.simulation.simulate import Gap, SimulationError, simulate
 
@@ -60,7 +60,12 @@ def end_force(problem: Problem, res: OcpResult, sim) -> float | None:
 def part_of(problem: Problem, res: OcpResult) -> Profile:
     """The part of a solution: the optimized spline itself (profile transcription, reached
     as deep as its deepest scenario) or h(t) mapped through s(t) and completed."""
-    lim = problem.design.stroke_limit
+    lim, old = problem.design.stroke_limit, problem.design.recut_table
+    part = _designed_part(res, lim)
+    return part if old is None else recut(part, old)  # the second cut: only removes
+
+
+def _designed_part(res: OcpResult, lim: float) -> Profile:
     if res.profile is None:
         return machined_profile(stroke(res.x), res.h, lim)
     reached = min(max(float(stroke(sc["x"]).max()) for sc in res.scenarios), lim)

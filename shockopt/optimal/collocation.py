@@ -120,7 +120,7 @@ class TimeCollocation(Transcription):
         taper_factor = ca.SX.sym("taper_factor")  # the back-off's factor on the taper limit
         p = f.params(P)
         Z = ca.horzcat(Xk, Xc)
-        eqs, paths, tapers, fit, reg = [], [], [], 0, 0
+        eqs, paths, tapers, recuts, fit, reg = [], [], [], [], 0, 0
         for j in range(deg):
             xj = Xc[: self.nx, j] * self.scales
             hj = ca.exp(Xc[self.nx, j]) * H_SCALE
@@ -133,7 +133,9 @@ class TimeCollocation(Transcription):
             values = f.path_values(xj, hj * LN_RATE * U, T, out)
             paths.append(ca.vertcat(*[values[c.name] for c in PATH_CONSTRAINTS]))
             tapers += f.taper(hj * LN_RATE * U, T, V, taper_factor)
+            recuts += f.recut(xj, hj)
         h0 = ca.exp(Xk[self.nx]) * H_SCALE
+        recuts += f.recut(Xk[: self.nx] * self.scales, h0)
         rate_start = f.gap_rate(h0 * LN_RATE * U, T)
         # the taper at the interval's start too: at impact V = 0, and the part's first chord
         # (from s = 0) is twice as steep as dh/dt / V at the first point
@@ -151,6 +153,7 @@ class TimeCollocation(Transcription):
                 ca.horzcat(*paths),
                 rate_start,
                 ca.vertcat(*tapers) if tapers else ca.DM.zeros(0, 1),
+                ca.vertcat(*recuts) if recuts else ca.DM.zeros(0, 1),
             ],
         )
 
@@ -178,7 +181,7 @@ class TimeCollocation(Transcription):
         U, XN, P = ca.MX.sym("U", 1, N), ca.MX.sym("XN", self.nz), ca.MX.sym("P", nf)
         Tm, Ts, p_sym, Ft_all, tail = self._target()
         taper_factor = ca.MX.sym("taper_factor")
-        eqs, x_end, fit, reg, path, rate0, taper = self._interval().map(N)(
+        eqs, x_end, fit, reg, path, rate0, taper, recut = self._interval().map(N)(
             Xk, Xc, U, P, Ft_all, Tm, ca.DM(self.dtau).T, taper_factor
         )
         # nrmse^2 over the target's duration D: the event's [0, T] and the tail after T
@@ -201,6 +204,8 @@ class TimeCollocation(Transcription):
         ]
         if f.problem.design.taper_limit is not None:  # the machined part's |dh/ds|
             rows.append(("taper", ca.vec(taper), -ca.inf, 0.0))
+        if f.problem.design.recut_table is not None:  # the second cut: only removes material
+            rows.append(("recut", ca.vec(recut), 0.0, ca.inf))
         self.g, self.g_names, self.lbg, self.ubg = stack_rows(rows)
         self._bounds0 = (self.lbg.copy(), self.ubg.copy())
         w = ca.vertcat(ca.vec(Xk), ca.vec(Xc), ca.vec(U), XN, P, Ts)

@@ -178,6 +178,18 @@ class Formulation:
         scale = d.taper_limit * pr.model.impact_velocity
         return [(dh_dt - allowed) / scale, (-dh_dt - allowed) / scale]
 
+    def recut(self, x, h):
+        """The second cut (``design.recut_of``): ln h - ln h_old(s) >= 0 at the stroke of
+        x, h_old the shot part's gap (linear, its end values held); [] without one."""
+        d = self.problem.design
+        if d.recut_table is None:
+            return []
+        tab = np.asarray(d.recut_table)
+        ln_old = np.log(tab[:, 1]).tolist()
+        old = ca.interpolant("recut_of", "linear", [tab[:, 0].tolist()], ln_old)
+        s = ca.fmin(ca.fmax(stroke(x), tab[0, 0]), tab[-1, 0])
+        return [ca.log(h) - old(s)]
+
     def gap_rate(self, dh_dtau, T):
         """The scaled gap-rate constraint value: dh/dt / rate limit, dh/dt = dh/dtau / T."""
         return dh_dtau / (T * self.problem.design.gap_rate_limit)

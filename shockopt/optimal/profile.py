@@ -101,6 +101,10 @@ def roughness(c):
     return ca.sumsqr(c[2:] - 2 * c[1:-1] + c[:-2])
 
 
+#: points per knot span where the second cut's gap is held at least the shot part's
+RECUT_POINTS = 16
+
+
 def part_rows(spline: StrokeSpline, design, c) -> list:
     """Taper and curvature limits on the part, at 8 points per knot span (scaled rows)."""
     rows, s = [], spline.samples(8)
@@ -113,6 +117,11 @@ def part_rows(spline: StrokeSpline, design, c) -> list:
     if design.curvature_limit is not None:
         d2 = ca.mtimes(ca.sparsify(ca.DM(spline.design_matrix(s, 2))), c)
         rows.append(("curvature", h * (d1**2 + d2) / design.curvature_limit, -1.0, 1.0))
+    if design.recut_table is not None:  # the second cut: ln h >= ln h_old at every station
+        old = np.asarray(design.recut_table)[:, 0]
+        at = np.union1d(spline.samples(RECUT_POINTS), old[old <= spline.samples(1)[-1]])
+        ln_h = ca.mtimes(ca.sparsify(ca.DM(spline.design_matrix(at))), c)
+        rows.append(("recut", ln_h - np.log(design.recut_gap(at) / H_SCALE), 0.0, np.inf))
     return rows
 
 

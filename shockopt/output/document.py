@@ -173,7 +173,9 @@ def _part_documents(folder, summary, problem, profile, part_hash, machining) -> 
     dimensioned = list(zip(at, np.interp(at, s, d), strict=True))
     shaft_dxf(folder / "shaft.dxf", s, d, title, dimensioned, band)
     return {
-        "machining_rows": machining_rows(s, h, radius, reached, band),
+        "machining_rows": machining_rows(
+            s, h, radius, reached, band, problem["design"].get("recut_table")
+        ),
         "machining_header": HEADER,
         "land_text": land_sentence(s, h, radius, reached),
     }

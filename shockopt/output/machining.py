@@ -26,10 +26,12 @@ def stations(s, h, reached: float, step: float = STATION) -> np.ndarray:
     return np.unique(np.round(pos / SHOP) * SHOP)
 
 
-def machining_rows(s, h, gap_radius: float, reached: float, band=None) -> list[list[str]]:
+def machining_rows(s, h, gap_radius: float, reached: float, band=None, old=None) -> list[list[str]]:
     """The table's rows (strings, in HEADER's order).  ``band``: the diameter's tolerance
-    (lower, upper) [m], or None."""
+    (lower, upper) [m], or None.  ``old``: a second cut's shot part ((stroke, gap) rows),
+    whose diameter to remove each row's note gives."""
     s, h = np.asarray(s, dtype=float), np.asarray(h, dtype=float)
+    old = None if old is None else np.asarray(old, dtype=float)
     reached = min(float(reached), float(s[-1]))
     pos = stations(s, h, reached)
     gap = np.interp(pos, s, h)
@@ -42,6 +44,10 @@ def machining_rows(s, h, gap_radius: float, reached: float, band=None) -> list[l
             note = "end of the exercised profile; the land begins"
         elif abs(x - s[-1]) < SHOP / 2:
             note = "stroke limit" if reached >= s[-1] - SHOP else "stroke limit: end of the land"
+        if old is not None:
+            was = shaft_diameter(np.interp(x, old[:, 0], old[:, 1]), gap_radius)
+            cut = f"remove {max(was - d, 0.0) * 1e3:.3f} mm of the shot part's diameter"
+            note = f"{cut}; {note}" if note else cut
         rows.append([f"{x * 1e3:.3f}", f"{g * 1e3:.3f}", f"{d * 1e3:.3f}", tol, note])
     return rows
 

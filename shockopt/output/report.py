@@ -112,7 +112,8 @@ def machining_table(problem, prof) -> str:
     from shockopt.output.machining import land_sentence, machining_rows, markdown
 
     R = problem.model.gap_radius
-    rows = machining_rows(prof.stroke_m, prof.gap_m, R, prof.reached_m)
+    old = problem.design.recut_table
+    rows = machining_rows(prof.stroke_m, prof.gap_m, R, prof.reached_m, None, old)
     land = land_sentence(prof.stroke_m, prof.gap_m, R, prof.reached_m)
     return f"{MD_BEGIN}\n{land}\n\n{markdown(rows)}\n{MD_END}"
 

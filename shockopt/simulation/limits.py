@@ -31,6 +31,7 @@ from shockopt.physics.model import (
     quasi_static_pressure,
     unpack,
 )
+from shockopt.physics.shaft import Profile, material_left
 from shockopt.simulation.extremes import Extreme
 
 #: name -> (label, display unit, factor SI -> display unit)
@@ -44,6 +45,7 @@ LIMIT_LABELS = {
     "recoil_travel": ("recoil travel", "mm", 1e3),
     "profile_coverage": ("stroke on the machined profile", "mm", 1e3),
     "taper": ("maximum taper |dh/ds|", "mm/mm", 1.0),
+    "recut": ("gap over the shot part's, smallest ratio (second cut)", "-", 1.0),
 }
 
 
@@ -116,7 +118,27 @@ def check_limits(problem, sim, gap, p, ext: dict) -> dict:
         s, h = gap.table[:, 0], gap.table[:, 1]
         rows["profile_coverage"] = _row(value["stroke"], s[-1], "max", tol)
         rows["taper"] = _row(profile_taper(s, h), d.taper_limit, "max", tol)
+        if d.recut_table is not None:  # the second cut takes material off, never adds it
+            rows["recut"] = recut_row(Profile(s, h, float(s[-1])), d.recut_table)
     return rows
+
+
+#: the second cut may leave the gap this much below the shot part's (machining's 1 um)
+RECUT_TOLERANCE = 1e-6
+
+
+def recut_row(part, old) -> dict:
+    """The smallest ratio of the part's gap to the shot part's (at least 1), ok while the
+    gap is nowhere more than RECUT_TOLERANCE below the shot part's."""
+    least, ratio = material_left(part, old)
+    return {
+        "value": ratio,
+        "limit": 1.0,
+        "kind": "min",
+        "margin": ratio - 1.0,
+        "ok": bool(least >= -RECUT_TOLERANCE),
+        "least_m": least,
+    }
 
 
 def stroke_end_land(problem, sim, gap, p) -> dict | None:
