@@ -162,8 +162,27 @@ def calibration_lines(root: Path) -> list[str]:
         f"Every channel of every shot: nrmse {before * 100:.1f} % at the textbook values, "
         f"{worst * 100:.2f} % fitted (the noise is 1 %).",
         *(f"Not identified: {w}." for w in cal["not_identified"]),
+        "",
+        *recut_lines(root),
     ]
     return lines
+
+
+def recut_lines(root: Path) -> list[str]:
+    """The corrected part: the shot part cut again for the calibrated machine."""
+    cut = _summary(root, "calibration/recut")
+    row = cut["limits"]["recut"]
+    broken = cut["limit_violations"]
+    limits = "every limit holds" if not broken else "it breaks: " + "; ".join(broken)
+    return [
+        "The corrected part (`results/calibration/recut`): the reference part, which the shots "
+        "were made with,",
+        "cut again for the calibrated machine (`design.recut_of`, the profile transcription): "
+        f"verified {_pct(cut['verified']['nrmse'])} %, peak error "
+        f"{_pct(cut['verified']['peak_error'], '+.1f')} %,",
+        f"its gap nowhere below the shot part's (smallest ratio {row['value']:.4f}); {limits}. "
+        "The machining table's notes give the diameter to remove per station.",
+    ]
 
 
 def _true_values(root: Path) -> dict:

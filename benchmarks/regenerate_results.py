@@ -13,6 +13,8 @@ Runs, through the command line exactly as a user would (user runs without
   shockopt design problems/robust.yaml --out results/robust/design
   python benchmarks/example_shots.py   (synthetic shots of a machine, 1 % noise)
   shockopt calibrate results/calibration/shots/shots.yaml --out results/calibration/fit
+  shockopt design results/calibration/recut.yaml --out results/calibration/recut
+      (the calibrated problem with design.recut_of: the reference part, cut again)
   shockopt sweep problems/studies/<study>.yaml --out results/studies/<study>
   shockopt tolerance problems/tolerance.yaml --profile results/reference/design/profile.csv
       --out results/reference/tolerance
@@ -28,6 +30,8 @@ import shutil
 import subprocess
 import sys
 from pathlib import Path
+
+import yaml
 
 from shockopt.cli import main
 
@@ -57,6 +61,18 @@ if __name__ == "__main__":
     # from test shots to the machine: the worked example's shots, then their calibration
     subprocess.run([sys.executable, "benchmarks/example_shots.py"], check=True)
     run("calibrate", "results/calibration/shots/shots.yaml", "--out", "results/calibration/fit")
+    # ... and the corrected part: the shot part (the reference's) cut again for the
+    # calibrated machine, profile transcription (its own default: no taper limit)
+    recut = Path("results/calibration/recut.yaml")
+    problem = yaml.safe_load(Path("results/calibration/fit/calibrated.yaml").read_text())
+    problem["name"] = "recut"
+    problem.setdefault("design", {})["recut_of"] = "../reference/design/profile.csv"
+    problem.setdefault("solver", {})["transcription"] = "profile"
+    recut.write_text(
+        "# written by benchmarks/regenerate_results.py: the calibrated machine, and the\n"
+        "# second cut of the part its shots were made with\n" + yaml.safe_dump(problem)
+    )
+    run("design", str(recut), "--quiet", "--out", "results/calibration/recut")
     for study in sorted((ROOT / "problems" / "studies").glob("*.yaml")):
         out = f"results/studies/{study.stem}"
         run("sweep", str(study.relative_to(ROOT)), "--jobs", "2", "--out", out)

@@ -1,0 +1,23 @@
+# written by benchmarks/regenerate_results.py: the calibrated machine, and the
+# second cut of the part its shots were made with
+description: machine with consistency, flow_index, pad_stiffness, pad_damping, kinetic_loss,
+  bulk_modulus fitted to measured shots (shockopt calibrate); The reference problem
+  (paper values, breech target) with the kinetic loss of the gap jet (entrance ~0.5
+  + exit ~1.0) and a compressible 120 mm oil column of a mineral hydraulic oil (1.6
+  GPa at 0 bar, d beta / d p = 7).
+design:
+  recut_of: ../reference/design/profile.csv
+model:
+  bulk_modulus: 1900644468.905658
+  bulk_modulus_slope: 7
+  consistency: 0.5806505035662428
+  flow_index: 0.8825413294131004
+  kinetic_loss: 1.2001043224201535
+  oil_column: 120 mm
+  oil_density: 870 kg/m^3
+  oil_specific_heat: 1.9 kJ/(kg*K)
+  pad_damping: 15057.08760084018
+  pad_stiffness: 560006705.4385122
+name: recut
+solver:
+  transcription: profile
