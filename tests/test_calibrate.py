@@ -42,18 +42,21 @@ def true_run(V: float, part: str, step: float = 1e-5):
     return pr, simulate(pr, part_gap(part), limits=False)
 
 
-def write_shots(folder: Path, shots, fit=FIT, seed=1, channels=("F", "P")) -> Path:
-    """CSV shots of the true machine with noise, and their shots file."""
+def write_shots(folder: Path, shots, fit=FIT, seed=1, channels=("F", "P"), delay=0.0) -> Path:
+    """CSV shots of the true machine with noise, and their shots file; ``delay``: the
+    impact's time on the records' clock (the record starts that much before it)."""
     rng = np.random.default_rng(seed)
     rows = []
     for i, (V, part) in enumerate(shots):
         _, sim = true_run(V, part)
-        n = min(len(sim.t), 1500)
-        cols = {"time_s": sim.t[:n]}
+        t = np.arange(min(int((sim.t[-1] + delay) * 1e5) + 1, 1500)) / 1e5  # 100 kHz
+        n = len(t)
+        cols = {"time_s": t}
+        F, P = (np.interp(t - delay, sim.t, y, left=0.0) for y in (sim.F_n, sim.dp))
         if "F" in channels:
-            cols["muzzle_force_N"] = sim.F_n[:n] + rng.normal(0, NOISE * sim.F_n.max(), n)
+            cols["muzzle_force_N"] = F + rng.normal(0, NOISE * sim.F_n.max(), n)
         if "P" in channels:
-            cols["pressure_Pa"] = sim.dp[:n] + rng.normal(0, NOISE * sim.dp.max(), n)
+            cols["pressure_Pa"] = P + rng.normal(0, NOISE * sim.dp.max(), n)
         name = f"shot{i + 1}.csv"
         table = np.column_stack(list(cols.values()))
         np.savetxt(folder / name, table, delimiter=",", header=",".join(cols), comments="")
@@ -82,6 +85,22 @@ def test_the_fitted_values_come_back_inside_their_intervals(three_shots):
         for ch, after in shot["nrmse_after"].items():
             assert 0.8 * NOISE < after < 1.2 * NOISE, (shot["label"], ch, after)
             assert shot["nrmse_before"][ch] > 3 * NOISE  # the textbook values miss
+
+
+def test_a_trigger_delay_is_fitted_with_the_values(tmp_path):
+    """Records that start 0.3 ms before the impact: with fit_offset the delays come back
+    inside their intervals, and the values inside theirs (every value fitted: one left at
+    its textbook value, the pad damping's jump at the impact, moves the delays)."""
+    path = write_shots(tmp_path, [(12.0, "a"), (15.0, "b")], delay=3e-4)
+    path.write_text(path.read_text().replace("starts: 1", "starts: 1\nfit_offset: true"))
+    spec, problem, shots = load_shots(path)
+    cal = calibrate(spec, problem, shots)
+    for rec in cal.shots:
+        lo, hi = rec["t_offset_s"]["ci95"]
+        assert lo <= 3e-4 <= hi and hi - lo < 1e-4, rec["t_offset_s"]
+    for i, key in enumerate(cal.fit):
+        lo, hi = cal.ci95[i]
+        assert lo <= TRUE[key] <= hi, (key, cal.values[i], (lo, hi))
 
 
 def test_held_out_shots_are_predicted_within_1_5_percent(three_shots):

@@ -11,7 +11,8 @@ Example::
       - file: shot1.csv            # time_s, muzzle_force_N [, pressure_Pa, stroke_m]
         impact_velocity: 12.0 m/s  # light-gate speed of this shot
         part: part_a.csv           # the part it shot: a profile.csv as shockopt writes it
-        # optional: oil_temperature, weight,
+        # optional: oil_temperature, weight, t_offset (the impact's time on the record's
+        #           clock: the trigger delay; fitted with fit_offset: true),
         #           channels: {muzzle_force_N: {column: F_muzzle, unit: kN}, ...}
       - file: run7.tdms            # LabVIEW TDMS (npTDMS): a group and its channels
         group: shock
@@ -66,6 +67,9 @@ class ShotSpec(_Strict):
     group: str | None = None  # TDMS: the group holding the channels
     oil_temperature: Temperature | None = None
     weight: Annotated[float, Field(gt=0)] = 1.0
+    # the impact's time on the record's clock (the trigger delay); fitted per shot with
+    # the file's fit_offset: true, within 1 ms of this
+    t_offset: Q("s") = 0.0
     channels: dict[str, Channel] = Field(default_factory=dict)
 
     @field_validator("channels")
@@ -83,6 +87,7 @@ class ShotsSpec(_Strict):
     bounds: dict[str, tuple[Any, Any]] = Field(default_factory=dict)
     filter: str | None = None
     starts: Annotated[int, Field(ge=1, le=20)] = 3
+    fit_offset: bool = False  # fit each shot's trigger delay (t_offset) too
     seed: Annotated[int, Field(ge=0)] = 0
     shots: list[ShotSpec] = Field(min_length=1, max_length=MAX_SHOTS)
 

@@ -34,6 +34,8 @@ from shockopt.simulation.simulate import NHP, Gap
 #: a value is not identified beyond these (see the module docstring)
 IDENTIFIED_HALF_WIDTH = 0.5
 IDENTIFIED_CORRELATION = 0.95
+#: a fitted trigger delay stays within this of the given one, scaled by OFFSET_SCALE [s]
+OFFSET_RANGE, OFFSET_SCALE = 1e-3, 1e-4
 #: residual evaluations of one start (each with its Jacobian)
 MAX_EVALUATIONS = 60
 #: CVODES tolerances of the fit's runs and sensitivities (the verification's are 1e-8):
@@ -56,22 +58,28 @@ class ShotModel:
     function: ca.Function  # (values) -> (grid values, Jacobian)
     grid: np.ndarray
 
-    def evaluate(self, values: np.ndarray):
-        """(model channels at the shot's samples (n, c), their Jacobian (n, c, k)),
-        filtered as the measured channels were."""
+    def evaluate(self, values: np.ndarray, offset: float = 0.0):
+        """(model channels at the shot's samples (n, c), their Jacobian in the values
+        (n, c, k) and in the offset (n, c)), filtered as the measured channels were.
+
+        ``offset``: the impact's time on the record's clock (the trigger delay): the
+        sample at t is the model at t - offset, at rest (its impact state) before it."""
         Y, J = self.function(values)
         Y = np.asarray(Y)
         J = np.asarray(J).reshape(Y.shape[0], Y.shape[1], len(values), order="F")
-        t, filt = self.shot.t, self.shot.filtered
+        t, filt = self.shot.t - offset, self.shot.filtered
+        rate = np.gradient(Y, self.grid, axis=0)  # d/dt of each channel on the grid
         columns = [Y[:, c] for c in range(Y.shape[1])]
         columns += [J[:, c, k] for c in range(Y.shape[1]) for k in range(len(values))]
+        columns += [-rate[:, c] * (self.grid > 0) for c in range(Y.shape[1])]
         on_shot = np.column_stack([_resampled(t, self.grid, y, filt) for y in columns])
-        n, c = len(t), Y.shape[1]
-        return on_shot[:, :c], on_shot[:, c:].reshape(n, c, len(values))
+        n, c, k = len(t), Y.shape[1], len(values)
+        return on_shot[:, :c], on_shot[:, c : c + c * k].reshape(n, c, k), on_shot[:, c + c * k :]
 
 
 def _resampled(t, grid, y, filt):
-    """y on the grid, at the shot's times t, and filtered by the class ``filt``."""
+    """y on the grid, at the model's times t (its first value before 0), and filtered by
+    the class ``filt``."""
     out = np.interp(t, grid, y)
     if filt is None:
         return out
@@ -86,10 +94,13 @@ def shot_model(problem, shot, fit: list[str]) -> ShotModel:
     if shot.spec.oil_temperature is not None:
         changes["oil_temperature"] = shot.spec.oil_temperature
     pr = problem.with_model(**changes)
-    fast = pr.simulation.model_copy(update={"rtol": FIT_RTOL, "atol": FIT_ATOL})
-    pr = pr.model_copy(update={"simulation": fast})
+    # the model on the record's own sample step (at most the problem's): the pad's force
+    # jumps by c_p V0 at the impact, and a coarser grid smears that over its step, which
+    # a fitted trigger delay then followed by half the step (10 us at 20 us)
+    dt = float(np.clip(np.median(np.diff(shot.t)), 1e-6, pr.simulation.output_step))
+    update = {"rtol": FIT_RTOL, "atol": FIT_ATOL, "output_step": dt}
+    pr = pr.model_copy(update={"simulation": pr.simulation.model_copy(update=update)})
     gap = Gap.profile(shot.part.stroke_m, shot.part.gap_m)
-    dt = pr.simulation.output_step
     samples = int(np.ceil(shot.t[-1] / dt)) + 1
     channels = list(shot.channels)
     graph = signal_graph(pr, gap, samples, channels, balance=False)
@@ -111,7 +122,8 @@ def shot_model(problem, shot, fit: list[str]) -> ShotModel:
 class Calibration:
     """The fit's outcome (SI values; see summary())."""
 
-    fit: list[str]
+    fit: list[str]  # the model values; ``names``: them and the fitted trigger delays
+    names: list[str]
     initial: np.ndarray
     values: np.ndarray
     std: np.ndarray
@@ -128,17 +140,25 @@ class Calibration:
     notes: list[str] = field(default_factory=list)
 
 
-def _residuals(models, spec, values):
-    """(normalized residual vector, its Jacobian, per shot (channels at the samples))."""
+def _residuals(models, spec, theta):
+    """(normalized residual vector, its Jacobian, per shot (channels at the samples));
+    theta: the fitted values, then (``fit_offset``) each shot's trigger delay."""
+    k, S = len(spec.fit), len(models)
+    values = theta[:k]
+    offsets = theta[k:] if spec.fit_offset else [s.t_offset for s in spec.shots]
     rs, Js, fitted = [], [], []
-    for m, s in zip(models, spec.shots, strict=True):
-        Y, dY = m.evaluate(values)
+    for i, (m, s) in enumerate(zip(models, spec.shots, strict=True)):
+        Y, dY, dT = m.evaluate(values, offsets[i])
         fitted.append(Y)
         for c, name in enumerate(m.channels):
             meas = m.shot.channels[name]
             w = np.sqrt(s.weight / len(meas)) / max(np.max(np.abs(meas)), 1e-30)
             rs.append(w * (Y[:, c] - meas))
-            Js.append(w * dY[:, c, :])
+            block = np.zeros((len(meas), k + S * spec.fit_offset))
+            block[:, :k] = w * dY[:, c, :]
+            if spec.fit_offset:
+                block[:, k + i] = w * dT[:, c]
+            Js.append(block)
     return np.concatenate(rs), np.vstack(Js), fitted
 
 
@@ -162,6 +182,12 @@ def calibrate(spec, problem, shots) -> Calibration:
     x0 = np.array([getattr(problem.model, k) for k in spec.fit], dtype=float)
     lo, hi = (np.array([spec.bounds_of(k)[i] for k in spec.fit]) for i in (0, 1))
     typical = np.where(x0 != 0, np.abs(x0), np.maximum(hi - lo, 1e-30) / 10)
+    names = list(spec.fit)
+    if spec.fit_offset:  # each shot's trigger delay, within OFFSET_RANGE of its given one
+        given = np.array([s.t_offset for s in spec.shots])
+        x0, typical = np.append(x0, given), np.append(typical, np.full(len(given), OFFSET_SCALE))
+        lo, hi = np.append(lo, given - OFFSET_RANGE), np.append(hi, given + OFFSET_RANGE)
+        names += [f"t_offset ({s.label})" for s in shots]
     cache = {}
 
     def both(u):
@@ -229,6 +255,7 @@ def calibrate(spec, problem, shots) -> Calibration:
     records = [_shot_record(mo, b, a) for mo, b, a in zip(models, before, fitted, strict=True)]
     cal = Calibration(
         fit=list(spec.fit),
+        names=names,
         initial=x0,
         values=values,
         std=std,
@@ -244,6 +271,16 @@ def calibrate(spec, problem, shots) -> Calibration:
         elapsed_s=time.perf_counter() - t0,
     )
     cal.reasons = not_identified(cal)
+    k = len(spec.fit)
+    for i, rec in enumerate(records):
+        fitted_offset = spec.fit_offset
+        value = values[k + i] if fitted_offset else spec.shots[i].t_offset
+        rec["t_offset_s"] = {
+            "value": float(value),
+            "fitted": fitted_offset,
+            "std_error": float(std[k + i]) if fitted_offset else None,
+            "ci95": [float(v) for v in cal.ci95[k + i]] if fitted_offset else None,
+        }
     return cal
 
 
@@ -262,7 +299,7 @@ def not_identified(cal) -> list[str]:
                 f"its 95 % interval is +-{half / size * 100:.0f} % of its value (more "
                 f"than {limit:g} %)"
             )
-        for j, other in enumerate(cal.fit):
+        for j, other in enumerate(cal.names):
             r = cal.correlation[i, j]
             if j != i and abs(r) > IDENTIFIED_CORRELATION:
                 limit = IDENTIFIED_CORRELATION

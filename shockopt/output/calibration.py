@@ -43,7 +43,7 @@ def summary(cal, spec, problem, shots_file: str, files=()) -> dict:
         "problem": problem.source,
         "model": problem.model.describe_submodels(),
         "parameters": params,
-        "correlation": {"names": cal.fit, "matrix": cal.correlation.tolist()},
+        "correlation": {"names": cal.names, "matrix": cal.correlation.tolist()},
         "condition_number": cal.condition_number,
         "not_identified": cal.reasons,
         "shots": shots,
