@@ -6,13 +6,13 @@ description: machine with consistency, flow_index, pad_stiffness, pad_damping, k
   + exit ~1.0) and a compressible 120 mm oil column of a mineral hydraulic oil (1.6
   GPa at 0 bar, d beta / d p = 7).
 model:
-  kinetic_loss: 1.2001043224201535
-  bulk_modulus: 1900644468.905658
+  kinetic_loss: 1.2002711456079744
+  bulk_modulus: 1900526541.3342266
   bulk_modulus_slope: 7
   oil_column: 120 mm
   oil_density: 870 kg/m^3
   oil_specific_heat: 1.9 kJ/(kg*K)
-  consistency: 0.5806505035662428
-  flow_index: 0.8825413294131004
-  pad_stiffness: 560006705.4385122
-  pad_damping: 15057.08760084018
+  consistency: 0.581273713639722
+  flow_index: 0.8824376739244609
+  pad_stiffness: 560003798.4157306
+  pad_damping: 15050.228572746199
