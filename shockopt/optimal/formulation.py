@@ -23,6 +23,7 @@ and equations for its grid but decides nothing about the problem.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from functools import cached_property
 
 import casadi as ca
 import numpy as np
@@ -181,14 +182,21 @@ class Formulation:
     def recut(self, x, h):
         """The second cut (``design.recut_of``): ln h - ln h_old(s) >= 0 at the stroke of
         x, h_old the shot part's gap (linear, its end values held); [] without one."""
-        d = self.problem.design
-        if d.recut_table is None:
+        if self._recut_of is None:
             return []
-        tab = np.asarray(d.recut_table)
+        old, lo, hi = self._recut_of
+        return [ca.log(h) - old(ca.fmin(ca.fmax(stroke(x), lo), hi))]
+
+    @cached_property
+    def _recut_of(self):
+        """(ln h_old as a linear interpolant of the stroke, its first and last stroke)."""
+        tab = self.problem.design.recut_table
+        if tab is None:
+            return None
+        tab = np.asarray(tab)
         ln_old = np.log(tab[:, 1]).tolist()
         old = ca.interpolant("recut_of", "linear", [tab[:, 0].tolist()], ln_old)
-        s = ca.fmin(ca.fmax(stroke(x), tab[0, 0]), tab[-1, 0])
-        return [ca.log(h) - old(s)]
+        return old, float(tab[0, 0]), float(tab[-1, 0])
 
     def gap_rate(self, dh_dtau, T):
         """The scaled gap-rate constraint value: dh/dt / rate limit, dh/dt = dh/dtau / T."""

@@ -158,7 +158,13 @@ class ProfileCollocation(Transcription):
                       for sc in formulation.scenarios]  # fmt: skip
         self._built = {}
         self._factors = {}  # the path limits backed off (tighten)
-        self._creep_held, self._creep_bounds = False, None  # see _creeps
+        self._creep_held = False  # see _creeps; held at each scenario's end speed / V0
+        self._creep_bounds = np.array(
+            [
+                sc.problem.simulation.end_speed / sc.problem.model.impact_velocity
+                for sc in formulation.scenarios
+            ]
+        )
 
     # ------------------------------------------------------------------ build
     def _interval(self, W: int) -> ca.Function:
@@ -258,8 +264,6 @@ class ProfileCollocation(Transcription):
             return False
         ends = [closing_speed(sc["x"][-1]) for sc in res.scenarios]
         limits = [sc.problem.simulation.end_speed for sc in self.formulation.scenarios]
-        speeds = [sc.problem.model.impact_velocity for sc in self.formulation.scenarios]
-        self._creep_bounds = np.array([v / V0 for v, V0 in zip(limits, speeds, strict=True)])
         return any(e > v for e, v in zip(ends, limits, strict=True))
 
     def _path_bounds(self):

@@ -96,6 +96,11 @@ class ShockModel:
         """(x, h, p) -> FLOW_OUTPUTS: the gap flow and the energy terms."""
         return _flow_function(self, pad)
 
+    def dissipation_function(self, pad: str = "unilateral") -> ca.Function:
+        """(x, h, p) -> the power the gap dissipates [W] (the energy balance's quadrature:
+        the damper alone, not the flow function's every output)."""
+        return _dissipation_function(self, pad)
+
     def describe(self) -> str:
         oil = "compressible oil column" if self.column else "incompressible oil (the paper)"
         return f"damping law {self.law}, {oil}"
@@ -223,7 +228,7 @@ def forces_and_motion(x, F_DM, p: dict, pad: str):
 
 def damper_model(x, h, p: dict, model: ShockModel, pad: str) -> dict:
     """The damper as a submodel: its force, the chamber pressure, the gap flow q (volume
-    flow over A_p) and the rates of its field states.
+    flow over A_p), the rates of its field states and the power the gap dissipates.
 
     Incompressible (the paper's assumption): q = V and F_DM = A_p dp(V, h), eq. (46) with
     the kinetic loss.  Compressible column (:mod:`shockopt.physics.column`): the
@@ -232,12 +237,14 @@ def damper_model(x, h, p: dict, model: ShockModel, pad: str) -> dict:
     V = closing_speed(x)
     if not model.column:
         P = pressure_drop(V, h, p, model.law)
-        return {"F_DM": piston_area(p) * P, "dp": P, "q": V, "V": V, "rates": []}
+        F_DM = piston_area(p) * P
+        return {"F_DM": F_DM, "dp": P, "q": V, "V": V, "rates": [], "dissipation": F_DM * V}
     z, s = state(x, "z"), stroke(x)
     P = column.pressure(z, s, p, unilateral=pad == "unilateral")
     q = gap_flow(P, h, p, model.law)
     rates = [column.drain_rate(q, z, s, p)]
-    return {"F_DM": piston_area(p) * P, "dp": P, "q": q, "V": V, "rates": rates}
+    out = {"F_DM": piston_area(p) * P, "dp": P, "q": q, "V": V, "rates": rates}
+    return {**out, "dissipation": column.dissipation(q, P, z, s, p)}
 
 
 def dynamics(x, h, p: dict, model: ShockModel, pad: str):
@@ -261,8 +268,19 @@ MODEL_OUTPUTS = ("xdot", "F_n", "F_DM", "dp", "F_res", "V")
 #: stiffness [N/m], the stroke its compression takes up [m] (with the model's modulus;
 #: for incompressible oil the quasi-static estimate at TEXTBOOK_BULK_MODULUS) and the
 #: jet's throttling temperature rise p / (rho0 c_p) [K]
-FLOW_OUTPUTS = ("q", "u", "reynolds", "viscous", "kinetic", "damping", "dissipation", "stored",
-                "stiffness", "compression", "jet_heating")  # fmt: skip
+FLOW_OUTPUTS = (
+    "q",
+    "u",
+    "reynolds",
+    "viscous",
+    "kinetic",
+    "damping",
+    "dissipation",
+    "stored",
+    "stiffness",
+    "compression",
+    "jet_heating",
+)
 
 
 def _symbols(model: ShockModel, pad: str):
@@ -293,6 +311,13 @@ def model_function(law: str | ShockModel, pad: str = "unilateral") -> ca.Functio
     return _model_function(law if isinstance(law, ShockModel) else ShockModel(law), pad)
 
 
+@cache
+def _dissipation_function(model: ShockModel, pad: str) -> ca.Function:
+    x, h, p = _symbols(model, pad)
+    power = damper_model(x, h, unpack(p), model, pad)["dissipation"]
+    return ca.Function("dissipation", [x, h, p], [power], ["x", "h", "p"], ["dissipation"])
+
+
 #: the bulk modulus the adequacy figures take for an incompressible model: a mineral
 #: hydraulic oil's tangent modulus near 0 bar, 1.4-1.8 GPa (model.md)
 TEXTBOOK_BULK_MODULUS = 1.6e9
@@ -306,7 +331,6 @@ def _flow_function(model: ShockModel, pad: str) -> ca.Function:
     q, P, s = d["q"], d["dp"], stroke(x)
     if model.column:
         z = state(x, "z")
-        dissipation = column.dissipation(q, P, z, s, par)
         stored = column.stored_energy(z, s, par)
         stiff = column.stiffness(P, s, par)
         compression = s - z
@@ -314,12 +338,12 @@ def _flow_function(model: ShockModel, pad: str) -> ca.Function:
         # the modulus a problem gives (an estimate), else the textbook's
         given = ca.if_else(par["beta0"] > 0, par["beta0"], TEXTBOOK_BULK_MODULUS)
         textbook = {**par, "beta0": given}
-        dissipation, stored = d["F_DM"] * q, 0 * q
+        stored = 0 * q
         stiff = column.stiffness(P, s, textbook)
         compression = column.quasi_static_compression(P, s, textbook)
     u = gap_speed(q, h, par)
     out = [q, u, reynolds(u, h, par), viscous_drop(q, h, par, model.law)]
-    out += [par["rho0"] * u**2 / 2, local_damping(q, h, par, model.law), dissipation, stored]
+    out += [par["rho0"] * u**2 / 2, local_damping(q, h, par, model.law), d["dissipation"], stored]
     out += [stiff, compression, ca.fmax(P, 0) / (par["rho0"] * par["c_oil"])]
     return ca.Function("flow", [x, h, p], out, ["x", "h", "p"], list(FLOW_OUTPUTS))
 

@@ -75,18 +75,26 @@ def machined_profile(s, h, stroke_limit: float) -> Profile:
     return Profile(s, h, reached)
 
 
+def _on_both(profile: Profile, old):
+    """(strokes, new gap, old gap) on both profiles' stations over the new one's stroke."""
+    s_new, h_new = profile.as_table()
+    old = np.asarray(old, dtype=float)
+    inside = (old[:, 0] >= 0) & (old[:, 0] <= s_new[-1])
+    grid = np.union1d(s_new, old[inside, 0])
+    return grid, np.interp(grid, s_new, h_new), np.interp(grid, old[:, 0], old[:, 1])
+
+
 def recut(profile: Profile, old) -> Profile:
     """The second cut of a shot part (``old``: its (stroke, gap) rows): the designed gap
     where it is wider, the shot part's where that is wider (a lathe only removes
     material), exactly: on both profiles' stations and where they cross."""
-    s_new, h_new = profile.as_table()
-    old = np.asarray(old, dtype=float)
-    grid = np.union1d(s_new, old[(old[:, 0] > 0) & (old[:, 0] < s_new[-1]), 0])
-    a, b = np.interp(grid, s_new, h_new), np.interp(grid, old[:, 0], old[:, 1])
+    grid, a, b = _on_both(profile, old)
     d = a - b
     cross = np.flatnonzero(d[:-1] * d[1:] < 0)
     at = grid[cross] + (grid[cross + 1] - grid[cross]) * d[cross] / (d[cross] - d[cross + 1])
     grid = np.union1d(grid, at)
+    s_new, h_new = profile.as_table()
+    old = np.asarray(old, dtype=float)
     h = np.maximum(np.interp(grid, s_new, h_new), np.interp(grid, old[:, 0], old[:, 1]))
     return Profile(grid, h, profile.reached_m)
 
@@ -94,8 +102,5 @@ def recut(profile: Profile, old) -> Profile:
 def material_left(profile: Profile, old) -> tuple[float, float]:
     """(smallest h_new - h_old [m], smallest h_new / h_old) over both profiles' stations:
     below 0, the new part would need material the shot part no longer has."""
-    s_new, h_new = profile.as_table()
-    old = np.asarray(old, dtype=float)
-    grid = np.union1d(s_new, old[(old[:, 0] >= 0) & (old[:, 0] <= s_new[-1]), 0])
-    a, b = np.interp(grid, s_new, h_new), np.interp(grid, old[:, 0], old[:, 1])
+    _, a, b = _on_both(profile, old)
     return float(np.min(a - b)), float(np.min(a / b))

@@ -83,16 +83,14 @@ def flow_along(problem, x, h, p) -> dict:
 
 
 def adequacy(problem, sim, p) -> dict:
-    """The adequacy block of a simulated run (SI values, ``warnings``)."""
+    """The adequacy block of a simulated run with its balance (SI values, ``warnings``)."""
     flow = flow_along(problem, sim.x, sim.h, p)
     F = sim.F_DM
     i_pk = int(np.argmax(F))
     loaded = F >= LOADED * F[i_pk]
     ratio = flow["kinetic"] / np.maximum(flow["viscous"], 1e-30)
     tau = flow["damping"] / flow["stiffness"]
-    dissipated = sim.summary.get("dissipated_energy_J")
-    if dissipated is None or not np.isfinite(dissipated):
-        dissipated = float(np.trapezoid(flow["dissipation"], sim.t))
+    dissipated = sim.summary["dissipated_energy_J"]  # the balance's quadrature
     out = {
         "max_gap_flow_speed_m_s": float(np.max(np.abs(flow["u"]))),
         "max_reynolds": float(np.max(flow["reynolds"])),
@@ -120,7 +118,7 @@ def estimate(problem) -> dict:
     speed of the stroke) through the gap that passes it, at stroke 0, the column at rest
     (its modulus the problem's, else the textbook's).  The energy is what the momentum
     leaves to dissipate when the train ends at its common velocity (eqs. 47-49)."""
-    from shockopt.physics.model import ShockModel, pressure_speed
+    from shockopt.physics.model import ShockModel, quasi_static_pressure
 
     m, d, curve = problem.model, problem.design, problem.curve
     p = m.param_vector()
@@ -128,7 +126,8 @@ def estimate(problem) -> dict:
     lo, hi = np.log(d.gap_min), np.log(d.gap_max)
     for _ in range(60):  # the gap whose quasi-static pressure at V is the peak's
         mid = (lo + hi) / 2
-        lo, hi = (mid, hi) if pressure_speed(P, np.exp(mid), p, m.damping_law) < V else (lo, mid)
+        narrow = quasi_static_pressure(V, np.exp(mid), p, m.damping_law) > P
+        lo, hi = (mid, hi) if narrow else (lo, mid)
     h = float(np.exp((lo + hi) / 2))
     incompressible = ShockModel(m.damping_law)
     x = np.zeros(incompressible.nx)

@@ -163,10 +163,9 @@ def _quadratures(model, gap_mode, tab, x, tau, p, hp, balance: bool, extremes: b
     xdot, h, F_n, F_DM, _, F_res, V, rates = _event_function(model, gap_mode, tab)(x, tau, p, hp)
     quad = []
     if balance:
-        flow = dict(zip(FLOW_OUTPUTS, model.flow_function("unilateral")(x, h, p), strict=True))
         quad += [
             F_DM * V,  # damper work
-            flow["dissipation"],  # the part of it the gap dissipates (the rest: stored)
+            model.dissipation_function("unilateral")(x, h, p),  # the part the gap dissipates
             F_n * (state(x, "v2") - state(x, "v1")),  # work absorbed by the pad (stored + lost)
             F_res * state(x, "v1"),  # recoil work
             F_res,  # impulse of the recoil resistance
@@ -509,6 +508,14 @@ BALANCE_QUADRATURES = (
     "impulse",
 )
 #: the summary's entries that come from the quadratures (None without the balance)
-BALANCE_KEYS = ("impulse_Ns", "recoil_impulse_Ns", "damper_work_J", "dissipated_energy_J",
-                "oil_stored_energy_J", "pad_work_J", "recoil_work_J", "momentum_residual",
-                "energy_residual")  # fmt: skip
+BALANCE_KEYS = (
+    "impulse_Ns",
+    "recoil_impulse_Ns",
+    "damper_work_J",
+    "dissipated_energy_J",
+    "oil_stored_energy_J",
+    "pad_work_J",
+    "recoil_work_J",
+    "momentum_residual",
+    "energy_residual",
+)
