@@ -20,7 +20,7 @@ from shockopt.optimal.strategy import solve_optimal
 
 def run(problem):
     t0 = time.perf_counter()
-    res, info = solve_optimal(problem)
+    res, _ = solve_optimal(problem)
     wall = time.perf_counter() - t0
     ver = verify(problem, res)
     return res, wall, ver.metrics["nrmse"]

@@ -17,7 +17,7 @@ import statistics
 import time
 
 from shockopt.config.schema import Problem
-from shockopt.optimal.strategy import initial_guess
+from shockopt.optimal.strategy import first_start
 from shockopt.optimal.transcriptions import transcribe
 
 
@@ -38,7 +38,7 @@ def main():
             t0 = time.perf_counter()
             tr = transcribe(pr)
             builds.append(time.perf_counter() - t0)
-            guess = initial_guess(pr, tr)[0]
+            guess = tr.guess_from(pr, first_start(pr))
             res = tr.solve(guess, max_iter=args.iters)
             its = res.iterations
             per_it.append(res.solve_time_s / max(its, 1))

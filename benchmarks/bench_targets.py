@@ -9,7 +9,7 @@ noisy measured-looking CSV, each with the reference's impulse (27.5 kN s, which 
 impact momentum sets) and the reference values otherwise.  Each is designed with the
 default settings at each mesh.  One row per design: status, iterations, solve time,
 verified nrmse, the verified damper force at the end time T (the end condition: the
-damper stopped, met when at most optimal.candidates.END_SLACK x solver.mesh_tolerance
+damper stopped, met when at most the policy's end_slack x solver.mesh_tolerance
 of the peak), the intervals after the mesh refinement and the stages that did not
 converge.
 """
@@ -52,12 +52,12 @@ def main():
                 t0 = time.perf_counter()
                 r = design(target_problem(kind, tr, n), baseline=False)
                 wall = time.perf_counter() - t0
-                bad = [s["stage"] for s in r.info.get("stages", []) if s["status"] != "converged"]
+                bad = [s.label for s in r.log.failed()]
                 fit = r.verified.metrics["nrmse"] * 100 if r.verified else float("nan")
                 its, solve = (r.ocp.iterations, r.ocp.solve_time_s) if r.ocp else (0, 0.0)
                 end = getattr(r.ocp, "verified_end", None)
                 end = "-" if end is None else f"{end * 100:.2f}"
-                final = (r.info.get("mesh") or {}).get("final_intervals", n)
+                final = r.log.mesh.final_intervals if r.log.mesh else n
                 print(f"| {kind} | {tr} | {n} | {r.status} | {its} | {solve:.2f} | {wall:.2f} | "
                       f"{fit:.2f} | {end} | {final} | {'; '.join(bad) or '-'} |",
                       flush=True)  # fmt: skip

@@ -212,8 +212,10 @@ def cmd_report(args) -> int:
     need = ("summary.json", "problem.json", "target.csv", "trajectories.csv", "profile.csv")
     missing = [f for f in need if not (folder / f).is_file()]
     if missing:
-        raise ProblemError(f"{folder}: not a design folder of this shockopt version (missing "
-                           f"{', '.join(missing)}); run shockopt design again")  # fmt: skip
+        raise ProblemError(
+            f"{folder}: not a design folder of this shockopt version (missing "
+            f"{', '.join(missing)}); run shockopt design again"
+        )
     # the folder is replaced whole, or left as it was; the user's files in it carried over
     with atomic_dir(folder, keep=True) as tmp:
         shutil.copytree(folder, tmp, dirs_exist_ok=True)
@@ -245,26 +247,30 @@ def _print_design(r, where: Path) -> int:
             f"{res.solve_time_s:.2f} s; predicted nrmse {res.fit_nrmse * 100:.2f} %"
         )
         _print_metrics("verified (h(s) simulated)", ver.metrics, where)
-        if r.info.get("fallback"):
-            print(f"fallback: {r.info['fallback']}")
-        if r.info.get("explored"):
-            print(f"another start: {r.info['explored']}")
+        if r.log.fallback:
+            print(f"fallback: {r.log.fallback}")
+        if r.log.explored:
+            print(f"another start: {r.log.explored}")
         from shockopt.output.summaries import end_condition
 
         end = end_condition(r.problem, res, ver)
         if end is not None and not end["met"]:
-            print(f"end condition: the verified damper force at T is "
-                  f"{end['verified_fraction_of_peak'] * 100:.1f} % of the target's peak (at most "
-                  f"{end['tolerance_fraction_of_peak'] * 100:g} %): the damper stopped on the "
-                  "mesh only; try more solver.intervals")  # fmt: skip
-        mesh = r.info.get("mesh")
-        if mesh and mesh["final_intervals"] != mesh["initial_intervals"]:
-            print(f"mesh refined: {mesh['initial_intervals']} -> {mesh['final_intervals']} "
-                  f"intervals ({mesh['ended']})")  # fmt: skip
+            print(
+                f"end condition: the verified damper force at T is "
+                f"{end['verified_fraction_of_peak'] * 100:.1f} % of the target's peak (at most "
+                f"{end['tolerance_fraction_of_peak'] * 100:g} %): the damper stopped on the "
+                "mesh only; try more solver.intervals"
+            )
+        mesh = r.log.mesh
+        if mesh and mesh.final_intervals != mesh.initial_intervals:
+            n0, n1 = mesh.initial_intervals, mesh.final_intervals
+            print(f"mesh refined: {n0} -> {n1} intervals ({mesh.ended})")
         if r.scenarios:
             worst = max(r.scenarios, key=lambda v: v["metrics"]["nrmse"])
-            print(f"worst scenario, verified: {worst['name']}, nrmse "
-                  f"{worst['metrics']['nrmse'] * 100:.2f} %")  # fmt: skip
+            print(
+                f"worst scenario, verified: {worst['name']}, nrmse "
+                f"{worst['metrics']['nrmse'] * 100:.2f} %"
+            )
         if r.baseline is not None:
             print(f"reverse method, verified: nrmse {r.baseline.metrics['nrmse'] * 100:.2f} %")
     _land_warning(ver.trajectory.summary.get("stroke_end_land"))
@@ -335,12 +341,16 @@ def cmd_tolerance(args) -> int:
 
     problem = _load(args.problem)
     if problem.tolerances is None:
-        raise ProblemError(f"{problem.source}: tolerances: no tolerances: block (see the "
-                           "README: inputs, acceptance, samples, seed)")  # fmt: skip
+        raise ProblemError(
+            f"{problem.source}: tolerances: no tolerances: block (see "
+            "docs/tolerance.md: inputs, acceptance, samples, seed)"
+        )
     path = args.profile or str(Path("shockopt-runs") / problem.name / "design" / "profile.csv")
     if args.profile is None and not Path(path).is_file():
-        raise ProblemError(f"--profile: no part given and {path} does not exist (run "
-                           "shockopt design first, or pass --profile FILE)")  # fmt: skip
+        raise ProblemError(
+            f"--profile: no part given and {path} does not exist (run "
+            "shockopt design first, or pass --profile FILE)"
+        )
     part = _part_file(path, problem, "--profile")
     spec = problem.tolerances
     update = {k: getattr(args, k) for k in ("samples", "seed") if getattr(args, k) is not None}
@@ -360,15 +370,19 @@ def cmd_tolerance(args) -> int:
     summary = result.summary()
     result.save(out, summary)
     m = summary["metrics"].get("nrmse", {})
-    print(f"{problem.name}: {summary['samples']} samples, yield {summary['yield'] * 100:.1f} % "
-          f"({', '.join(result.criteria())}); nrmse median "
-          f"{m.get('median', float('nan')) * 100:.2f} %, 95th percentile "
-          f"{m.get('p95', float('nan')) * 100:.2f} %; not simulated: "
-          f"{summary['not_simulated']}")  # fmt: skip
+    print(
+        f"{problem.name}: {summary['samples']} samples, yield {summary['yield'] * 100:.1f} % "
+        f"({', '.join(result.criteria())}); nrmse median "
+        f"{m.get('median', float('nan')) * 100:.2f} %, 95th percentile "
+        f"{m.get('p95', float('nan')) * 100:.2f} %; not simulated: "
+        f"{summary['not_simulated']}"
+    )
     for row in result.sensitivities[:3]:
-        print(f"  sensitivity to {row['input']} (per {row['per']}): nrmse "
-              f"{row['d_nrmse_per_step'] * 100:+.3f}, peak error "
-              f"{row['d_peak_error_per_step'] * 100:+.3f} points of %")  # fmt: skip
+        print(
+            f"  sensitivity to {row['input']} (per {row['per']}): nrmse "
+            f"{row['d_nrmse_per_step'] * 100:+.3f}, peak error "
+            f"{row['d_peak_error_per_step'] * 100:+.3f} points of %"
+        )
     print(f"wrote {out}/")
     return EXIT_OK
 
@@ -481,7 +495,13 @@ def build_parser() -> argparse.ArgumentParser:
     about = f"shockopt {version()}" + (f" (git {commit})" if commit else "")
     ap.add_argument("--version", action="version", version=about)
     sub = ap.add_subparsers(dest="command", required=True)
+    _design_commands(sub)
+    _study_commands(sub)
+    return ap
 
+
+def _design_commands(sub) -> None:
+    """check, simulate, design, report."""
     p = sub.add_parser("check", help="validate a problem file, print it, check attainability")
     p.add_argument("problem", help="problem YAML file")
     p.set_defaults(func=cmd_check)
@@ -500,10 +520,14 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--method", choices=("optimal", "reverse"), default="optimal")
     p.add_argument("--out", help="output folder (default shockopt-runs/<problem>/<design|reverse>)")
     p.add_argument("--quiet", action="store_true", help="no solver progress")
-    p.add_argument("--compare", metavar="PROFILE.csv",
-                   help="a part of yours (stroke_m, gap_m) verified beside the design")  # fmt: skip
-    p.add_argument("--no-pdf", action="store_true",
-                   help="report.html without report.pdf (about 1 s less)")  # fmt: skip
+    p.add_argument(
+        "--compare",
+        metavar="PROFILE.csv",
+        help="a part of yours (stroke_m, gap_m) verified beside the design",
+    )
+    p.add_argument(
+        "--no-pdf", action="store_true", help="report.html without report.pdf (about 1 s less)"
+    )
     _allow(p)
     p.set_defaults(func=cmd_design)
 
@@ -512,6 +536,9 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--no-pdf", action="store_true", help="the HTML only")
     p.set_defaults(func=cmd_report)
 
+
+def _study_commands(sub) -> None:
+    """sweep, tolerance, calibrate."""
     p = sub.add_parser("sweep", help="run a parameter study at constant gap")
     p.add_argument("study", help="study YAML file")
     p.add_argument("--out", help="output folder (default shockopt-runs/studies/<study>)")
@@ -522,8 +549,11 @@ def build_parser() -> argparse.ArgumentParser:
 
     p = sub.add_parser("tolerance", help="Monte Carlo of a part over the tolerances: block")
     p.add_argument("problem", help="problem YAML file with a tolerances: block")
-    p.add_argument("--profile", help="the part: CSV with columns stroke_m, gap_m "
-                   "(default shockopt-runs/<problem>/design/profile.csv)")  # fmt: skip
+    p.add_argument(
+        "--profile",
+        help="the part: CSV with columns stroke_m, gap_m "
+        "(default shockopt-runs/<problem>/design/profile.csv)",
+    )
     p.add_argument("--samples", type=_positive_int, help="override tolerances.samples")
     p.add_argument("--seed", type=int, help="override tolerances.seed")
     p.add_argument("--workers", type=_positive_int, help="local Dask workers (default: cores)")
@@ -535,7 +565,6 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("shots", help="shots YAML file (problem, fit, shots)")
     p.add_argument("--out", help="output folder (default shockopt-runs/<shots>/calibration)")
     p.set_defaults(func=cmd_calibrate)
-    return ap
 
 
 def run(argv) -> int:

@@ -91,8 +91,8 @@ def test_same_optimum_from_every_constant_start(ref):
 
 
 def test_reverse_method_start_reaches_the_same_optimum(ref):
-    res, info = solve_optimal(variant(ref, solver={"initial_guess": "reverse"}))
-    assert res.status == "converged" and "reverse method" in info["initial_guess"]
+    res, log = solve_optimal(variant(ref, solver={"initial_guess": "reverse"}))
+    assert res.status == "converged" and "reverse method" in log.initial_guess
     default, _ = solve_optimal(ref)
     assert abs(verify(ref, res).metrics["nrmse"] - verify(ref, default).metrics["nrmse"]) <= 0.002
 

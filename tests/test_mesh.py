@@ -15,7 +15,7 @@ from shockopt.jobs.design import design
 from shockopt.optimal.candidates import part_of
 from shockopt.optimal.collocation import TimeCollocation
 from shockopt.optimal.mesh import MAX_SPLIT, interval_errors, refined_mesh
-from shockopt.optimal.strategy import initial_guess
+from shockopt.optimal.strategy import first_start
 from shockopt.optimal.transcriptions import transcribe
 from shockopt.physics.model import INDEX
 
@@ -54,7 +54,7 @@ def solved():
     """The reference on 40 intervals, solved from the default guess."""
     pr = Problem(solver={"intervals": 40})
     tr = transcribe(pr)
-    res = tr.solve(initial_guess(pr, tr)[0])
+    res = tr.solve(tr.guess_from(pr, first_start(pr)))
     assert res.status == "converged"
     return pr, tr, res
 
@@ -108,7 +108,7 @@ def test_the_error_estimate_falls_with_the_interval_width(solved):
     pr, tr, res = solved
     fine = Problem(solver={"intervals": 100})
     trf = transcribe(fine)
-    rf = trf.solve(initial_guess(fine, trf)[0])
+    rf = trf.solve(trf.guess_from(fine, first_start(fine)))
     e40, e100 = (
         interval_errors(tr, res, part_of(pr, res)),
         interval_errors(trf, rf, part_of(fine, rf)),
@@ -122,8 +122,8 @@ def test_a_refined_transcription_on_equal_bounds_is_the_uniform_one(solved):
     as a constant, the refined one as a parameter of the interval function)."""
     pr, tr, res = solved
     trm = TimeCollocation(tr.formulation, pr.solver, np.linspace(0, 1, 41))
-    w = tr.pack(initial_guess(pr, tr)[0])
-    assert np.allclose(trm.pack(initial_guess(pr, trm)[0]), w, rtol=1e-12, atol=1e-12)
+    w = tr.pack(tr.guess_from(pr, first_start(pr)))
+    assert np.allclose(trm.pack(trm.guess_from(pr, first_start(pr))), w, rtol=1e-12, atol=1e-12)
     both = [ca.Function("nlp", [t.nlp["x"], t.nlp["p"]], [t.nlp["f"], t.nlp["g"]])
             for t in (tr, trm)]  # fmt: skip
     (f0, g0), (f1, g1) = (
@@ -140,20 +140,23 @@ def test_refinement_brings_the_prediction_within_the_tolerance():
     mesh that reaches it (100: 0.013 %), and the design's own summary says the same
     (its verification is a separate simulation)."""
     r = design(Problem(solver={"intervals": 40, "mesh_tolerance": 5e-4}), baseline=False)
-    mesh = r.info["mesh"]
-    assert r.status == "converged" and mesh["ended"] == "within the tolerance"
-    assert 40 < mesh["final_intervals"] < 100
-    first = next(s for s in r.info["stages"] if s["stage"].startswith("gap, 40 intervals"))
-    assert first["predicted_vs_verified"] > 5e-4
-    assert r.ocp.verified_pv <= 5e-4 and len(r.ocp.mesh) == mesh["final_intervals"] + 1
+    mesh = r.log.mesh
+    assert r.status == "converged" and mesh.ended == "within the tolerance"
+    assert 40 < mesh.final_intervals < 100
+    first = next(s for s in r.log.stages if s.phase == "full" and s.intervals == 40)
+    assert first.predicted_vs_verified > 5e-4
+    assert r.ocp.verified_pv <= 5e-4 and len(r.ocp.mesh) == mesh.final_intervals + 1
     assert r.summary()["predicted_vs_verified_nrmse"] == pytest.approx(r.ocp.verified_pv, rel=1e-6)
-    assert r.verified.metrics["nrmse"] <= first["verified_nrmse"] + 1e-3
+    assert r.verified.metrics["nrmse"] <= first.verified_nrmse + 1e-3
+    refined = [s for s in r.log.stages if s.phase == "refined"]
+    assert refined and refined[-1].intervals == mesh.final_intervals
 
 
 def test_no_refinement_when_switched_off():
     r = design(Problem(solver={"intervals": 40, "refine_passes": 0}), baseline=False)
-    assert r.info["mesh"]["final_intervals"] == 40
-    assert r.info["mesh"]["ended"] == "no refinement"
+    assert r.log.mesh.final_intervals == 40
+    assert r.log.mesh.ended == "no refinement"
+    assert not any(s.phase == "refined" for s in r.log.stages)
 
 
 def test_a_refined_solution_replaces_the_previous_only_when_better(solved):
@@ -162,25 +165,26 @@ def test_a_refined_solution_replaces_the_previous_only_when_better(solved):
     otherwise the reason is named."""
     from dataclasses import replace
 
-    from shockopt.optimal.candidates import end_tolerance
-    from shockopt.optimal.strategy import _rejected
+    from shockopt.optimal.passes import MeshRefinement
+    from shockopt.optimal.policy import SolvePolicy
 
     pr, _, res = solved
-    s, tol = pr.solver, end_tolerance(pr.solver)
+    policy = SolvePolicy.of(pr.solver)
+    tol, refinement = policy.end_tolerance(), MeshRefinement(policy)
     old = replace(res, verified_nrmse=0.0420, verified_limits_ok=True, verified_pv=2e-3,
                   verified_end=tol / 10)  # fmt: skip
     better = replace(old, verified_nrmse=0.0425, verified_pv=1e-3)
-    assert _rejected(better, old, s) is None
-    assert _rejected(replace(better, status="failed"), old, s) == "did not converge"
-    assert "breaks a limit" in _rejected(replace(better, verified_limits_ok=False), old, s)
-    assert "local optimum" in _rejected(replace(better, verified_nrmse=0.0431), old, s)
-    assert _rejected(replace(better, verified_pv=2e-3), old, s) == "did not predict better"
-    assert "end condition" in _rejected(replace(better, verified_end=2 * tol), old, s)
+    assert refinement.rejected(better, old) is None
+    assert refinement.rejected(replace(better, status="failed"), old) == "did not converge"
+    assert "breaks a limit" in refinement.rejected(replace(better, verified_limits_ok=False), old)
+    assert "local optimum" in refinement.rejected(replace(better, verified_nrmse=0.0431), old)
+    assert refinement.rejected(replace(better, verified_pv=2e-3), old) == "did not predict better"
+    assert "end condition" in refinement.rejected(replace(better, verified_end=2 * tol), old)
     # a part that broke a limit before may be replaced by one that breaks one too
     broke = replace(old, verified_limits_ok=False)
-    assert _rejected(replace(better, verified_limits_ok=False), broke, s) is None
+    assert refinement.rejected(replace(better, verified_limits_ok=False), broke) is None
     # one that missed the end condition by one nearer it, even fitting worse
     missed = replace(old, verified_end=5 * tol)
     nearer = replace(better, verified_nrmse=0.0450, verified_pv=3e-3, verified_end=2 * tol)
-    assert _rejected(nearer, missed, s) is None
-    assert "local optimum" in _rejected(replace(nearer, verified_end=6 * tol), missed, s)
+    assert refinement.rejected(nearer, missed) is None
+    assert "local optimum" in refinement.rejected(replace(nearer, verified_end=6 * tol), missed)

@@ -88,7 +88,7 @@ def test_profile_design_of_the_reference_is_verified(profile_design):
     assert r.profile.stroke_m[-1] == pytest.approx(pr.design.stroke_limit)
     assert r.verified.limit_violations == []
     # its NLP bounds the closing speed at the horizon's end, not the damper force: no end
-    # condition to verify (the time transcription's, optimal.candidates.END_SLACK)
+    # condition to verify (the time transcription's, SolvePolicy.end_slack)
     assert r.ocp.verified_end is None and r.summary()["end_condition"] is None
     assert "End of the event" not in r.report()
 
@@ -98,15 +98,15 @@ def test_a_profile_part_above_the_pressure_limit_is_backed_off_until_it_holds():
     between them (252.7 MPa).  One back-off pass, warm from the solution's windows,
     iterate and multipliers: the part holds every limit, at a fit within 0.01 point."""
     r = design(profile_problem(intervals=50), baseline=False)
-    stages = r.info["stages"]
-    before = [s for s in stages if s["stage"].endswith("50 intervals from the coarse solution")]
-    passes = [s for s in stages if "limits backed off" in s["stage"]]
-    assert before[0]["status"] == "converged" and before[0]["verified_limits_ok"] is False
+    stages = r.log.stages
+    before = [s for s in stages if s.phase == "full" and s.start == "coarse solution"]
+    passes = [s for s in stages if s.phase == "backoff"]
+    assert before[0].converged and before[0].verified_limits_ok is False
     assert r.status == "converged" and r.verified.limit_violations == []
-    assert len(passes) == 1 and r.info["backoff"]["ended"] == "the part holds the path limits"
-    assert set(r.info["backoff"]["factors"]) == {"pressure"}
-    assert r.info["backoff"]["factors"]["pressure"] < 250 / 252
-    assert abs(r.verified.metrics["nrmse"] - before[0]["verified_nrmse"]) < 1e-4
+    assert len(passes) == 1 and passes[0].verified_limits_ok
+    assert set(r.log.backoff.factors) == {"pressure"} == set(passes[0].factors)
+    assert r.log.backoff.factors["pressure"] < 250 / 252
+    assert abs(r.verified.metrics["nrmse"] - before[0].verified_nrmse) < 1e-4
 
 
 @pytest.mark.slow
@@ -116,9 +116,9 @@ def test_a_finer_profile_mesh_converges_and_is_not_worse(profile_design):
     with IPOPT's inertia-free curvature test converges, and the part verifies no worse than the
     100-interval one.  Before the retry no 200-interval start converged."""
     r = design(profile_problem(intervals=200), baseline=False)
-    assert r.status == "converged" and "fallback" not in r.info, r.message
-    done = [s["stage"] for s in r.info["stages"] if s["status"] == "converged"]
-    assert done[-1].endswith("inertia-free curvature test")
+    assert r.status == "converged" and r.log.fallback is None, r.message
+    done = [s for s in r.log.stages if s.converged]
+    assert done[-1].curvature_test and done[-1].start == "coarse solution"
     assert r.verified.metrics["nrmse"] <= profile_design.verified.metrics["nrmse"] + 1e-3
 
 

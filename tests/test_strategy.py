@@ -1,10 +1,12 @@
-"""The solve strategy (issue 10): no converged stage is lost, a stalled solve is named,
-one still progressing goes on, a finer mesh is not worse than the coarser one."""
+"""The solve strategy and its policy (issues 10, 30): no converged stage is lost, a
+stalled solve is named, one still progressing goes on, a finer mesh is not worse than
+the coarser one.  The tests pass a :class:`SolvePolicy` and read the
+:class:`SolveLog`'s fields: none patches a module or matches a stage's label."""
 
 from __future__ import annotations
 
+import dataclasses
 import functools
-import re
 from pathlib import Path
 from types import SimpleNamespace
 
@@ -12,18 +14,13 @@ import pytest
 from hypothesis import given
 from hypothesis import strategies as st
 
-from shockopt.config.schema import Problem, load_problem
+from shockopt.config.schema import Problem, SolverSpec, load_problem
 from shockopt.jobs.design import design, diagnosis
-from shockopt.optimal.backoff import MARGINS, tightened
-from shockopt.optimal.base import (
-    FEASIBLE,
-    INFEASIBILITY_GROWTH,
-    PROGRESS_INFEASIBILITY,
-    PROGRESS_OBJECTIVE,
-    progress_of,
-)
-from shockopt.optimal.candidates import end_tolerance
-from shockopt.optimal.strategy import initial_guess
+from shockopt.optimal.attempts import At, attempt
+from shockopt.optimal.backoff import tightened
+from shockopt.optimal.policy import DEFAULT, SolvePolicy
+from shockopt.optimal.solve_log import SolveLog
+from shockopt.optimal.strategy import Planned, _after, first_start
 from shockopt.optimal.transcriptions import transcribe
 from shockopt.output.report import report_for
 from shockopt.output.summaries import design_summary
@@ -33,24 +30,41 @@ def trend(objective, inf_pr):
     return {"iteration": [0, 100], "objective": list(objective), "inf_pr": list(inf_pr)}
 
 
+def test_the_policy_is_the_solver_block_and_its_own_knobs():
+    """Every knob has a description; those a problem file sets come from its solver:
+    block, the rest keep the policy's defaults; a policy is frozen."""
+    solver = SolverSpec(max_iter=123, explore_above=0.2, refine_passes=0)
+    policy = SolvePolicy.of(solver)
+    assert (policy.max_iter, policy.explore_above, policy.refine_passes) == (123, 0.2, 0)
+    for name, default, doc, key in SolvePolicy.knobs():
+        assert len(doc) > 20, name
+        assert getattr(policy, name) == (getattr(solver, key) if key else default)
+    with pytest.raises(dataclasses.FrozenInstanceError):
+        policy.max_iter = 1
+
+
 @given(
     o=st.floats(1e-4, 1e2),
     i=st.floats(1e-10, 1e2),
     do=st.floats(-0.5, 0.5),
     di=st.floats(1e-3, 1e3),
+    feasible=st.sampled_from([1e-8, 1e-6, 1e-4]),
+    fall=st.sampled_from([1.5, 2.0, 4.0]),
 )
-def test_progress_is_read_from_the_last_quarter_of_the_iterations(o, i, do, di):
-    """Stopped by its iteration limit: progressing when an infeasibility above FEASIBLE
-    fell by the factor, or the objective fell by the fraction without the infeasibility
-    growing by more than INFEASIBILITY_GROWTH (from FEASIBLE at least); stalled
-    otherwise.  Any other stop is a failure, whatever the trend."""
+def test_progress_is_read_from_the_last_quarter_of_the_iterations(o, i, do, di, feasible, fall):
+    """Stopped by its iteration limit: progressing when an infeasibility above the
+    policy's ``feasible`` fell by its factor, or the objective fell by the fraction
+    without the infeasibility growing by more than ``infeasibility_growth`` (from
+    ``feasible`` at least); stalled otherwise.  Any other stop is a failure."""
+    p = DEFAULT.replace(feasible=feasible, progress_infeasibility=fall)
     t = trend([o, o * (1 - do)], [i, i * di])
     (o0, o1), (i0, i1) = t["objective"], t["inf_pr"]  # as stored (o * do rounds otherwise)
-    fell = i0 > FEASIBLE and i1 * PROGRESS_INFEASIBILITY <= i0
-    lower = o0 - o1 >= PROGRESS_OBJECTIVE * o0 and i1 <= INFEASIBILITY_GROWTH * max(i0, FEASIBLE)
+    fell = i0 > feasible and i1 * fall <= i0
+    grew = i1 > p.infeasibility_growth * max(i0, feasible)
+    lower = o0 - o1 >= p.progress_objective * o0 and not grew
     expected = "progressing" if fell or lower else "stalled"
-    assert progress_of("Maximum_Iterations_Exceeded", t) == expected
-    assert progress_of("Restoration_Failed", t) == "failed"
+    assert p.progress("Maximum_Iterations_Exceeded", t) == expected
+    assert p.progress("Restoration_Failed", t) == "failed"
 
 
 def test_a_crawl_on_a_feasible_point_is_stalled():
@@ -59,7 +73,7 @@ def test_a_crawl_on_a_feasible_point_is_stalled():
     2.6e-10, the objective 1.8e-4 lower, the dual infeasibility stuck at 8.5e-7.  It
     crawled for 100 more iterations when counted as progressing."""
     crawl = trend([0.0017085, 0.0017082], [2.4e-7, 2.6e-10])
-    assert progress_of("Maximum_Iterations_Exceeded", crawl) == "stalled"
+    assert DEFAULT.progress("Maximum_Iterations_Exceeded", crawl) == "stalled"
 
 
 def test_an_objective_falling_while_the_infeasibility_wanders_is_progress():
@@ -68,92 +82,124 @@ def test_an_objective_falling_while_the_infeasibility_wanders_is_progress():
     3.5e-5.  Cut as stalled there, the refinement was lost; going on, it converged in
     206.  An infeasibility 20 x higher is not progress, whatever the objective does."""
     wander = trend([0.0915055, 0.0857181], [1.2079e-5, 3.4686e-5])
-    assert progress_of("Maximum_Iterations_Exceeded", wander) == "progressing"
+    assert DEFAULT.progress("Maximum_Iterations_Exceeded", wander) == "progressing"
     away = trend([0.0915055, 0.0857181], [1.2079e-5, 2.4e-4])
-    assert progress_of("Maximum_Iterations_Exceeded", away) == "stalled"
+    assert DEFAULT.progress("Maximum_Iterations_Exceeded", away) == "stalled"
 
 
-def test_a_fine_mesh_that_fails_from_the_coarse_solution_is_solved_from_the_guess(
-    monkeypatch,
-):
-    """The fine stage from the converged coarse solution fails (issue 10: the terminal-peak
-    sawtooth's 100-interval stage hit the iteration limit there on a Xeon, and the design
-    failed; on an EPYC the same stage converges in 325 iterations, so the failure is made
-    here: that stage alone gets 5 iterations).  The design goes on and solves the fine
-    mesh from the initial guess, which converges; that is the design, not the coarse one."""
-    import shockopt.optimal.strategy as strategy
-
-    real = strategy._attempt
-
-    def starved(problem, tr, guess, info, name, *args, **kw):
-        if "from the coarse solution" in name:
-            s = problem.solver.model_copy(update={"max_iter": 5})
-            problem = problem.model_copy(update={"solver": s})
-        return real(problem, tr, guess, info, name, *args, **kw)
-
-    monkeypatch.setattr(strategy, "_attempt", starved)
-    r = design(Problem(), baseline=False)
-    coarse, first, second = r.info["stages"][:3]
-    assert coarse["status"] == "converged" and coarse["verified_nrmse"] is not None
-    assert "from the coarse solution" in first["stage"] and first["status"] == "failed"
-    assert first["iterations"] == 5 and first["trend"]["objective"]
-    assert second["stage"] == "gap, 100 intervals" and second["status"] == "converged"
-    assert r.ocp.status == "converged" and r.ocp.verified_nrmse == second["verified_nrmse"]
-    assert "fallback" not in r.info
+# ------------------------------------------------------------- the one ordering rule
+def candidate(fit, limits_ok=True, end=0.001, status="converged"):
+    """A verified candidate as the policy reads it."""
+    return SimpleNamespace(
+        status=status, verified_nrmse=fit, verified_limits_ok=limits_ok, verified_end=end
+    )
 
 
-def test_when_every_fine_optimum_verifies_worse_the_coarse_part_is_the_design(monkeypatch):
-    """The reference at 150 MPa with no tolerance, with a fine part required to verify 1
-    point better than the coarse one's (WORSE_THAN_COARSE = -1 %; the real rule is 'no
-    more than 0.1 point worse'): no start of the 100-interval mesh does (4.22 % against
-    4.21 %), every start is tried, and the design is the coarse solution, said so as the
-    fallback, not the best fine one.  That 40-interval part goes above 150 MPa between
-    its points: it is backed off on its own mesh (it was returned above the limit), and
-    holds it.  (That part keeps 3.7 % of the peak at T, simulated: END_SLACK is raised
-    so that it counts as meeting the end condition, else it is no reference to compare
-    the fine parts with.)"""
-    import shockopt.optimal.candidates as candidates
-    import shockopt.optimal.strategy as strategy
+@given(
+    fits=st.lists(st.floats(0.01, 0.5), min_size=2, max_size=6),
+    ok=st.lists(st.booleans(), min_size=6, max_size=6),
+    ends=st.lists(st.sampled_from([None, 0.001, 0.05]), min_size=6, max_size=6),
+)
+def test_candidates_are_ranked_limits_then_end_condition_then_fit(fits, ok, ends):
+    """The best of any candidates holds every limit if one does, meets the end
+    condition if one of those does, and fits best among those."""
+    cs = [candidate(f, k, e) for f, k, e in zip(fits, ok, ends, strict=False)]
+    best = min(cs, key=DEFAULT.rank)
+    held = [c for c in cs if c.verified_limits_ok] or cs
+    ended = [c for c in held if DEFAULT.meets_end(c)] or held
+    assert best.verified_nrmse == min(c.verified_nrmse for c in ended)
+    assert (best.verified_limits_ok, DEFAULT.meets_end(best)) == (
+        ended[0].verified_limits_ok,
+        DEFAULT.meets_end(ended[0]),
+    )
 
-    monkeypatch.setattr(strategy, "WORSE_THAN_COARSE", -0.01)
-    monkeypatch.setattr(candidates, "END_SLACK", 50)
+
+@given(df=st.floats(-0.05, 0.05), slack=st.sampled_from([0.0, 1e-3, 1e-2]))
+def test_a_candidate_is_worse_by_the_policy_margin_only(df, slack):
+    """``worse_reason``: a fit worse by more than ``worse_than_coarse`` is worse; a part
+    that breaks a limit the other held, or misses an end condition it met, is worse
+    whatever its fit; coming nearer an end condition both miss is better."""
+    p = DEFAULT.replace(worse_than_coarse=slack)
+    old = candidate(0.1)
+    fit = 0.1 + df  # as the candidate holds it
+    assert (p.worse_reason(candidate(fit), old) is None) == (fit <= 0.1 + slack)
+    assert p.worse_reason(candidate(0.01, limits_ok=False), old) is not None
+    assert p.worse_reason(candidate(0.01, end=0.5), old) is not None
+    missed = candidate(0.1, end=0.5)
+    assert p.worse_reason(candidate(0.3, end=0.2), missed) is None
+    assert p.good_enough(candidate(fit), old) == (fit <= 0.1 + slack)
+    assert p.good_enough(candidate(0.9), None) and p.good_enough(candidate(0.9), missed)
+
+
+def plan_of(*starts):
+    retry = [s == "coarse solution" and i == 1 for i, s in enumerate(starts)]
+    return [Planned(s, "", lambda tr: None, r) for s, r in zip(starts, retry, strict=True)]
+
+
+def test_the_plan_after_a_candidate():
+    """A failure from the coarse solution leaves its curvature retry and every start; a
+    good-enough best within explore_above ends the plan; a good-enough poor fit drops
+    only the start the coarse solution came from (the other starts are explored)."""
+    plan = plan_of("coarse solution", "coarse solution", "guess", "reverse")
+    coarse, failed = candidate(0.05), candidate(None, status="failed")
+    after = _after(plan[1:], failed, None, coarse, DEFAULT, plan[2])
+    assert [p.start for p in after] == ["coarse solution", "guess", "reverse"]
+    good = candidate(0.05)
+    assert _after(plan[1:], good, good, coarse, DEFAULT, plan[2]) == []
+    poor_coarse, poor = candidate(0.3), candidate(0.3)
+    after = _after(plan[1:], poor, poor, poor_coarse, DEFAULT, plan[2])
+    assert [p.start for p in after] == ["reverse"]
+    worse = candidate(0.4)  # worse than the coarse part: every start is still tried
+    after = _after(plan[2:], worse, worse, poor_coarse, DEFAULT, plan[2])
+    assert [p.start for p in after] == ["guess", "reverse"]
+
+
+def test_when_every_fine_optimum_verifies_worse_the_coarse_part_is_the_design():
+    """The reference at 150 MPa with no tolerance, with a policy that asks a fine part to
+    verify 1 point better than the coarse one's (worse_than_coarse -1 %; the real rule
+    is 'no more than 0.1 point worse'): no start of the 100-interval mesh does (4.22 %
+    against 4.21 %), every start is tried, and the design is the coarse solution, said
+    so as the fallback, not the best fine one.  That 40-interval part goes above 150 MPa
+    between its points: it is backed off on its own mesh (it was returned above the
+    limit), and holds it.  (That part keeps 3.7 % of the peak at T, simulated: the
+    policy's end_slack is raised so that it counts as meeting the end condition, else
+    it is no reference to compare the fine parts with.)"""
     # without the taper limit, as it was measured (with 0.5 mm/mm its third fine start,
     # the reverse method's, runs to 500 iterations)
-    tight = {"pressure_limit": "150 MPa", "limit_tolerance": 0, "taper_limit": None}
-    r = design(Problem(design=tight), baseline=False)
-    coarse, stages = r.info["stages"][0], r.info["stages"]
-    fine = [s for s in stages if s["intervals"] == 100 and "backed off" not in s["stage"]]
-    assert "coarse mesh" in coarse["stage"] and coarse["status"] == "converged"
-    assert len(fine) == 3 and all(st["status"] == "converged" for st in fine)
-    assert "40-interval solution is the design" in r.info["fallback"]
-    assert "verifies worse" in r.info["fallback"]
-    assert coarse["verified_limits_ok"] is False
-    backed = [s for s in stages if "40 intervals, limits backed off" in s["stage"]]
-    assert backed and backed[-1]["status"] == "converged" and backed[-1]["intervals"] == 40
-    assert r.info["backoff"]["ended"] == "the part holds the path limits"
+    tight = Problem(design={"pressure_limit": "150 MPa", "limit_tolerance": 0, "taper_limit": None})
+    policy = SolvePolicy.of(tight.solver).replace(worse_than_coarse=-0.01, end_slack=50)
+    r = design(tight, baseline=False, policy=policy)
+    coarse, stages = r.log.stages[0], r.log.stages
+    fine = [s for s in stages if s.phase == "full"]
+    assert coarse.phase == "coarse" and coarse.converged and coarse.intervals == 40
+    assert [s.start for s in fine] == ["coarse solution", "guess", "reverse"]
+    assert all(s.converged for s in fine)
+    assert r.log.fallback is not None and r.log.mesh is None
+    assert coarse.verified_limits_ok is False
+    backed = [s for s in stages if s.phase == "backoff"]
+    assert backed and backed[-1].converged and backed[-1].intervals == 40
+    assert backed[-1].verified_limits_ok and r.log.backoff.factors == backed[-1].factors
     assert r.status == "converged" and r.verified.limit_violations == []
     assert r.verified.trajectory.summary["limits"]["chamber_pressure"]["value"] <= 150e6
 
 
-def test_a_solve_stopped_while_progressing_goes_on_from_where_it_stopped(monkeypatch):
+def test_a_solve_stopped_while_progressing_goes_on_from_where_it_stopped():
     """The reference's 100-interval mesh from the initial guess, first uncut (n
-    iterations), then with IPOPT cut into runs of n - 5 iterations: the first run is
-    stopped while it still converges, and goes on from its iterate, multipliers and
-    barrier parameter (a warm start), so the two runs together take the uncut run's
-    iterations, give or take two, to its optimum.  (With a fresh barrier parameter
-    instead, a restart cost from 11 to 58 more iterations, or stalled, by where the cut
-    fell.  The cut is relative because n is the machine's: 63 on an AMD EPYC.)"""
-    import shockopt.optimal.strategy as strategy
-
+    iterations), then with a policy that cuts IPOPT into runs of n - 5 iterations: the
+    first run is stopped while it still converges, and goes on from its iterate,
+    multipliers and barrier parameter (a warm start), so the two runs together take the
+    uncut run's iterations, give or take two, to its optimum.  (With a fresh barrier
+    parameter instead, a restart cost from 11 to 58 more iterations, or stalled, by where
+    the cut fell.  The cut is relative because n is the machine's: 63 on an AMD EPYC.)"""
     pr = Problem()
     tr = transcribe(pr)
-    guess = strategy.initial_guess(pr, tr)[0]
-    uncut = strategy._attempt(pr, tr, guess, {"stages": []}, "uncut", False)
+    guess = tr.guess_from(pr, first_start(pr))
+    at = At("a start", "gap", "full", "guess")
+    uncut = attempt(pr, tr, guess, SolveLog(), at, DEFAULT)
     assert uncut.status == "converged" and uncut.iterations > 20
-    monkeypatch.setattr(strategy, "RESTART_ITER", uncut.iterations - 5)
-    info = {"stages": []}
-    cut = strategy._attempt(pr, tr, guess, info, "cut", False)
-    assert info["stages"][0]["restarts"] == 1 and cut.status == "converged"
+    log = SolveLog()
+    cut = attempt(pr, tr, guess, log, at, DEFAULT.replace(restart_iter=uncut.iterations - 5))
+    assert log.stages[0].restarts == 1 and cut.status == "converged"
     assert abs(cut.iterations - uncut.iterations) <= 2
     assert cut.objective == pytest.approx(uncut.objective, rel=1e-6)
 
@@ -164,13 +210,13 @@ def test_a_fine_mesh_that_fails_keeps_the_converged_coarse_design():
     converges (34), the fine one (54 from the coarse solution) from no start.  The
     design is the coarse one and says so; its verification is that stage's."""
     r = design(Problem(solver={"intervals": 400, "max_iter": 40}), baseline=False)
-    stages = r.info["stages"]
+    stages = r.log.stages
     assert r.ocp.status == "converged" and r.status != "failed"
-    assert "160-interval solution is the design" in r.info["fallback"]
-    done = [s for s in stages if s["status"] == "converged"]
-    assert len(done) == 1 and "coarse mesh (160 intervals)" in done[0]["stage"]
-    assert abs(r.verified.metrics["nrmse"] - done[0]["verified_nrmse"]) < 1e-9
-    assert any("reverse method's start" in s["stage"] for s in stages)
+    assert r.log.fallback is not None
+    done = [s for s in stages if s.converged]
+    assert len(done) == 1 and (done[0].phase, done[0].intervals) == ("coarse", 160)
+    assert abs(r.verified.metrics["nrmse"] - done[0].verified_nrmse) < 1e-9
+    assert any(s.start == "reverse" for s in stages if s.phase == "full")
 
 
 def test_a_failure_names_every_stage_and_how_the_last_one_ended():
@@ -182,9 +228,11 @@ def test_a_failure_names_every_stage_and_how_the_last_one_ended():
     assert r.ocp.progress in ("stalled", "progressing")
     text = r.message
     assert "Maximum_Iterations_Exceeded" in text and f", {r.ocp.progress}: from iteration" in text
-    assert "Stages tried" in text and "coarse mesh (40 intervals): failed" in text
-    assert "reverse method's start: failed" in text
-    assert r.message == diagnosis(r.ocp, r.info)
+    stages = r.log.stages
+    assert [s.phase for s in stages][:1] == ["coarse"] and stages[-1].start == "reverse"
+    assert not any(s.converged for s in stages)
+    assert all(f"{s.label}: failed" in text for s in stages)
+    assert r.message == diagnosis(r.ocp, r.log)
 
 
 TARGETS = Path(__file__).resolve().parent.parent / "problems" / "targets"
@@ -222,30 +270,25 @@ def test_every_target_kind_converges_at_the_default_mesh(kind):
     assert r.verified is not None and r.ocp.verified_nrmse == pytest.approx(
         r.verified.metrics["nrmse"], abs=1e-9
     )
-    tol = end_tolerance(r.problem.solver)
+    tol = SolvePolicy.of(r.problem.solver).end_tolerance()
     end = design_summary(r)["end_condition"]
     assert r.ocp.verified_end <= tol and end["met"]
     assert end["verified_fraction_of_peak"] == pytest.approx(r.ocp.verified_end, rel=1e-9)
-    fine = [s for s in r.info["stages"] if s["intervals"] == 100]
+    fine = [s for s in r.log.stages if s.phase == "full"]
     if r.ocp.verified_nrmse > r.problem.solver.explore_above:
-        assert any("reverse method's start" in s["stage"] for s in fine)
+        assert any(s.start == "reverse" for s in fine)
         # said in summary.json and the report (when the poor fit alone asked for it)
-        said = r.info.get("explored") or ""
-        assert "explore_above" in said or r.info["stages"][1]["status"] != "converged"
+        said = r.log.explored
+        assert said is not None or not r.log.stages[1].converged
         if said:
             assert design_summary(r)["explored"] == said and said in report_for(r)
-        done = [s for s in fine if s["status"] == "converged"]
-        starts = [s for s in done if "backed off" not in s["stage"]]
+        done = [s for s in fine if s.converged]
         ranked = min(
-            starts,
-            key=lambda s: (
-                not s["verified_limits_ok"],
-                s["verified_end_force"] > tol,
-                s["verified_nrmse"],
-            ),
+            done,
+            key=lambda s: (not s.verified_limits_ok, s.verified_end_force > tol, s.verified_nrmse),
         )
         # that start's part, backed off where it breaks a limit (within 0.1 point)
-        assert abs(r.ocp.verified_nrmse - ranked["verified_nrmse"]) <= 1e-3
+        assert abs(r.ocp.verified_nrmse - ranked.verified_nrmse) <= 1e-3
 
 
 @pytest.mark.slow
@@ -261,8 +304,8 @@ def test_the_sawtooth_part_holds_its_limits_and_is_not_worse_than_on_50_interval
     condition was verified: 27.60 % at 100 intervals, 28.40 % at 200.)"""
     coarse, fine = designed("sawtooth", 50), designed("sawtooth", 100)
     assert coarse.status == fine.status == "converged", fine.message
-    assert fine.verified.limit_violations == [] and fine.info["backoff"]["factors"]
-    assert fine.ocp.verified_end <= end_tolerance(fine.problem.solver)
+    assert fine.verified.limit_violations == [] and fine.log.backoff.factors
+    assert fine.ocp.verified_end <= SolvePolicy.of(fine.problem.solver).end_tolerance()
     assert fine.verified.metrics["nrmse"] <= coarse.verified.metrics["nrmse"] + 1e-3
 
 
@@ -294,7 +337,7 @@ def test_max_iter_0_evaluates_the_start_only():
     with the start's violations (0 once fell back to solver.max_iter and solved fully)."""
     pr = Problem()
     tr = transcribe(pr)
-    res = tr.solve(initial_guess(pr, tr)[0], max_iter=0)
+    res = tr.solve(tr.guess_from(pr, first_start(pr)), max_iter=0)
     assert res.iterations == 0 and res.status == "failed" and res.violations
 
 
@@ -326,11 +369,11 @@ def test_a_part_above_a_path_limit_between_the_points_is_backed_off_until_it_hol
     assert backed.status == "converged" and backed.verified.limit_violations == []
     assert backed.verified.trajectory.summary["limits"]["chamber_pressure"]["value"] <= 150e6
     assert backed.verified.trajectory.summary["limits"]["gap_rate"]["value"] <= 5.0
-    passes = [s for s in backed.info["stages"] if "limits backed off" in s["stage"]]
-    assert 1 <= len(passes) <= 3 and all(p["status"] == "converged" for p in passes)
-    first = re.search(r"pressure x([0-9.]+)", passes[0]["stage"]).group(1)
-    assert float(first) == pytest.approx(150e6 / peak * (1 - MARGINS[0]), abs=1e-4)
-    assert backed.info["backoff"]["ended"] == "the part holds the path limits"
+    passes = [s for s in backed.log.stages if s.phase == "backoff"]
+    assert 1 <= len(passes) <= 3 and all(p.converged for p in passes)
+    margin = SolvePolicy.of(backed.problem.solver).backoff_margins[0]
+    assert passes[0].factors["pressure"] == pytest.approx(150e6 / peak * (1 - margin), rel=1e-9)
+    assert backed.log.backoff.factors == passes[-1].factors
     nrmse = (plain.verified.metrics["nrmse"], backed.verified.metrics["nrmse"])
     assert abs(nrmse[1] - nrmse[0]) <= 1e-3, nrmse
 
@@ -341,16 +384,16 @@ def test_the_half_sine_part_holds_its_limits_after_the_back_off():
     the part holds every limit, within 0.1 point of that optimum's fit."""
     r = designed("half_sine")
     assert r.status == "converged" and r.verified.limit_violations == [], r.message
-    stages = r.info["stages"]
-    backed = [i for i, s in enumerate(stages) if "limits backed off" in s["stage"]]
-    assert backed and stages[backed[-1]]["verified_limits_ok"]
+    stages = r.log.stages
+    backed = [i for i, s in enumerate(stages) if s.phase == "backoff"]
+    assert backed and stages[backed[-1]].verified_limits_ok
     # the part it backed off: the last converged stage before it (another start may have
     # been tried and failed in between)
-    before = [st for st in stages[: backed[0]] if st["status"] == "converged"][-1]
-    assert before["verified_limits_ok"] is False
-    assert abs(r.verified.metrics["nrmse"] - before["verified_nrmse"]) <= 1e-3
+    before = [st for st in stages[: backed[0]] if st.converged][-1]
+    assert before.verified_limits_ok is False
+    assert abs(r.verified.metrics["nrmse"] - before.verified_nrmse) <= 1e-3
     # the time transcription's path limits (the part's taper too: 0.5 mm/mm by default)
-    assert set(r.info["backoff"]["factors"]) <= {"pressure", "gap_rate", "taper"}
+    assert set(r.log.backoff.factors) <= {"pressure", "gap_rate", "taper"}
 
 
 def _limits(**rows):
@@ -364,20 +407,20 @@ def _limits(**rows):
 
 
 def test_the_back_off_scales_every_exceeded_path_limit_once():
-    m = MARGINS[0]
+    m = DEFAULT.backoff_margins[0]
     res = _limits(
         chamber_pressure=(255e6, 250e6, False),
         damper_force=(18.87e6, 18.5e6, False),  # the same excursion: not counted twice
         gap_rate=(5.002, 5.0, True),  # above, within the tolerance: backed off too
         stroke=(0.05, 0.1, True),
     )
-    f = tightened(res, {"pressure": 0.99})
+    f = tightened(res, {"pressure": 0.99}, m)
     assert f["pressure"] == pytest.approx(0.99 * min(250 / 255, 18.5 / 18.87) * (1 - m))
     assert f["gap_rate"] == pytest.approx(5.0 / 5.002 * (1 - m))
     assert "stroke" not in f
-    assert tightened(_limits(chamber_pressure=(249e6, 250e6, True)), {}) is None
+    assert tightened(_limits(chamber_pressure=(249e6, 250e6, True)), {}, m) is None
     # a broken limit that no back-off of a collocated path limit moves
     gap = _limits(chamber_pressure=(255e6, 250e6, False), min_gap=(1e-4, 2e-4, False))
-    assert tightened(gap, {}) is None
+    assert tightened(gap, {}, m) is None
     bottoming = _limits(stroke=(0.1, 0.1, False))  # reached, not exceeded
-    assert tightened(bottoming, {}) is None
+    assert tightened(bottoming, {}, m) is None

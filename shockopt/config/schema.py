@@ -34,9 +34,14 @@ from shockopt.config.textfiles import InputFileError
 from shockopt.config.textfiles import read_table as read_csv
 from shockopt.config.textfiles import read_yaml_mapping as _read_yaml
 from shockopt.config.tolerances import TolerancesSpec
+from shockopt.config.transcription_kinds import SELECTABLE, TRANSCRIPTION_KINDS, kind_of
 from shockopt.config.units import to_si
 from shockopt.physics import targets
+from shockopt.physics.damper import DAMPING_LAWS
 from shockopt.physics.parameters import BY_KEY, FREEABLE, PARAM_NAMES, PARAMETERS, apply_free
+
+#: the damping laws a problem may name (physics.damper.DAMPING_LAWS)
+LAW_NAMES = tuple(DAMPING_LAWS)
 
 
 class ProblemError(ValueError):
@@ -103,7 +108,7 @@ class ModelSpec(_Strict):
     cylinder_radius: Q("m", gt=0) = 0.218  # R_c, paper 2.2 (436 mm bore)
     rod_radius: Q("m", gt=0) = 0.155  # r_rod, assumption (310 mm moving block)
     gap_radius: Q("m", gt=0) = 0.155  # R_p, assumption
-    damping_law: Literal["paper", "annular"] = "paper"  # paper: eq. (45) as printed
+    damping_law: Literal[LAW_NAMES] = "paper"  # paper: eq. (45) as printed
     recuperator_force: Q("N", ge=0) = 5e4  # eq. (5)
     recuperator_length: Q("m", gt=0) = 2.15  # eq. (5)
     recuperator_exponent: Q("", ge=0) = 1.3  # eq. (5)
@@ -213,9 +218,15 @@ class ModelSpec(_Strict):
         from shockopt.physics.oil import consistency_at
 
         o = self.oil
-        return float(consistency_at(self.oil_temperature, self.consistency,
-                                    o.reference_temperature, o.viscosity_40C,
-                                    o.viscosity_100C))  # fmt: skip
+        return float(
+            consistency_at(
+                self.oil_temperature,
+                self.consistency,
+                o.reference_temperature,
+                o.viscosity_40C,
+                o.viscosity_100C,
+            )
+        )
 
 
 # -------------------------------------------------------------------------- tables
@@ -580,7 +591,7 @@ class DesignSpec(_Strict):
 class SolverSpec(_Strict):
     """How the optimal-control problem is transcribed and solved."""
 
-    transcription: Literal["time", "profile"] = "time"  # shockopt.optimal.transcriptions
+    transcription: Literal[SELECTABLE] = "time"  # config/transcription_kinds.py
     # profile transcription: B-spline coefficients of ln h(s), time horizon / target duration
     profile_knots: Int = Field(40, ge=8, le=200)
     horizon: Real = Field(1.2, ge=1.0, le=3.0)
@@ -754,7 +765,8 @@ class Problem(_Strict):
         rows active (0.5 and 1.0 mm/mm on robust.yaml, 2 and 3 pad batches: CasADi's SQP
         stops, 'search direction too small', 1e-6 to 4e-3 over the limit)."""
         d = self.design
-        if "taper_limit" not in d.model_fields_set and self.solver.transcription == "time":
+        designs_schedule = kind_of(self.solver.transcription).designs == "h(t)"
+        if "taper_limit" not in d.model_fields_set and designs_schedule:
             object.__setattr__(self, "design", d.model_copy(update={"taper_limit": DEFAULT_TAPER}))
         return self
 
@@ -829,11 +841,12 @@ class Problem(_Strict):
                 )
 
     def _check_scenarios(self):
-        profile = self.solver.transcription == "profile"
-        if profile and self.design.end_time == "free":
+        kind = kind_of(self.solver.transcription)
+        if not kind.free_end_time and self.design.end_time == "free":
+            free = [k.name for k in TRANSCRIPTION_KINDS.values() if k.free_end_time]
             raise ValueError(
-                "design.end_time: 'free' needs solver.transcription: time (the profile "
-                "transcription runs over a fixed horizon)"
+                f"design.end_time: 'free' needs solver.transcription: {' or '.join(free)} "
+                f"(the {kind.name} transcription runs over a fixed horizon)"
             )
         for name in self.design.per_shot:
             if name not in self.design.free:
@@ -850,10 +863,12 @@ class Problem(_Strict):
         names = [c[0] for c in cases]
         if len(set(names)) != len(names):
             raise ValueError(f"scenarios: names must differ, got {names}")
-        if not profile:
+        if not kind.scenarios:
+            shared = [k.name for k in TRANSCRIPTION_KINDS.values() if k.scenarios and k.selectable]
             raise ValueError(
-                "scenarios: need solver.transcription: profile (one machined profile h(s) "
-                "shared by the scenarios; the time transcription designs h(t) for one)"
+                f"scenarios: need solver.transcription: {' or '.join(shared)} (one machined "
+                f"profile h(s) shared by the scenarios; the {kind.name} transcription designs "
+                f"{kind.designs} for one)"
             )
         for i, (name, _, changes, _) in enumerate(cases):
             try:
@@ -984,5 +999,5 @@ def _allowed(loc: list[str], kind: str | None = None) -> list[str]:
         if isinstance(ann, type) and issubclass(ann, BaseModel):
             cls = ann
         else:
-            return ["see the README"]
+            return ["see docs/problem-files.md"]
     return [k for k in cls.model_fields if k not in ("source", "data", "table", "diameter")]

@@ -33,6 +33,8 @@ from shockopt.errors import Failure
 from shockopt.optimal.attainability import Check, check_target
 from shockopt.optimal.base import OcpResult
 from shockopt.optimal.candidates import part_of, simulate_part, with_params
+from shockopt.optimal.policy import SolvePolicy
+from shockopt.optimal.solve_log import SolveLog
 from shockopt.optimal.strategy import solve_optimal
 from shockopt.physics.parameters import free_key
 from shockopt.physics.shaft import Profile, machined_profile
@@ -69,7 +71,7 @@ class DesignResult:
     message: str = ""
     checks: list[Check] = field(default_factory=list)
     ocp: OcpResult | None = None
-    info: dict = field(default_factory=dict)  # stages, initial guess
+    log: SolveLog = field(default_factory=SolveLog)  # every stage of the solve, how it was chosen
     verified: Verified | None = None
     reverse: ReverseDesign | None = None
     baseline: Verified | None = None  # the reverse method's profile, verified
@@ -122,10 +124,14 @@ class DesignResult:
         except SimulationError as e:
             self.compared = {"file": str(path), "error": str(e)}
             return
-        self.compared = {"file": str(Path(path).resolve()), "sha256": sha256(Path(path)),
-                         "label": f"{path}, verified", "verified": sim.metrics,
-                         "limit_violations": sim.summary["limit_violations"],
-                         "trajectory": sim}  # fmt: skip
+        self.compared = {
+            "file": str(Path(path).resolve()),
+            "sha256": sha256(Path(path)),
+            "label": f"{path}, verified",
+            "verified": sim.metrics,
+            "limit_violations": sim.summary["limit_violations"],
+            "trajectory": sim,
+        }
 
     @property
     def ok(self) -> bool:
@@ -159,7 +165,7 @@ class DesignResult:
             if self.problem.scenarios is not None:
                 shots = [sc.get("params", self.params) for sc in self.ocp.scenarios]
                 self.scenarios = verify_scenarios(self.problem, self.profile, shots)
-                first = self.info.get("nominal_only")
+                first = self.log.nominal_only
                 if first is not None and first.profile is not None:
                     prof = part_of(self.problem, first)
                     self.nominal_only = verify_scenarios(self.problem, prof, first.params)
@@ -187,7 +193,11 @@ class DesignResult:
 
 
 def design(
-    problem: Problem, method: str = "optimal", allow_violations: bool = False, baseline=True
+    problem: Problem,
+    method: str = "optimal",
+    allow_violations: bool = False,
+    baseline=True,
+    policy: SolvePolicy | None = None,
 ) -> DesignResult:
     """Design the core shaft for ``problem`` and verify it by simulation.
 
@@ -201,6 +211,8 @@ def design(
         Accept a verified run that breaks a design limit (flagged in the summary).
     baseline : bool
         Also verify the reverse method's profile, for comparison (optimal only).
+    policy : SolvePolicy, optional
+        The solve strategy's knobs (default: ``SolvePolicy.of(problem.solver)``).
 
     Returns
     -------
@@ -217,7 +229,7 @@ def design(
     if method == "reverse":
         result = DesignResult(problem, "reverse", "converged", reverse=reverse_design(problem))
     elif method == "optimal":
-        result = _optimal(problem, baseline)
+        result = _optimal(problem, baseline, policy)
     else:
         raise ValueError(f"method must be 'optimal' or 'reverse', got {method!r}")
     if result.status == "converged":
@@ -231,16 +243,16 @@ def design(
     return result
 
 
-def _optimal(problem: Problem, baseline: bool) -> DesignResult:
+def _optimal(problem: Problem, baseline: bool, policy=None) -> DesignResult:
     checks = check_target(problem)
     bad = [c for c in checks if not c.ok]
     if bad:
         msg = "; ".join(f"{c.name}: {c.detail}. To change: {c.fix}" for c in bad)
         return DesignResult(problem, "optimal", "unattainable", msg, checks)
-    res, info = solve_optimal(problem)
+    res, log = solve_optimal(problem, policy=policy)
     if res.status != "converged":
-        return DesignResult(problem, "optimal", "failed", diagnosis(res, info), checks, res, info)
-    result = DesignResult(problem, "optimal", "converged", "", checks, res, info)
+        return DesignResult(problem, "optimal", "failed", diagnosis(res, log), checks, res, log)
+    result = DesignResult(problem, "optimal", "converged", "", checks, res, log)
     if baseline:
         result.reverse = reverse_design(problem)
         try:
@@ -271,8 +283,16 @@ def verify_scenarios(problem: Problem, prof: Profile, params) -> list[dict]:
     shots = [params] * len(cases) if isinstance(params, dict) else params
     for (name, weight, pr), shot in zip(cases, shots, strict=True):
         v = verify_profile(with_params(pr, shot), prof)
-        out.append({"name": name, "weight": weight, "metrics": v.metrics, "params": shot,
-                    "limit_violations": v.limit_violations, "verified": v})  # fmt: skip
+        out.append(
+            {
+                "name": name,
+                "weight": weight,
+                "metrics": v.metrics,
+                "params": shot,
+                "limit_violations": v.limit_violations,
+                "verified": v,
+            }
+        )
     return out
 
 
@@ -288,10 +308,10 @@ def verify_profile(problem: Problem, prof: Profile) -> Verified:
     return Verified(sim, prof, sim.metrics)
 
 
-def diagnosis(res: OcpResult, info: dict | None = None) -> str:
+def diagnosis(res: OcpResult, log: SolveLog | None = None) -> str:
     """Why a solve is not a result: the solver, its status and iterations, whether it
     stalled (with the objective and infeasibility over its last iterations), the
-    largest violations, and every other stage of ``info`` that was tried."""
+    largest violations, and every other stage of ``log`` that was tried."""
     worst = ", ".join(f"{n} by {v:.3g}" for n, v in res.violations[:4]) or "none"
     dual = ""
     if res.dual_infeasibility is not None:
@@ -301,24 +321,27 @@ def diagnosis(res: OcpResult, info: dict | None = None) -> str:
         f"({res.solve_time_s:.2f} s){_trend_text(res.progress, res.trend)}; largest "
         f"constraint violations (scaled): {worst}{dual}"
     )
-    stages = (info or {}).get("stages", [])
+    stages = [] if log is None else log.stages
     if len(stages) > 1:
-        tried = "; ".join(
-            f"{st['stage']}: {st['status']}"
-            + (f" (verified {st['verified_nrmse']:.2%})" if st.get("verified_nrmse") else "")
-            + (f", {st['progress']}" if st["status"] != "converged" and st.get("progress") else "")
-            for st in stages
-        )
+        tried = "; ".join(_tried(st) for st in stages)
         text += f". Stages tried: {tried}"
     return text
+
+
+def _tried(st) -> str:
+    fit = f" (verified {st.verified_nrmse:.2%})" if st.verified_nrmse else ""
+    how = f", {st.progress}" if not st.converged and st.progress else ""
+    return f"{st.label}: {st.status}{fit}{how}"
 
 
 def _trend_text(progress: str, trend: dict) -> str:
     if progress not in ("stalled", "progressing") or not trend:
         return ""
     (i0, i1), (o0, o1), (p0, p1) = (v[-2:] for v in trend.values())
-    return (f", {progress}: from iteration {i0} to {i1} the objective went {o0:.4g} -> "
-            f"{o1:.4g} and the infeasibility {p0:.3g} -> {p1:.3g}")  # fmt: skip
+    return (
+        f", {progress}: from iteration {i0} to {i1} the objective went {o0:.4g} -> "
+        f"{o1:.4g} and the infeasibility {p0:.3g} -> {p1:.3g}"
+    )
 
 
 __all__ = ["DesignResult", "Verified", "design", "free_key"]

@@ -25,23 +25,9 @@ PATH_LIMITS = {
     "recoil_travel": "recoil_travel",
     "taper": "taper",  # the machined part's |dh/ds| (both transcriptions)
 }
-#: a back-off aims this far inside the limit (below design.limit_tolerance, 1e-3 by
-#: default, so that the part lands within it, and on it with limit_tolerance 0); a pass
-#: that does not converge is tried once more with the second.  The solves are that
-#: sensitive: on the trapezoid at 100 intervals, bounds 4e-8 apart (1 - 2e-4 against
-#: 1 / (1 + 2e-4)) took 62 and 490 iterations
-MARGINS = (2e-4, 1e-3)
 
 
-def excess(res: OcpResult) -> float:
-    """The largest fraction by which the verified part exceeds a limit (0 if none)."""
-    rows = res.verified_limits or {}
-    return max((-r["margin"] for r in rows.values() if r["margin"] is not None), default=0.0)
-
-
-def tightened(
-    res: OcpResult, factors: dict, margin: float = MARGINS[0], previous=None
-) -> dict | None:
+def tightened(res: OcpResult, factors: dict, margin: float, previous=None) -> dict | None:
     """The path-limit factors for the next pass: ``factors`` (those of ``res``'s solve),
     each exceeded path limit's scaled by limit / verified value x (1 - margin).  None when
     the part holds every limit, or breaks one that is not a collocated path limit (the
@@ -90,12 +76,6 @@ def _secant(previous, key, f_now, row, margin) -> float | None:
         return None
     f = f_now + (row["limit"] * (1 - margin) - row["value"]) / slope
     return max(f, 0.5 * f_now) if f < f_now else None
-
-
-def holds_better(new: OcpResult, old: OcpResult) -> bool:
-    """A backed-off solution replaces the previous one when its part holds the limits,
-    or exceeds them by less."""
-    return bool(new.verified_limits_ok) or excess(new) < excess(old)
 
 
 def describe(factors: dict) -> str:

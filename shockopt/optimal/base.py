@@ -1,30 +1,53 @@
 """What a transcription of the design problem must provide (the contract).
 
 A transcription turns a :class:`~shockopt.optimal.formulation.Formulation` into
-one NLP on its own grid and solves it with IPOPT.  It decides how the dynamics,
-the objective's quadrature and the constraints are discretized, never what they
-are.  To add one (multiple shooting, pseudospectral, ...):
-subclass :class:`Transcription`, implement the members below, and add it to
-:data:`shockopt.optimal.transcriptions.TRANSCRIPTIONS` under the name that
-``solver.transcription`` selects.  (The pattern is scipy's ``OdeSolver``.)
+one NLP on its own grid and solves it.  It decides how the dynamics, the
+objective's quadrature and the constraints are discretized, never what they
+are.  To add one (multiple shooting, pseudospectral, ...): subclass
+:class:`Transcription` in its own module, implement the members below, and add
+its row to :data:`shockopt.config.transcription_kinds.TRANSCRIPTION_KINDS` (what
+it designs, whether ``solver.transcription`` may select it).  Nothing else asks
+which transcription it holds: the strategy reads the capabilities below.  (The
+pattern is scipy's ``OdeSolver``.)
 
 Required
 --------
 ``__init__(formulation, solver)``
     Build the NLP once; ``solver`` is the problem's ``solver:`` block.
+``kind``
+    Its registry row (:class:`~shockopt.config.transcription_kinds.TranscriptionKind`).
 ``grid_tau``
     The normalized times t / T in [0, 1] at which a :class:`Guess` gives the
     states and the gap (the transcription's own grid).
-``solve(guess, verbose=False, max_iter=None) -> OcpResult``
+``solve(guess, verbose=False, max_iter=None, near_solution=False, warm=None)``
     Solve from a guess on that grid, at most ``max_iter`` iterations (default:
     ``solver.max_iter``).  Never raise on non-convergence: return
-    ``status='failed'`` with IPOPT's return status, the iterations and the
-    largest constraint violations by constraint name.  A solve that IPOPT stops
+    ``status='failed'`` with the solver's return status, the iterations and the
+    largest constraint violations by constraint name.  A solve that is stopped
     because of Ctrl-C raises KeyboardInterrupt.  A transcription that can go on from
     where a solve stopped (its iterate and multipliers) sets the result's
-    ``warm`` and takes it back as ``solve(guess, ..., warm=result.warm)``.
-``formulation``
-    The formulation it transcribes (its ``T_guess`` and ``T_bounds``).
+    ``warm`` and takes it back as ``solve(None, ..., warm=result.warm)``.
+    ``near_solution``: the guess is a converged solution of another mesh (a
+    transcription with ``curvature_retry`` then solves with IPOPT's inertia-free
+    curvature test).
+``guess_from(problem, start)``
+    A :class:`Guess` on its grid from a :class:`Start` (a gap to simulate, and the
+    same start as a profile h(s)): each transcription takes what it designs.
+``continue_from(result, params=None)``
+    A guess from a solution (of this or another transcription of the problem).
+``refine_from(problem, result)``
+    A guess from a converged solution of a coarser mesh (default: continue_from).
+``describe(problem)``, ``pad_text``, ``settings_line(solver)``
+    For the report: how the NLP was transcribed, how it models the pad, its own
+    ``solver:`` settings (optional).
+
+Capabilities (class attributes)
+-------------------------------
+``meshed``: solved on ``solver.intervals`` (mesh continuation applies);
+``refinable``: has ``mesh``, ``deg`` and ``on_mesh(mesh)`` for the error-controlled
+refinement; ``tightenable``: has ``tighten(factors)`` (the limits back-off);
+``curvature_retry``: a failed start from a coarse solution is retried with
+``near_solution``.
 """
 
 from __future__ import annotations
@@ -33,6 +56,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from shockopt.config.transcription_kinds import TranscriptionKind
 from shockopt.optimal.formulation import Formulation
 
 
@@ -95,25 +119,60 @@ class OcpResult:
     warm: dict | None = field(default=None, repr=False)
 
 
+@dataclass(frozen=True)
+class Start:
+    """A start of the design: the gap to simulate (a schedule h(t) or a constant) and the
+    same start as a part h(s) (stroke [m], gap [m]), with the free parameters (SI)."""
+
+    gap: object  # shockopt.simulation.simulate.Gap
+    profile: tuple
+    params: dict
+    how: str  # for the log: how the start was made
+
+
 class Transcription:
     """Base class: see the module docstring for the contract."""
 
+    kind: TranscriptionKind
     formulation: Formulation
     grid_tau: np.ndarray
-    #: a failed start from the coarse solution is tried again with
-    #: :data:`~shockopt.optimal.collocation.NEAR_SOLUTION_OPTIONS` (strategy.solve_on_mesh)
+    meshed: bool = True
+    refinable: bool = False
+    tightenable: bool = False
     curvature_retry: bool = False
+    mesh: np.ndarray | None = None
+    pad_text: str = ""
 
     def __init__(self, formulation: Formulation, solver) -> None:
         raise NotImplementedError
 
     def solve(
-        self, guess: Guess, verbose: bool = False, max_iter: int | None = None,
+        self,
+        guess: Guess | None,
+        verbose: bool = False,
+        max_iter: int | None = None,
         near_solution: bool = False,
-    ) -> OcpResult:  # fmt: skip
-        """``near_solution``: the guess is a converged solution (of a coarser mesh), solved
-        with :data:`~shockopt.optimal.collocation.NEAR_SOLUTION_OPTIONS`."""
+        warm=None,
+    ) -> OcpResult:
         raise NotImplementedError
+
+    def guess_from(self, problem, start: Start) -> Guess:
+        raise NotImplementedError
+
+    def continue_from(self, res: OcpResult, params: dict | None = None) -> Guess:
+        raise NotImplementedError
+
+    def refine_from(self, problem, res: OcpResult) -> Guess:
+        return self.continue_from(res)
+
+    @classmethod
+    def describe(cls, problem) -> str:
+        raise NotImplementedError
+
+    @classmethod
+    def settings_line(cls, solver) -> str | None:
+        """Its own ``solver:`` settings for the problem's echo (None: only the common)."""
+        return None
 
 
 def resample_guess(tr: Transcription, t, x, h, params=None, T=None) -> Guess:
@@ -182,41 +241,20 @@ def iteration_trend(stats: dict) -> dict:
     if n == 0:
         return {}
     at = sorted({0, n // 4, n // 2, (3 * n) // 4, n - 1})
-    return {"iteration": at, "objective": [float(obj[i]) for i in at],
-            "inf_pr": [float(inf[i]) for i in at]}  # fmt: skip
-
-
-#: a solve stopped by its iteration limit is progressing when, over its last quarter,
-#: the infeasibility fell by PROGRESS_INFEASIBILITY x from above FEASIBLE, or the objective
-#: by PROGRESS_OBJECTIVE (relative) with the infeasibility at most INFEASIBILITY_GROWTH x
-#: its value before (or FEASIBLE).  Not growing at all, the terminal-peak sawtooth's
-#: refined 202-interval solve, from a part that kept 4.4 % of the peak at T, was cut as
-#: stalled at 100 iterations: its objective 6 % lower over the last quarter, its
-#: infeasibility from 1.2e-5 to 3.5e-5.  Going on, it converged in 206
-PROGRESS_INFEASIBILITY = 2.0
-PROGRESS_OBJECTIVE = 1e-3
-INFEASIBILITY_GROWTH = 10.0
-#: an infeasibility below this is feasible (as a converged solution's violations): its
-#: falling further is no progress.  The profile breech's 200-interval start from the
-#: coarse solution crawled from its 70th iteration (the dual infeasibility fixed at
-#: 8.5e-7, the Hessian regularized at every step, the objective 1e-4 lower in 25
-#: iterations) while its infeasibility wandered between 1e-6 and 1e-10: taken for
-#: progress, that start went on for 100 more iterations before it gave way
-FEASIBLE = 1e-6
+    return {
+        "iteration": at,
+        "objective": [float(obj[i]) for i in at],
+        "inf_pr": [float(inf[i]) for i in at],
+    }
 
 
 def progress_of(return_status: str, trend: dict) -> str:
-    """'progressing' or 'stalled' for a solve its iteration limit stopped; 'failed' for
-    any other stop (restoration failed, infeasible, an evaluation error)."""
-    if not return_status.startswith("Maximum_") or len(trend.get("objective", [])) < 2:
-        return "failed"
-    o0, o1 = trend["objective"][-2:]
-    i0, i1 = trend["inf_pr"][-2:]
-    grew = i1 > INFEASIBILITY_GROWTH * max(i0, FEASIBLE)
-    lower = o0 - o1 >= PROGRESS_OBJECTIVE * abs(o0) and not grew
-    if (i0 > FEASIBLE and i1 * PROGRESS_INFEASIBILITY <= i0) or lower:
-        return "progressing"
-    return "stalled"
+    """'progressing' | 'stalled' | 'failed' of a solve that did not converge, by the
+    default policy (:meth:`shockopt.optimal.policy.SolvePolicy.progress`; the strategy
+    judges again with its own)."""
+    from shockopt.optimal.policy import DEFAULT
+
+    return DEFAULT.progress(return_status, trend)
 
 
 def scaled_bounds(names, lbg, ubg, factors: dict, path_names) -> tuple:

@@ -18,33 +18,6 @@ from shockopt.physics.shaft import Profile, machined_profile, recut
 from shockopt.simulation.metrics import prediction_difference, simulation_metrics
 from shockopt.simulation.simulate import Gap, SimulationError, simulate
 
-#: a part meets the end condition at T (the damper stopped: formulation.END_FORCE, 0.1 %
-#: of the peak in the NLP) when its verified damper force at T is at most END_SLACK x
-#: ``solver.mesh_tolerance`` of the target's peak (2 % by default).  The collocation can
-#: meet the condition through the discretization error of its last interval alone: at
-#: 100 intervals the terminal-peak sawtooth's best part kept 22 % of the peak at T, the
-#: trapezoid's 6.8 %, at 50 the double exponential's 13 %, at 200 the sawtooth's 4.4 %,
-#: each within the predicted-vs-verified tolerance (the muzzle force barely showed it).
-#: Parts that stop: 0.05-0.8 % at 50-200 intervals, the breech's 1.06 % at 50
-END_SLACK = 20
-
-
-def end_tolerance(solver) -> float:
-    """The verified damper force at T (/ the target's peak) a part may keep: END_SLACK x
-    ``solver.mesh_tolerance``."""
-    return END_SLACK * solver.mesh_tolerance
-
-
-def end_met(share: float | None, solver) -> bool:
-    """A verified damper force at T of ``share`` of the peak meets the end condition (see
-    END_SLACK); None: the NLP has none (the profile transcription, :func:`end_force`)."""
-    return share is None or share <= end_tolerance(solver)
-
-
-def meets_end(res: OcpResult, solver) -> bool:
-    """The part of ``res`` meets the end condition (:func:`end_met`)."""
-    return end_met(res.verified_end, solver)
-
 
 def end_force(problem: Problem, res: OcpResult, sim) -> float | None:
     """The verified damper force at the solution's end time T / the target's peak, for a

@@ -35,22 +35,28 @@ import time
 import casadi as ca
 import numpy as np
 
+from shockopt.config.transcription_kinds import kind_of
 from shockopt.optimal.base import (
     Guess,
     OcpResult,
+    Start,
     Transcription,
+    resample_guess,
     scaled_bounds,
     signals_on,
     solver_fields,
     stack_rows,
     violations_by_name,
 )
+from shockopt.optimal.candidates import with_params
 from shockopt.optimal.formulation import PATH_CONSTRAINTS, Formulation
 from shockopt.physics.model import (
     INDEX,
     closing_speed,
 )
 from shockopt.physics.parameters import PARAM_NAMES
+from shockopt.physics.shaft import strictly_increasing
+from shockopt.simulation.simulate import Gap, SimulationError, simulate
 
 H_SCALE = 1e-3  # m: the gap state is ln(h / H_SCALE)
 LN_RATE = 10.0  # scale of the control: d ln h / d tau = LN_RATE * U
@@ -79,6 +85,10 @@ NEAR_SOLUTION_OPTIONS = {"ipopt.neg_curv_test_tol": 1e-10}
 
 class TimeCollocation(Transcription):
     """The collocation NLP for one formulation; build once, solve from any guess."""
+
+    kind = kind_of("time")
+    refinable, tightenable = True, True
+    pad_text = "In the optimizer the pad stays in contact (its force is constrained >= 0)"
 
     def __init__(self, formulation: Formulation, solver, mesh=None):
         """``mesh``: the interval bounds in t / T, from 0 to 1 (default: ``solver.intervals``
@@ -266,9 +276,13 @@ class TimeCollocation(Transcription):
         return np.concatenate([Xk.ravel(order="F"), Xc.ravel(order="F"), U, Z[-1], P])
 
     def solve(
-        self, guess: Guess, verbose: bool = False, max_iter: int | None = None, warm=None,
+        self,
+        guess: Guess | None,
+        verbose: bool = False,
+        max_iter: int | None = None,
         near_solution: bool = False,
-    ) -> OcpResult:  # fmt: skip
+        warm=None,
+    ) -> OcpResult:
         """``warm``: a previous result's ``warm`` (its iterate and multipliers, and its last
         barrier parameter) to go on from where that solve stopped (see
         :func:`warm_options`); ``guess`` is then not read."""
@@ -276,9 +290,55 @@ class TimeCollocation(Transcription):
         args = {"p": p, "lbx": self.lbx, "ubx": self.ubx, "lbg": self.lbg, "ubg": self.ubg}
         if warm is None:
             args["x0"] = self.pack(guess)
-        sol, st, elapsed = run_ipopt("shock_ocp", self.nlp, self.solver, self._solvers, args,
-                                     verbose, max_iter, warm, near_solution)  # fmt: skip
+        run = (verbose, max_iter, warm, near_solution)
+        sol, st, elapsed = run_ipopt("shock_ocp", self.nlp, self.solver, self._solvers, args, *run)
         return self._result(sol, st, elapsed)
+
+    # ------------------------------------------------------------ the contract
+    def on_mesh(self, mesh) -> TimeCollocation:
+        """The same formulation on another mesh (t / T bounds: the refinement)."""
+        return TimeCollocation(self.formulation, self.solver, mesh)
+
+    def guess_from(self, problem, start: Start) -> Guess:
+        """The start's gap simulated: a dynamically consistent h(t) and its states."""
+        sim = simulate(problem, start.gap)
+        return resample_guess(self, sim.t, sim.x, sim.h, start.params)
+
+    def continue_from(self, res: OcpResult, params: dict | None = None) -> Guess:
+        params = res.params if params is None else params
+        return resample_guess(self, res.t, res.x, res.h, params, T=res.t[-1])
+
+    def refine_from(self, problem, res: OcpResult) -> Guess:
+        """A coarse solution on this mesh: its gap schedule, the states re-simulated.
+
+        The coarse gap as this mesh will hold it: ln h sampled at its points (the
+        simulation interpolates h linearly between them), not the coarse table itself,
+        whose h(t) differs from this mesh's (ln h linear in each of its intervals) where
+        the gap moves fast.  The reference's fine stage took 33 iterations instead of 50
+        (a Xeon).  The start's largest collocation residual is not what it changes: 1.19
+        against 1.14 (scaled) on 800 intervals from 100, both set by the linear
+        interpolation of the simulated states onto the fine points."""
+        tf = np.unique(np.concatenate([self.grid_tau * res.t[-1], res.t]))
+        hf = np.exp(np.interp(tf, res.t, np.log(res.h)))
+        try:
+            gap = Gap.schedule(*strictly_increasing(tf, hf, 1e-12))
+            sim = simulate(with_params(problem, res.params), gap)
+        except SimulationError:
+            return self.continue_from(res)
+        g = resample_guess(self, sim.t, sim.x, sim.h, res.params, T=res.t[-1])
+        g.h = np.interp(g.t, res.t, res.h)
+        late = g.t > sim.t[-1]  # after an event that ended early (bottoming out)
+        for i in range(res.x.shape[1]):
+            g.x[late, i] = np.interp(g.t[late], res.t, res.x[:, i])
+        return g
+
+    @classmethod
+    def describe(cls, problem) -> str:
+        s = problem.solver
+        return (
+            f"Direct collocation of h(t), {s.scheme} degree {s.degree}, {s.intervals} "
+            f"intervals over {problem.curve.duration * 1e3:g} ms; IPOPT (MUMPS), exact Hessian."
+        )
 
     def _unpack(self, w):
         """(t, scaled states and ln h on the grid (without duplicates), P, T)."""
@@ -308,9 +368,15 @@ class TimeCollocation(Transcription):
         pvec = np.asarray(self.pfun(P)).ravel()
         F_n, F_DM, dp, F_res = signals_on(self.model, "contact", x, h, pvec)
         viol = violations_by_name(
-            self.g_names, self.lbg, self.ubg, g, w, self.lbx, self.ubx,
+            self.g_names,
+            self.lbg,
+            self.ubg,
+            g,
+            w,
+            self.lbx,
+            self.ubx,
             [c.name for c in PATH_CONSTRAINTS],
-        )  # fmt: skip
+        )
         return OcpResult(
             **solver_fields(sol, st, elapsed, viol),
             fit_nrmse=float(np.sqrt(float(self.fit_fun(w, self.Ft, self.taper_factor)))),
@@ -338,8 +404,18 @@ def warm_state(sol, st) -> dict:
     }
 
 
-def run_ipopt(name, nlp, spec, cache, args, verbose=False, max_iter=None, warm=None,
-              near_solution=False, extra=None):  # fmt: skip
+def run_ipopt(
+    name,
+    nlp,
+    spec,
+    cache,
+    args,
+    verbose=False,
+    max_iter=None,
+    warm=None,
+    near_solution=False,
+    extra=None,
+):
     """One IPOPT run of ``nlp`` with ``args`` (bounds, parameters, and ``x0`` unless
     ``warm``): IPOPT_DEFAULTS, then a transcription's ``extra`` options, the run's, the
     problem's ``solver.ipopt``.  A cold run reuses the solver of ``cache`` for its
@@ -347,10 +423,15 @@ def run_ipopt(name, nlp, spec, cache, args, verbose=False, max_iter=None, warm=N
     own (mu_init) and so a solver of its own; ``max_iter`` 0 evaluates the start only.
     (sol, stats, seconds in IPOPT); Ctrl-C, which CasADi turns into a solver status,
     raises KeyboardInterrupt."""
-    opts = {**IPOPT_DEFAULTS, **(extra or {}), "ipopt.print_level": 5 if verbose else 0,
-            "ipopt.max_iter": spec.max_iter if max_iter is None else max_iter,
-            "ipopt.tol": spec.tol, **(NEAR_SOLUTION_OPTIONS if near_solution else {}),
-            **warm_options(warm)}  # fmt: skip
+    opts = {
+        **IPOPT_DEFAULTS,
+        **(extra or {}),
+        "ipopt.print_level": 5 if verbose else 0,
+        "ipopt.max_iter": spec.max_iter if max_iter is None else max_iter,
+        "ipopt.tol": spec.tol,
+        **(NEAR_SOLUTION_OPTIONS if near_solution else {}),
+        **warm_options(warm),
+    }
     opts.update({f"ipopt.{k}": v for k, v in spec.ipopt.items()})
     if warm is not None:
         solver = ca.nlpsol(name, "ipopt", nlp, opts)

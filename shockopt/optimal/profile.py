@@ -51,21 +51,26 @@ import time
 import casadi as ca
 import numpy as np
 
+from shockopt.config.transcription_kinds import kind_of
 from shockopt.optimal.base import (
     Guess,
     OcpResult,
+    Start,
     Transcription,
     scaled_bounds,
     signals_on,
     solver_fields,
     stack_rows,
+    states_on,
     violations_by_name,
 )
+from shockopt.optimal.candidates import with_params
 from shockopt.optimal.collocation import collocation_coefficients, run_ipopt, warm_state
 from shockopt.optimal.formulation import Formulation
 from shockopt.optimal.spline import H_SCALE, StrokeSpline
 from shockopt.physics.model import closing_speed, stroke
 from shockopt.physics.parameters import PARAM_NAMES
+from shockopt.simulation.simulate import Gap, simulate
 
 GRADING = 0.25  # half of the intervals over this fraction of the target's duration
 SMOOTHING = 1.0  # weight of the coefficients' second differences, x regularization
@@ -128,6 +133,9 @@ def part_rows(spline: StrokeSpline, design, c) -> list:
 class ProfileCollocation(Transcription):
     """One shared spline h(s), one collocated event per scenario."""
 
+    kind = kind_of("profile")
+    tightenable = True
+    pad_text = "In the optimizer the pad force is max(0, k d + c d') rounded over 5 kN"
     # measured: the breech at 200 intervals converges so (160 iterations) after its plain
     # start from the 80-interval solution stalled; none of its starts converged before
     curvature_retry = True
@@ -154,8 +162,9 @@ class ProfileCollocation(Transcription):
         self.ln_bounds = (np.log(d.gap_min / H_SCALE), np.log(d.gap_max / H_SCALE))
         self.worst = self.S > 1 and d.robust == "worst"
         Psx = ca.SX.sym("Ps", len(formulation.free))
-        self._pfun = [ca.Function("p", [Psx], [formulation.params(Psx, sc)])
-                      for sc in formulation.scenarios]  # fmt: skip
+        self._pfun = [
+            ca.Function("p", [Psx], [formulation.params(Psx, sc)]) for sc in formulation.scenarios
+        ]
         self._built = {}
         self._factors = {}  # the path limits backed off (tighten)
         self._creep_held = False  # see _creeps; held at each scenario's end speed / V0
@@ -189,9 +198,14 @@ class ProfileCollocation(Transcription):
         return ca.Function(
             "profile_interval",
             [Xk, Xc, cw, k0, p, Ft, inv_F, dtau, H],
-            [ca.vertcat(*eqs), ca.mtimes(Z, ca.DM(self.D)), fit, ca.horzcat(*paths),
-             ca.horzcat(*strokes)],
-        )  # fmt: skip
+            [
+                ca.vertcat(*eqs),
+                ca.mtimes(Z, ca.DM(self.D)),
+                fit,
+                ca.horzcat(*paths),
+                ca.horzcat(*strokes),
+            ],
+        )
 
     def _scenario(self, i, interval, c, P, k0, W):
         """Variables, rows and the fit of scenario i."""
@@ -208,9 +222,16 @@ class ProfileCollocation(Transcription):
         t_pts = (self.edges[:-1, None] + np.diff(self.edges)[:, None] * self.tau[None, 1:]).T
         Ft = ca.DM(curve.force(t_pts * H))  # 0 after the target's end: the tail counts
         eqs, x_end, fit, path, strokes = interval.map(N, "thread", MAP_THREADS)(
-            Xk, Xc, cw, ca.DM(k0).T, ca.repmat(p, 1, N), Ft, 1.0 / curve.peak,
-            ca.DM(np.diff(self.edges)).T, H,
-        )  # fmt: skip
+            Xk,
+            Xc,
+            cw,
+            ca.DM(k0).T,
+            ca.repmat(p, 1, N),
+            Ft,
+            1.0 / curve.peak,
+            ca.DM(np.diff(self.edges)).T,
+            H,
+        )
         fit = fit * H / curve.duration  # nrmse^2 over the target's duration
         x0 = self.model.initial_state(p[PARAM_NAMES.index("V0")])
         # not V(T) = 0: see the module docstring; nor the pad unloading at the horizon's
@@ -230,9 +251,13 @@ class ProfileCollocation(Transcription):
             ("window coefficients", ties, 0.0, 0.0),
             *terminal,
             ("path", ca.vec(path), *self._path_bounds()),
-            ("profile window", ca.vec(strokes) / lim, np.repeat(lo, deg) / lim,
-             np.repeat(hi, deg) / lim),
-        ]  # fmt: skip
+            (
+                "profile window",
+                ca.vec(strokes) / lim,
+                np.repeat(lo, deg) / lim,
+                np.repeat(hi, deg) / lim,
+            ),
+        ]
         return [ca.vec(Xk), ca.vec(Xc), ca.vec(cw), XN], rows, fit
 
     def tighten(self, factors: dict) -> None:
@@ -293,8 +318,18 @@ class ProfileCollocation(Transcription):
         g, names, lbg, ubg = stack_rows(rows)
         fit_fun = ca.Function("fits", [wv], [ca.vertcat(*fits)])  # (S, N)
         nlp = {"x": wv, "f": J, "g": g}
-        built = dict(nlp=nlp, names=names, lbg=lbg, ubg=ubg, fit_fun=fit_fun, sizes=sizes,
-                     n_extra=sum(v.numel() for v in extra_w), k0=k0, W=W, solvers={})  # fmt: skip
+        built = dict(
+            nlp=nlp,
+            names=names,
+            lbg=lbg,
+            ubg=ubg,
+            fit_fun=fit_fun,
+            sizes=sizes,
+            n_extra=sum(v.numel() for v in extra_w),
+            k0=k0,
+            W=W,
+            solvers={},
+        )
         self._built[windows] = built
         return built
 
@@ -351,9 +386,13 @@ class ProfileCollocation(Transcription):
         return w
 
     def solve(
-        self, guess: Guess, verbose: bool = False, max_iter: int | None = None,
-        near_solution: bool = False, warm=None,
-    ) -> OcpResult:  # fmt: skip
+        self,
+        guess: Guess | None,
+        verbose: bool = False,
+        max_iter: int | None = None,
+        near_solution: bool = False,
+        warm=None,
+    ) -> OcpResult:
         """``warm``: a previous result's ``warm`` (its windows, iterate, multipliers and
         last barrier parameter, which the monotone update goes on from); ``guess`` is
         then not read."""
@@ -376,9 +415,49 @@ class ProfileCollocation(Transcription):
             if res.status != "converged" or not self._window_active(built, sol):
                 return res
             windows = self.windows_for(x_grid)
-            guess = Guess(self.grid_tau * self.horizon, x_grid, None, dict(res.params),
-                          res.profile)  # fmt: skip
+            tg = self.grid_tau * self.horizon
+            guess = Guess(tg, x_grid, None, dict(res.params), res.profile)
         return res
+
+    # ------------------------------------------------------------ the contract
+    def guess_from(self, problem, start: Start) -> Guess:
+        """Every scenario simulated with the start's profile."""
+        return self.profile_guess(*start.profile, start.params)
+
+    def continue_from(self, res: OcpResult, params: dict | None = None) -> Guess:
+        return self.profile_guess(*res.profile, res.params if params is None else params)
+
+    def profile_guess(self, s, h, params: dict) -> Guess:
+        """Every scenario simulated with the profile (s, h): a dynamically consistent
+        start on this grid."""
+        tg, xs = self.grid_tau * self.horizon, []
+        for sc in self.formulation.scenarios:
+            sim = simulate(with_params(sc.problem, params), Gap.profile(s, h))
+            xs.append(states_on(tg, sim.t, sim.x))
+        return Guess(tg, np.stack(xs), None, dict(params), (s, h))
+
+    @classmethod
+    def settings_line(cls, solver) -> str:
+        return (
+            f"profile: {solver.profile_knots} B-spline coefficients, horizon {solver.horizon:g} x"
+        )
+
+    @classmethod
+    def describe(cls, problem) -> str:
+        s = problem.solver
+        text = (
+            f"Profile transcription: ln h(s) a cubic B-spline of {s.profile_knots} "
+            f"coefficients over the whole stroke; Radau collocation ({s.scheme} degree "
+            f"{s.degree}, {s.intervals} intervals graded towards the start) over "
+            f"{s.horizon:g} x the target's duration; IPOPT (MUMPS), exact Hessian."
+        )
+        if problem.scenarios is not None:
+            text += (
+                " That for the nominal values alone; the part shared by the scenarios then "
+                "by single shooting from it: the same spline, every scenario one CVODES run "
+                "with adjoint gradients, CasADi's SQP with a BFGS Hessian."
+            )
+        return text
 
     def _ipopt(self, built, start, verbose, max_iter=None, near_solution=False):
         """``start``: the packed guess, or a ``warm`` dict."""
@@ -389,8 +468,8 @@ class ProfileCollocation(Transcription):
         if warm is None:
             args["x0"] = start
         how = (verbose, max_iter, warm, near_solution, IPOPT_PROFILE)
-        sol, st, _ = run_ipopt("shock_profile", built["nlp"], self.solver, built["solvers"],
-                               args, *how)  # fmt: skip
+        nlp, solvers = built["nlp"], built["solvers"]
+        sol, st, _ = run_ipopt("shock_profile", nlp, self.solver, solvers, args, *how)
         return sol, st
 
     def _variable_bounds(self, built):
@@ -443,11 +522,22 @@ class ProfileCollocation(Transcription):
             x = x_grid[keep]
             h = self.spline.gap(stroke(x), c)
             F_n, F_DM, dp, F_res = signals_on(self.model, "smooth", x, h, pvec)
-            scen.append({
-                "name": sc.name, "weight": sc.weight, "fit_nrmse": float(fits[i]),
-                "t": self.grid_tau[keep] * self.horizon, "x": x, "h": h, "F_n": F_n, "F_DM": F_DM,
-                "dp": dp, "F_res": F_res, "param_vector": pvec, "x_grid": x_grid,
-            })  # fmt: skip
+            scen.append(
+                {
+                    "name": sc.name,
+                    "weight": sc.weight,
+                    "fit_nrmse": float(fits[i]),
+                    "t": self.grid_tau[keep] * self.horizon,
+                    "x": x,
+                    "h": h,
+                    "F_n": F_n,
+                    "F_DM": F_DM,
+                    "dp": dp,
+                    "F_res": F_res,
+                    "param_vector": pvec,
+                    "x_grid": x_grid,
+                }
+            )
         viol = violations_by_name(
             built["names"], *self._bounds(built), g, w, *self._variable_bounds(built), PATHS
         )
@@ -456,14 +546,19 @@ class ProfileCollocation(Transcription):
         return OcpResult(
             **solver_fields(sol, st, elapsed, viol),
             fit_nrmse=ref["fit_nrmse"],
-            t=ref["t"], x=ref["x"], h=ref["h"],
+            t=ref["t"],
+            x=ref["x"],
+            h=ref["h"],
             u=np.diff(ref["h"]) / np.diff(ref["t"]),
-            F_n=ref["F_n"], F_DM=ref["F_DM"], dp=ref["dp"], F_res=ref["F_res"],
+            F_n=ref["F_n"],
+            F_DM=ref["F_DM"],
+            dp=ref["dp"],
+            F_res=ref["F_res"],
             params={name: float(f.bound(name, P[i])) for i, name in enumerate(f.free)},
             param_vector=ref["param_vector"],
             profile=(s_part, self.spline.gap(s_part, c)),
             scenarios=scen,
-        )  # fmt: skip
+        )
 
     def reference_index(self) -> int:
         """The scenario the result's main trajectory shows: the nominal one, else the first."""

@@ -34,9 +34,12 @@ import time
 import casadi as ca
 import numpy as np
 
+from shockopt.config.transcription_kinds import kind_of
 from shockopt.optimal.base import (
     Guess,
     OcpResult,
+    Start,
+    Transcription,
     signals_on,
     solver_fields,
     stack_rows,
@@ -98,8 +101,12 @@ SQP_SCALE = 30.0
 WORST_TIEBREAK = 0.1
 
 
-class ProfileShooting:
+class ProfileShooting(Transcription):
     """One shared spline h(s), one CVODES event per scenario."""
+
+    kind = kind_of("shooting")
+    meshed = False  # no intervals: no mesh continuation
+    pad_text = "In the optimizer the pad force is max(0, k d + c d') rounded over 5 kN"
 
     def __init__(self, formulation: Formulation, solver):
         self.formulation, self.solver = formulation, solver
@@ -117,8 +124,9 @@ class ProfileShooting:
         self.per_shot = [k for k in formulation.free if k in d.per_shot]
         self.shared = [k for k in formulation.free if k not in d.per_shot]
         Psx = ca.SX.sym("P", len(formulation.free))
-        self._pfun = [ca.Function("p", [Psx], [formulation.params(Psx, sc)])
-                      for sc in formulation.scenarios]  # fmt: skip
+        self._pfun = [
+            ca.Function("p", [Psx], [formulation.params(Psx, sc)]) for sc in formulation.scenarios
+        ]
 
     # ------------------------------------------------------------------ events
     def _integrator(self, i: int, grid: bool):
@@ -154,8 +162,10 @@ class ProfileShooting:
 
     def _start(self, P, c0):
         """Per scenario the path maxima - 1 at c0, with the scaled free parameters P."""
-        return [self._event(i, c0, self._param_vector(i, P))[1].max(axis=1) - 1.0
-                for i in range(len(self.formulation.scenarios))]  # fmt: skip
+        return [
+            self._event(i, c0, self._param_vector(i, P))[1].max(axis=1) - 1.0
+            for i in range(len(self.formulation.scenarios))
+        ]
 
     # ------------------------------------------------------------------ NLP
     def _nlp(self, start, active, scale=1.0):
@@ -179,9 +189,10 @@ class ProfileShooting:
             F = self._integrator(i, False)[0]
             qf = F(x0=x0, p=ca.vertcat(c, p, shift))["qf"][[0, *[1 + j for j in js]], -1]
             fits.append(qf[0] * scale)
-            rows += [(PATHS[j], shift[j] + ca.log(ca.fmax(qf[1 + k], KS_FLOOR)) / KS_RHO,
-                      -np.inf, 0.0)
-                     for k, j in enumerate(js)]  # fmt: skip
+            rows += [
+                (PATHS[j], shift[j] + ca.log(ca.fmax(qf[1 + k], KS_FLOOR)) / KS_RHO, -np.inf, 0.0)
+                for k, j in enumerate(js)
+            ]
         mean = ca.dot(self.weights, ca.vertcat(*fits))
         v, t = ca.vertcat(c, Ps, ca.vec(Pi)), ca.MX.sym("t")
         rows.append(("mean-fit bound", t - mean, 0.0, np.inf))
@@ -198,9 +209,18 @@ class ProfileShooting:
         return nlp, names, lbg, ubg, ca.Function("fits", [v], [ca.vertcat(*fits) / scale])
 
     # ------------------------------------------------------------------ solve
-    def solve(self, guess: Guess, verbose: bool = False) -> OcpResult:
+    def solve(
+        self,
+        guess: Guess | None,
+        verbose: bool = False,
+        max_iter: int | None = None,
+        near_solution: bool = False,
+        warm=None,
+    ) -> OcpResult:
         """From the part guess.profile and the free parameters guess.params (every
-        scenario's ``design.per_shot`` ones start there too).  A path more than
+        scenario's ``design.per_shot`` ones start there too).  ``max_iter``,
+        ``near_solution`` and ``warm`` are not used: CasADi's SQP runs to its own
+        limits, from the guess.  A path more than
         PATH_MARGIN below its limit at the start is left out of the NLP (each aggregate
         is one more adjoint sweep); should it pass its limit at the solution, the NLP is
         solved again with it."""
@@ -208,8 +228,9 @@ class ProfileShooting:
         P = np.array([f.scaled(name, guess.params[name]) for name in f.free])
         c, t0, iters = self.spline.fit(*guess.profile, *self.ln_bounds), time.perf_counter(), 0
         start = self._start(P, c)
-        active = {(i, j) for i, m in enumerate(start) for j in range(len(PATHS))
-                  if m[j] > -PATH_MARGIN}  # fmt: skip
+        active = {
+            (i, j) for i, m in enumerate(start) for j in range(len(PATHS)) if m[j] > -PATH_MARGIN
+        }
         Ps = np.array([P[f.free.index(k)] for k in self.shared])
         Pi = np.tile([P[f.free.index(k)] for k in self.per_shot], (S, 1)).T
         for _ in range(len(PATHS) + 1):
@@ -223,12 +244,30 @@ class ProfileShooting:
             fields.update(iterations=iters, solve_time_s=time.perf_counter() - t0)
             Pv = [np.asarray(ca.evalf(self._scaled(Ps, Pi[:, i]))).ravel() for i in range(S)]
             events = [self._event(i, c, self._param_vector(i, Pv[i])) for i in range(S)]
-            late = {(i, j) for i in range(S) for j in range(len(PATHS))
-                    if (i, j) not in active and events[i][1][j].max() > 1.0}  # fmt: skip
+            late = {
+                (i, j)
+                for i in range(S)
+                for j in range(len(PATHS))
+                if (i, j) not in active and events[i][1][j].max() > 1.0
+            }
             if fields["status"] != "converged" or not late:
                 break
             active |= late
         return self._result(fields, c, Pv, [x for x, _ in events])
+
+    # ------------------------------------------------------------ the contract
+    def guess_from(self, problem, start: Start) -> Guess:
+        return Guess(None, None, None, dict(start.params), start.profile)
+
+    def continue_from(self, res: OcpResult, params: dict | None = None) -> Guess:
+        return Guess(None, None, None, dict(res.params if params is None else params), res.profile)
+
+    @classmethod
+    def describe(cls, problem) -> str:
+        return (
+            "Single shooting of the part: the B-spline ln h(s), every scenario one CVODES "
+            "run with adjoint gradients, CasADi's SQP with a BFGS Hessian."
+        )
 
     def _sqp(self, start, active, w_start, verbose, scale):
         """One SQP solve from (c, Ps, Pi): (OcpResult fields, (c, Ps, Pi))."""
@@ -244,10 +283,14 @@ class ProfileShooting:
         if self.worst:
             w0 = np.append(w0, fits0.max() * (1 + 1e-6))
             lbx, ubx = np.append(lbx, 0.0), np.append(ubx, np.inf)
-        opts = {**SQP_OPTIONS, "tol_du": SQP_OPTIONS["tol_du"] * scale,
-                "max_iter": min(self.solver.max_iter, SQP_MAX_ITER),
-                "print_iteration": bool(verbose), "print_header": bool(verbose),
-                "print_status": bool(verbose)}  # fmt: skip
+        opts = {
+            **SQP_OPTIONS,
+            "tol_du": SQP_OPTIONS["tol_du"] * scale,
+            "max_iter": min(self.solver.max_iter, SQP_MAX_ITER),
+            "print_iteration": bool(verbose),
+            "print_header": bool(verbose),
+            "print_status": bool(verbose),
+        }
         t0 = time.perf_counter()
         solver = ca.nlpsol("shock_shooting", "sqpmethod", nlp, opts)
         sol = solver(x0=w0, lbx=lbx, ubx=ubx, lbg=lbg, ubg=ubg)
@@ -274,23 +317,47 @@ class ProfileShooting:
             h = self.spline.gap(stroke(x), c)
             F_n, F_DM, dp, F_res = signals_on(self.model, "smooth", x, h, p)
             Ft = sc.problem.curve.force(t)
-            fit = np.sqrt(np.trapezoid(({"F_n": F_n, "F_DM": F_DM}[f.tracked] - Ft) ** 2, t)
-                          / sc.problem.curve.duration) / sc.problem.curve.peak  # fmt: skip
-            scen.append({
-                "name": sc.name, "weight": sc.weight, "fit_nrmse": float(fit), "t": t,
-                "x": x, "h": h, "F_n": F_n, "F_DM": F_DM, "dp": dp, "F_res": F_res,
-                "param_vector": p,
-                "params": {k: float(f.bound(k, Pv[i][j])) for j, k in enumerate(f.free)},
-            })  # fmt: skip
+            fit = (
+                np.sqrt(
+                    np.trapezoid(({"F_n": F_n, "F_DM": F_DM}[f.tracked] - Ft) ** 2, t)
+                    / sc.problem.curve.duration
+                )
+                / sc.problem.curve.peak
+            )
+            scen.append(
+                {
+                    "name": sc.name,
+                    "weight": sc.weight,
+                    "fit_nrmse": float(fit),
+                    "t": t,
+                    "x": x,
+                    "h": h,
+                    "F_n": F_n,
+                    "F_DM": F_DM,
+                    "dp": dp,
+                    "F_res": F_res,
+                    "param_vector": p,
+                    "params": {k: float(f.bound(k, Pv[i][j])) for j, k in enumerate(f.free)},
+                }
+            )
         ref, s_part = scen[f.nominal_index() or 0], self.spline.samples(50)
         return OcpResult(
-            **fields, solver="CasADi SQP (sqpmethod, BFGS)", fit_nrmse=ref["fit_nrmse"],
-            t=t, x=ref["x"], h=ref["h"],
-            u=np.diff(ref["h"]) / np.diff(t), F_n=ref["F_n"], F_DM=ref["F_DM"],
-            dp=ref["dp"], F_res=ref["F_res"], params=dict(ref["params"]),
-            param_vector=ref["param_vector"], profile=(s_part, self.spline.gap(s_part, c)),
+            **fields,
+            solver="CasADi SQP (sqpmethod, BFGS)",
+            fit_nrmse=ref["fit_nrmse"],
+            t=t,
+            x=ref["x"],
+            h=ref["h"],
+            u=np.diff(ref["h"]) / np.diff(t),
+            F_n=ref["F_n"],
+            F_DM=ref["F_DM"],
+            dp=ref["dp"],
+            F_res=ref["F_res"],
+            params=dict(ref["params"]),
+            param_vector=ref["param_vector"],
+            profile=(s_part, self.spline.gap(s_part, c)),
             scenarios=scen,
-        )  # fmt: skip
+        )
 
 
 def _event_integrator(tr: ProfileShooting, problem, grid: bool):
@@ -309,8 +376,12 @@ def _event_integrator(tr: ProfileShooting, problem, grid: bool):
     g = ca.vertcat(*[values[name] for name in PATHS])
     shift = ca.SX.sym("shift", len(PATHS))
     ks = ca.exp(KS_RHO * ca.fmin(g - 1 - shift, KS_CLIP)) / (KS_TAU * H)
-    dae = {"x": ca.vertcat(x, tau), "p": ca.vertcat(c, p, shift), "ode": ca.vertcat(xdot, 1),
-           "quad": ca.vertcat(fit, ks)}  # fmt: skip
+    dae = {
+        "x": ca.vertcat(x, tau),
+        "p": ca.vertcat(c, p, shift),
+        "ode": ca.vertcat(xdot, 1),
+        "quad": ca.vertcat(fit, ks),
+    }
     opts = {
         "abstol": ATOL,
         "reltol": RTOL,

@@ -5,7 +5,9 @@ from __future__ import annotations
 import numpy as np
 
 from shockopt.config.schema import Problem
+from shockopt.config.transcription_kinds import kind_of
 from shockopt.optimal.backoff import describe
+from shockopt.optimal.transcriptions import transcription_class
 from shockopt.physics.model import stroke
 from shockopt.physics.parameters import BY_KEY, PARAMETERS, display
 
@@ -64,8 +66,9 @@ def describe_problem(problem: Problem) -> str:
         f"{s.intervals} intervals, IPOPT max_iter {s.max_iter}, tol {s.tol:g}, "
         f"initial guess {s.initial_guess}"
     )
-    if s.transcription == "profile":
-        lines.append(f"  profile: {s.profile_knots} B-spline coefficients, horizon {s.horizon:g} x")
+    settings = transcription_class(s.transcription).settings_line(s)
+    if settings:
+        lines.append(f"  {settings}")
     if problem.scenarios is not None:
         how = f"{d.robust} of their fits; one shared part, solved by single shooting"
         lines.append(f"scenarios ({how}):")
@@ -96,11 +99,13 @@ def _metrics_rows(cols: list[tuple[str, dict | None]], threshold: float) -> str:
     sep = "|---|" + "---:|" * len(cols)
     lines = [head, sep]
     if any(m is not None and m.get("corridor_excursion") is not None for _, m in cols):
-        rows.append(("outside the target's corridor [% of target peak]", "corridor_excursion",
-                     100.0, ".2f"))  # fmt: skip
+        rows.append(
+            ("outside the target's corridor [% of target peak]", "corridor_excursion", 100.0, ".2f")
+        )
     for label, key, f, fmt in rows:
-        vals = ["n/a" if m is None or m.get(key) is None else format(m[key] * f, fmt)
-                for _, m in cols]  # fmt: skip
+        vals = [
+            "n/a" if m is None or m.get(key) is None else format(m[key] * f, fmt) for _, m in cols
+        ]
         lines.append(f"| {label} | " + " | ".join(vals) + " |")
     return "\n".join(lines)
 
@@ -119,26 +124,8 @@ def machining_table(problem, prof) -> str:
 
 
 def transcription_text(problem) -> str:
-    """One line on how the NLP was transcribed."""
-    s = problem.solver
-    if s.transcription == "profile":
-        text = (
-            f"Profile transcription: ln h(s) a cubic B-spline of {s.profile_knots} coefficients "
-            f"over the whole stroke; Radau collocation ({s.scheme} degree {s.degree}, "
-            f"{s.intervals} intervals graded towards the start) over {s.horizon:g} x the "
-            "target's duration; IPOPT (MUMPS), exact Hessian."
-        )
-        if problem.scenarios is not None:
-            text += (
-                " That for the nominal values alone; the part shared by the scenarios then by "
-                "single shooting from it: the same spline, every scenario one CVODES run with "
-                "adjoint gradients, CasADi's SQP with a BFGS Hessian."
-            )
-        return text
-    return (
-        f"Direct collocation of h(t), {s.scheme} degree {s.degree}, {s.intervals} intervals "
-        f"over {problem.curve.duration * 1e3:g} ms; IPOPT (MUMPS), exact Hessian."
-    )
+    """One line on how the NLP was transcribed (the transcription's own)."""
+    return transcription_class(problem.solver.transcription).describe(problem)
 
 
 def scenarios_table(rows) -> str:
@@ -174,7 +161,7 @@ def completion_note(problem, prof) -> str:
     lim = problem.design.stroke_limit
     if prof.reached_m >= lim * (1 - 1e-9):
         return "The nominal event uses the whole stroke."
-    profile = problem.solver.transcription == "profile"
+    profile = kind_of(problem.solver.transcription).designs == "h(s)"
     events, verb = ("designed events", "stroke") if profile else ("nominal event", "strokes")
     return (
         f"The {events} {verb} to {prof.reached_m * 1e3:.2f} mm. From there to the stroke "
@@ -236,17 +223,15 @@ def mismatch_analysis(problem, t, F) -> str:
 
 
 def pad_assumption(problem) -> str:
-    """How the optimizer models the pad (the time and the profile transcription differ)."""
-    if problem.solver.transcription == "profile":
-        return "In the optimizer the pad force is max(0, k d + c d') rounded over 5 kN"
-    return "In the optimizer the pad stays in contact (its force is constrained >= 0)"
+    """How the optimizer models the pad (the transcriptions differ)."""
+    return transcription_class(problem.solver.transcription).pad_text
 
 
 def active_constraints(problem, res) -> str:
     d = problem.design
     s = stroke(res.x)
-    rate_at_limit = 0.0  # a part (profile transcription) has a taper limit, not a rate limit
-    if problem.solver.transcription == "time":
+    rate_at_limit = 0.0  # a part designed as h(s) has a taper limit, not a rate limit
+    if kind_of(problem.solver.transcription).designs == "h(t)":
         rate_at_limit = np.mean(np.abs(res.u) >= 0.999 * d.gap_rate_limit)
     items = [
         ("gap at its minimum", np.mean(res.h <= d.gap_min * 1.001)),
@@ -319,8 +304,10 @@ def _stage_line(s: dict) -> str:
         status += f" ({s['progress']})"
     if s.get("restarts"):
         status += f", restarted {s['restarts']}x from its last iterate"
-    line = (f"- {s['stage']}: {status}, {s['iterations']} iterations, "
-            f"{s['solve_time_s']:.2f} s, fit nrmse {s['fit_nrmse'] * 100:.2f} %")  # fmt: skip
+    line = (
+        f"- {s['stage']}: {status}, {s['iterations']} iterations, "
+        f"{s['solve_time_s']:.2f} s, fit nrmse {s['fit_nrmse'] * 100:.2f} %"
+    )
     if s.get("verified_nrmse") is not None:
         line += f" (its part verified: {s['verified_nrmse'] * 100:.2f} %"
         if s.get("predicted_vs_verified") is not None:
@@ -375,24 +362,18 @@ def backoff_text(backoff: dict) -> str:
 
 
 def design_report(problem, summary, res, ver, rd, rev) -> str:
+    """report.md of a design: the problem and its assumptions, the solve, the match with
+    the target, the limits and the part."""
+    return (
+        _problem_md(problem, summary)
+        + _solver_md(problem, summary, res)
+        + _match_md(problem, summary, res, ver, rev)
+        + _limits_md(problem, summary, ver)
+    )
+
+
+def _problem_md(problem, summary) -> str:
     m = problem.model
-    pred, verf = summary["predicted"], summary["verified"]
-    rev_m = None if rev is None else rev.metrics
-    free = (
-        "".join(f"- {k} = {display(k, v)}\n" for k, v in res.params.items())
-        or "- none (h(t) alone)\n"
-    )
-    checks = "\n".join(
-        f"- {c['name']}: {'ok' if c['ok'] else 'FAILS'}: {c['detail']}"
-        for c in summary["attainability"]
-    )
-    stages = "\n".join(_stage_line(s) for s in summary["stages"])
-    if summary.get("fallback"):
-        stages += f"\n- **Fallback**: {summary['fallback']}."
-    if summary.get("explored"):
-        stages += f"\n- **Another start**: {summary['explored']}."
-    if summary.get("limits_backoff"):
-        stages += f"\n- {backoff_text(summary['limits_backoff'])}"
     return f"""# Design report: {problem.name}
 
 Status: **{summary["status"]}**. Problem file: `{problem.source}`.
@@ -429,7 +410,26 @@ Status: **{summary["status"]}**. Problem file: `{problem.source}`.
   annular gap is r in [R_p - h, R_p].
 
 {adequacy_section(problem, summary.get("adequacy"))}
-## Attainability
+"""
+
+
+def _solver_md(problem, summary, res) -> str:
+    free = (
+        "".join(f"- {k} = {display(k, v)}\n" for k, v in res.params.items())
+        or "- none (h(t) alone)\n"
+    )
+    checks = "\n".join(
+        f"- {c['name']}: {'ok' if c['ok'] else 'FAILS'}: {c['detail']}"
+        for c in summary["attainability"]
+    )
+    stages = "\n".join(_stage_line(s) for s in summary["stages"])
+    if summary.get("fallback"):
+        stages += f"\n- **Fallback**: {summary['fallback']}."
+    if summary.get("explored"):
+        stages += f"\n- **Another start**: {summary['explored']}."
+    if summary.get("limits_backoff"):
+        stages += f"\n- {backoff_text(summary['limits_backoff'])}"
+    return f"""## Attainability
 
 {checks}
 
@@ -443,7 +443,13 @@ Status: **{summary["status"]}**. Problem file: `{problem.source}`.
 
 Free parameters:
 {free}
-## Match with the target
+"""
+
+
+def _match_md(problem, summary, res, ver, rev) -> str:
+    pred, verf = summary["predicted"], summary["verified"]
+    rev_m = None if rev is None else rev.metrics
+    return f"""## Match with the target
 
 {
         _metrics_rows(
@@ -469,7 +475,12 @@ Active constraints and bounds at the optimum:
 
 {rise_limit_note(problem, res.params, ver.trajectory.t, ver.trajectory.F_n)}
 
-## Limits on the verified run
+"""
+
+
+def _limits_md(problem, summary, ver) -> str:
+    m, verf = problem.model, summary["verified"]
+    return f"""## Limits on the verified run
 
 {limits_table(summary["limits"])}
 

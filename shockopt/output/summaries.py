@@ -4,7 +4,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from shockopt.optimal.candidates import END_SLACK, end_force, end_met, end_tolerance
+from shockopt.optimal.candidates import end_force
+from shockopt.optimal.policy import SolvePolicy
 from shockopt.physics.model import stroke
 from shockopt.physics.parameters import free_key
 from shockopt.simulation.metrics import match_metrics, prediction_difference
@@ -37,9 +38,9 @@ def _failure(r) -> dict:
                 "solve_time_s": r.ocp.solve_time_s,
                 "constraint_violations": dict(r.ocp.violations),
                 "dual_infeasibility": r.ocp.dual_infeasibility,
-                "stages": r.info["stages"],
-                "fallback": r.info.get("fallback"),
-                "explored": r.info.get("explored"),
+                "stages": [st.as_dict() for st in r.log.stages],
+                "fallback": r.log.fallback,
+                "explored": r.log.explored,
             }
         )
     return out
@@ -124,17 +125,14 @@ def _optimal(r) -> dict:
             "intervals": p.solver.intervals,
             # the refinement (time transcription): tolerance, initial and final
             # intervals, the final predicted-vs-verified difference, how it ended
-            "refinement": r.info.get("mesh"),
+            "refinement": r.log.as_dict()["refinement"],
             "final_interval_bounds": None if res.mesh is None else np.asarray(res.mesh).tolist(),
         },
-        "initial_guess": r.info["initial_guess"],
-        "stages": r.info["stages"],
-        "fallback": r.info.get("fallback"),
-        # a poor fit (solver.explore_above) had another start tried: which, and why
-        "explored": r.info.get("explored"),
+        # how the first start was made; every stage (optimal.solve_log.Stage); the coarse
+        # solution as the design and why; a poor fit's other start (solver.explore_above);
         # path limits tightened where the verified part broke them between the collocation
         # points: {factors: {pressure | gap_rate | stroke | recoil_travel: x}, ended}
-        "limits_backoff": r.info.get("backoff"),
+        **{k: v for k, v in r.log.as_dict().items() if k != "refinement"},
         "free_parameters": {free_key(k): v for k, v in res.params.items()},
         "predicted": predicted_metrics(p, res),
         **_verified(r),
@@ -200,19 +198,20 @@ def predicted_vs_verified(problem, res, ver) -> float:
 
 def end_condition(problem, res, ver) -> dict | None:
     """The damper force at the solution's end time T, predicted and verified (the part
-    simulated), and whether the part meets the end condition: at most END_SLACK x
-    ``solver.mesh_tolerance`` of the target's peak (``optimal.candidates.meets_end``).
+    simulated), and whether the part meets the end condition: at most the policy's
+    ``end_slack`` x ``solver.mesh_tolerance`` of the target's peak (``SolvePolicy.end_met``).
     A part that keeps more stopped its damper on the mesh only.  None for a solution
     whose NLP has no such condition (the profile transcription, scenarios)."""
     share = end_force(problem, res, ver.trajectory)
     if share is None:
         return None
+    policy = SolvePolicy.of(problem.solver)
     return {
         "end_time_s": float(res.t[-1]),
         "predicted_damper_force_N": float(res.F_DM[-1]),
         "verified_damper_force_N": share * problem.curve.peak,
         "verified_fraction_of_peak": share,
-        "tolerance_fraction_of_peak": end_tolerance(problem.solver),
-        "end_slack": END_SLACK,
-        "met": end_met(share, problem.solver),
+        "tolerance_fraction_of_peak": policy.end_tolerance(),
+        "end_slack": policy.end_slack,
+        "met": policy.end_met(share),
     }

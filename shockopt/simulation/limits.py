@@ -25,6 +25,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from shockopt.config.transcription_kinds import kind_of
 from shockopt.physics.model import (
     annulus_area,
     pressure_speed,
@@ -69,10 +70,10 @@ def profile_taper(s, h) -> float:
 
 
 def _rate_limit(problem):
-    """A part designed as h(s) has the machining limits; the time transcription's h(t)
-    (and a schedule) the gap-rate limit."""
-    d = problem.design
-    return d.gap_rate_limit if problem.solver.transcription == "time" else None
+    """A part designed as h(s) has the machining limits; a design of h(t) (and a
+    schedule) the gap-rate limit."""
+    designs = kind_of(problem.solver.transcription).designs
+    return problem.design.gap_rate_limit if designs == "h(t)" else None
 
 
 def limit_extremes(problem, gap, p) -> list[Extreme]:

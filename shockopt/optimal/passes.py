@@ -1,0 +1,156 @@
+"""The passes that improve a converged candidate on its own transcription: the
+error-controlled mesh refinement and the limits back-off, behind one interface.
+
+A pass ``applies(tr, res)`` when the transcription has the capability it needs
+(``refinable``, ``tightenable``) and the candidate asks for it; ``run(problem, tr,
+res, log, name)`` returns the (transcription, candidate) it ends with and logs how it
+ended (``log.mesh``, ``log.backoff``).  Each pass's solve is a stage of the log.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+from shockopt.optimal.attempts import At, attempt
+from shockopt.optimal.backoff import describe, tightened
+from shockopt.optimal.base import OcpResult, Transcription
+from shockopt.optimal.candidates import part_of
+from shockopt.optimal.mesh import interval_errors, refined_mesh
+from shockopt.optimal.policy import SolvePolicy
+from shockopt.optimal.solve_log import BackoffLog, MeshLog, SolveLog
+
+
+@dataclass(frozen=True)
+class MeshRefinement:
+    """Error-controlled mesh refinement (:mod:`shockopt.optimal.mesh`) of a converged
+    solution, pass by pass, until its part's predicted-vs-verified difference is within
+    ``policy.mesh_tolerance`` and the part meets the end condition.  A pass's solution is
+    kept only when the policy does not find it worse (:meth:`SolvePolicy.worse_reason`)
+    and it predicts better, or comes nearer the end condition the previous one missed;
+    else the refinement stops there."""
+
+    policy: SolvePolicy
+    verbose: bool = False
+
+    def applies(self, tr: Transcription, res: OcpResult) -> bool:
+        return tr.refinable and res.status == "converged"
+
+    def run(self, problem, tr, res: OcpResult, log: SolveLog, name: str):
+        p = self.policy
+        if not self.applies(tr, res):
+            return tr, res
+        initial, ended = tr.N, "no refinement"
+        for k in range(1, p.refine_passes + 1):
+            pv = res.verified_pv
+            if pv is None or (pv <= p.mesh_tolerance and p.meets_end(res)):
+                ended = "within the tolerance" if pv is not None else "not verified"
+                break
+            part = part_of(problem, res)
+            errors = interval_errors(tr, res, part, damper=not p.meets_end(res))
+            local = errors.max() * min(p.refine_fraction, p.mesh_tolerance / pv)
+            new = refined_mesh(tr.mesh, errors, local, tr.deg)
+            if len(new) - 1 > p.max_intervals:
+                ended = f"{len(new) - 1} intervals would exceed solver.max_intervals"
+                break
+            trk = tr.on_mesh(new)
+            at = At(
+                f"{name}, refined mesh {k} ({trk.N} intervals)",
+                name,
+                "refined",
+                "previous solution",
+            )
+            rk = attempt(problem, trk, trk.refine_from(problem, res), log, at, p, self.verbose)
+            why = self.rejected(rk, res)
+            if why:
+                ended = f"refinement {k} {why}; the previous mesh's design is kept"
+                break
+            tr, res = trk, rk
+        else:
+            ended = "solver.refine_passes reached" if p.refine_passes else ended
+        log.mesh = MeshLog(
+            tolerance=p.mesh_tolerance,
+            initial_intervals=initial,
+            ended=ended,
+            final_intervals=tr.N,
+            predicted_vs_verified=res.verified_pv,
+            end_force=res.verified_end,
+            end_tolerance=p.end_tolerance(),
+        )
+        return tr, res
+
+    def rejected(self, new: OcpResult, old: OcpResult) -> str | None:
+        """Why a refined solution does not replace the previous one; None when it does."""
+        if new.status != "converged" or new.verified_pv is None:
+            return "did not converge" if new.status != "converged" else "could not be verified"
+        why = self.policy.worse_reason(new, old)
+        if why or self.policy.nearer_end(new, old):
+            return why
+        return "did not predict better" if new.verified_pv >= old.verified_pv else None
+
+
+@dataclass(frozen=True)
+class LimitsBackoff:
+    """Where the verified part of a converged solution breaks a path limit that the
+    collocation holds at its points (the excursion between them), solve again on the
+    same mesh with that limit tightened by the excursion (:mod:`shockopt.optimal.backoff`),
+    warm, pass by pass (``policy.backoff_passes``).  Each pass starts from the previous
+    one, also when that one was no better (its part broke the limits by more): the
+    trapezoid's part on its refined 104-interval mesh was 0.10 % above the pressure
+    limit; backed off, it held the pressure but went 0.35 % above the gap rate, which the
+    next pass backs off too.  The result is the pass whose part holds the limits or
+    breaks them by least (:meth:`SolvePolicy.holds_better`).  A pass that does not
+    converge is tried once more with the next of ``policy.backoff_margins``."""
+
+    policy: SolvePolicy
+    verbose: bool = False
+
+    def applies(self, tr: Transcription, res: OcpResult) -> bool:
+        return (
+            tr.tightenable
+            and res.status == "converged"
+            and res.warm is not None
+            and res.verified_limits_ok is False
+        )
+
+    def run(self, problem, tr, res: OcpResult, log: SolveLog, name: str, step: str = ""):
+        p, step = self.policy, step or name
+        if not self.applies(tr, res):
+            return tr, res
+        best, kept, factors, previous = res, {}, {}, None
+        ended = (
+            "solver.backoff_passes used up" if p.backoff_passes else "solver.backoff_passes is 0"
+        )
+        for k in range(1, p.backoff_passes + 1):
+            tries = [tightened(res, factors, margin, previous) for margin in p.backoff_margins]
+            if tries[0] is None:
+                ended = "a limit that no back-off moves is broken"
+                break
+            for new in tries:
+                rk = self._solve(problem, tr, res, new, log, f"{name}, limits backed off {k}", step)
+                if rk.status == "converged" and p.holds_better(rk, res):
+                    break  # else the wider margin
+            if rk.status != "converged":
+                ended = f"pass {k} did not converge"
+                break
+            previous = (factors, res.verified_limits)
+            res, factors = rk, new
+            if p.holds_better(res, best):
+                best, kept = res, factors
+            if best.verified_limits_ok:
+                ended = "the part holds the path limits"
+                break
+        tr.tighten(kept)
+        log.backoff = BackoffLog(factors=kept, ended=ended)
+        return tr, best
+
+    def _solve(self, problem, tr, res, factors, log, label, step) -> OcpResult:
+        """One back-off solve with the path limits x ``factors``, warm from ``res``, going
+        on while it progresses.  Most take tens of iterations (at 100 intervals the half
+        sine's 19, the trapezoid's 10); the terminal-peak sawtooth's at 100 intervals
+        (pressure x0.973, gap rate x0.979) 110, with one warm restart (352 in one run):
+        cut at 100 while progressing, it left the part above both limits."""
+        tr.tighten(factors)
+        at = At(
+            f"{label} ({describe(factors)})", step, "backoff", "previous solution", factors=factors
+        )
+        return attempt(problem, tr, None, log, at, self.policy, self.verbose, warm=res.warm)
