@@ -47,8 +47,13 @@ def _set_margins(fig, margins) -> None:
     w, h = fig.get_size_inches()
     rows = fig.axes[0].get_subplotspec().get_gridspec().nrows if fig.axes else 1
     height = (h - bottom - top - between * (rows - 1)) / rows  # of one panel
-    fig.subplots_adjust(left=left / w, right=1 - right / w, bottom=bottom / h,
-                        top=1 - top / h, hspace=between / height)  # fmt: skip
+    fig.subplots_adjust(
+        left=left / w,
+        right=1 - right / w,
+        bottom=bottom / h,
+        top=1 - top / h,
+        hspace=between / height,
+    )
 
 
 def _target_line(ax, curve, t_max):
@@ -59,8 +64,14 @@ def _target_line(ax, curve, t_max):
         tc = curve.corridor_bounds[0]
         tt = np.append(tc[tc < t_max], t_max)
         lo, hi = curve.corridor_at(tt)
-        ax.fill_between(tt * MS, np.maximum(lo, 0) * MN, hi * MN, color="0.85", lw=0,
-                        label=f"corridor ({curve.corridor.describe()})")  # fmt: skip
+        ax.fill_between(
+            tt * MS,
+            np.maximum(lo, 0) * MN,
+            hi * MN,
+            color="0.85",
+            lw=0,
+            label=f"corridor ({curve.corridor.describe()})",
+        )
     ax.plot(t * MS, curve.force(t) * MN, "k--", lw=1.5, label="target")
 
 
@@ -82,8 +93,9 @@ def force_plot(path: Path, curve, lines: list[tuple[str, np.ndarray, np.ndarray]
 def panels_plot(path: Path, panels: list[dict], title: str):
     """Stacked panels; each dict: ylabel, xlabel, lines [(label, x, y, style)]."""
     size = (7, 2.6 * len(panels))
-    with figure(path, len(panels), 1, figsize=size, squeeze=False, dpi=110,
-                margins=PANEL_MARGINS) as (_, axes):  # fmt: skip
+    with figure(
+        path, len(panels), 1, figsize=size, squeeze=False, dpi=110, margins=PANEL_MARGINS
+    ) as (_, axes):
         for ax, panel in zip(axes[:, 0], panels, strict=True):
             for label, x, y, style in panel["lines"]:
                 ax.plot(x, y, style, lw=1.3, label=label)

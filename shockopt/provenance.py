@@ -22,12 +22,18 @@ def git_commit() -> str | None:
     from a wheel or git is absent); ``+modified`` when its files differ from it."""
     here = Path(__file__).resolve().parent
     try:
-        head = subprocess.run(["git", "rev-parse", "HEAD"], cwd=here, capture_output=True,
-                              text=True, timeout=5)  # fmt: skip
+        head = subprocess.run(
+            ["git", "rev-parse", "HEAD"], cwd=here, capture_output=True, text=True, timeout=5
+        )
         if head.returncode:
             return None
-        top = subprocess.run(["git", "rev-parse", "--show-toplevel"], cwd=here,
-                             capture_output=True, text=True, timeout=5).stdout.strip()  # fmt: skip
+        top = subprocess.run(
+            ["git", "rev-parse", "--show-toplevel"],
+            cwd=here,
+            capture_output=True,
+            text=True,
+            timeout=5,
+        ).stdout.strip()
         if not top or not (Path(top) / "shockopt" / "provenance.py").exists():
             return None  # some other repository above an installed copy
         status = ["git", "status", "--porcelain", "--", "shockopt"]

@@ -77,10 +77,18 @@ def test_imports_go_one_way_and_have_no_cycle():
             visit(n, [])
 
 
-@pytest.mark.parametrize("f", sorted((PKG / "optimal").glob("*.py")), ids=lambda f: f.name)
-def test_no_long_function_in_the_optimal_control_layer(f):
-    for node in ast.walk(ast.parse(f.read_text())):
-        if isinstance(node, ast.FunctionDef):
+SOURCES = sorted(PKG.rglob("*.py"))
+
+
+@pytest.mark.parametrize("f", SOURCES, ids=lambda f: str(f.relative_to(PKG)))
+def test_no_function_is_longer_than_a_screen(f):
+    """At most 60 lines a function, as ruff formats it: the package holds no
+    ``fmt: skip`` that would keep a long function's lines packed (ruff format --check
+    runs in CI, so the lines counted are the formatted ones)."""
+    text = f.read_text()
+    assert "fmt: " + "skip" not in text, f"{f.name}: a formatter skip"
+    for node in ast.walk(ast.parse(text)):
+        if isinstance(node, ast.FunctionDef | ast.AsyncFunctionDef):
             length = node.end_lineno - node.lineno + 1
             assert length <= 60, f"{f.name}: {node.name} has {length} lines"
 

@@ -133,8 +133,10 @@ def _resolved(key: str, s: Spread) -> Spread:
     given = [n for n in names if getattr(s, n) is not None]
     wrong = [n for n in other if getattr(s, n) is not None]
     if wrong:
-        raise ValueError(f"{wrong[0]} is not a width of a {s.distribution} distribution "
-                         f"(use {' or '.join(names)})")  # fmt: skip
+        raise ValueError(
+            f"{wrong[0]} is not a width of a {s.distribution} distribution "
+            f"(use {' or '.join(names)})"
+        )
     if len(given) != 1:
         raise ValueError(f"give exactly one of {', '.join(names)}")
     name = given[0]

@@ -97,8 +97,15 @@ def _parse(text: str, unit: str) -> float:
 
 #: temperature units a problem file may use (offset units: pint converts them as points
 #: on a scale, not as factors)
-_TEMPERATURE = {"K": "kelvin", "kelvin": "kelvin", "degC": "degC", "°C": "degC",
-                "celsius": "degC", "degF": "degF", "°F": "degF"}  # fmt: skip
+_TEMPERATURE = {
+    "K": "kelvin",
+    "kelvin": "kelvin",
+    "degC": "degC",
+    "°C": "degC",
+    "celsius": "degC",
+    "degF": "degF",
+    "°F": "degF",
+}
 
 
 def to_kelvin(value) -> float:
@@ -108,8 +115,9 @@ def to_kelvin(value) -> float:
         m = _QUANTITY.match(value)
         unit = _TEMPERATURE.get(m.group(2)) if m else None
         if unit is None:
-            raise ValueError(f"cannot read {short(value)} as a temperature (write e.g. "
-                             "'40 degC' or '313.15 K')")  # fmt: skip
+            raise ValueError(
+                f"cannot read {short(value)} as a temperature (write e.g. '40 degC' or '313.15 K')"
+            )
         out = float(_registry().Quantity(float(m.group(1)), unit).to("kelvin").magnitude)
     else:
         out = to_si(value, "K")

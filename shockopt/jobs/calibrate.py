@@ -174,20 +174,63 @@ def _starts(spec, x0: np.ndarray, lo: np.ndarray, hi: np.ndarray) -> list[np.nda
 
 def calibrate(spec, problem, shots) -> Calibration:
     """Fit ``spec.fit`` to the shots (see the module docstring)."""
-    from scipy.optimize import least_squares
-    from scipy.stats import t as student
-
     t0 = time.perf_counter()
     models = [shot_model(problem, s, spec.fit) for s in shots]
+    x0, typical, lo, hi, names = _unknowns(spec, problem, shots)
+    runs = _fit_from_starts(models, spec, x0, typical, lo, hi)
+    good = [r for r in runs if r["ok"]]
+    if not good:
+        raise RuntimeError(f"every start failed: {runs[0]['message']}")
+    values = min(good, key=lambda r: r["cost"])["x"] * typical
+    for run in runs:
+        run.pop("x", None)
+    r, J, fitted = _residuals(models, spec, values)
+    _, _, before = _residuals(models, spec, x0)
+    dof = max(len(r) - len(values), 1)
+    std, half, corr, cond, identified = _statistics(r, J, values, typical, dof)
+    records = [_shot_record(mo, b, a) for mo, b, a in zip(models, before, fitted, strict=True)]
+    cal = Calibration(
+        fit=list(spec.fit),
+        names=names,
+        initial=x0,
+        values=values,
+        std=std,
+        ci95=np.column_stack([values - half, values + half]),
+        correlation=corr,
+        condition_number=cond,
+        identified=identified,
+        shots=records,
+        starts=runs,
+        reasons=[],
+        cost=float(r @ r),
+        dof=dof,
+        elapsed_s=time.perf_counter() - t0,
+    )
+    cal.reasons = not_identified(cal)
+    _offsets(cal, spec, records)
+    return cal
+
+
+def _unknowns(spec, problem, shots):
+    """(start, typical size, lower and upper bounds, names) of the fitted values, each
+    shot's trigger delay after them with ``fit_offset`` (within OFFSET_RANGE of its own)."""
     x0 = np.array([getattr(problem.model, k) for k in spec.fit], dtype=float)
     lo, hi = (np.array([spec.bounds_of(k)[i] for k in spec.fit]) for i in (0, 1))
     typical = np.where(x0 != 0, np.abs(x0), np.maximum(hi - lo, 1e-30) / 10)
     names = list(spec.fit)
-    if spec.fit_offset:  # each shot's trigger delay, within OFFSET_RANGE of its given one
+    if spec.fit_offset:
         given = np.array([s.t_offset for s in spec.shots])
         x0, typical = np.append(x0, given), np.append(typical, np.full(len(given), OFFSET_SCALE))
         lo, hi = np.append(lo, given - OFFSET_RANGE), np.append(hi, given + OFFSET_RANGE)
         names += [f"t_offset ({s.label})" for s in shots]
+    return x0, typical, lo, hi, names
+
+
+def _fit_from_starts(models, spec, x0, typical, lo, hi) -> list[dict]:
+    """scipy's bounded least squares from each start, in the scaled values; a run per
+    start (its cost, evaluations, status and solution, or why CVODES failed)."""
+    from scipy.optimize import least_squares
+
     cache = {}
 
     def both(u):
@@ -216,26 +259,17 @@ def calibrate(spec, problem, shots) -> Calibration:
         except RuntimeError as e:  # CVODES failed at this start
             runs.append({"start": start.tolist(), "ok": False, "message": str(e)[:200]})
             continue
-        cost, nfev = float(2 * sol.cost), int(sol.nfev)
-        runs.append(
-            {
-                "start": start.tolist(),
-                "ok": True,
-                "cost": cost,
-                "nfev": nfev,
-                "status": int(sol.status),
-                "x": sol.x,
-            }
-        )
-    good = [r for r in runs if r["ok"]]
-    if not good:
-        raise RuntimeError(f"every start failed: {runs[0]['message']}")
-    best = min(good, key=lambda r: r["cost"])
-    values = best["x"] * typical
-    r, J, fitted = _residuals(models, spec, values)
-    _, _, before = _residuals(models, spec, x0)
-    m, k = len(r), len(values)
-    dof = max(m - k, 1)
+        cost, nfev, status = float(2 * sol.cost), int(sol.nfev), int(sol.status)
+        run = {"start": start.tolist(), "ok": True, "cost": cost, "nfev": nfev}
+        runs.append({**run, "status": status, "x": sol.x})
+    return runs
+
+
+def _statistics(r, J, values, typical, dof):
+    """(standard errors, 95 % half-widths, correlation, condition number, identified) of
+    the fitted values from the Gauss-Newton covariance scaled by the residual variance."""
+    from scipy.stats import t as student
+
     s2 = float(r @ r) / dof
     Ju = J * typical[None, :]  # in the scaled values: J^T J of one conditioning
     cov = s2 * np.linalg.pinv(Ju.T @ Ju) * np.outer(typical, typical)
@@ -250,38 +284,21 @@ def calibrate(spec, problem, shots) -> Calibration:
     narrow = half <= IDENTIFIED_HALF_WIDTH * np.maximum(np.abs(values), 1e-30)
     separate = offdiag.max(axis=1, initial=0.0) <= IDENTIFIED_CORRELATION
     identified = [bool(a and b) for a, b in zip(narrow, separate, strict=True)]
-    for run in runs:
-        run.pop("x", None)
-    records = [_shot_record(mo, b, a) for mo, b, a in zip(models, before, fitted, strict=True)]
-    cal = Calibration(
-        fit=list(spec.fit),
-        names=names,
-        initial=x0,
-        values=values,
-        std=std,
-        ci95=np.column_stack([values - half, values + half]),
-        correlation=corr,
-        condition_number=cond,
-        identified=identified,
-        shots=records,
-        starts=runs,
-        reasons=[],
-        cost=float(r @ r),
-        dof=dof,
-        elapsed_s=time.perf_counter() - t0,
-    )
-    cal.reasons = not_identified(cal)
+    return std, half, corr, cond, identified
+
+
+def _offsets(cal, spec, records) -> None:
+    """Each shot's record gets its trigger delay (fitted, with its interval, or given)."""
     k = len(spec.fit)
     for i, rec in enumerate(records):
-        fitted_offset = spec.fit_offset
-        value = values[k + i] if fitted_offset else spec.shots[i].t_offset
+        fitted = spec.fit_offset
+        value = cal.values[k + i] if fitted else spec.shots[i].t_offset
         rec["t_offset_s"] = {
             "value": float(value),
-            "fitted": fitted_offset,
-            "std_error": float(std[k + i]) if fitted_offset else None,
-            "ci95": [float(v) for v in cal.ci95[k + i]] if fitted_offset else None,
+            "fitted": fitted,
+            "std_error": float(cal.std[k + i]) if fitted else None,
+            "ci95": [float(v) for v in cal.ci95[k + i]] if fitted else None,
         }
-    return cal
 
 
 def not_identified(cal) -> list[str]:

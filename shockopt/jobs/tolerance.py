@@ -23,8 +23,15 @@ from shockopt.physics.shaft import Profile
 from shockopt.simulation.simulate import Gap
 
 #: the metrics of a sample (simulation_metrics keys) kept in samples.csv
-METRICS = ("nrmse", "peak_error", "time_to_peak_error_s", "impulse_error", "duration_error_s",
-           "max_stroke_m", "min_gap_m")  # fmt: skip
+METRICS = (
+    "nrmse",
+    "peak_error",
+    "time_to_peak_error_s",
+    "impulse_error",
+    "duration_error_s",
+    "max_stroke_m",
+    "min_gap_m",
+)
 ENDED_OK = ("muzzle_unloaded", "pad_separation")
 #: samples per Dask task (a task costs about 1 ms of overhead, a sample 3-5 ms)
 CHUNK = 50
@@ -70,8 +77,9 @@ def _run_chunk(job) -> list[dict]:
     for i, values in items:
         row = {"sample": i, **values, "ended_by": "", "error": ""}
         try:
-            model = {k: v for k, v in values.items() if k not in GAP_INPUTS
-                     and k != "gap_waviness_phase"}  # fmt: skip
+            model = {
+                k: v for k, v in values.items() if k not in GAP_INPUTS and k != "gap_waviness_phase"
+            }
             pr = problem.with_model(**model) if model else problem
             sim = simulate_part(
                 pr, part, machining_error(part, values, wavelength), balance=False, limits=False
@@ -137,8 +145,9 @@ class ToleranceResult:
         return save_tolerance(self, self.summary() if summary is None else summary, folder)
 
 
-def run_tolerance(problem: Problem, part: Profile, workers=None, scheduler=None,
-                  progress=None) -> ToleranceResult:  # fmt: skip
+def run_tolerance(
+    problem: Problem, part: Profile, workers=None, scheduler=None, progress=None
+) -> ToleranceResult:
     """Draw the samples of ``problem.tolerances`` and simulate every one with ``part``."""
     from shockopt.jobs.executor import dask_client, map_chunks
     from shockopt.optimal.candidates import simulate_part
@@ -151,25 +160,37 @@ def run_tolerance(problem: Problem, part: Profile, workers=None, scheduler=None,
     items = [(i, {k: float(values[k][i]) for k in keys}) for i in range(spec.samples)]
     wavelength = spec.inputs["gap_waviness"].wavelength if "gap_waviness" in spec.inputs else None
     metrics = METRICS + (("corridor_excursion",) if problem.curve.corridor else ())
-    jobs = [(problem, part, wavelength, items[j : j + CHUNK], metrics)
-            for j in range(0, len(items), CHUNK)]  # fmt: skip
+    jobs = [
+        (problem, part, wavelength, items[j : j + CHUNK], metrics)
+        for j in range(0, len(items), CHUNK)
+    ]
     chart = spec.operating_chart
     with dask_client(workers, scheduler) as client:
         # the sensitivities (about 30 runs) and the chart's temperatures as more tasks
         sens = client.submit(sensitivities, problem, part, sorted(spec.inputs), pure=False)
-        temps = [] if chart is None else [
-            client.submit(best_velocity, problem, part, T, chart.impact_velocity.min,
-                          chart.impact_velocity.max, pure=False)
-            for T in chart.oil_temperatures
-        ]  # fmt: skip
+        temps = (
+            []
+            if chart is None
+            else [
+                client.submit(
+                    best_velocity,
+                    problem,
+                    part,
+                    T,
+                    chart.impact_velocity.min,
+                    chart.impact_velocity.max,
+                    pure=False,
+                )
+                for T in chart.oil_temperatures
+            ]
+        )
         machining = client.submit(offset_limits, problem, part, pure=False)
         chunks = map_chunks(client, _run_chunk, jobs, progress)
         sens, rows_chart = sens.result(), [f.result() for f in temps]
         machining = machining.result()
     rows = [r for chunk in chunks for r in chunk]
     nominal = simulate_part(problem, part, balance=False, limits=False).metrics
-    return ToleranceResult(problem, spec, rows, nominal, keys, metrics, sens, rows_chart,
-                           machining)  # fmt: skip
+    return ToleranceResult(problem, spec, rows, nominal, keys, metrics, sens, rows_chart, machining)
 
 
 def tolerance_summary(r: ToleranceResult) -> dict:
@@ -191,7 +212,7 @@ def tolerance_summary(r: ToleranceResult) -> dict:
         "inputs": {
             k: {**s.model_dump(exclude_none=True), "relative": s.relative, "width": s.width}
             for k, s in r.spec.inputs.items()
-        },  # fmt: skip
+        },
         "acceptance": {**a.model_dump(), "criteria": r.criteria()},
         "yield": r.yield_fraction,
         "accepted": sum(r.accepted(row) for row in r.rows),
@@ -258,8 +279,9 @@ def sensitivities(problem: Problem, part: Profile, keys) -> list[dict]:
         full = {m: (up[m] - down[m]) / 2 for m in SENSITIVE}
         half = {m: up2[m] - down2[m] for m in SENSITIVE}
         row = {"input": key, "per": per, **{f"d_{m}_per_step": full[m] for m in SENSITIVE}}
-        row["linearity"] = max(abs(half[m] - full[m]) / max(abs(full[m]), 1e-12)
-                               for m in ("nrmse", "peak_error"))  # fmt: skip
+        row["linearity"] = max(
+            abs(half[m] - full[m]) / max(abs(full[m]), 1e-12) for m in ("nrmse", "peak_error")
+        )
         row["peak_error_local_slope_per_step"] = None if col is None else float(next(slopes) * step)
         s = spreads.get(key)
         if s is not None:
@@ -353,8 +375,11 @@ def offset_limits(problem: Problem, part: Profile) -> dict:
         return acceptable(spec, {**m, "error": ""})
 
     if not ok(0.0):
-        return {"gap_offset_m": None, "diameter_m": None,
-                "note": "the nominal part is not accepted"}  # fmt: skip
+        return {
+            "gap_offset_m": None,
+            "diameter_m": None,
+            "note": "the nominal part is not accepted",
+        }
     limits = []
     for sign in (-1.0, 1.0):
         lo, hi = 0.0, OFFSET_RANGE
@@ -366,5 +391,8 @@ def offset_limits(problem: Problem, part: Profile) -> dict:
             lo, hi = (mid, hi) if ok(sign * mid) else (lo, mid)
         limits.append(sign * lo)
     low, high = limits
-    return {"gap_offset_m": [low, high], "diameter_m": [-2 * high, -2 * low],
-            "at_search_end": [low <= -OFFSET_RANGE, high >= OFFSET_RANGE]}  # fmt: skip
+    return {
+        "gap_offset_m": [low, high],
+        "diameter_m": [-2 * high, -2 * low],
+        "at_search_end": [low <= -OFFSET_RANGE, high >= OFFSET_RANGE],
+    }

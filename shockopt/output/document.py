@@ -67,42 +67,89 @@ def verdict(summary: dict) -> tuple[bool, list[dict]]:
     """Whether the verified run meets every acceptance criterion and design limit (and,
     for a part designed for several scenarios, in every scenario), and one row per
     criterion (what, required, verified, margin, ok)."""
-    a, v = summary["acceptance"], summary["verified"]
+    rows = _criterion_rows(summary["acceptance"], summary["verified"])
+    rows += _scenario_rows(summary)
+    rows += _limit_rows(summary["limits"])
+    return all(r["ok"] for r in rows), rows
+
+
+def _criterion_rows(a: dict, v: dict) -> list[dict]:
     rows = [
-        {"what": "nrmse", "required": f"<= {a['nrmse'] * 100:g} % of peak",
-         "value": f"{v['nrmse'] * 100:.2f} %",
-         "margin": f"{(a['nrmse'] - v['nrmse']) * 100:+.2f} pts", "ok": v["nrmse"] <= a["nrmse"]},
-        {"what": "peak error", "required": f"within +-{a['peak_error'] * 100:g} %",
-         "value": f"{v['peak_error'] * 100:+.2f} %",
-         "margin": f"{(a['peak_error'] - abs(v['peak_error'])) * 100:+.2f} pts",
-         "ok": abs(v["peak_error"]) <= a["peak_error"]},
-    ]  # fmt: skip
+        {
+            "what": "nrmse",
+            "required": f"<= {a['nrmse'] * 100:g} % of peak",
+            "value": f"{v['nrmse'] * 100:.2f} %",
+            "margin": f"{(a['nrmse'] - v['nrmse']) * 100:+.2f} pts",
+            "ok": v["nrmse"] <= a["nrmse"],
+        },
+        {
+            "what": "peak error",
+            "required": f"within +-{a['peak_error'] * 100:g} %",
+            "value": f"{v['peak_error'] * 100:+.2f} %",
+            "margin": f"{(a['peak_error'] - abs(v['peak_error'])) * 100:+.2f} pts",
+            "ok": abs(v["peak_error"]) <= a["peak_error"],
+        },
+    ]
     if a.get("time_to_peak_error") is not None:
         e, lim = v["time_to_peak_error_s"], a["time_to_peak_error"]
-        rows.append({"what": "time-to-peak error", "required": f"within +-{lim * 1e3:g} ms",
-                     "value": f"{e * 1e3:+.3f} ms", "margin": f"{(lim - abs(e)) * 1e3:+.3f} ms",
-                     "ok": abs(e) <= lim})  # fmt: skip
+        rows.append(
+            {
+                "what": "time-to-peak error",
+                "required": f"within +-{lim * 1e3:g} ms",
+                "value": f"{e * 1e3:+.3f} ms",
+                "margin": f"{(lim - abs(e)) * 1e3:+.3f} ms",
+                "ok": abs(e) <= lim,
+            }
+        )
     if a.get("corridor") is not None:
         x = v.get("corridor_excursion") or 0.0
-        rows.append({"what": "corridor", "required": f"inside ({a['corridor']})",
-                     "value": "inside" if x <= 0 else f"outside by {x * 100:.2f} % of peak",
-                     "margin": "-", "ok": x <= 0})  # fmt: skip
+        rows.append(
+            {
+                "what": "corridor",
+                "required": f"inside ({a['corridor']})",
+                "value": "inside" if x <= 0 else f"outside by {x * 100:.2f} % of peak",
+                "margin": "-",
+                "ok": x <= 0,
+            }
+        )
+    return rows
+
+
+def _scenario_rows(summary: dict) -> list[dict]:
+    a, rows = summary["acceptance"], []
     criteria = Acceptance(**{k: a[k] for k in Acceptance.model_fields})
     for sc in summary.get("scenarios") or []:  # one part for all: each must meet them too
         m = sc["verified"]
         good = criteria.met_by(m)
-        rows.append({"what": f"scenario {sc['name']}", "required": "the criteria above, limits",
-                     "value": f"{m['nrmse'] * 100:.2f} %, {m['peak_error'] * 100:+.2f} %",
-                     "margin": "-", "ok": bool(good and not sc["limit_violations"])})  # fmt: skip
-    for key, lim in summary["limits"].items():
+        rows.append(
+            {
+                "what": f"scenario {sc['name']}",
+                "required": "the criteria above, limits",
+                "value": f"{m['nrmse'] * 100:.2f} %, {m['peak_error'] * 100:+.2f} %",
+                "margin": "-",
+                "ok": bool(good and not sc["limit_violations"]),
+            }
+        )
+    return rows
+
+
+def _limit_rows(limits: dict) -> list[dict]:
+    rows = []
+    for key, lim in limits.items():
         if lim["limit"] is None:
             continue
         label, f, unit = LIMITS.get(key, (key.replace("_", " "), 1.0, ""))
         sign = "<=" if lim["kind"] == "max" else ">="
-        rows.append({"what": label, "required": f"{sign} {lim['limit'] * f:.4g} {unit}",
-                     "value": f"{lim['value'] * f:.4g} {unit}",
-                     "margin": f"{lim['margin'] * 100:+.1f} %", "ok": bool(lim["ok"])})  # fmt: skip
-    return all(r["ok"] for r in rows), rows
+        rows.append(
+            {
+                "what": label,
+                "required": f"{sign} {lim['limit'] * f:.4g} {unit}",
+                "value": f"{lim['value'] * f:.4g} {unit}",
+                "margin": f"{lim['margin'] * 100:+.1f} %",
+                "ok": bool(lim["ok"]),
+            }
+        )
+    return rows
 
 
 def target_metrics(target: dict, threshold: float = 0.1) -> dict:
@@ -112,15 +159,20 @@ def target_metrics(target: dict, threshold: float = 0.1) -> dict:
     t, F = target["time_s"], target["target_force_N"]
     start, end = pulse_window(t, F, threshold)
     i = int(np.argmax(F))
-    return {"peak_force_N": float(F[i]), "time_to_peak_s": float(t[i]),
-            "impulse_Ns": float(np.trapezoid(F, t)), "duration_s": end - start}  # fmt: skip
+    return {
+        "peak_force_N": float(F[i]),
+        "time_to_peak_s": float(t[i]),
+        "impulse_Ns": float(np.trapezoid(F, t)),
+        "duration_s": end - start,
+    }
 
 
 def _metric_rows(cols: list[tuple[str, dict | None]]) -> list[list[str]]:
     out = []
     for key, label, f, unit, spec in METRICS:
-        cells = ["-" if m is None or m.get(key) is None else format(m[key] * f, spec)
-                 for _, m in cols]  # fmt: skip
+        cells = [
+            "-" if m is None or m.get(key) is None else format(m[key] * f, spec) for _, m in cols
+        ]
         out.append([f"{label} [{unit}]", *cells])
     return out
 
@@ -239,7 +291,46 @@ def build_document(folder: Path, pdf: bool = True) -> dict:
     from shockopt.output.advice import advice
     from shockopt.simulation.limits import describe_land
 
-    own = target_metrics(target, problem.get("pulse_threshold", 0.1))
+    context = {
+        "name": name,
+        "problem": problem,
+        "summary": summary,
+        "ok": ok,
+        "criteria": criteria,
+        "advice": advice(summary, criteria),
+        "scenario_table": scenario_table(summary),
+        **_metric_tables(summary, target_metrics(target, problem.get("pulse_threshold", 0.1))),
+        "images": {
+            k: _img(folder / f"{k}.png") for k in ("force", "gap", "states", "scenarios", "srs")
+        },
+        "srs": srs_rows,
+        "tolerance": tol,
+        "machining": machining,
+        "adequacy_rows": adequacy_rows(summary.get("adequacy")),
+        **part,
+        "provenance": prov,
+        "fmt": _fmt,
+        "land": describe_land(summary.get("stroke_end_land")),
+        "files": {
+            "profile.csv": part_hash,
+            "shaft.dxf": sha256(folder / "shaft.dxf"),
+            "summary.json": sha256(folder / "summary.json"),
+        },
+    }
+    html = _render(context)
+    (folder / "report.html").write_text(html)
+    _machining_into_markdown(folder / "report.md", part["machining_rows"], part["land_text"])
+    written = {"html": folder / "report.html", "pdf": None, "pdf_note": "not asked for"}
+    if pdf:
+        written["pdf"], written["pdf_note"] = print_pdf(
+            folder / "report.html", folder / "report.pdf"
+        )
+    return written
+
+
+def _metric_tables(summary: dict, own: dict) -> dict:
+    """The metrics table (target, predicted, verified) and the candidates' (the design
+    predicted and verified, the reverse method's part, a compared part of the user's)."""
     cols = [("target", own), ("verified", summary["verified"])]
     if summary.get("predicted"):
         cols.insert(1, ("predicted", summary["predicted"]))
@@ -252,31 +343,14 @@ def build_document(folder: Path, pdf: bool = True) -> dict:
     cmp = summary.get("compared") or {}
     if cmp.get("verified"):
         candidates.append((cmp["label"], cmp["verified"]))
-    context = {
-        "name": name, "problem": problem, "summary": summary, "ok": ok, "criteria": criteria,
-        "advice": advice(summary, criteria), "scenario_table": scenario_table(summary),
-        "metrics": _metric_rows([c for c in cols if c[1] is not None]),
-        "metric_heads": [c[0] for c in cols if c[1] is not None],
-        "candidates": _metric_rows([c for c in candidates if c[1] is not None]),
-        "candidate_heads": [c[0] for c in candidates if c[1] is not None],
-        "images": {k: _img(folder / f"{k}.png") for k in ("force", "gap", "states", "scenarios",
-                                                          "srs")},
-        "srs": srs_rows, "tolerance": tol, "machining": machining,
-        "adequacy_rows": adequacy_rows(summary.get("adequacy")),
-        **part,
-        "provenance": prov, "fmt": _fmt, "land": describe_land(summary.get("stroke_end_land")),
-        "files": {"profile.csv": part_hash, "shaft.dxf": sha256(folder / "shaft.dxf"),
-                  "summary.json": sha256(folder / "summary.json")},
-    }  # fmt: skip
-    html = _render(context)
-    (folder / "report.html").write_text(html)
-    _machining_into_markdown(folder / "report.md", part["machining_rows"], part["land_text"])
-    written = {"html": folder / "report.html", "pdf": None, "pdf_note": "not asked for"}
-    if pdf:
-        written["pdf"], written["pdf_note"] = print_pdf(
-            folder / "report.html", folder / "report.pdf"
-        )
-    return written
+    cols = [c for c in cols if c[1] is not None]
+    candidates = [c for c in candidates if c[1] is not None]
+    return {
+        "metrics": _metric_rows(cols),
+        "metric_heads": [c[0] for c in cols],
+        "candidates": _metric_rows(candidates),
+        "candidate_heads": [c[0] for c in candidates],
+    }
 
 
 def adequacy_rows(adequacy: dict | None) -> list | None:

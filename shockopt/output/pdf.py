@@ -24,8 +24,16 @@ def headless(args: list[str], timeout: float = TIMEOUT_S) -> subprocess.Complete
     if exe is None:
         raise FileNotFoundError("no Chromium found (install Debian's chromium package)")
     with tempfile.TemporaryDirectory(prefix="shockopt-chromium-") as profile:
-        cmd = [exe, "--headless", "--disable-gpu", "--no-sandbox", "--no-first-run",
-               f"--user-data-dir={profile}", "--disable-extensions", *args]  # fmt: skip
+        cmd = [
+            exe,
+            "--headless",
+            "--disable-gpu",
+            "--no-sandbox",
+            "--no-first-run",
+            f"--user-data-dir={profile}",
+            "--disable-extensions",
+            *args,
+        ]
         return subprocess.run(cmd, capture_output=True, text=True, timeout=timeout)
 
 
@@ -34,8 +42,15 @@ def print_pdf(html: Path, pdf: Path) -> tuple[Path | None, str]:
     try:
         # one process (no zygote, no renderer processes): 1.0 s instead of 1.4 s a print
         # on a 2-core machine, the same pages and text
-        run = headless(["--single-process", "--no-zygote", "--no-pdf-header-footer",
-                        f"--print-to-pdf={pdf}", Path(html).resolve().as_uri()])  # fmt: skip
+        run = headless(
+            [
+                "--single-process",
+                "--no-zygote",
+                "--no-pdf-header-footer",
+                f"--print-to-pdf={pdf}",
+                Path(html).resolve().as_uri(),
+            ]
+        )
     except FileNotFoundError as e:
         return None, str(e)
     except subprocess.TimeoutExpired:

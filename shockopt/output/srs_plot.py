@@ -26,13 +26,16 @@ def srs_figure(folder: Path, target: dict, traj: dict, predicted: dict | None) -
 
     end = max(float(target["time_s"][-1]), float(traj["time_s"][-1]))
     f = frequencies()
-    series = {"target": (target["time_s"], target["target_force_N"]),
-              "verified": (traj["time_s"], traj["muzzle_force_N"])}  # fmt: skip
+    series = {
+        "target": (target["time_s"], target["target_force_N"]),
+        "verified": (traj["time_s"], traj["muzzle_force_N"]),
+    }
     if predicted is not None:
         series["predicted"] = (predicted["time_s"], predicted["muzzle_force_N"])
     spectra = {k: srs(*_uniform(t, F, end), f, Q) for k, (t, F) in series.items()}
-    write_csv(folder / "srs.csv", {"frequency_Hz": f,
-                                   **{f"{k}_srs_N": v for k, v in spectra.items()}})  # fmt: skip
+    write_csv(
+        folder / "srs.csv", {"frequency_Hz": f, **{f"{k}_srs_N": v for k, v in spectra.items()}}
+    )
     with figure(folder / "srs.png", figsize=(7, 4.2), margins=PANEL_MARGINS) as (_, ax):
         ax.loglog(f, spectra["target"] * 1e-6, "k--", lw=1.5, label="target")
         if "predicted" in spectra:

@@ -84,8 +84,11 @@ def _histograms(path: Path, r) -> None:
         for ax, (key, label, f, acc) in zip(axes[0], shown, strict=True):
             v = np.array([row[key] for row in ok]) * f
             step = r.problem.simulation.output_step * f  # times are on the output grid
-            bins = np.arange(v.min() - step / 2, v.max() + step, step) if acc == \
-                "time_to_peak_error" else 40  # fmt: skip
+            bins = (
+                np.arange(v.min() - step / 2, v.max() + step, step)
+                if acc == "time_to_peak_error"
+                else 40
+            )
             ax.hist(
                 v, bins=bins, histtype="stepfilled", color="tab:blue", alpha=0.8, label="samples"
             )
@@ -100,8 +103,9 @@ def _histograms(path: Path, r) -> None:
             ax.set_ylabel("samples")
             ax.grid(alpha=0.3)
         axes[0, 0].legend(fontsize=8)
-        fig.suptitle(f"{r.problem.name}: {len(r.rows)} samples, yield "
-                     f"{r.yield_fraction * 100:.1f} %")  # fmt: skip
+        fig.suptitle(
+            f"{r.problem.name}: {len(r.rows)} samples, yield {r.yield_fraction * 100:.1f} %"
+        )
 
 
 def _against_inputs(path: Path, r) -> None:
@@ -165,35 +169,11 @@ def tolerance_report(r, summary: dict) -> str:
         if key not in r.metrics:
             continue
         if st:
-            lines.append(f"| {label} | {r.nominal[key] * f:.3f} | {st['p5'] * f:.3f} | "
-                         f"{st['median'] * f:.3f} | {st['p95'] * f:.3f} |")  # fmt: skip
-    if r.sensitivities:
-        lines += [
-            "", "## Sensitivities of the nominal run", "",
-            "Change of each metric per step of the input (1 % of its nominal value, 1 um "
-            "of the gap offset): central secants of whole simulations at +- one step. "
-            "Linearity: how far the secants at +- half a step differ (largest of nrmse and "
-            "peak error): the nrmse is at its minimum for the design, so its secants are "
-            "small and far from linear; the Monte Carlo holds the whole effect. The peak "
-            "error's local slope (CVODES forward sensitivities) checks its secant.", "",
-            "| input | step | nrmse [% pts] | peak error [% pts] | peak error, local slope "
-            "[% pts] | time to peak [ms] | impulse error [% pts] | linearity [%] | nrmse "
-            "at spread [% pts] | peak error at spread [% pts] |",
-            "|---|---|---:|---:|---:|---:|---:|---:|---:|---:|",
-        ]  # fmt: skip
-        for row in r.sensitivities:
-            label, _ = input_label(row["input"])
-            at = [row.get(f"d_{m}_at_spread") for m in ("nrmse", "peak_error")]
-            cells = [
-                f"{row['d_nrmse_per_step'] * 100:+.4f}",
-                f"{row['d_peak_error_per_step'] * 100:+.4f}",
-                _pts(row["peak_error_local_slope_per_step"]),
-                f"{row['d_time_to_peak_error_s_per_step'] * 1e3:+.4f}",
-                f"{row['d_impulse_error_per_step'] * 100:+.4f}",
-                f"{row['linearity'] * 100:.0f}",
-                *("-" if v is None else f"{v * 100:+.3f}" for v in at),
-            ]
-            lines.append(f"| {label} | {row['per']} | " + " | ".join(cells) + " |")
+            lines.append(
+                f"| {label} | {r.nominal[key] * f:.3f} | {st['p5'] * f:.3f} | "
+                f"{st['median'] * f:.3f} | {st['p95'] * f:.3f} |"
+            )
+    lines += _sensitivity_lines(r)
     lines += chart_report(r)
     if r.chart:
         lines += ["", "![operating chart](operating_chart.png)"]
@@ -207,17 +187,61 @@ def tolerance_report(r, summary: dict) -> str:
     return "\n".join(lines)
 
 
+def _sensitivity_lines(r) -> list[str]:
+    """report.md's table of the nominal run's sensitivities (none without them)."""
+    lines = []
+    if r.sensitivities:
+        lines += [
+            "",
+            "## Sensitivities of the nominal run",
+            "",
+            "Change of each metric per step of the input (1 % of its nominal value, 1 um "
+            "of the gap offset): central secants of whole simulations at +- one step. "
+            "Linearity: how far the secants at +- half a step differ (largest of nrmse and "
+            "peak error): the nrmse is at its minimum for the design, so its secants are "
+            "small and far from linear; the Monte Carlo holds the whole effect. The peak "
+            "error's local slope (CVODES forward sensitivities) checks its secant.",
+            "",
+            "| input | step | nrmse [% pts] | peak error [% pts] | peak error, local slope "
+            "[% pts] | time to peak [ms] | impulse error [% pts] | linearity [%] | nrmse "
+            "at spread [% pts] | peak error at spread [% pts] |",
+            "|---|---|---:|---:|---:|---:|---:|---:|---:|---:|",
+        ]
+        for row in r.sensitivities:
+            label, _ = input_label(row["input"])
+            at = [row.get(f"d_{m}_at_spread") for m in ("nrmse", "peak_error")]
+            cells = [
+                f"{row['d_nrmse_per_step'] * 100:+.4f}",
+                f"{row['d_peak_error_per_step'] * 100:+.4f}",
+                _pts(row["peak_error_local_slope_per_step"]),
+                f"{row['d_time_to_peak_error_s_per_step'] * 1e3:+.4f}",
+                f"{row['d_impulse_error_per_step'] * 100:+.4f}",
+                f"{row['linearity'] * 100:.0f}",
+                *("-" if v is None else f"{v * 100:+.3f}" for v in at),
+            ]
+            lines.append(f"| {label} | {row['per']} | " + " | ".join(cells) + " |")
+    return lines
+
+
 def _chart_csv(path: Path, rows) -> None:
     """The stand operator's table, engineering units in the column names."""
-    cols = ["oil_temperature_degC", "consistency_Pa_s^n", "impact_velocity_m_per_s",
-            "nrmse_percent", "peak_error_percent", "nrmse_at_own_velocity_percent",
-            "at_range_end"]  # fmt: skip
+    cols = [
+        "oil_temperature_degC",
+        "consistency_Pa_s^n",
+        "impact_velocity_m_per_s",
+        "nrmse_percent",
+        "peak_error_percent",
+        "nrmse_at_own_velocity_percent",
+        "at_range_end",
+    ]
     with open(path, "w", newline="") as fh:
         w = csv.writer(fh)
         w.writerow(cols)
         for r in rows:
-            pct = [None if r[k] is None else r[k] * 100
-                   for k in ("nrmse", "peak_error", "nrmse_at_own_velocity")]  # fmt: skip
+            pct = [
+                None if r[k] is None else r[k] * 100
+                for k in ("nrmse", "peak_error", "nrmse_at_own_velocity")
+            ]
             vals = [r["oil_temperature_K"] - 273.15, r["consistency"], r["impact_velocity"], *pct]
             w.writerow(["" if v is None else f"{v:.5g}" for v in vals] + [r["at_range_end"]])
 
@@ -229,13 +253,22 @@ def _chart_plot(path: Path, r) -> None:
     T = np.array([x["oil_temperature_K"] for x in rows]) - 273.15
     v = np.array([np.nan if x["impact_velocity"] is None else x["impact_velocity"] for x in rows])
     best = np.array([np.nan if x["nrmse"] is None else x["nrmse"] * 100 for x in rows])
-    own = np.array([np.nan if x["nrmse_at_own_velocity"] is None
-                    else x["nrmse_at_own_velocity"] * 100 for x in rows])  # fmt: skip
+    own = np.array(
+        [
+            np.nan if x["nrmse_at_own_velocity"] is None else x["nrmse_at_own_velocity"] * 100
+            for x in rows
+        ]
+    )
     with figure(path, 2, 1, figsize=(7, 6), squeeze=False) as (fig, axes):
         ax = axes[0, 0]
         ax.plot(T, v, "o-", label="best impact velocity")
-        ax.axhline(r.problem.model.impact_velocity, color="k", ls="--", lw=1,
-                   label="the problem's impact velocity")  # fmt: skip
+        ax.axhline(
+            r.problem.model.impact_velocity,
+            color="k",
+            ls="--",
+            lw=1,
+            label="the problem's impact velocity",
+        )
         ax.set_xlabel("Oil temperature [degC]")
         ax.set_ylabel("Impact velocity V0 [m/s]")
         ax.grid(alpha=0.3)
@@ -255,18 +288,27 @@ def chart_report(r) -> list[str]:
     """The operating chart as a report table."""
     if not r.chart:
         return []
-    lines = ["", "## Operating chart", "",
-             "For each oil temperature, the impact velocity that fits the target best with "
-             "this part (a scan of the range, then golden sections to 1 mm/s).", "",
-             "| oil temperature [degC] | K [Pa s^n] | impact velocity [m/s] | nrmse [%] | "
-             "peak error [%] | nrmse at the problem's velocity [%] |",
-             "|---:|---:|---:|---:|---:|---:|"]  # fmt: skip
+    lines = [
+        "",
+        "## Operating chart",
+        "",
+        "For each oil temperature, the impact velocity that fits the target best with "
+        "this part (a scan of the range, then golden sections to 1 mm/s).",
+        "",
+        "| oil temperature [degC] | K [Pa s^n] | impact velocity [m/s] | nrmse [%] | "
+        "peak error [%] | nrmse at the problem's velocity [%] |",
+        "|---:|---:|---:|---:|---:|---:|",
+    ]
     for x in r.chart:
-        f = [("-" if x[k] is None else f"{x[k] * 100:.2f}")
-             for k in ("nrmse", "peak_error", "nrmse_at_own_velocity")]  # fmt: skip
+        f = [
+            ("-" if x[k] is None else f"{x[k] * 100:.2f}")
+            for k in ("nrmse", "peak_error", "nrmse_at_own_velocity")
+        ]
         v = "-" if x["impact_velocity"] is None else f"{x['impact_velocity']:.3f}"
         if x["at_range_end"]:
             v += " (range end)"
-        lines.append(f"| {x['oil_temperature_K'] - 273.15:.1f} | {x['consistency']:.4g} | "
-                     f"{v} | {f[0]} | {f[1]} | {f[2]} |")  # fmt: skip
+        lines.append(
+            f"| {x['oil_temperature_K'] - 273.15:.1f} | {x['consistency']:.4g} | "
+            f"{v} | {f[0]} | {f[1]} | {f[2]} |"
+        )
     return lines

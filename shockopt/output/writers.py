@@ -130,6 +130,12 @@ def _design_plots(tmp: Path, problem, res, ver, rev, compared=None) -> None:
         ],
         f"{problem.name}: throttle gap",
     )
+    _states_plot(tmp, problem, res, sim)
+
+
+def _states_plot(tmp: Path, problem, res, sim) -> None:
+    """states.png: the bodies' velocities, the stroke (and a field state measured as a
+    length), the chamber pressure and the damper force, verified and predicted."""
     v_lines = []
     for b in BODIES:
         body = f"{b.name} {b.velocity}"

@@ -64,7 +64,7 @@ PARAMETERS = (
     Parameter("oil_column", "l_oil", "oil column at stroke 0", "m", "mm", 1e3, False, "column"),
     Parameter("oil_density", "rho0", "oil density rho0", "kg/m^3", "kg/m^3", 1.0),
     Parameter("oil_specific_heat", "c_oil", "oil specific heat c_p", "J/(kg*K)", "kJ/(kg K)", 1e-3),
-)  # fmt: skip
+)
 
 BY_KEY = {p.key: p for p in PARAMETERS}
 #: the parameter vector p: its symbols in order (SI values)

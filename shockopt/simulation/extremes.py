@@ -201,22 +201,55 @@ def continuous_extremes(root: Stretch, extremes, refine, at_states):
     where the signals have a kink (the gap rate a jump), is evaluated on the state
     interpolated to it.  An interval still open after :data:`MAX_DEPTH` levels, or that
     could not be integrated again, adds its bound."""
+    search = _Search(extremes, at_states)
+    search.sample_best(root)
+    nodes = [root]
+    for depth in range(MAX_DEPTH + 1):
+        flagged = search.flag(nodes)
+        if not flagged:
+            break
+        if depth == MAX_DEPTH:
+            for names in flagged.values():
+                search.stand(names)
+            break
+        nodes = search.children(nodes, flagged, refine)
+    out = {}
+    for e in extremes:
+        value, when = search.best[e.name]
+        out[e.name] = (e.sign * max([value, *search.unsettled[e.name]]), when)
+    return out
 
-    def bounds(stretch, e):
+
+class _Search:
+    """The branch and bound of :func:`continuous_extremes`: the best sample of each
+    extreme so far, and the bounds that stand (not integrated again)."""
+
+    def __init__(self, extremes, at_states):
+        self.extremes, self.at_states = extremes, at_states
+        self.best: dict = {}
+        self.unsettled = {e.name: [] for e in extremes}
+        self.tol: dict = {}
+
+    def bounds(self, stretch, e):
         if e.signal == "gap_rate":
             return stretch.gap.bound(stretch)
         return tv_bound(stretch, e.signal, e.sign)
 
-    def sample_best(stretch, names=None):
-        for e in extremes:
+    def sample_best(self, stretch, names=None):
+        for e in self.extremes:
             if names is not None and e not in names:
                 continue
             g = e.sign * stretch.signals[e.signal]
             j = int(np.argmax(g))
-            if e.name not in best or g[j] > best[e.name][0]:
-                best[e.name] = (float(g[j]), float(stretch.t[j]))
+            if e.name not in self.best or g[j] > self.best[e.name][0]:
+                self.best[e.name] = (float(g[j]), float(stretch.t[j]))
+        if not self.tol:
+            self.tol = {
+                e.name: EXTREME_RTOL * max(e.scale, abs(self.best[e.name][0]), 1e-300)
+                for e in self.extremes
+            }
 
-    def at_points(st, k, names):
+    def at_points(self, st, k, names):
         """The profile's points inside a resolved interval, on the interpolated state."""
         if st.gap is None:
             return
@@ -226,52 +259,44 @@ def continuous_extremes(root: Stretch, extremes, refine, at_states):
             return
         f = (points - s[k]) / (s[k + 1] - s[k])
         X = st.x[k] + f[:, None] * (st.x[k + 1] - st.x[k])
-        there = at_states(X)
+        there = self.at_states(X)
         V = there.signals["closing_speed"]
         there.signals["gap_rate"] = np.array(
             [st.gap.rate_at_point(q, v) for q, v in zip(points, V, strict=True)]
         )
-        sample_best(there, names)
+        self.sample_best(there, names)
 
-    best: dict = {}
-    sample_best(root)
-    tol = {e.name: EXTREME_RTOL * max(e.scale, abs(best[e.name][0]), 1e-300) for e in extremes}
-    unsettled = {e.name: [] for e in extremes}  # bounds that stand (not integrated again)
-    nodes = [root]
-    for depth in range(MAX_DEPTH + 1):
-        flagged = {}  # (node, interval) -> the extremes it is refined for, with the bounds
-        resolved = {}  # (node, interval) -> the extremes it is flagged for, short enough
-        for e in extremes:
+    def flag(self, nodes) -> dict:
+        """(node, interval) -> [(extreme, bound)] of the intervals to integrate again; the
+        short ones among them are resolved at their profile points instead."""
+        flagged, resolved = {}, {}
+        for e in self.extremes:
             for i, st in enumerate(nodes):
-                ub = bounds(st, e)
-                for k in np.flatnonzero(ub > best[e.name][0] + tol[e.name]):
+                ub = self.bounds(st, e)
+                for k in np.flatnonzero(ub > self.best[e.name][0] + self.tol[e.name]):
                     short = st.t[k + 1] - st.t[k] < MIN_DURATION
                     (resolved if short else flagged).setdefault((i, int(k)), []).append(
                         (e, float(ub[k]))
                     )
         for (i, k), names in resolved.items():
-            at_points(nodes[i], k, [e for e, _ in names])
-        if not flagged:
-            break
-        if depth == MAX_DEPTH:
-            for names in flagged.values():
-                for e, ub in names:
-                    unsettled[e.name].append(ub)
-            break
+            self.at_points(nodes[i], k, [e for e, _ in names])
+        return flagged
+
+    def stand(self, names) -> None:
+        for e, ub in names:
+            self.unsettled[e.name].append(ub)
+
+    def children(self, nodes, flagged, refine) -> list:
+        """Each flagged interval integrated again in sub-steps (its bound stands where it
+        cannot be)."""
         children = []
         for (i, k), names in flagged.items():
             st = nodes[i]
             child = refine(st.x[k], float(st.t[k + 1] - st.t[k]), SUBSTEPS)
-            if child is None:  # its bound stands
-                for e, ub in names:
-                    unsettled[e.name].append(ub)
+            if child is None:
+                self.stand(names)
                 continue
             child.gap = st.gap
-            sample_best(child)
+            self.sample_best(child)
             children.append(child)
-        nodes = children
-    out = {}
-    for e in extremes:
-        value, when = best[e.name]
-        out[e.name] = (e.sign * max([value, *unsettled[e.name]]), when)
-    return out
+        return children

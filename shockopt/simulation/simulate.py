@@ -261,23 +261,51 @@ def simulate(
     the total variations that find each limit's extreme on the continuous run
     (:mod:`shockopt.simulation.extremes`); the summary's maxima are then the samples'.
     """
-    sim_opts = problem.simulation
     p = problem.model.param_vector() if params is None else np.asarray(params, dtype=float)
-    model = problem.model.shock
-    dt = sim_opts.output_step
-    tab = gap.key()
-    F = _integrator(
-        model, gap.mode, CHUNK_SAMPLES, dt, sim_opts.rtol, sim_opts.atol, tab, balance, limits
-    )
     nb = len(BALANCE_QUADRATURES) if balance else 0
     nq = nb + (len(TV_SIGNALS) if limits else 0)
+    rule = EndRule.of(problem)
+    X, Q, Y, k, ended_by = _integrate(problem, gap, p, balance, limits, nq, rule)
+    sim = Trajectory(t=X[:, -1], x=X[:, :-1], h=Y[0], F_n=Y[1], F_DM=Y[2], dp=Y[3], F_res=Y[4])
+    ext = None
+    if limits:
+        stretch = _stretch(X, Q[:, nb:], Y, _gap_table(gap))
+        refine, at_states = _refiner(problem, gap, p)
+        ext = continuous_extremes(stretch, limit_extremes(problem, gap, p), refine, at_states)
+        if gap.mode == "schedule":
+            ext["gap_rate"] = schedule_rate(gap.table, float(sim.t[-1]))
+    sim.summary = _summary(sim, Q[:, :nb] if balance else None, p, ended_by, problem, rule, ext)
+    sim.summary["limits"] = check_limits(problem, sim, gap, p, ext) if limits else {}
+    sim.summary["limit_violations"] = violations(sim.summary["limits"])
+    if limits and gap.mode == "profile":
+        sim.summary["stroke_end_land"] = stroke_end_land(problem, sim, gap, p)
+    if balance and limits:  # a verified run: how far the model's assumptions hold
+        sim.summary["adequacy"] = adequacy(problem, sim, p)
+    return sim
+
+
+def _integrate(problem, gap, p, balance, limits, nq, rule):
+    """CVODES chunk by chunk until the end rule finds the event's end (or max_time): the
+    states with the time (X), the quadratures (Q), the outputs (Y), cut where it ended
+    between the samples, and how it ended."""
+    sim_opts, model, tab = problem.simulation, problem.model.shock, gap.key()
+    F = _integrator(
+        model,
+        gap.mode,
+        CHUNK_SAMPLES,
+        sim_opts.output_step,
+        sim_opts.rtol,
+        sim_opts.atol,
+        tab,
+        balance,
+        limits,
+    )
     hp = gap.parameters()
     pv = np.append(p, hp)
     x0 = np.append(model.initial_state(p[PARAM_NAMES.index("V0")]), 0.0)
     xs, qs = [x0[None, :]], [np.zeros((1, nq))]
     outs = [_outputs(model, gap, tab, x0[None, :], p, hp)]
     q_acc = np.zeros(nq)
-    rule = EndRule.of(problem)
     while True:
         try:
             res = F(x0=x0, p=pv)
@@ -307,22 +335,7 @@ def simulate(
         X[k] = X[k - 1] + f * (X[k] - X[k - 1]) if there is None else there.x[-1]
         Q[k] = Q[k - 1] + f * (Q[k] - Q[k - 1])
         Y[:, k] = _outputs(model, gap, tab, X[k : k + 1], p, hp)[:, 0]
-    sim = Trajectory(t=X[:, -1], x=X[:, :-1], h=Y[0], F_n=Y[1], F_DM=Y[2], dp=Y[3], F_res=Y[4])
-    ext = None
-    if limits:
-        stretch = _stretch(X, Q[:, nb:], Y, _gap_table(gap))
-        refine, at_states = _refiner(problem, gap, p)
-        ext = continuous_extremes(stretch, limit_extremes(problem, gap, p), refine, at_states)
-        if gap.mode == "schedule":
-            ext["gap_rate"] = schedule_rate(gap.table, float(sim.t[-1]))
-    sim.summary = _summary(sim, Q[:, :nb] if balance else None, p, ended_by, problem, rule, ext)
-    sim.summary["limits"] = check_limits(problem, sim, gap, p, ext) if limits else {}
-    sim.summary["limit_violations"] = violations(sim.summary["limits"])
-    if limits and gap.mode == "profile":
-        sim.summary["stroke_end_land"] = stroke_end_land(problem, sim, gap, p)
-    if balance and limits:  # a verified run: how far the model's assumptions hold
-        sim.summary["adequacy"] = adequacy(problem, sim, p)
-    return sim
+    return X, Q, Y, k, ended_by
 
 
 def _stretch(X, TV, Y, table=None) -> Stretch:
