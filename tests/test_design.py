@@ -34,7 +34,7 @@ def reference_design(tmp_path_factory):
     from shockopt.cli import main
 
     out = tmp_path_factory.mktemp("design") / "design"
-    assert main(["design", "--out", str(out), "--quiet"]) == 0
+    assert main(["design", "--out", str(out), "--quiet", "--no-pdf"]) == 0
     return out, json.loads((out / "summary.json").read_text())
 
 
@@ -251,7 +251,8 @@ def codesign(tmp_path_factory):
     from shockopt.cli import main
 
     out = tmp_path_factory.mktemp("codesign") / "design"
-    assert main(["design", str(ROOT / "problems/codesign.yaml"), "--out", str(out), "--quiet"]) == 0
+    args = ["design", str(ROOT / "problems/codesign.yaml"), "--out", str(out), "--quiet"]
+    assert main([*args, "--no-pdf"]) == 0
     return json.loads((out / "summary.json").read_text())
 
 

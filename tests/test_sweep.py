@@ -45,7 +45,7 @@ def test_fig7_peak_rises_and_duration_falls_as_gap_falls(run_cli, tmp_path):
     v, peak, dur, _ = ok(rows)
     assert len(v) >= 5
     assert np.all(np.diff(peak) < 0) and np.all(np.diff(dur) > 0)  # v ascending
-    # finding (README): the pulse above 10 % of the peak hardly changes for 0.8-1.4 mm
+    # finding (docs/studies.md): the pulse above 10 % of the peak hardly changes for 0.8-1.4 mm
     # (it is set by the pad and the masses); at 1.6 mm the pad reloads and it doubles
     p = pulse(rows)
     assert np.ptp(p[:4]) / p[:4].mean() < 0.06 and p[4] > 1.5 * p[:4].mean()
