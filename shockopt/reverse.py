@@ -68,21 +68,7 @@ def reverse_design(problem: Problem, min_moving_mass: float = 10.0) -> ReverseDe
     t = np.linspace(0.0, curve.duration, SAMPLES)
     F = curve.force(t)
     notes = []
-    R = 0.0
-    x = None
-    for _ in range(8):  # fixed point: the recoil resistance depends on the motion
-        m_v, m_f = mass_split(problem, R)
-        ok_split = min_moving_mass <= m_v < m.shock_mass
-        if not ok_split:
-            m_v = float(np.clip(m_v, min_moving_mass, m.shock_mass - min_moving_mass))
-            m_f = m.shock_mass - m_v
-        p = m.param_vector(m_v=m_v, m_f=m_f, zeta=0.0)  # the paper's damper
-        x, Fr = _idealized_motion(t, F, x, p)
-        R_new = float(np.trapezoid(Fr, t))
-        converged = abs(R_new - R) < 1e-9 * curve.impulse
-        R = R_new
-        if converged:
-            break
+    x, p, m_v, m_f, R, ok_split = _motion_and_split(problem, t, F, min_moving_mass)
     impulse = curve.impulse
     if m.kinetic_loss > 0 or m.shock.column:
         notes.append(
@@ -101,7 +87,12 @@ def reverse_design(problem: Problem, min_moving_mass: float = 10.0) -> ReverseDe
     V = closing_speed(x)
     n, v_eps = m.flow_index, m.speed_smoothing
     with np.errstate(divide="ignore", invalid="ignore"):
-        C = F / np.asarray(speed_power(ca.DM(np.maximum(V, 0.0)), n, v_eps)).ravel()
+        # a target is never negative: its rounding at the end (a 9.99 ms half sine's last
+        # sample is -1.2e-9 N) would ask for a negative coefficient
+        C = (
+            np.maximum(F, 0.0)
+            / np.asarray(speed_power(ca.DM(np.maximum(V, 0.0)), n, v_eps)).ravel()
+        )
     C = np.where(np.isfinite(C), C, np.inf)
     h = gap_for_coefficient(np.minimum(C, 1e300), p, m.damping_law, d.gap_min, d.gap_max)
     for bound, mask in (("gap_min", h <= d.gap_min * 1.0001), ("gap_max", h >= d.gap_max * 0.9999)):
@@ -126,6 +117,28 @@ def reverse_design(problem: Problem, min_moving_mass: float = 10.0) -> ReverseDe
             "idealization (rigid pad) ignores this"
         )
     return ReverseDesign(t, h, V, stroke, m_v, m_f, R, notes)
+
+
+def _motion_and_split(problem, t, F, min_moving_mass):
+    """(the idealized motion, the parameter vector, m_v, m_f, the recoil impulse R,
+    whether the split needed no clamping): the fixed point of the mass split and the
+    recoil resistance, which depends on the motion."""
+    m = problem.model
+    R, x = 0.0, None
+    for _ in range(8):
+        m_v, m_f = mass_split(problem, R)
+        ok_split = min_moving_mass <= m_v < m.shock_mass
+        if not ok_split:
+            m_v = float(np.clip(m_v, min_moving_mass, m.shock_mass - min_moving_mass))
+            m_f = m.shock_mass - m_v
+        p = m.param_vector(m_v=m_v, m_f=m_f, zeta=0.0)  # the paper's damper
+        x, Fr = _idealized_motion(t, F, x, p)
+        R_new = float(np.trapezoid(Fr, t))
+        converged = abs(R_new - R) < 1e-9 * problem.curve.impulse
+        R = R_new
+        if converged:
+            break
+    return x, p, m_v, m_f, R, ok_split
 
 
 def rigid_start(p) -> np.ndarray:
