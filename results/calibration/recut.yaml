@@ -8,16 +8,16 @@ description: machine with consistency, flow_index, pad_stiffness, pad_damping, k
 design:
   recut_of: ../reference/design/profile.csv
 model:
-  bulk_modulus: 1900526541.3342266
+  bulk_modulus: 1900520971.2410166
   bulk_modulus_slope: 7
-  consistency: 0.581273713639722
-  flow_index: 0.8824376739244609
-  kinetic_loss: 1.2002711456079744
+  consistency: 0.582972837631307
+  flow_index: 0.8822249757311198
+  kinetic_loss: 1.2002674953559536
   oil_column: 120 mm
   oil_density: 870 kg/m^3
   oil_specific_heat: 1.9 kJ/(kg*K)
-  pad_damping: 15050.228572746199
-  pad_stiffness: 560003798.4157306
+  pad_damping: 15048.344158373744
+  pad_stiffness: 560006391.8347223
 name: recut
 solver:
   transcription: profile

@@ -70,6 +70,9 @@ IPOPT_DEFAULTS = {
     "ipopt.linear_solver": "mumps",
     "ipopt.mu_strategy": "adaptive",
     "ipopt.mumps_pivot_order": 0,  # AMD: half the time per iteration of the default here
+    # diagonal scaling: the NLP is scaled to order one already; MUMPS's automatic choice
+    # cost 2.5 x the IPOPT time over the tuning grid (docs/solver-decisions.md)
+    "ipopt.mumps_scaling": 1,
 }
 #: the retry of a failed start from a converged (coarser-mesh) solution: IPOPT's
 #: inertia-free curvature test instead of regularizing the Hessian until the KKT matrix

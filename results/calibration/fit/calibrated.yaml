@@ -6,13 +6,13 @@ description: machine with consistency, flow_index, pad_stiffness, pad_damping, k
   + exit ~1.0) and a compressible 120 mm oil column of a mineral hydraulic oil (1.6
   GPa at 0 bar, d beta / d p = 7).
 model:
-  kinetic_loss: 1.2002711456079744
-  bulk_modulus: 1900526541.3342266
+  kinetic_loss: 1.2002674953559536
+  bulk_modulus: 1900520971.2410166
   bulk_modulus_slope: 7
   oil_column: 120 mm
   oil_density: 870 kg/m^3
   oil_specific_heat: 1.9 kJ/(kg*K)
-  consistency: 0.581273713639722
-  flow_index: 0.8824376739244609
-  pad_stiffness: 560003798.4157306
-  pad_damping: 15050.228572746199
+  consistency: 0.582972837631307
+  flow_index: 0.8822249757311198
+  pad_stiffness: 560006391.8347223
+  pad_damping: 15048.344158373744
