@@ -163,16 +163,24 @@ def test_a_refined_solution_replaces_the_previous_only_when_better(solved):
     """Kept: converged, limits and the end condition held as before, verified no worse
     (0.1 point), predicted better, or nearer the end condition the previous part missed;
     otherwise the reason is named."""
-    from dataclasses import replace
+    import dataclasses
 
+    from shockopt.optimal.base import Verification
     from shockopt.optimal.passes import MeshRefinement
     from shockopt.optimal.policy import SolvePolicy
 
     pr, _, res = solved
     policy = SolvePolicy.of(pr.solver)
     tol, refinement = policy.end_tolerance(), MeshRefinement(policy)
-    old = replace(res, verified_nrmse=0.0420, verified_limits_ok=True, verified_pv=2e-3,
-                  verified_end=tol / 10)  # fmt: skip
+
+    def replace(r, **changed):  # a candidate with another verification
+        names = {f"verified_{k}": k for k in ("nrmse", "limits_ok", "pv", "end")}
+        status = changed.pop("status", r.status)
+        new = dataclasses.replace(r.verification, **{names[k]: v for k, v in changed.items()})
+        return dataclasses.replace(r, status=status, verification=new)
+
+    ver = Verification(nrmse=0.0420, limits_ok=True, pv=2e-3, end=tol / 10, limits={})
+    old = dataclasses.replace(res, verification=ver)
     better = replace(old, verified_nrmse=0.0425, verified_pv=1e-3)
     assert refinement.rejected(better, old) is None
     assert refinement.rejected(replace(better, status="failed"), old) == "did not converge"

@@ -73,6 +73,20 @@ class Guess:
     profile: tuple | None = None
 
 
+@dataclass(frozen=True)
+class Verification:
+    """A solution's part simulated with the problem's values: what a candidate is ranked
+    by (:class:`~shockopt.optimal.policy.SolvePolicy`), made once and not changed."""
+
+    nrmse: float  # the verified fit
+    limits_ok: bool  # every limit holds on the continuous run
+    pv: float | None  # RMS of predicted minus verified force over the predicted span / peak
+    # the verified damper force at T / the target's peak: the end condition (the damper
+    # stopped, formulation.END_FORCE) as the part meets it; None: the NLP has none
+    end: float | None
+    limits: dict = field(repr=False)  # simulation.limits.check_limits rows (SI), by name
+
+
 @dataclass
 class OcpResult:
     """The solution of one NLP: status, statistics and the trajectories (SI)."""
@@ -104,19 +118,32 @@ class OcpResult:
     # iterations, and what they say: converged | progressing | stalled | failed
     trend: dict = field(default_factory=dict)
     progress: str = ""
-    # its part simulated (set by the solve strategy): the fit, whether the limits hold,
-    # and the RMS difference of the predicted and the verified force (fraction of peak)
-    verified_nrmse: float | None = None
-    verified_limits_ok: bool | None = None
-    verified_pv: float | None = None
-    # the verified damper force at T / the target's peak: the end condition (the damper
-    # stopped, formulation.END_FORCE) as the part meets it
-    verified_end: float | None = None
-    # every limit of the verified run (simulation.limits.check_limits rows, SI), by name
-    verified_limits: dict | None = field(default=None, repr=False)
+    # its part simulated (candidates.verify, set once by the solve strategy): frozen
+    verification: Verification | None = field(default=None, repr=False)
     mesh: np.ndarray | None = None  # the time transcription's interval bounds, t / T
     # where the solve stopped, for ``solve(..., warm=)`` (transcriptions that can go on)
     warm: dict | None = field(default=None, repr=False)
+
+    # the candidate's verification as the policy and the reports read it (None: none)
+    @property
+    def verified_nrmse(self) -> float | None:
+        return None if self.verification is None else self.verification.nrmse
+
+    @property
+    def verified_limits_ok(self) -> bool | None:
+        return None if self.verification is None else self.verification.limits_ok
+
+    @property
+    def verified_pv(self) -> float | None:
+        return None if self.verification is None else self.verification.pv
+
+    @property
+    def verified_end(self) -> float | None:
+        return None if self.verification is None else self.verification.end
+
+    @property
+    def verified_limits(self) -> dict | None:
+        return None if self.verification is None else self.verification.limits
 
 
 @dataclass(frozen=True)

@@ -11,7 +11,7 @@ from __future__ import annotations
 import numpy as np
 
 from shockopt.config.schema import Problem
-from shockopt.optimal.base import OcpResult
+from shockopt.optimal.base import OcpResult, Verification
 from shockopt.physics.model import stroke
 from shockopt.physics.parameters import apply_free
 from shockopt.physics.shaft import Profile, machined_profile, recut
@@ -71,18 +71,20 @@ def simulate_part(
 
 def verify(problem: Problem, res: OcpResult) -> Profile | None:
     """Simulate the solution's part with the problem's values and the solution's free
-    parameters, and set its ``verified_*`` fields: the fit, whether every limit holds,
-    the RMS difference of the predicted and the verified force over the predicted
-    span, and the verified damper force at T (all None when it cannot be simulated).
+    parameters, and set its frozen :class:`Verification`: the fit, whether every limit
+    holds, the RMS difference of the predicted and the verified force over the predicted
+    span, and the verified damper force at T (none when it cannot be simulated).
     Returns the part."""
     try:
         part = part_of(problem, res)
         sim = simulate_part(with_params(problem, res.params), part)
     except (SimulationError, ValueError):
         return None
-    res.verified_nrmse = float(sim.metrics["nrmse"])
-    res.verified_limits_ok = not sim.summary["limit_violations"]
-    res.verified_pv = prediction_difference(problem.curve, res.t, res.F_n, sim)
-    res.verified_limits = sim.summary["limits"]
-    res.verified_end = end_force(problem, res, sim)
+    res.verification = Verification(
+        nrmse=float(sim.metrics["nrmse"]),
+        limits_ok=not sim.summary["limit_violations"],
+        pv=prediction_difference(problem.curve, res.t, res.F_n, sim),
+        end=end_force(problem, res, sim),
+        limits=sim.summary["limits"],
+    )
     return part
