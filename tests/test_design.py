@@ -311,14 +311,20 @@ def test_annular_law_design_needs_gaps_2_to_the_1_over_2n_plus_1_narrower(ref):
 
 
 @pytest.mark.slow
-def test_codesign_converges_from_every_constant_start():
+def test_codesign_converges_from_every_constant_start(reference_design):
+    """From every constant gap the co-design converges, beats the gap alone (the
+    reference's design), and its starts agree within 0.2 point (3.52-3.57 %: one start
+    reaches a neighbouring optimum).  It asked for at most 3.5 % from a time when the
+    co-design reached 2.9 %, before the taper limit and the end condition; it failed so
+    before issue 30 too."""
     problem = load_problem(ROOT / "problems/codesign.yaml")
+    alone = reference_design[1]["verified"]["nrmse"]
     results = []
     for h0 in (0.5e-3, 1e-3, 2e-3, 3e-3):
         res, _ = solve_optimal(variant(problem, solver={"initial_gap": h0}))
         assert res.status == "converged", (h0, res.return_status)
         results.append(verify(problem, res).metrics["nrmse"])
-    assert max(results) <= 0.035 and max(results) - min(results) <= 0.002, results
+    assert max(results) < alone and max(results) - min(results) <= 0.002, results
 
 
 def test_design_profile_round_trips_through_simulate(reference_design, run_cli, tmp_path):

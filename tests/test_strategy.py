@@ -206,17 +206,30 @@ def test_a_solve_stopped_while_progressing_goes_on_from_where_it_stopped():
 
 @pytest.mark.slow
 def test_a_fine_mesh_that_fails_keeps_the_converged_coarse_design():
-    """400 intervals, 40 iterations a start (about 30 s): the 160-interval coarse mesh
-    converges (34), the fine one (54 from the coarse solution) from no start.  The
-    design is the coarse one and says so; its verification is that stage's."""
-    r = design(Problem(solver={"intervals": 400, "max_iter": 40}), baseline=False)
+    """The half sine at 100 intervals with a budget a start that the coarse mesh's
+    solve fits in and the fine mesh's does not (measured first, uncut: 32 and 35
+    iterations on this session's VM; 34 and 54 at 160 and 400 intervals of the
+    reference before MUMPS's diagonal scaling, which made the reference's fine stage
+    cheaper than its coarse one).  Every 100-interval start then fails; the design is
+    the converged coarse part, backed off on its own mesh, and says so; its verification
+    is that stage's."""
+    pr = load_problem(TARGETS / "half_sine.yaml")
+    uncut = design(pr, baseline=False).log.stages
+    coarse = next(s.iterations for s in uncut if s.phase == "coarse")
+    fine = next(s.iterations for s in uncut if s.phase == "full" and s.converged)
+    if fine <= coarse:
+        pytest.skip(f"the fine stage ({fine}) is no harder than the coarse one ({coarse})")
+    starved = pr.model_copy(update={"solver": pr.solver.model_copy(update={"max_iter": coarse})})
+    r = design(starved, baseline=False)
     stages = r.log.stages
     assert r.ocp.status == "converged" and r.status != "failed"
     assert r.log.fallback is not None
+    assert not any(s.converged for s in stages if s.phase == "full")
+    assert {s.start for s in stages if s.phase == "full"} >= {"coarse solution", "guess", "reverse"}
     done = [s for s in stages if s.converged]
-    assert len(done) == 1 and (done[0].phase, done[0].intervals) == ("coarse", 160)
-    assert abs(r.verified.metrics["nrmse"] - done[0].verified_nrmse) < 1e-9
-    assert any(s.start == "reverse" for s in stages if s.phase == "full")
+    assert (done[0].phase, done[0].intervals) == ("coarse", 40)
+    assert all(s.phase == "backoff" and s.intervals == 40 for s in done[1:])
+    assert abs(r.verified.metrics["nrmse"] - done[-1].verified_nrmse) < 1e-9
 
 
 def test_a_failure_names_every_stage_and_how_the_last_one_ended():
