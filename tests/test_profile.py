@@ -111,15 +111,14 @@ def test_a_profile_part_above_the_pressure_limit_is_backed_off_until_it_holds():
 
 @pytest.mark.slow
 def test_a_finer_profile_mesh_converges_and_is_not_worse(profile_design):
-    """200 intervals (under a minute): the start from the 80-interval solution converges,
-    and the part verifies no worse than the 100-interval one.  (Before MUMPS's diagonal
-    scaling that plain start stalled, dual infeasibility near 8e-7, and its retry with
-    IPOPT's inertia-free curvature test converged; before the retry no 200-interval
-    start converged.  The retry stays for the starts that stall so.)"""
+    """200 intervals (about 1-2 minutes): the plain start from the 80-interval solution
+    stalls (dual infeasibility near 8e-7; given way after 100 iterations); its retry
+    with IPOPT's inertia-free curvature test converges, and the part verifies no worse than the
+    100-interval one.  Before the retry no 200-interval start converged."""
     r = design(profile_problem(intervals=200), baseline=False)
     assert r.status == "converged" and r.log.fallback is None, r.message
-    done = [s for s in r.log.stages if s.converged and s.phase == "full"]
-    assert done and done[-1].start == "coarse solution"
+    done = [s for s in r.log.stages if s.converged]
+    assert done[-1].curvature_test and done[-1].start == "coarse solution"
     assert r.verified.metrics["nrmse"] <= profile_design.verified.metrics["nrmse"] + 1e-3
 
 

@@ -70,10 +70,11 @@ IPOPT_DEFAULTS = {
     "ipopt.linear_solver": "mumps",
     "ipopt.mu_strategy": "adaptive",
     "ipopt.mumps_pivot_order": 0,  # AMD: half the time per iteration of the default here
-    # diagonal scaling: the NLP is scaled to order one already; MUMPS's automatic choice
-    # cost 2.5 x the IPOPT time over the tuning grid (docs/solver-decisions.md)
-    "ipopt.mumps_scaling": 1,
 }
+#: this transcription's own: MUMPS's diagonal scaling (its NLP is scaled to order one
+#: already; the automatic choice cost 2.5 x the IPOPT time over the tuning grid, and the
+#: profile transcription keeps it: docs/solver-decisions.md)
+IPOPT_TIME = {"ipopt.mumps_scaling": 1}
 #: the retry of a failed start from a converged (coarser-mesh) solution: IPOPT's
 #: inertia-free curvature test instead of regularizing the Hessian until the KKT matrix
 #: has the right inertia, which damps the steps along flat directions.  The profile
@@ -293,7 +294,7 @@ class TimeCollocation(Transcription):
         args = {"p": p, "lbx": self.lbx, "ubx": self.ubx, "lbg": self.lbg, "ubg": self.ubg}
         if warm is None:
             args["x0"] = self.pack(guess)
-        run = (verbose, max_iter, warm, near_solution)
+        run = (verbose, max_iter, warm, near_solution, IPOPT_TIME)
         sol, st, elapsed = run_ipopt("shock_ocp", self.nlp, self.solver, self._solvers, args, *run)
         return self._result(sol, st, elapsed)
 
