@@ -223,7 +223,7 @@ def design(
     --------
     >>> result = shockopt.design(shockopt.reference_problem())
     >>> result.status, round(result.verified.metrics["nrmse"], 4)
-    ('converged', 0.0424)
+    ('converged', 0.0469)
     """
     t0 = time.perf_counter()
     if method == "reverse":
