@@ -154,7 +154,7 @@ class Start:
     gap: object  # shockopt.simulation.simulate.Gap
     profile: tuple
     params: dict
-    how: str  # for the log: how the start was made
+    how: dict  # for the log: how the start was made, by what a transcription designs
 
 
 class Transcription:

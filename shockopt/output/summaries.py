@@ -109,6 +109,8 @@ def _reverse(r) -> dict:
 
 def _optimal(r) -> dict:
     p, res = r.problem, r.ocp
+    solve = r.log.as_dict()
+    refinement = solve.pop("refinement")
     return {
         "status": r.status,
         "problem": p.name,
@@ -125,14 +127,14 @@ def _optimal(r) -> dict:
             "intervals": p.solver.intervals,
             # the refinement (time transcription): tolerance, initial and final
             # intervals, the final predicted-vs-verified difference, how it ended
-            "refinement": r.log.as_dict()["refinement"],
+            "refinement": refinement,
             "final_interval_bounds": None if res.mesh is None else np.asarray(res.mesh).tolist(),
         },
         # how the first start was made; every stage (optimal.solve_log.Stage); the coarse
         # solution as the design and why; a poor fit's other start (solver.explore_above);
         # path limits tightened where the verified part broke them between the collocation
         # points: {factors: {pressure | gap_rate | stroke | recoil_travel: x}, ended}
-        **{k: v for k, v in r.log.as_dict().items() if k != "refinement"},
+        **solve,
         "free_parameters": {free_key(k): v for k, v in res.params.items()},
         "predicted": predicted_metrics(p, res),
         **_verified(r),
