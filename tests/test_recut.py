@@ -16,9 +16,10 @@ ROOT = Path(__file__).parent.parent
 SHOT_PART = ROOT / "results/reference/design/profile.csv"
 
 
-def machine_recut(tmp_path, transcription="time") -> Path:
+def machine_recut(tmp_path, transcription="time", intervals=None) -> Path:
+    extra = "" if intervals is None else f", intervals: {intervals}"
     text = (ROOT / "problems/machine.yaml").read_text().replace("name: machine", "name: recut")
-    text += f"design:\n  recut_of: {SHOT_PART}\nsolver: {{transcription: {transcription}}}\n"
+    text += f"design:\n  recut_of: {SHOT_PART}\nsolver: {{transcription: {transcription}{extra}}}\n"
     path = tmp_path / "recut.yaml"
     path.write_text(text)
     return path
@@ -45,14 +46,15 @@ def test_the_recut_is_the_larger_gap_exactly(a, b):
     assert least >= -1e-15 and ratio >= 1 - 1e-12
 
 
-@pytest.mark.parametrize("transcription", ["time", "profile"])
-def test_a_second_cut_of_the_shot_part_only_removes_material(tmp_path, transcription):
+@pytest.mark.parametrize("transcription, intervals", [("time", None), ("profile", 50)])
+def test_a_second_cut_of_the_shot_part_only_removes_material(tmp_path, transcription, intervals):
     """The reference part (designed on the paper's model) cut again for the machine's
     model: the gap is at least the shot part's everywhere (within 1 um), the verified
-    run holds its limits."""
+    run holds its limits.  The profile transcription on 50 intervals (its recut rows are
+    16 points per knot span on any mesh; 14 s on its default 100, 7 s here)."""
     from shockopt.jobs.design import design
 
-    problem = load_problem(machine_recut(tmp_path, transcription))
+    problem = load_problem(machine_recut(tmp_path, transcription, intervals))
     r = design(problem, baseline=False)
     assert r.status == "converged", r.message
     old = np.loadtxt(SHOT_PART, delimiter=",", skiprows=1)

@@ -264,7 +264,14 @@ def designed(kind: str, intervals: int = 100, **solver):
 KINDS = ["breech", "half_sine", "sawtooth", "trapezoid", "double_exp", "noisy_csv"]
 
 
-@pytest.mark.parametrize("kind", KINDS)
+# the sawtooth's multi-start takes 20 s: slow (the half sine takes the same path, the
+# poor fit's starts with the reverse method's among them, in the default suite)
+DEFAULT_MESH_KINDS = [
+    pytest.param(k, marks=pytest.mark.slow) if k == "sawtooth" else k for k in KINDS
+]
+
+
+@pytest.mark.parametrize("kind", DEFAULT_MESH_KINDS)
 def test_every_target_kind_converges_at_the_default_mesh(kind):
     """Each built-in target kind and a noisy measured CSV, at the reference values with
     the reference's impulse: the optimizer converges at 100 intervals (whether the part
