@@ -33,15 +33,19 @@ from pathlib import Path
 
 import yaml
 
-from shockopt.cli import main
+from shockopt.cli import EXIT_NOT_MET, main
 
 ROOT = Path(__file__).resolve().parent.parent
 
 
 def run(*args):
+    """A command as a user runs it; a design that misses its acceptance criteria (exit 5)
+    is a result too: its folder is written and its report says DOES NOT MEET."""
     print("+ shockopt", " ".join(args), flush=True)
     code = main(list(args))
-    if code != 0:
+    if code == EXIT_NOT_MET:
+        print(f"  (exit {code}: the design does not meet its acceptance criteria)", flush=True)
+    elif code != 0:
         sys.exit(f"shockopt {' '.join(args)} failed with exit code {code}")
 
 

@@ -15,7 +15,9 @@ from pathlib import Path
 
 from shockopt.errors import Failure
 
-EXIT_OK, EXIT_INPUT, EXIT_FAILED, EXIT_LIMITS = 0, 2, 3, 4
+#: 5: a design (converged, every limit holds) whose verified run misses an acceptance
+#: criterion: its folder is written, its report says DOES NOT MEET
+EXIT_OK, EXIT_INPUT, EXIT_FAILED, EXIT_LIMITS, EXIT_NOT_MET = 0, 2, 3, 4, 5
 
 
 def _load(path: str | None):
@@ -277,7 +279,25 @@ def _print_design(r, where: Path) -> int:
     model = r.problem.model.describe_submodels()
     _print_adequacy(ver.trajectory.summary.get("adequacy"), f"on the verified run, {model}")
     allowed = r.status == "converged"
-    return limits_verdict(ver.limit_violations, allowed, "not accepted, written to <out>-failed")
+    code = limits_verdict(ver.limit_violations, allowed, "not accepted, written to <out>-failed")
+    return code if code != EXIT_OK else criteria_verdict(r.verdict, bool(ver.limit_violations))
+
+
+def criteria_verdict(verdict, limits_allowed: bool = False) -> int:
+    """Exit code of a design whose limits hold (or whose broken limits were allowed,
+    ``--allow-limit-violations``): 0 when it meets every acceptance criterion (and in
+    every scenario), else 5 with what it misses on stderr."""
+    if verdict.met or (limits_allowed and verdict.criteria_met):
+        allowed = " (broken limits allowed)" if not verdict.met else " and limit"
+        print(f"verdict: MEETS every acceptance criterion{allowed}")
+        return EXIT_OK
+    for line in verdict.missed:
+        print(f"does not meet: {line}", file=sys.stderr)
+    print(
+        "verdict: DOES NOT MEET the acceptance criteria (tolerances.acceptance); exit 5",
+        file=sys.stderr,
+    )
+    return EXIT_NOT_MET
 
 
 def limits_verdict(broken: list[str], allowed: bool, what: str = "not accepted") -> int:

@@ -65,8 +65,9 @@ def test_reverse_command_writes_the_baseline(run_cli, tmp_path):
     code, stdout, _ = run_cli(
         "design", "--method", "reverse", "--allow-limit-violations", "--out", out, "--no-pdf"
     )
-    assert code == 0
     s = json.loads((out / "summary.json").read_text())
+    # the paper's reverse method misses the acceptance criteria: a result, exit 5
+    assert code == 5 and not s["verdict"]["met"] and s["verified"]["nrmse"] > 0.08
     assert s["limit_violations"] and not s["limits"]["gap_rate"]["ok"]  # flagged
     for key in (
         "nrmse",

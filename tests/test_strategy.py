@@ -291,8 +291,16 @@ def test_every_target_kind_converges_at_the_default_mesh(kind):
         r.verified.metrics["nrmse"], abs=1e-9
     )
     tol = SolvePolicy.of(r.problem.solver).end_tolerance()
-    end = design_summary(r)["end_condition"]
+    summary = design_summary(r)
+    end = summary["end_condition"]
     assert r.ocp.verified_end <= tol and end["met"]
+    # the one verdict: the reference meets the default criteria; the half sine, which no
+    # gap law of this pad can shape (29 % nrmse), converges but does not meet them
+    if kind in ("breech", "half_sine"):
+        v = summary["verdict"]
+        assert v["met"] is (kind == "breech") and r.met is (kind == "breech")
+        nrmse = next(j for j in v["criteria"] if j["key"] == "nrmse")
+        assert nrmse["ok"] is (r.ocp.verified_nrmse <= 0.08)
     assert end["verified_fraction_of_peak"] == pytest.approx(r.ocp.verified_end, rel=1e-9)
     fine = [s for s in r.log.stages if s.phase == "full"]
     if r.ocp.verified_nrmse > r.problem.solver.explore_above:

@@ -11,10 +11,12 @@ Example::
         impact_velocity: {distribution: normal, std: 0.1 m/s}
         gap_offset: {distribution: normal, std: 5 um}          # machining: the whole shaft
         gap_waviness: {distribution: normal, std: 3 um, wavelength: 20 mm}
-      acceptance:
+      acceptance:                   # shockopt.criteria.CRITERIA, one row each
         nrmse: 8 %
         peak_error: 10 %            # |peak force / target peak - 1|
-        time_to_peak_error: 0.2 ms  # optional
+        time_to_peak_error: 0.2 ms  # optional, as the ones below
+        impulse_error: 5 %          # |impulse / target impulse - 1|
+        pulse_duration_error: 0.5 ms
 
 Every input is a model value (``model:`` key; ``oil_temperature`` needs the model's own
 nominal one and an absolute spread, e.g. ``std: 3 K``) or ``gap_offset`` (added to h(s)) or
@@ -32,12 +34,14 @@ from pydantic import (
     Field,
     PrivateAttr,
     Strict,
+    create_model,
     field_validator,
 )
 
 from shockopt.config.fields import Q, Temperature
 from shockopt.config.fields import StrictModel as _Strict
 from shockopt.config.units import short, to_si
+from shockopt.criteria import CRITERIA, met
 from shockopt.physics.parameters import BY_KEY, PARAMETERS
 
 GAP_INPUTS = ("gap_offset", "gap_waviness")
@@ -70,20 +74,20 @@ class Spread(_Strict):
         return self._width
 
 
-class Acceptance(_Strict):
-    nrmse: Q("", gt=0) = 0.08
-    peak_error: Q("", gt=0) = 0.10
-    time_to_peak_error: Q("s", gt=0) | None = None
-
+class _AcceptanceRules(_Strict):
     def met_by(self, m: dict) -> bool:
         """A run's metrics (simulation_metrics keys) within the criteria, and inside the
-        target's corridor when they hold its excursion."""
-        ok = m["nrmse"] <= self.nrmse and abs(m["peak_error"]) <= self.peak_error
-        if self.time_to_peak_error is not None:
-            ok = ok and abs(m["time_to_peak_error_s"]) <= self.time_to_peak_error
-        if m.get("corridor_excursion") is not None:  # the target has a corridor
-            ok = ok and m["corridor_excursion"] <= 0.0
-        return bool(ok)
+        target's corridor when they hold its excursion (:func:`shockopt.criteria.met`)."""
+        return met(self.model_dump(), m)
+
+
+#: ``tolerances.acceptance``: one bound per :data:`shockopt.criteria.CRITERIA` row (a
+#: number in SI or a quantity, e.g. ``8 %``, ``0.2 ms``), the row's default when absent
+Acceptance = create_model(
+    "Acceptance",
+    __base__=_AcceptanceRules,
+    **{c.key: (Q(c.unit, gt=0) | None, c.default) for c in CRITERIA},
+)
 
 
 class VelocityRange(_Strict):

@@ -29,6 +29,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 from shockopt.config.schema import Problem
+from shockopt.criteria import Verdict, verdict_of
 from shockopt.errors import Failure
 from shockopt.optimal.attainability import Check, check_target
 from shockopt.optimal.base import OcpResult
@@ -97,6 +98,21 @@ class DesignResult:
         )
 
     @property
+    def verdict(self) -> Verdict:
+        """The one verdict (:mod:`shockopt.criteria`): the verified run against every
+        acceptance criterion (the problem's ``tolerances.acceptance``, else the
+        defaults; the target's corridor), every design limit and, for a part shared by
+        scenarios, every scenario.  Not met without a verified run."""
+        if self.verified is None:
+            return Verdict(reason=f"no verified part ({self.status})")
+        from shockopt.output.record import acceptance_of
+
+        acc = acceptance_of(self.problem)
+        scenarios = [(v["name"], v["metrics"], v["limit_violations"]) for v in self.scenarios]
+        limits = self.verified.trajectory.summary["limits"]
+        return verdict_of(acc, self.verified.metrics, limits, scenarios, acc["corridor"])
+
+    @property
     def criteria(self) -> list[dict]:
         """The report's first page as rows: every acceptance criterion and design limit
         (what, required, value, margin, ok) on the verified run ([] without one)."""
@@ -106,10 +122,8 @@ class DesignResult:
 
     @property
     def met(self) -> bool:
-        """A design whose verified run meets every criterion and limit (``criteria``)."""
-        from shockopt.output.document import verdict
-
-        return self.ok and self.verified is not None and verdict(self.summary())[0]
+        """A design whose verified run meets every criterion and limit (:attr:`verdict`)."""
+        return self.ok and self.verdict.met
 
     def compare_profile(self, path, part) -> None:
         """Verify a user's part (a Profile read from ``path``) with the same values as the

@@ -19,6 +19,7 @@ import numpy as np
 
 from shockopt.config.schema import Problem
 from shockopt.config.tolerances import GAP_INPUTS, TolerancesSpec
+from shockopt.criteria import rules
 from shockopt.physics.shaft import Profile
 from shockopt.simulation.simulate import Gap
 
@@ -120,14 +121,9 @@ class ToleranceResult:
 
     def criteria(self) -> list[str]:
         """The acceptance criteria, as the report and the command line state them."""
-        a = self.spec.acceptance
-        out = [f"nrmse <= {a.nrmse * 100:g} %", f"|peak error| <= {a.peak_error * 100:g} %"]
-        if a.time_to_peak_error is not None:
-            out.append(f"|time-to-peak error| <= {a.time_to_peak_error * 1e3:g} ms")
         corridor = self.problem.curve.corridor
-        if corridor is not None:
-            out.append(f"inside the target's corridor ({corridor.describe()})")
-        return out
+        described = None if corridor is None else corridor.describe()
+        return rules(self.spec.acceptance.model_dump(), described)
 
     @property
     def yield_fraction(self) -> float:

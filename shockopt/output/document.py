@@ -17,7 +17,7 @@ from pathlib import Path
 
 import numpy as np
 
-from shockopt.config.tolerances import Acceptance
+from shockopt.criteria import verdict_of
 from shockopt.output.pdf import print_pdf
 
 #: limit key -> (label, factor to the unit, unit)
@@ -65,72 +65,42 @@ def _fmt(v, f=1.0, spec=".3g") -> str:
 
 def verdict(summary: dict) -> tuple[bool, list[dict]]:
     """Whether the verified run meets every acceptance criterion and design limit (and,
-    for a part designed for several scenarios, in every scenario), and one row per
-    criterion (what, required, verified, margin, ok)."""
-    rows = _criterion_rows(summary["acceptance"], summary["verified"])
-    rows += _scenario_rows(summary)
-    rows += _limit_rows(summary["limits"])
-    return all(r["ok"] for r in rows), rows
-
-
-def _criterion_rows(a: dict, v: dict) -> list[dict]:
+    for a part designed for several scenarios, in every scenario): summary.json's
+    ``verdict`` (judged again by :mod:`shockopt.criteria` for a folder written before
+    it had one), and one row per criterion (what, required, value, margin, ok)."""
+    v = summary.get("verdict") or _judged_again(summary)
     rows = [
         {
-            "what": "nrmse",
-            "required": f"<= {a['nrmse'] * 100:g} % of peak",
-            "value": f"{v['nrmse'] * 100:.2f} %",
-            "margin": f"{(a['nrmse'] - v['nrmse']) * 100:+.2f} pts",
-            "ok": v["nrmse"] <= a["nrmse"],
-        },
-        {
-            "what": "peak error",
-            "required": f"within +-{a['peak_error'] * 100:g} %",
-            "value": f"{v['peak_error'] * 100:+.2f} %",
-            "margin": f"{(a['peak_error'] - abs(v['peak_error'])) * 100:+.2f} pts",
-            "ok": abs(v["peak_error"]) <= a["peak_error"],
-        },
+            "what": j["label"],
+            "required": j["required"],
+            "value": j["shown_value"],
+            "margin": j["shown_margin"],
+            "ok": j["ok"],
+        }
+        for j in v["criteria"]
     ]
-    if a.get("time_to_peak_error") is not None:
-        e, lim = v["time_to_peak_error_s"], a["time_to_peak_error"]
-        rows.append(
-            {
-                "what": "time-to-peak error",
-                "required": f"within +-{lim * 1e3:g} ms",
-                "value": f"{e * 1e3:+.3f} ms",
-                "margin": f"{(lim - abs(e)) * 1e3:+.3f} ms",
-                "ok": abs(e) <= lim,
-            }
-        )
-    if a.get("corridor") is not None:
-        x = v.get("corridor_excursion") or 0.0
-        rows.append(
-            {
-                "what": "corridor",
-                "required": f"inside ({a['corridor']})",
-                "value": "inside" if x <= 0 else f"outside by {x * 100:.2f} % of peak",
-                "margin": "-",
-                "ok": x <= 0,
-            }
-        )
-    return rows
-
-
-def _scenario_rows(summary: dict) -> list[dict]:
-    a, rows = summary["acceptance"], []
-    criteria = Acceptance(**{k: a[k] for k in Acceptance.model_fields})
-    for sc in summary.get("scenarios") or []:  # one part for all: each must meet them too
-        m = sc["verified"]
-        good = criteria.met_by(m)
+    for sc in v["scenarios"]:  # one part for all: each must meet them too
         rows.append(
             {
                 "what": f"scenario {sc['name']}",
                 "required": "the criteria above, limits",
-                "value": f"{m['nrmse'] * 100:.2f} %, {m['peak_error'] * 100:+.2f} %",
+                "value": ", ".join(j["shown_value"] for j in sc["criteria"]),
                 "margin": "-",
-                "ok": bool(good and not sc["limit_violations"]),
+                "ok": sc["met"],
             }
         )
-    return rows
+    rows += _limit_rows(summary["limits"])
+    return bool(v["met"]), rows
+
+
+def _judged_again(summary: dict) -> dict:
+    a = summary["acceptance"]
+    scenarios = [
+        (sc["name"], sc["verified"], sc["limit_violations"])
+        for sc in summary.get("scenarios") or []
+    ]
+    judged = verdict_of(a, summary["verified"], summary["limits"], scenarios, a.get("corridor"))
+    return judged.as_dict()
 
 
 def _limit_rows(limits: dict) -> list[dict]:

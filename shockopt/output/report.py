@@ -361,9 +361,31 @@ def backoff_text(backoff: dict) -> str:
     )
 
 
+def verdict_md(verdict: dict) -> str:
+    """The verdict (summary.json's ``verdict``) and its criteria as a table."""
+    head = (
+        "**Verdict: MEETS every acceptance criterion and design limit.**"
+        if verdict["met"]
+        else "**Verdict: DOES NOT MEET** (" + "; ".join(verdict["missed"]) + ")."
+    )
+    rows = [
+        f"| {j['label']} | {j['required'].replace('|', chr(92) + '|')} | {j['shown_value']} | "
+        f"{j['shown_margin']} | {'yes' if j['ok'] else 'NO'} |"
+        for j in verdict["criteria"]
+    ]
+    rows += [
+        f"| scenario {sc['name']} | the criteria above, limits | "
+        f"{', '.join(j['shown_value'] for j in sc['criteria'])} | - | "
+        f"{'yes' if sc['met'] else 'NO'} |"
+        for sc in verdict["scenarios"]
+    ]
+    table = "| criterion | required | verified | margin | met |\n|---|---|---:|---:|---|\n"
+    return f"{head}\n\n{table}" + "\n".join(rows) + "\n"
+
+
 def design_report(problem, summary, res, ver, rd, rev) -> str:
-    """report.md of a design: the problem and its assumptions, the solve, the match with
-    the target, the limits and the part."""
+    """report.md of a design: the verdict, the problem and its assumptions, the solve,
+    the match with the target, the limits and the part."""
     return (
         _problem_md(problem, summary)
         + _solver_md(problem, summary, res)
@@ -378,6 +400,7 @@ def _problem_md(problem, summary) -> str:
 
 Status: **{summary["status"]}**. Problem file: `{problem.source}`.
 
+{verdict_md(summary["verdict"])}
 ## Problem
 
 ```
@@ -575,15 +598,17 @@ Where the run leaves the model's assumptions:
     )
 
 
-def reverse_report(problem, rd, ver, status: str = "converged") -> str:
+def reverse_report(problem, rd, ver, status: str = "converged", judged=None) -> str:
+    """report.md of the reverse method's profile (``judged``: summary.json's verdict)."""
     notes = "\n".join(f"- {n}" for n in rd.notes) or "- none"
     verdict = (
         "\n**The verified run breaks a limit: this profile is NOT accepted.**\n"
         if status == "limit_violated"
         else ""
     )
+    judged = "" if judged is None else "\n" + verdict_md(judged)
     return f"""# Reverse method (paper Sec. 4): {problem.name}
-{verdict}
+{verdict}{judged}
 Mass split from the target impulse and momentum, eqs. (47)-(49): moving block
 {rd.moving_mass:.1f} kg, fixed block {rd.fixed_mass:.1f} kg (recoil impulse
 {rd.recoil_impulse * 1e-3:.3f} kN s).
@@ -621,6 +646,6 @@ def report_for(r, summary: dict | None = None) -> str:
             "No core-shaft profile was produced: this is not a design.\n"
         )
     if r.method == "reverse":
-        return reverse_report(r.problem, r.reverse, r.verified, r.status)
+        return reverse_report(r.problem, r.reverse, r.verified, r.status, r.verdict.as_dict())
     summary = r.summary() if summary is None else summary
     return design_report(r.problem, summary, r.ocp, r.verified, r.reverse, r.baseline)

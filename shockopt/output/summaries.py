@@ -23,6 +23,7 @@ def design_summary(r) -> dict:
     else:
         out = _optimal(r)
     out["acceptance"] = acceptance_of(r.problem)
+    out["verdict"] = r.verdict.as_dict()
     return out
 
 

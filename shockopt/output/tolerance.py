@@ -7,16 +7,21 @@ from pathlib import Path
 
 import numpy as np
 
+from shockopt.criteria import CRITERIA, bounds_of
 from shockopt.folders import atomic_dir, write_json
 from shockopt.physics.parameters import BY_KEY
 
-#: (metric key, axis label, factor to the label's unit, acceptance key)
-HISTOGRAMS = (
-    ("nrmse", "nrmse [% of target peak]", 100.0, "nrmse"),
-    ("peak_error", "peak error [%]", 100.0, "peak_error"),
-    ("time_to_peak_error_s", "time-to-peak error [ms]", 1e3, "time_to_peak_error"),
-    ("corridor_excursion", "outside the corridor [% of target peak]", 100.0, None),
-)
+#: the criteria whose spread is shown whether or not they are judged
+ALWAYS_SHOWN = ("nrmse", "peak_error", "time_to_peak_error")
+CORRIDOR = ("corridor_excursion", "outside the corridor [% of target peak]", 100.0, None)
+
+
+def histograms(acceptance: dict) -> list[tuple]:
+    """(metric key, axis label, factor to the label's unit, criterion or None) of every
+    criterion judged by ``acceptance`` or always shown, and the corridor's excursion."""
+    judged = bounds_of(acceptance)
+    shown = [c for c in CRITERIA if c.key in judged or c.key in ALWAYS_SHOWN]
+    return [(c.metric, c.axis_label, c.factor, c) for c in shown] + [CORRIDOR]
 
 
 def input_label(key: str) -> tuple[str, float]:
@@ -77,25 +82,22 @@ def _histograms(path: Path, r) -> None:
     from shockopt.plotting import figure
 
     ok = [row for row in r.rows if not row["error"]]
-    a = r.spec.acceptance.model_dump()
-    shown = [h for h in HISTOGRAMS if h[0] in r.metrics]
+    a = bounds_of(r.spec.acceptance.model_dump())
+    shown = [h for h in histograms(a) if h[0] in r.metrics]
     size = (3.7 * len(shown), 3.6)
     with figure(path, 1, len(shown), figsize=size, squeeze=False) as (fig, axes):
-        for ax, (key, label, f, acc) in zip(axes[0], shown, strict=True):
+        for ax, (key, label, f, c) in zip(axes[0], shown, strict=True):
             v = np.array([row[key] for row in ok]) * f
             step = r.problem.simulation.output_step * f  # times are on the output grid
-            bins = (
-                np.arange(v.min() - step / 2, v.max() + step, step)
-                if acc == "time_to_peak_error"
-                else 40
-            )
+            on_grid = c is not None and c.shown == "ms"
+            bins = np.arange(v.min() - step / 2, v.max() + step, step) if on_grid else 40
             ax.hist(
                 v, bins=bins, histtype="stepfilled", color="tab:blue", alpha=0.8, label="samples"
             )
             ax.axvline(r.nominal[key] * f, color="k", lw=1.5, label="nominal values")
-            limit = a.get(acc) if acc else None
+            limit = a.get(c.key) if c is not None else None
             if limit is not None:
-                lo = 0 if key == "nrmse" else -limit * f
+                lo = -limit * f if c.two_sided else 0
                 for x in {lo, limit * f} - {0}:
                     ax.axvline(x, color="r", ls="--", lw=1.2)
                 ax.plot([], [], "r--", label="acceptance")
@@ -164,7 +166,7 @@ def tolerance_report(r, summary: dict) -> str:
         lines.append(f"| {label} | {s.distribution} | {kind} {width} |")
     lines += ["", "## Metrics over the samples", ""]
     lines += ["| metric | nominal | 5 % | median | 95 % |", "|---|---:|---:|---:|---:|"]
-    for key, label, f, _ in HISTOGRAMS:
+    for key, label, f, _ in histograms(r.spec.acceptance.model_dump()):
         st = summary["metrics"].get(key)
         if key not in r.metrics:
             continue

@@ -1,0 +1,240 @@
+"""The acceptance criteria: one registry row each, judged once into a verdict.
+
+A criterion bounds one metric of a run (the keys of
+:func:`shockopt.simulation.metrics.match_metrics`): ``nrmse <= bound``, or
+``|metric| <= bound`` for the signed errors.  Its bound is the problem file's
+``tolerances.acceptance.<key>`` (its default when the file gives none; a criterion whose
+default is None is judged only where a file sets it).  The corridor is the target's own
+(``target.corridor``): judged whenever the run's metrics hold its excursion.
+
+A new criterion is one :data:`CRITERIA` row: the problem-file key
+(``tolerances.acceptance``, see :class:`shockopt.config.tolerances.Acceptance`), the
+verdict of designs and of the tolerance analysis, summary.json's ``verdict`` block and
+both reports read it from here.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+from dataclasses import asdict, dataclass
+
+#: a report unit -> (the SI unit of a bound in a problem file, factor from SI, format)
+UNITS = {"%": ("", 100.0, ".2f"), "ms": ("s", 1e3, ".3f")}
+
+
+@dataclass(frozen=True)
+class Criterion:
+    """One row: ``key`` in ``tolerances.acceptance``, the ``metric`` it bounds (SI), its
+    ``label``, the report's unit (``shown``, a :data:`UNITS` key), its default bound
+    (None: judged only when a file gives one) and whether the metric is a signed error
+    bounded in magnitude (``two_sided``); ``of`` what a percentage is of, in axis labels."""
+
+    key: str
+    metric: str
+    label: str
+    shown: str
+    default: float | None = None
+    two_sided: bool = True
+    of: str = ""
+
+    @property
+    def axis_label(self) -> str:
+        """'nrmse [% of target peak]', 'time-to-peak error [ms]'."""
+        return f"{self.label} [{self.shown}{' ' + self.of if self.of else ''}]"
+
+    @property
+    def factor(self) -> float:
+        """From SI to the report's unit."""
+        return UNITS[self.shown][1]
+
+    @property
+    def unit(self) -> str:
+        """The bound's SI unit (a problem file may give it in any unit of its kind)."""
+        return UNITS[self.shown][0]
+
+    def show(self, value: float, signed: bool = False, points: bool = False) -> str:
+        """A value (SI) in the report's unit, with it: '4.69 %', '+0.120 ms' (``points``:
+        a difference of percentages in percentage points, 'pts')."""
+        spec = UNITS[self.shown][2]
+        unit = "pts" if points and self.shown == "%" else self.shown
+        return f"{value * self.factor:{'+' if signed else ''}{spec}} {unit}"
+
+    def rule(self, bound: float) -> str:
+        """The rule in words, in the report's unit: 'nrmse <= 8 %'."""
+        lhs = f"|{self.label}|" if self.two_sided else self.label
+        return f"{lhs} <= {bound * self.factor:g} {self.shown}"
+
+    def margin(self, bound: float, value: float) -> float:
+        """How far inside its bound the value is (SI; negative: outside)."""
+        return bound - (abs(value) if self.two_sided else value)
+
+
+CRITERIA: tuple[Criterion, ...] = (
+    Criterion("nrmse", "nrmse", "nrmse", "%", 0.08, two_sided=False, of="of target peak"),
+    Criterion("peak_error", "peak_error", "peak error", "%", 0.10),
+    Criterion("time_to_peak_error", "time_to_peak_error_s", "time-to-peak error", "ms"),
+    Criterion("impulse_error", "impulse_error", "impulse error", "%"),
+    Criterion("pulse_duration_error", "duration_error_s", "pulse duration error", "ms"),
+)
+BY_KEY = {c.key: c for c in CRITERIA}
+#: the target's corridor (``target.corridor``): the run's excursion outside it, as a
+#: fraction of the peak, at most 0
+CORRIDOR_METRIC = "corridor_excursion"
+
+
+@dataclass(frozen=True)
+class Judged:
+    """One criterion on one run: its rule, the value and the margin (SI and as shown)."""
+
+    key: str
+    label: str
+    required: str
+    value: float
+    shown_value: str
+    margin: float
+    shown_margin: str
+    ok: bool
+
+    def as_dict(self) -> dict:
+        return asdict(self)
+
+
+def bounds_of(acceptance: Mapping) -> dict[str, float]:
+    """The bounds a verdict judges (key -> SI bound): the given ones, else the defaults;
+    a criterion with neither is left out."""
+    out = {}
+    for c in CRITERIA:
+        bound = acceptance.get(c.key, c.default)
+        if bound is not None:
+            out[c.key] = float(bound)
+    return out
+
+
+def judge(acceptance: Mapping, metrics: Mapping, corridor: str | None = None) -> list[Judged]:
+    """Every criterion of ``acceptance`` (a mapping of bounds, ``tolerances.acceptance``)
+    on a run's ``metrics``, then the corridor when the metrics hold its excursion
+    (``corridor``: its description, for the rule)."""
+    rows = []
+    for key, bound in bounds_of(acceptance).items():
+        c = BY_KEY[key]
+        value = float(metrics[c.metric])
+        margin = c.margin(bound, value)
+        shown, margin_shown = c.show(value, c.two_sided), c.show(margin, signed=True, points=True)
+        rows.append(
+            Judged(key, c.label, c.rule(bound), value, shown, margin, margin_shown, margin >= 0)
+        )
+    excursion = metrics.get(CORRIDOR_METRIC)
+    if excursion is not None:
+        x = float(excursion)
+        rule = "inside the target's corridor" + (f" ({corridor})" if corridor else "")
+        shown = "inside" if x <= 0 else f"outside by {x * 100:.2f} % of peak"
+        rows.append(
+            Judged("corridor", "corridor", rule, x, shown, -x, f"{-x * 100:+.2f} pts", x <= 0)
+        )
+    return rows
+
+
+def met(acceptance: Mapping, metrics: Mapping) -> bool:
+    """Whether a run's metrics meet every criterion (and its corridor)."""
+    return all(j.ok for j in judge(acceptance, metrics))
+
+
+def rules(acceptance: Mapping, corridor: str | None = None) -> list[str]:
+    """The criteria in words, as reports and the command line state them."""
+    out = [BY_KEY[k].rule(b) for k, b in bounds_of(acceptance).items()]
+    if corridor is not None:
+        out.append(f"inside the target's corridor ({corridor})")
+    return out
+
+
+@dataclass(frozen=True)
+class ScenarioVerdict:
+    """One scenario of a part shared by several: its criteria and its broken limits."""
+
+    name: str
+    criteria: tuple[Judged, ...]
+    broken_limits: tuple[str, ...]
+
+    @property
+    def met(self) -> bool:
+        return all(j.ok for j in self.criteria) and not self.broken_limits
+
+
+@dataclass(frozen=True)
+class Verdict:
+    """Whether a verified run meets: every criterion, every design limit and, for a part
+    shared by scenarios, every scenario's criteria and limits.  ``reason`` says why not
+    when there is no run to judge (a failed solve, an unattainable target)."""
+
+    criteria: tuple[Judged, ...] = ()
+    limits: Mapping = None  # the verified run's limits: key -> {value, limit, margin, ok, ...}
+    scenarios: tuple[ScenarioVerdict, ...] = ()
+    reason: str = ""
+
+    @property
+    def broken_limits(self) -> list[str]:
+        return [k for k, lim in (self.limits or {}).items() if not lim["ok"]]
+
+    @property
+    def criteria_met(self) -> bool:
+        """Every acceptance criterion holds, in every scenario (the limits aside)."""
+        if self.reason:
+            return False
+        return all(j.ok for j in self.criteria) and all(
+            j.ok for s in self.scenarios for j in s.criteria
+        )
+
+    @property
+    def met(self) -> bool:
+        return (
+            self.criteria_met
+            and not self.broken_limits
+            and not any(s.broken_limits for s in self.scenarios)
+        )
+
+    @property
+    def missed(self) -> list[str]:
+        """What fails, in words (empty when met)."""
+        out = [f"{j.label} {j.shown_value} ({j.required})" for j in self.criteria if not j.ok]
+        out += [f"limit {k}" for k in self.broken_limits]
+        for s in self.scenarios:
+            out += [f"scenario {s.name}: {j.label} {j.shown_value}" for j in s.criteria if not j.ok]
+            out += [f"scenario {s.name}: limit {k}" for k in s.broken_limits]
+        return out if not self.reason else [self.reason]
+
+    def as_dict(self) -> dict:
+        """summary.json's ``verdict`` block."""
+        return {
+            "met": self.met,
+            "missed": self.missed,
+            "criteria": [j.as_dict() for j in self.criteria],
+            "broken_limits": self.broken_limits,
+            "scenarios": [
+                {
+                    "name": s.name,
+                    "met": s.met,
+                    "criteria": [j.as_dict() for j in s.criteria],
+                    "broken_limits": list(s.broken_limits),
+                }
+                for s in self.scenarios
+            ],
+        }
+
+
+def verdict_of(
+    acceptance: Mapping,
+    metrics: Mapping,
+    limits: Mapping,
+    scenarios=(),
+    corridor: str | None = None,
+) -> Verdict:
+    """The verdict of a verified run: ``metrics`` and ``limits`` as summary.json holds
+    them; ``scenarios``: (name, metrics, broken limits) of each scenario of a shared part."""
+    return Verdict(
+        tuple(judge(acceptance, metrics, corridor)),
+        dict(limits),
+        tuple(
+            ScenarioVerdict(name, tuple(judge(acceptance, m, corridor)), tuple(broken))
+            for name, m, broken in scenarios
+        ),
+    )
