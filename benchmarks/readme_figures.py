@@ -104,7 +104,10 @@ def render(root: Path = ROOT) -> str:
             f"{_pct(-min(r['verified']['peak_error'] for r in low), '.1f')} % low, outside the "
             "default +-10 %: the worst-case objective weighs the nrmse, not the peak."
             if low
-            else "Every scenario's peak is within the default +-10 %."
+            else "Every scenario's peak is within the default +-10 % (each scenario's peak "
+            "is held in the band less design.margin by rows of the shared NLP), so the part "
+            f"meets the criteria in all nine: verdict "
+            f"{'MEETS' if rob['verdict']['met'] else 'DOES NOT MEET'}."
         ),
         "",
         f"Tolerance analysis of the reference part (`problems/tolerance.yaml`): yield "

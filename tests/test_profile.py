@@ -197,14 +197,19 @@ def test_a_mean_over_pad_batches_is_no_worse_than_the_nominal_part():
     """Three pad stiffnesses, mean objective (about 12 s): the shared part's mean nrmse^2,
     verified, is at most the nominal-only part's on the same scenarios (it is optimal for
     that mean, which starts at the nominal-only part; the margin is the shooting's
-    prediction error)."""
+    prediction error).  The peak band is 20 % (18 % aimed at): the nominal-only part
+    holds it in every scenario, so it is a feasible part of the shared NLP (with the
+    default 10 % the soft pad's peak, 13 % low, is not, and the shared part gives up fit
+    to hold it: test_shooting.py)."""
     pr = Problem(
         solver={"transcription": "profile"},
         design={"robust": "mean"},
         scenarios={"grid": {"pad_stiffness": [0.9, 1.0, 1.1]}},
+        tolerances={"acceptance": {"peak_error": 0.2}},
     )
     r = design(pr, baseline=False)
     assert r.status == "converged", r.message
+    assert all(abs(v["metrics"]["peak_error"]) <= 0.18 for v in r.nominal_only)
     shared = np.mean([v["metrics"]["nrmse"] ** 2 for v in r.scenarios])
     alone = np.mean([v["metrics"]["nrmse"] ** 2 for v in r.nominal_only])
     assert shared <= alone * (1 + 1e-3)

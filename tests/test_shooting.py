@@ -176,3 +176,45 @@ def test_robust_yaml_holds_nine_scenarios_from_its_exported_part(tmp_path):
     top = sorted(fits.values())
     assert top[-1] <= 0.060 and fits["K x1 k_p x1"] <= 0.044
     assert top[-1] - top[-2] <= 5e-4
+
+
+def test_a_shared_part_meets_the_peak_band_in_every_scenario():
+    """Soft and hard pads (pad stiffness x 0.9 and x 1.1): the part designed for the
+    nominal values alone misses the peak band on the soft pad (its peak about 13 % low
+    against |peak error| <= 10 %); the shared part, whose NLP holds each scenario's peak
+    in the band less design.margin (10 % of it: 9 %), meets every criterion in both,
+    verified with each scenario's values."""
+    pr = Problem(
+        solver={"transcription": "profile"},
+        design={"robust": "worst"},
+        scenarios={"grid": {"pad_stiffness": [0.9, 1.1]}},
+    )
+    r = design(pr, baseline=False)
+    assert r.status == "converged", r.message
+    soft = min(r.nominal_only, key=lambda v: v["metrics"]["peak_error"])
+    assert soft["metrics"]["peak_error"] < -0.10
+    # predicted (the optimizer's smooth pad) within the aimed band, verified within the bound
+    band = 0.10 * (1 - pr.design.margin)
+    for sc in r.ocp.scenarios:
+        assert abs(sc["F_n"].max() / pr.curve.peak - 1) <= band + 1e-6, sc["name"]
+    for v in r.scenarios:
+        assert abs(v["metrics"]["peak_error"]) <= 0.10, (v["name"], v["metrics"])
+    assert r.verdict.met and all(s.met for s in r.verdict.scenarios)
+
+
+def test_a_band_no_part_can_hold_falls_back_to_the_part_without_it():
+    """Pads half and one and a half as stiff with the peak held within 1 %: no shared
+    part holds that in both, so the shared solve without the acceptance rows gives the
+    part, the log says so, and the verdict says DOES NOT MEET."""
+    pr = Problem(
+        solver={"transcription": "profile"},
+        design={"robust": "worst"},
+        scenarios={"grid": {"pad_stiffness": [0.5, 1.5]}},
+        tolerances={"acceptance": {"peak_error": 0.01}},
+    )
+    r = design(pr, baseline=False)
+    assert r.status == "converged", r.message
+    assert r.log.fallback and "without those rows" in r.log.fallback
+    labels = [s.label for s in r.log.stages]
+    assert any(label.endswith("without the acceptance rows") for label in labels)
+    assert not r.verdict.met

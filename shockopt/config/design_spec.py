@@ -52,6 +52,10 @@ class DesignSpec(_Strict):
     recut_table: Any = None  # filled on load: (stroke_m, gap_m) rows of that part
     # several scenarios: the worst scenario's fit (epigraph) or their weighted mean
     robust: Literal["worst", "mean"] = "worst"
+    # the part shared by scenarios meets the acceptance criteria in each (their peak
+    # band and nrmse bound are rows of its NLP) with this fraction of each band kept in
+    # reserve: 0.1 aims at |peak error| <= 9 % for a bound of 10 %
+    margin: Q("", ge=0, lt=1) = 0.1
     end_time: Literal["target", "free"] = "target"
     end_time_bounds: tuple[Q("s", gt=0), Q("s", gt=0)] | None = None
     free: dict[str, Any] = Field(default_factory=dict)

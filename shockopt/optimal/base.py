@@ -47,7 +47,8 @@ Capabilities (class attributes)
 ``refinable``: has ``mesh``, ``deg`` and ``on_mesh(mesh)`` for the error-controlled
 refinement; ``tightenable``: has ``tighten(factors)`` (the limits back-off);
 ``curvature_retry``: a failed start from a coarse solution is retried with
-``near_solution``.
+``near_solution``; ``aimed``: the acceptance bounds its NLP holds as rows (None: none),
+``unaimed()`` the same transcription without them (a fallback when they cannot hold).
 """
 
 from __future__ import annotations
@@ -167,8 +168,12 @@ class Transcription:
     refinable: bool = False
     tightenable: bool = False
     curvature_retry: bool = False
+    aimed: dict | None = None
     mesh: np.ndarray | None = None
     pad_text: str = ""
+
+    def unaimed(self) -> Transcription:
+        return self
 
     def __init__(self, formulation: Formulation, solver) -> None:
         raise NotImplementedError

@@ -29,6 +29,7 @@ import casadi as ca
 import numpy as np
 
 from shockopt.config.schema import Problem
+from shockopt.criteria import bounds_of
 from shockopt.physics.model import closing_speed, state, stroke
 from shockopt.physics.parameters import BY_KEY, PARAM_NAMES, apply_free
 
@@ -123,6 +124,15 @@ class Formulation:
     @property
     def F_ref(self) -> float:
         return self.problem.curve.peak
+
+    def aimed_bounds(self) -> dict[str, float]:
+        """The acceptance bounds a design aims at (``tolerances.acceptance``, else the
+        defaults; :func:`shockopt.criteria.bounds_of`), each with ``design.margin`` of it
+        kept in reserve."""
+        pr = self.problem
+        given = {} if pr.tolerances is None else pr.tolerances.acceptance.model_dump()
+        keep = 1.0 - pr.design.margin
+        return {k: b * keep for k, b in bounds_of(given).items()}
 
     @property
     def regularization(self) -> float:

@@ -75,12 +75,16 @@ ADJOINT_CHUNKS = 20
 # control and an absolute tolerance ADJOINT_ATOL x ATOL on its states make it 1.5x cheaper
 # at the same error against a tight-tolerance adjoint (fit 0.3 %, pressure aggregate 3 %)
 ADJOINT_ATOL = 100.0
-# SQP with a BFGS Hessian and CasADi's own QP solver.  IPOPT with a limited-memory
-# Hessian jumped far from the start (steps of 2 in ln h) and lost the epigraph.
+# SQP with a BFGS Hessian and DAQP (a dual active-set QP solver CasADi ships).  IPOPT
+# with a limited-memory Hessian jumped far from the start (steps of 2 in ln h) and lost
+# the epigraph.  CasADi's own qrqp left the variable bounds by 1e-4 once the per-shot
+# velocities met theirs (robust.yaml with its acceptance rows: "search direction too
+# small" after 210 iterations, 146 s); DAQP converged there in 21 iterations (qpOASES and
+# HiGHS too, but they print to the terminal)
 SQP_OPTIONS = {
     "hessian_approximation": "limited-memory",
-    "qpsol": "qrqp",
-    "qpsol_options": {"print_iter": False, "print_header": False, "error_on_fail": False},
+    "qpsol": "daqp",
+    "qpsol_options": {"error_on_fail": False},
     "tol_pr": 1e-7,  # the rows are scaled (limits 1)
     # the fits are nrmse^2 ~ 3e-3: at 1e-4 a 1 % change of the gap anywhere changes
     # them by < 1e-6 (0.05 %); below it the steps chase CVODES's gradient error
@@ -108,7 +112,7 @@ class ProfileShooting(Transcription):
     meshed = False  # no intervals: no mesh continuation
     pad_text = "In the optimizer the pad force is max(0, k d + c d') rounded over 5 kN"
 
-    def __init__(self, formulation: Formulation, solver):
+    def __init__(self, formulation: Formulation, solver, aim: bool = True):
         self.formulation, self.solver = formulation, solver
         self.model = formulation.problem.model.shock  # the scenarios share its submodels
         durations = [sc.problem.curve.duration for sc in formulation.scenarios]
@@ -117,6 +121,12 @@ class ProfileShooting(Transcription):
         self.spline = StrokeSpline(solver.profile_knots, d.stroke_limit)
         self.ln_bounds = (np.log(d.gap_min / H_SCALE), np.log(d.gap_max / H_SCALE))
         self.worst = len(formulation.scenarios) > 1 and d.robust == "worst"
+        # a part shared by scenarios aims at the acceptance criteria in each: its peak in
+        # the band (the peak force a path, the force at the target's peak time a row) and
+        # its nrmse below the bound, each with design.margin of it in reserve
+        several = len(formulation.scenarios) > 1
+        self.aimed = formulation.aimed_bounds() if aim and several else None
+        self.paths = PATHS + (("peak force",) if self.aimed else ())
         self.grid_tau = np.linspace(0.0, 1.0, OUTPUT_SAMPLES)
         weights = np.array([sc.weight for sc in formulation.scenarios])
         self.weights = weights / weights.sum()  # of the mean fit
@@ -152,11 +162,11 @@ class ProfileShooting(Transcription):
         return ca.vertcat(*[parts[k] for k in self.formulation.free])
 
     def _event(self, i, c, p):
-        """Scenario i's states (OUTPUT_SAMPLES, nx) and path values (len(PATHS), ...)
+        """Scenario i's states (OUTPUT_SAMPLES, nx) and path values (len(paths), ...)
         on the output grid for the coefficients c."""
-        F, path = self._integrator(i, True)
+        F, path, _ = self._integrator(i, True)
         x0 = np.append(self.model.initial_state(p[PARAM_NAMES.index("V0")]), 0.0)
-        xf = np.asarray(F(x0=x0, p=np.concatenate([c, p, np.zeros(len(PATHS))]))["xf"]).T
+        xf = np.asarray(F(x0=x0, p=np.concatenate([c, p, np.zeros(len(self.paths))]))["xf"]).T
         x = np.vstack([x0[None, :-1], xf[:, :-1]])
         return x, np.asarray(path(x.T, c, p))
 
@@ -185,14 +195,23 @@ class ProfileShooting(Transcription):
         for i, shift in enumerate(start):
             p = self._pfun[i](self._scaled(Ps, Pi[:, i]))
             x0 = ca.vertcat(self.model.initial_state(p[PARAM_NAMES.index("V0")]), 0.0)
-            js = [j for j in range(len(PATHS)) if (i, j) in active]
-            F = self._integrator(i, False)[0]
-            qf = F(x0=x0, p=ca.vertcat(c, p, shift))["qf"][[0, *[1 + j for j in js]], -1]
+            js = [j for j in range(len(self.paths)) if (i, j) in active]
+            F, _, at = self._integrator(i, False)
+            run = F(x0=x0, p=ca.vertcat(c, p, shift))
+            qf = run["qf"][[0, *[1 + j for j in js]], -1]
             fits.append(qf[0] * scale)
             rows += [
-                (PATHS[j], shift[j] + ca.log(ca.fmax(qf[1 + k], KS_FLOOR)) / KS_RHO, -np.inf, 0.0)
+                (
+                    self.paths[j],
+                    shift[j] + ca.log(ca.fmax(qf[1 + k], KS_FLOOR)) / KS_RHO,
+                    -np.inf,
+                    0.0,
+                )
                 for k, j in enumerate(js)
             ]
+            if self.aimed:
+                xs = run["xf"][: self.model.nx, :]
+                rows += self._criteria_rows(i, xs, at, c, p)
         mean = ca.dot(self.weights, ca.vertcat(*fits))
         v, t = ca.vertcat(c, Ps, ca.vec(Pi)), ca.MX.sym("t")
         rows.append(("mean-fit bound", t - mean, 0.0, np.inf))
@@ -207,6 +226,25 @@ class ProfileShooting(Transcription):
         g, names, lbg, ubg = stack_rows(rows)
         nlp = {"x": w, "f": J, "g": g}
         return nlp, names, lbg, ubg, ca.Function("fits", [v], [ca.vertcat(*fits) / scale])
+
+    def _criteria_rows(self, i, xs, at: dict, c, p) -> list:
+        """Scenario i's acceptance row (<= 0) from its states ``xs`` at the outputs ``at``
+        (index by name): the tracked force at the target's peak time at least (1 - band)
+        of its peak, a lower bound on the peak (conservative: the run's peak may come at
+        another time; the upper bound is the "peak force" path).  The nrmse has no row:
+        the objective (the worst or mean fit) aims at it, and a bound row beside the
+        epigraph left the SQP infeasible at the bound.  Nor has the time to peak: a
+        smooth max of the force outside its window below the force at the peak time was
+        infeasible (the breech curve's peak is flat: the max's smoothing offset is above
+        the drop within the window), and the force's slopes at the window's ends as
+        rows sent the SQP's steps out of bounds (robust.yaml, a 0.2 ms bound)."""
+        curve = self.formulation.scenarios[i].problem.curve
+        low = (1.0 - self.aimed["peak_error"]) * curve.peak
+        x = xs[:, at["peak"]]
+        h = ca.exp(self.spline.window_value(stroke(x), c, 0)) * H_SCALE
+        out = self.model.function("smooth")(x, h, p)
+        force = out[1] if self.formulation.tracked == "F_n" else out[2]
+        return [("peak at the target's peak time", 1.0 - force / low, -np.inf, 0.0)]
 
     # ------------------------------------------------------------------ solve
     def solve(
@@ -229,11 +267,14 @@ class ProfileShooting(Transcription):
         c, t0, iters = self.spline.fit(*guess.profile, *self.ln_bounds), time.perf_counter(), 0
         start = self._start(P, c)
         active = {
-            (i, j) for i, m in enumerate(start) for j in range(len(PATHS)) if m[j] > -PATH_MARGIN
+            (i, j)
+            for i, m in enumerate(start)
+            for j in range(len(self.paths))
+            if m[j] > -PATH_MARGIN
         }
         Ps = np.array([P[f.free.index(k)] for k in self.shared])
         Pi = np.tile([P[f.free.index(k)] for k in self.per_shot], (S, 1)).T
-        for _ in range(len(PATHS) + 1):
+        for _ in range(len(self.paths) + 1):
             fields, w = self._sqp(start, active, (c, Ps, Pi), verbose, SQP_SCALE)
             if fields["status"] != "converged":  # the scaled start can stall: go on unscaled
                 n_fast = fields["iterations"]
@@ -247,7 +288,7 @@ class ProfileShooting(Transcription):
             late = {
                 (i, j)
                 for i in range(S)
-                for j in range(len(PATHS))
+                for j in range(len(self.paths))
                 if (i, j) not in active and events[i][1][j].max() > 1.0
             }
             if fields["status"] != "converged" or not late:
@@ -256,6 +297,9 @@ class ProfileShooting(Transcription):
         return self._result(fields, c, Pv, [x for x, _ in events])
 
     # ------------------------------------------------------------ the contract
+    def unaimed(self) -> ProfileShooting:
+        return ProfileShooting(self.formulation, self.solver, aim=False)
+
     def guess_from(self, problem, start: Start) -> Guess:
         return Guess(None, None, None, dict(start.params), start.profile)
 
@@ -293,12 +337,15 @@ class ProfileShooting(Transcription):
         }
         t0 = time.perf_counter()
         solver = ca.nlpsol("shock_shooting", "sqpmethod", nlp, opts)
-        sol = solver(x0=w0, lbx=lbx, ubx=ubx, lbg=lbg, ubg=ubg)
+        try:
+            sol = solver(x0=w0, lbx=lbx, ubx=ubx, lbg=lbg, ubg=ubg)
+        except RuntimeError as e:  # an event CVODES could not integrate at a trial step
+            return _evaluation_failed({}, str(e), time.perf_counter() - t0), w_start
         st = solver.stats()
         if st.get("return_status") == "User_Requested_Stop":
             raise KeyboardInterrupt  # CasADi turned Ctrl-C into a solver status
         w, g = np.asarray(sol["x"]).ravel(), np.asarray(sol["g"]).ravel()
-        viol = violations_by_name(names, lbg, ubg, g, w, lbx, ubx, PATHS)
+        viol = violations_by_name(names, lbg, ubg, g, w, lbx, ubx, self.paths)
         w = np.clip(w, lbx, ubx)  # the QP may leave the bounds by ~1e-12
         Pi = w[n + Ps0.size : n + nP].reshape(Pi0.shape, order="F")
         return solver_fields(sol, st, time.perf_counter() - t0, viol), (
@@ -360,6 +407,22 @@ class ProfileShooting(Transcription):
         )
 
 
+def _evaluation_failed(stats: dict, error: str, elapsed: float) -> dict:
+    """The OcpResult fields of an SQP stopped by an event CVODES could not integrate."""
+    why = error.strip().splitlines()[-1][-160:]
+    return {
+        "dual_infeasibility": None,
+        "status": "failed",
+        "return_status": f"Evaluation_Failed ({why})",
+        "iterations": int(stats.get("iter_count", 0)),
+        "solve_time_s": elapsed,
+        "objective": float("nan"),
+        "violations": [],
+        "trend": {},
+        "progress": "failed",
+    }
+
+
 def _event_integrator(tr: ProfileShooting, problem, grid: bool):
     """CVODES over [0, horizon] for one target (see the module docstring)."""
     f, curve, H = tr.formulation, problem.curve, tr.horizon
@@ -373,8 +436,10 @@ def _event_integrator(tr: ProfileShooting, problem, grid: bool):
     target = ca.if_else(tau <= curve.duration, table(tau), 0.0)  # 0 after its end
     fit = ((out[f.tracked] - target) / curve.peak) ** 2 / curve.duration
     values = f.path_values(x, 0.0, H, out)
-    g = ca.vertcat(*[values[name] for name in PATHS])
-    shift = ca.SX.sym("shift", len(PATHS))
+    if tr.aimed:  # the peak's upper bound, (1 + band) x the target's peak
+        values["peak force"] = out[f.tracked] / ((1.0 + tr.aimed["peak_error"]) * curve.peak)
+    g = ca.vertcat(*[values[name] for name in tr.paths])
+    shift = ca.SX.sym("shift", len(tr.paths))
     ks = ca.exp(KS_RHO * ca.fmin(g - 1 - shift, KS_CLIP)) / (KS_TAU * H)
     dae = {
         "x": ca.vertcat(x, tau),
@@ -392,5 +457,10 @@ def _event_integrator(tr: ProfileShooting, problem, grid: bool):
         "augmented_options": {"quad_err_con": False, "abstol": ADJOINT_ATOL * ATOL},
     }
     out_t = (tr.grid_tau[1:] if grid else np.linspace(0, 1, ADJOINT_CHUNKS + 1)[1:]) * H
+    times = {"peak": curve.time_to_peak}  # an output there: a criterion's row reads it
+    if not grid:
+        out_t = np.union1d(out_t, list(times.values()))
+    at = {k: int(np.searchsorted(out_t, v)) for k, v in times.items()}
     path = ca.Function("path", [x, c, p], [g]).map(len(tr.grid_tau))
-    return ca.integrator("shock_shooting_event", "cvodes", dae, 0.0, out_t.tolist(), opts), path
+    F = ca.integrator("shock_shooting_event", "cvodes", dae, 0.0, out_t.tolist(), opts)
+    return F, path, at

@@ -285,6 +285,16 @@ def _solve_scenarios(problem: Problem, verbose: bool, policy) -> tuple[OcpResult
     progress.say(f"{label}: solving ...")
     res = tr.solve(tr.continue_from(res0, dict(res0.params)), verbose)
     record(log, stage_of(At(label, "scenarios", "shooting", "nominal part"), res, scenarios=n))
+    if res.status != "converged" and tr.aimed:  # the criteria cannot hold as rows
+        label += ", without the acceptance rows"
+        progress.say(f"{label}: solving ...")
+        tr = tr.unaimed()
+        res = tr.solve(tr.continue_from(res0, dict(res0.params)), verbose)
+        record(log, stage_of(At(label, "scenarios", "shooting", "nominal part"), res, scenarios=n))
+        log.fallback = (
+            "the part shared by the scenarios did not converge with each scenario's peak "
+            "held in the acceptance band (less design.margin): designed without those rows"
+        )
     return _with_totals(res, log)
 
 
