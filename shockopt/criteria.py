@@ -123,6 +123,8 @@ def judge(acceptance: Mapping, metrics: Mapping, corridor: str | None = None) ->
         rows.append(
             Judged(key, c.label, c.rule(bound), value, shown, margin, margin_shown, margin >= 0)
         )
+    if acceptance.get("srs") is not None:
+        rows.append(_srs_judged(acceptance["srs"], metrics))
     excursion = metrics.get(CORRIDOR_METRIC)
     if excursion is not None:
         x = float(excursion)
@@ -134,6 +136,32 @@ def judge(acceptance: Mapping, metrics: Mapping, corridor: str | None = None) ->
     return rows
 
 
+#: the run's SRS metrics (shockopt.output.srs.band_metrics) the SRS criterion reads
+SRS_METRICS = ("srs_inner_share", "srs_share_margin", "srs_outer_margin_db", "srs_worst_db")
+
+
+def srs_rule(band: Mapping) -> str:
+    (f0, f1), (ilo, ihi), (olo, ohi) = band["frequencies"], band["inner_db"], band["outer_db"]
+    return (
+        f"SRS (Q = {band['quality_factor']:g}, 1/{band['per_octave']}-octave points, "
+        f"{f0:g} Hz to {f1 / 1e3:g} kHz) within {ilo:+g}/{ihi:+g} dB of the target's on "
+        f">= {band['inner_share'] * 100:g} % of the points, within {olo:+g}/{ohi:+g} dB at all"
+    )
+
+
+def _srs_judged(band: Mapping, metrics: Mapping) -> Judged:
+    """The SRS criterion: the share of points in the inner band at least the required
+    one, and every point in the outer band; its margin is the smallest distance to the
+    outer band (dB) while the share holds, else the share's shortfall."""
+    share, short = metrics["srs_inner_share"], metrics["srs_share_margin"]
+    outer = metrics["srs_outer_margin_db"]
+    shown = f"{share * 100:.1f} % inside, worst {metrics['srs_worst_db']:+.2f} dB"
+    margin_shown = f"{outer:+.2f} dB to the outer band, share {short * 100:+.1f} pts"
+    ok = short >= 0 and outer >= 0
+    margin = outer if short >= 0 else short
+    return Judged("srs", "SRS", srs_rule(band), share, shown, margin, margin_shown, ok)
+
+
 def met(acceptance: Mapping, metrics: Mapping) -> bool:
     """Whether a run's metrics meet every criterion (and its corridor)."""
     return all(j.ok for j in judge(acceptance, metrics))
@@ -142,6 +170,8 @@ def met(acceptance: Mapping, metrics: Mapping) -> bool:
 def rules(acceptance: Mapping, corridor: str | None = None) -> list[str]:
     """The criteria in words, as reports and the command line state them."""
     out = [BY_KEY[k].rule(b) for k, b in bounds_of(acceptance).items()]
+    if acceptance.get("srs") is not None:
+        out.append(srs_rule(acceptance["srs"]))
     if corridor is not None:
         out.append(f"inside the target's corridor ({corridor})")
     return out
@@ -229,12 +259,14 @@ def verdict_of(
     corridor: str | None = None,
 ) -> Verdict:
     """The verdict of a verified run: ``metrics`` and ``limits`` as summary.json holds
-    them; ``scenarios``: (name, metrics, broken limits) of each scenario of a shared part."""
+    them; ``scenarios``: (name, metrics, broken limits) of each scenario of a shared part.
+    The SRS criterion is judged on the run itself (the scenarios' histories are not kept)."""
+    per_scenario = {**acceptance, "srs": None}
     return Verdict(
         tuple(judge(acceptance, metrics, corridor)),
         dict(limits),
         tuple(
-            ScenarioVerdict(name, tuple(judge(acceptance, m, corridor)), tuple(broken))
+            ScenarioVerdict(name, tuple(judge(per_scenario, m, corridor)), tuple(broken))
             for name, m, broken in scenarios
         ),
     )

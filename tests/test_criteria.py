@@ -6,8 +6,10 @@ drives its exit code, summary.json's ``verdict`` block and its report."""
 
 from __future__ import annotations
 
+import html
 import json
 
+import numpy as np
 import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
@@ -48,8 +50,9 @@ def test_a_criterion_holds_when_its_metric_is_within_its_bound(values, bounds, e
 
 
 def test_the_acceptance_grammar_is_the_registry():
-    """tolerances.acceptance has one key per row, with its default, in its unit."""
-    assert set(Acceptance.model_fields) == set(BY_KEY)
+    """tolerances.acceptance has one key per row, with its default, in its unit (and
+    the SRS band, a criterion of its own kind)."""
+    assert set(Acceptance.model_fields) == set(BY_KEY) | {"srs"}
     a = Acceptance()
     for c in CRITERIA:
         assert getattr(a, c.key) == c.default
@@ -99,3 +102,41 @@ def test_a_new_criterion_is_judged_from_the_problem_file_to_the_exit_code(tmp_pa
     assert "DOES NOT MEET" in (out / "report.html").read_text()
     again = verdict_of({**s["acceptance"], "impulse_error": 0.02}, s["verified"], s["limits"])
     assert again.met
+
+
+def test_the_srs_criterion_reads_a_scaled_history_exactly():
+    """The SRS is linear in the history: a run that is the target times a has the
+    target's SRS times a, 20 log10(a) dB at every point.  x1.2 (+1.58 dB) is inside the
+    inner band everywhere; x1.5 (+3.52 dB) is outside the inner band at every point
+    (share 0) but inside the outer one; x2.5 (+7.96 dB) is outside both."""
+    from shockopt.config.schema import Problem
+    from shockopt.config.tolerances import SrsBand
+    from shockopt.output.srs import criterion_metrics
+
+    pr, band = Problem(), SrsBand().model_dump()
+    t = np.arange(0.0, pr.curve.duration, 1e-5)
+    rule = {"nrmse": None, "peak_error": None, "srs": band}
+    for a, share, outer in ((1.2, 1.0, 6 - 20 * np.log10(1.2)), (1.5, 0.0, 6 - 20 * np.log10(1.5))):
+        m = criterion_metrics(pr, t, a * pr.curve.force(t), band)
+        assert m["srs_inner_share"] == share
+        assert m["srs_outer_margin_db"] == pytest.approx(outer, abs=1e-6)
+        assert m["srs_worst_db"] == pytest.approx(20 * np.log10(a), abs=1e-6)
+        (row,) = [j for j in judge(rule, m) if j.key == "srs"]
+        assert row.ok is (share >= 0.9)
+    m = criterion_metrics(pr, t, 2.5 * pr.curve.force(t), band)
+    assert m["srs_outer_margin_db"] < 0 and not met(rule, m)
+
+
+def test_an_srs_criterion_in_a_problem_file_is_judged_with_its_margin(tmp_path, run_cli):
+    """tolerances.acceptance.srs: {} (MIL-STD-810H's kind of band) on the reference: the
+    verdict has its row, with the margin in dB, in summary.json and on page one."""
+    path = tmp_path / "p.yaml"
+    path.write_text("name: reference\ntolerances:\n  acceptance: {srs: {}}\n")
+    out = tmp_path / "design"
+    code, _, _ = run_cli("design", path, "--out", out, "--no-pdf", "--quiet")
+    s = json.loads((out / "summary.json").read_text())
+    (row,) = [j for j in s["verdict"]["criteria"] if j["key"] == "srs"]
+    assert "dB to the outer band" in row["shown_margin"] and 0 <= row["value"] <= 1
+    assert code == (0 if s["verdict"]["met"] else 5)
+    assert row["required"].startswith("SRS (Q = 10, 1/12-octave points, 100 Hz to 10 kHz)")
+    assert row["required"] in html.unescape((out / "report.html").read_text())

@@ -36,6 +36,7 @@ from pydantic import (
     Strict,
     create_model,
     field_validator,
+    model_validator,
 )
 
 from shockopt.config.fields import Q, Temperature
@@ -74,6 +75,32 @@ class Spread(_Strict):
         return self._width
 
 
+class SrsBand(_Strict):
+    """``tolerances.acceptance.srs``: the force's shock response spectrum (maximax, Q =
+    ``quality_factor``)
+    against the target's at 1/``per_octave``-octave points over ``frequencies``: within
+    ``inner_db`` on at least ``inner_share`` of the points and within ``outer_db`` at
+    every one (MIL-STD-810H Method 516.8's kind of tolerance: -1.5/+3 dB on 90 %,
+    -3/+6 dB everywhere)."""
+
+    inner_db: tuple[float, float] = (-1.5, 3.0)
+    outer_db: tuple[float, float] = (-3.0, 6.0)
+    inner_share: Annotated[float, Field(gt=0, le=1)] = 0.9
+    frequencies: tuple[Q("Hz", gt=0), Q("Hz", gt=0)] = (100.0, 10e3)
+    per_octave: Annotated[int, Strict(), Field(ge=1, le=48)] = 12
+    quality_factor: Annotated[float, Field(gt=0.5, le=100)] = 10.0  # Q
+    dt: Q("s", gt=0, le=1e-4) = 1e-5  # the histories resampled to this step
+
+    @model_validator(mode="after")
+    def _bands(self):
+        (ilo, ihi), (olo, ohi) = self.inner_db, self.outer_db
+        if not (olo <= ilo < 0 < ihi <= ohi):
+            raise ValueError("need outer_db[0] <= inner_db[0] < 0 < inner_db[1] <= outer_db[1]")
+        if not self.frequencies[0] < self.frequencies[1]:
+            raise ValueError("frequencies: [lowest, highest], the lowest first")
+        return self
+
+
 class _AcceptanceRules(_Strict):
     def met_by(self, m: dict) -> bool:
         """A run's metrics (simulation_metrics keys) within the criteria, and inside the
@@ -87,6 +114,7 @@ Acceptance = create_model(
     "Acceptance",
     __base__=_AcceptanceRules,
     **{c.key: (Q(c.unit, gt=0) | None, c.default) for c in CRITERIA},
+    srs=(SrsBand | None, None),  # shockopt.criteria.SRS: judged only when given
 )
 
 

@@ -110,7 +110,13 @@ class DesignResult:
         acc = acceptance_of(self.problem)
         scenarios = [(v["name"], v["metrics"], v["limit_violations"]) for v in self.scenarios]
         limits = self.verified.trajectory.summary["limits"]
-        return verdict_of(acc, self.verified.metrics, limits, scenarios, acc["corridor"])
+        metrics = self.verified.metrics
+        if acc.get("srs") is not None:  # the SRS criterion reads the force history
+            from shockopt.output.srs import criterion_metrics
+
+            traj = self.verified.trajectory
+            metrics = {**metrics, **criterion_metrics(self.problem, traj.t, traj.F_n, acc["srs"])}
+        return verdict_of(acc, metrics, limits, scenarios, acc["corridor"])
 
     @property
     def criteria(self) -> list[dict]:

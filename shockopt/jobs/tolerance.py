@@ -71,6 +71,7 @@ def _run_chunk(job) -> list[dict]:
     """Simulate the samples of one chunk: (problem, part, wavelength, [(index, values)],
     the metrics to keep)."""
     from shockopt.optimal.candidates import simulate_part
+    from shockopt.output.srs import criterion_metrics
     from shockopt.simulation.simulate import SimulationError
 
     problem, part, wavelength, items, metrics = job
@@ -86,6 +87,9 @@ def _run_chunk(job) -> list[dict]:
                 pr, part, machining_error(part, values, wavelength), balance=False, limits=False
             )
             row.update({k: sim.metrics[k] for k in metrics}, ended_by=sim.metrics["ended_by"])
+            band = problem.tolerances.acceptance.srs if problem.tolerances else None
+            if band is not None:  # the SRS criterion reads the force history
+                row.update(criterion_metrics(pr, sim.t, sim.F_n, band.model_dump()))
         except (SimulationError, ValueError) as e:  # pydantic's errors are ValueErrors
             row["error"] = " ".join(str(e).split())[:200]
         rows.append(row)

@@ -69,3 +69,32 @@ def _residual_peak(s0, s1, E, K, periods: float) -> np.ndarray:
         r = E[i] ** m * (s0[i] * np.cos(K[i] * m) + beta[i] * np.sin(K[i] * m))
         out[i] = np.abs(r).max()
     return out
+
+
+def criterion_metrics(problem, t, F, band: dict) -> dict:
+    """:func:`band_metrics` of a run (t, F) against its problem's target curve."""
+    tt = np.arange(0.0, problem.curve.duration + band["dt"] / 2, band["dt"])
+    return band_metrics(t, F, tt, problem.curve.force(tt), band)
+
+
+def band_metrics(t, F, t_target, F_target, band: dict) -> dict:
+    """A run's SRS against the target's, as an acceptance criterion reads it (``band``:
+    ``tolerances.acceptance.srs``): the dB difference at 1/``per_octave``-octave points
+    over ``frequencies``; the share of points inside ``inner_db``, the margin of that
+    share over ``inner_share``, and the smallest distance (dB) of any point to the
+    ``outer_db`` band (negative: outside).  Both histories are resampled on one uniform
+    grid (``dt``) over the longer of the two, the force 0 after its end."""
+    f = frequencies(*band["frequencies"], band["per_octave"])
+    end = max(float(t[-1]), float(t_target[-1]))
+    tu = np.arange(0.0, end + band["dt"] / 2, band["dt"])
+    run = srs(tu, np.interp(tu, t, F, right=0.0), f, band["quality_factor"])
+    ref = srs(tu, np.interp(tu, t_target, F_target, right=0.0), f, band["quality_factor"])
+    db = 20.0 * np.log10(run / ref)
+    (ilo, ihi), (olo, ohi) = band["inner_db"], band["outer_db"]
+    share = float(np.mean((db >= ilo) & (db <= ihi)))
+    return {
+        "srs_inner_share": share,
+        "srs_share_margin": share - band["inner_share"],
+        "srs_outer_margin_db": float(np.min(np.minimum(db - olo, ohi - db))),
+        "srs_worst_db": float(db[np.argmax(np.abs(db))]),
+    }
