@@ -53,7 +53,9 @@ def test_shipped_design_reverifies(folder, problem_file):
 def test_shipped_robust_design_reverifies_in_every_scenario():
     """results/robust/design: its profile.csv, simulated with every scenario's values and
     that scenario's impact velocity (design.per_shot) from summary.json, gives the
-    nrmse its summary reports for that scenario, and holds the issue's bounds."""
+    nrmse its summary reports for that scenario, and meets the acceptance criteria in
+    every one (issue 31: nrmse <= 8 %, |peak error| <= 10 %; the worst-case fit alone,
+    5.68 % worst, left three soft-pad peaks 12.7-13.4 % low), the nominal within 4.4 %."""
     folder = ROOT / "results/robust/design"
     summary = json.loads((folder / "summary.json").read_text())
     problem = load_problem(ROOT / "problems/robust.yaml")
@@ -63,6 +65,8 @@ def test_shipped_robust_design_reverifies_in_every_scenario():
     for name, _, p in problem.scenario_list():
         p = p.with_model(**rows[name]["per_shot"])
         sim = simulate(p, Gap.profile(data[:, 0], data[:, 1]))
-        fits[name] = simulation_metrics(p, sim)["nrmse"]
+        m = simulation_metrics(p, sim)
+        fits[name] = m["nrmse"]
         assert abs(fits[name] - rows[name]["verified"]["nrmse"]) <= 1e-3
-    assert max(fits.values()) <= 0.060 and fits["K x1 k_p x1"] <= 0.044
+        assert m["nrmse"] <= 0.08 and abs(m["peak_error"]) <= 0.10, (name, m)
+    assert fits["K x1 k_p x1"] <= 0.044 and summary["verdict"]["met"]
