@@ -314,13 +314,15 @@ def limits_verdict(broken: list[str], allowed: bool, what: str = "not accepted")
     return EXIT_OK
 
 
+#: the metrics of the terminal's summary line (shockopt.quantities)
+SHOWN = ("nrmse", "peak_error", "time_to_peak_error_s", "impulse_error", "max_stroke_m")
+
+
 def _print_metrics(label, m, out):
-    print(
-        f"{label}: nrmse {m['nrmse'] * 100:.2f} %, peak error {m['peak_error'] * 100:+.2f} %, "
-        f"time to peak error {m['time_to_peak_error_s'] * 1e3:+.3f} ms, impulse error "
-        f"{m['impulse_error'] * 100:+.2f} %, max stroke {m['max_stroke_m'] * 1e3:.2f} mm, "
-        f"ended by {m['ended_by']}"
-    )
+    from shockopt.quantities import BY_KEY
+
+    shown = ", ".join(f"{BY_KEY[k].label} {BY_KEY[k].show(m[k])}" for k in SHOWN)
+    print(f"{label}: {shown}, ended by {m['ended_by']}")
     print(f"wrote {out}/")
 
 

@@ -112,7 +112,7 @@ def test_a_part_for_several_scenarios_must_meet_the_criteria_in_each():
 @pytest.mark.parametrize(
     "kw,failing",
     [({}, []), ({"nrmse": 0.07}, ["nrmse"]), ({"peak": 0.11}, ["peak error"]),
-     ({"pressure_ok": False}, ["chamber pressure"]),
+     ({"pressure_ok": False}, ["peak chamber pressure"]),
      ({"corridor": "+-10 % of the peak", "excursion": 0.01}, ["corridor"]),
      ({"corridor": "+-10 % of the peak", "excursion": 0.0}, [])],
 )  # fmt: skip

@@ -165,21 +165,25 @@ def test_killing_the_command_kills_its_worker(earlier, long_problem):
 def kill_when(proc, folder: Path, written: str | None = None, after: float | None = None):
     """SIGKILL of the whole run after ``after`` seconds, before it writes anything; or
     when its temporary result folder next to ``folder`` holds the file ``written`` (None:
-    as soon as that folder appears)."""
+    as soon as that folder appears).  Killed whatever a check says (a run left alive
+    would leave its pipes to warn in a later test)."""
     t0 = time.monotonic()
-    while True:
-        assert proc.poll() is None, "the run ended before the moment"
-        assert time.monotonic() - t0 < 60, "the moment never came"
-        tmp = [p for p in folder.parent.iterdir() if p.name.startswith(f".{folder.name}.tmp-")]
-        if after is not None and time.monotonic() - t0 >= after:
-            assert tmp == [], "the run was already writing"
-            break
-        if after is None and tmp and (written is None or (tmp[0] / written).exists()):
-            break
-        time.sleep(0.002)
-    os.killpg(proc.pid, signal.SIGKILL)  # the supervisor ...
-    proc.communicate(timeout=10)
-    time.sleep(0.1)  # ... and its child, by PR_SET_PDEATHSIG
+    try:
+        while True:
+            assert proc.poll() is None, "the run ended before the moment"
+            assert time.monotonic() - t0 < 60, "the moment never came"
+            tmp = [p for p in folder.parent.iterdir() if p.name.startswith(f".{folder.name}.tmp-")]
+            if after is not None and time.monotonic() - t0 >= after:
+                assert tmp == [], "the run was already writing"
+                break
+            if after is None and tmp and (written is None or (tmp[0] / written).exists()):
+                break
+            time.sleep(0.002)
+    finally:
+        if proc.poll() is None:
+            os.killpg(proc.pid, signal.SIGKILL)  # the supervisor ...
+        proc.communicate(timeout=10)
+        time.sleep(0.1)  # ... and its child, by PR_SET_PDEATHSIG
 
 
 @pytest.mark.parametrize(
@@ -192,13 +196,15 @@ def kill_when(proc, folder: Path, written: str | None = None, after: float | Non
     ],
     ids=["solving", "writing-begins", "plots", "pdf"],
 )
-def test_a_kill_at_any_moment_leaves_a_whole_result(earlier, written, after):
+def test_a_kill_at_any_moment_leaves_a_whole_result(earlier, long_problem, written, after):
     """SIGKILL of the whole run at moments of a real reference design found by what it
     has written (not by the clock, which differs by machine): while it solves, as its
     temporary folder appears, while it draws, while Chromium prints.  The folder is the
-    earlier result, file for file; the next run removes what the killed one left."""
+    earlier result, file for file; the next run removes what the killed one left.  While
+    it solves: the 400-interval problem (tens of seconds), since the reference itself
+    solves in about a second and was once writing at the moment."""
     before = snapshot(earlier)
-    proc = start("design", "--out", earlier)
+    proc = start("design", *([long_problem] if after is not None else []), "--out", earlier)
     kill_when(proc, earlier, written, after)
     assert earlier.is_dir() and snapshot(earlier) == before
     # the next run into the same place cleans up what the killed run left

@@ -14,7 +14,7 @@ PKG = Path(__file__).parent.parent / "shockopt"
 #: lower layers may be imported by higher ones, never the other way round
 LAYERS = {
     "errors": 0, "early_stop": 0, "plotting": 0, "folders": 0, "provenance": 0, "physics": 0,
-    "progress": 0, "criteria": 0,
+    "progress": 0, "criteria": 0, "quantities": 0,
     "config": 1,
     "simulation": 2,
     "optimal": 3, "reverse": 3,

@@ -19,31 +19,7 @@ import numpy as np
 
 from shockopt.criteria import verdict_of
 from shockopt.output.pdf import print_pdf
-
-#: limit key -> (label, factor to the unit, unit)
-LIMITS = {
-    "chamber_pressure": ("chamber pressure", 1e-6, "MPa"),
-    "damper_force": ("damper force", 1e-6, "MN"),
-    "stroke": ("stroke", 1e3, "mm"),
-    "gap_rate": ("gap rate |dh/dt|", 1.0, "mm/ms"),
-    "min_gap": ("smallest gap", 1e3, "mm"),
-    "max_gap": ("largest gap", 1e3, "mm"),
-    "recoil_travel": ("recoil travel", 1e3, "mm"),
-    "profile_coverage": ("stroke within the profile", 1e3, "mm"),
-    "taper": ("profile taper |dh/ds|", 1.0, "mm/mm"),
-}
-#: metric key -> (label, factor, unit, format)
-METRICS = (
-    ("nrmse", "nrmse", 100.0, "% of peak", ".2f"),
-    ("peak_force_N", "peak force", 1e-6, "MN", ".3f"),
-    ("peak_error", "peak error", 100.0, "%", "+.2f"),
-    ("time_to_peak_s", "time to peak", 1e3, "ms", ".3f"),
-    ("time_to_peak_error_s", "time-to-peak error", 1e3, "ms", "+.3f"),
-    ("impulse_Ns", "impulse", 1e-3, "kN s", ".2f"),
-    ("impulse_error", "impulse error", 100.0, "%", "+.2f"),
-    ("duration_s", "pulse duration", 1e3, "ms", ".3f"),
-    ("duration_error_s", "pulse duration error", 1e3, "ms", "+.3f"),
-)
+from shockopt.quantities import BY_KEY, KEY_METRICS
 
 
 def _csv(path: Path) -> dict[str, np.ndarray]:
@@ -108,7 +84,8 @@ def _limit_rows(limits: dict) -> list[dict]:
     for key, lim in limits.items():
         if lim["limit"] is None:
             continue
-        label, f, unit = LIMITS.get(key, (key.replace("_", " "), 1.0, ""))
+        q = BY_KEY[key]
+        label, f, unit = q.label, q.factor, q.unit
         sign = "<=" if lim["kind"] == "max" else ">="
         rows.append(
             {
@@ -139,11 +116,9 @@ def target_metrics(target: dict, threshold: float = 0.1) -> dict:
 
 def _metric_rows(cols: list[tuple[str, dict | None]]) -> list[list[str]]:
     out = []
-    for key, label, f, unit, spec in METRICS:
-        cells = [
-            "-" if m is None or m.get(key) is None else format(m[key] * f, spec) for _, m in cols
-        ]
-        out.append([f"{label} [{unit}]", *cells])
+    for q in KEY_METRICS:
+        cells = ["-" if m is None or m.get(q.key) is None else q.number(m[q.key]) for _, m in cols]
+        out.append([q.heading, *cells])
     return out
 
 

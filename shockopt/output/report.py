@@ -10,6 +10,8 @@ from shockopt.optimal.backoff import describe
 from shockopt.optimal.transcriptions import transcription_class
 from shockopt.physics.model import stroke
 from shockopt.physics.parameters import BY_KEY, PARAMETERS, display
+from shockopt.quantities import BY_KEY as LIMIT_QUANTITIES
+from shockopt.quantities import METRICS
 
 DESIGN_ROWS = [
     ("gap_min", "gap min", "mm", 1e3),
@@ -81,31 +83,18 @@ def describe_problem(problem: Problem) -> str:
 
 # ------------------------------------------------------------------- reports
 def _metrics_rows(cols: list[tuple[str, dict | None]], threshold: float) -> str:
-    rows = [
-        ("nrmse [% of target peak]", "nrmse", 100.0, ".2f"),
-        ("peak force [MN]", "peak_force_N", 1e-6, ".3f"),
-        ("peak error [%]", "peak_error", 100.0, "+.2f"),
-        ("time to peak [ms]", "time_to_peak_s", 1e3, ".3f"),
-        ("time-to-peak error [ms]", "time_to_peak_error_s", 1e3, "+.3f"),
-        ("impulse [kN s]", "impulse_Ns", 1e-3, ".3f"),
-        ("impulse error [%]", "impulse_error", 100.0, "+.2f"),
-        (f"pulse duration, force >= {threshold:.0%} of its peak [ms]", "duration_s", 1e3, ".3f"),
-        ("pulse duration error [ms]", "duration_error_s", 1e3, "+.3f"),
-        ("end of the compared event [ms]", "end_time_s", 1e3, ".3f"),
-        ("max stroke [mm]", "max_stroke_m", 1e3, ".2f"),
-        ("min gap [mm]", "min_gap_m", 1e3, ".3f"),
-    ]
+    """Every metric (:data:`shockopt.quantities.METRICS`) of each column; the corridor's
+    excursion when a column has one."""
     head = "| metric | " + " | ".join(c for c, _ in cols) + " |"
-    sep = "|---|" + "---:|" * len(cols)
-    lines = [head, sep]
-    if any(m is not None and m.get("corridor_excursion") is not None for _, m in cols):
-        rows.append(
-            ("outside the target's corridor [% of target peak]", "corridor_excursion", 100.0, ".2f")
-        )
-    for label, key, f, fmt in rows:
-        vals = [
-            "n/a" if m is None or m.get(key) is None else format(m[key] * f, fmt) for _, m in cols
-        ]
+    lines = [head, "|---|" + "---:|" * len(cols)]
+    corridor = any(m is not None and m.get("corridor_excursion") is not None for _, m in cols)
+    for q in METRICS:
+        if q.key == "corridor_excursion" and not corridor:
+            continue
+        label = q.heading
+        if q.key == "duration_s":
+            label = f"{q.label}, force >= {threshold:.0%} of its peak [{q.unit}]"
+        vals = ["n/a" if m is None or m.get(q.key) is None else q.number(m[q.key]) for _, m in cols]
         lines.append(f"| {label} | " + " | ".join(vals) + " |")
     return "\n".join(lines)
 
@@ -173,8 +162,6 @@ def completion_note(problem, prof) -> str:
 
 def limits_table(limits: dict) -> str:
     """Every limit on the verified run: value, limit, margin [%], ok."""
-    from shockopt.simulation.limits import LIMIT_LABELS
-
     lines = [
         "Each value is the extreme of the continuous run, between the output samples too.",
         "",
@@ -182,8 +169,8 @@ def limits_table(limits: dict) -> str:
         "|---|---:|---:|---:|---|",
     ]
     for name, r in limits.items():
-        label, unit, f = LIMIT_LABELS[name]
-        label = label.replace("|", "\\|")  # a Markdown table cell
+        q = LIMIT_QUANTITIES[name]
+        label, unit, f = q.label.replace("|", "\\|"), q.unit, q.factor  # a Markdown cell
         lim = "-" if r["limit"] is None else f"{r['limit'] * f:.4g} {unit}"
         margin = "-" if r["margin"] is None else f"{r['margin'] * 100:+.2f}"
         ok = "-" if r["limit"] is None else ("yes" if r["ok"] else "**NO**")

@@ -33,21 +33,8 @@ from shockopt.physics.model import (
     unpack,
 )
 from shockopt.physics.shaft import Profile, material_left
+from shockopt.quantities import BY_KEY as QUANTITIES
 from shockopt.simulation.extremes import Extreme
-
-#: name -> (label, display unit, factor SI -> display unit)
-LIMIT_LABELS = {
-    "chamber_pressure": ("peak chamber pressure", "MPa", 1e-6),
-    "damper_force": ("peak damper force", "MN", 1e-6),
-    "stroke": ("maximum stroke", "mm", 1e3),
-    "gap_rate": ("maximum gap rate |dh/dt|", "mm/ms", 1.0),
-    "min_gap": ("minimum gap", "mm", 1e3),
-    "max_gap": ("maximum gap", "mm", 1e3),
-    "recoil_travel": ("recoil travel", "mm", 1e3),
-    "profile_coverage": ("stroke on the machined profile", "mm", 1e3),
-    "taper": ("maximum taper |dh/ds|", "mm/mm", 1.0),
-    "recut": ("gap over the shot part's, smallest ratio (second cut)", "-", 1.0),
-}
 
 
 def _row(value, limit, kind, tol, broken=False):
@@ -207,7 +194,8 @@ def violations(rows: dict) -> list[str]:
     for name, r in rows.items():
         if r["ok"]:
             continue
-        label, unit, f = LIMIT_LABELS[name]
+        q = QUANTITIES[name]
+        label, unit, f = q.label, q.unit, q.factor
         if r["margin"] >= 0:  # hit, not exceeded: the stroke limit reached (bottoming out)
             out.append(f"{label} reached its limit {r['limit'] * f:.4g} {unit}: bottoming out")
             continue
