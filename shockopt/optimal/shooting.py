@@ -80,11 +80,13 @@ ADJOINT_ATOL = 100.0
 # the epigraph.  CasADi's own qrqp left the variable bounds by 1e-4 once the per-shot
 # velocities met theirs (robust.yaml with its acceptance rows: "search direction too
 # small" after 210 iterations, 146 s); DAQP converged there in 21 iterations (qpOASES and
-# HiGHS too, but they print to the terminal)
+# HiGHS too, but they print to the terminal).  A QP it cannot solve stops the SQP (a
+# failed stage, with the QP's message): with error_on_fail off, the SQP once took such a
+# QP's step, 6e4 in ln h, and CVODES failed on it; robust.yaml solves no failed QP
 SQP_OPTIONS = {
     "hessian_approximation": "limited-memory",
     "qpsol": "daqp",
-    "qpsol_options": {"error_on_fail": False},
+    "qpsol_options": {"error_on_fail": True},
     "tol_pr": 1e-7,  # the rows are scaled (limits 1)
     # the fits are nrmse^2 ~ 3e-3: at 1e-4 a 1 % change of the gap anywhere changes
     # them by < 1e-6 (0.05 %); below it the steps chase CVODES's gradient error
@@ -339,8 +341,8 @@ class ProfileShooting(Transcription):
         solver = ca.nlpsol("shock_shooting", "sqpmethod", nlp, opts)
         try:
             sol = solver(x0=w0, lbx=lbx, ubx=ubx, lbg=lbg, ubg=ubg)
-        except RuntimeError as e:  # an event CVODES could not integrate at a trial step
-            return _evaluation_failed({}, str(e), time.perf_counter() - t0), w_start
+        except RuntimeError as e:  # a QP DAQP could not solve, an event CVODES could not
+            return _stopped_by({}, str(e), time.perf_counter() - t0), w_start
         st = solver.stats()
         if st.get("return_status") == "User_Requested_Stop":
             raise KeyboardInterrupt  # CasADi turned Ctrl-C into a solver status
@@ -407,13 +409,14 @@ class ProfileShooting(Transcription):
         )
 
 
-def _evaluation_failed(stats: dict, error: str, elapsed: float) -> dict:
-    """The OcpResult fields of an SQP stopped by an event CVODES could not integrate."""
+def _stopped_by(stats: dict, error: str, elapsed: float) -> dict:
+    """The OcpResult fields of an SQP stopped by an error in a step: a QP its solver could
+    not solve, or an event CVODES could not integrate."""
     why = error.strip().splitlines()[-1][-160:]
     return {
         "dual_infeasibility": None,
         "status": "failed",
-        "return_status": f"Evaluation_Failed ({why})",
+        "return_status": f"Stopped_By_Error ({why})",
         "iterations": int(stats.get("iter_count", 0)),
         "solve_time_s": elapsed,
         "objective": float("nan"),
