@@ -75,6 +75,8 @@ CRITERIA: tuple[Criterion, ...] = (
     Criterion("time_to_peak_error", "time_to_peak_error_s", "time-to-peak error", "ms"),
     Criterion("impulse_error", "impulse_error", "impulse error", "%"),
     Criterion("pulse_duration_error", "duration_error_s", "pulse duration error", "ms"),
+    Criterion("centroid_time_error", "centroid_time_error_s", "central time error", "ms"),
+    Criterion("rms_duration_error", "rms_duration_error_s", "RMS duration error", "ms"),
 )
 BY_KEY = {c.key: c for c in CRITERIA}
 #: the target's corridor (``target.corridor``): the run's excursion outside it, as a

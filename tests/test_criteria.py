@@ -140,3 +140,25 @@ def test_an_srs_criterion_in_a_problem_file_is_judged_with_its_margin(tmp_path, 
     assert code == (0 if s["verdict"]["met"] else 5)
     assert row["required"].startswith("SRS (Q = 10, 1/12-octave points, 100 Hz to 10 kHz)")
     assert row["required"] in html.unescape((out / "report.html").read_text())
+
+
+def test_temporal_moments_of_a_gaussian_and_of_a_shifted_target():
+    """A Gaussian pulse exp(-(t - mu)^2 / (2 s^2)): F^2 is a Gaussian of variance s^2 / 2,
+    so its central time is mu and its RMS duration s / sqrt(2).  The target delayed by
+    0.1 ms: central time error +0.1 ms, RMS duration error 0; as criteria (each one
+    registry row), a 0.05 ms bound on the central time fails, one on the RMS duration
+    holds."""
+    from shockopt.config.schema import Problem
+    from shockopt.simulation.metrics import match_metrics, temporal_moments
+
+    mu, s = 3e-3, 5e-4
+    t = np.linspace(0.0, 8e-3, 20001)
+    T, D = temporal_moments(t, np.exp(-((t - mu) ** 2) / (2 * s**2)))
+    assert T == pytest.approx(mu, rel=1e-9) and D == pytest.approx(s / np.sqrt(2), rel=1e-6)
+    curve, delay = Problem().curve, 1e-4
+    t = np.linspace(0.0, curve.duration, 20001)
+    m = match_metrics(curve, t + delay, curve.force(t), 0.1, 0.0, 0.0)
+    assert m["centroid_time_error_s"] == pytest.approx(delay, rel=1e-3)
+    assert abs(m["rms_duration_error_s"]) < 1e-3 * delay
+    rows = {j.key: j for j in judge({"centroid_time_error": 5e-5, "rms_duration_error": 5e-5}, m)}
+    assert not rows["centroid_time_error"].ok and rows["rms_duration_error"].ok

@@ -101,27 +101,51 @@ def test_sigterm_stops_too(earlier, long_problem):
     assert snapshot(earlier) == before and processes_mentioning(str(earlier)) == []
 
 
-def dask_workers() -> set[int]:
-    """Worker processes of a local Dask cluster (multiprocessing's spawned children)."""
+def dask_workers(proc) -> set[int]:
+    """The Dask workers of the command ``proc``: its descendants that are
+    multiprocessing's spawned children (only its own: with the suite on several cores,
+    another test's cluster may run beside it)."""
     import psutil
 
+    try:
+        kids = psutil.Process(proc.pid).children(recursive=True)
+    except psutil.NoSuchProcess:
+        return set()
     out = set()
-    for p in psutil.process_iter(["pid", "cmdline"]):
-        cmd = " ".join(p.info["cmdline"] or [])
+    for p in kids:
+        try:
+            cmd = " ".join(p.cmdline())
+        except psutil.Error:
+            continue
         if "spawn_main" in cmd or "resource_tracker" in cmd:
-            out.add(p.info["pid"])
+            out.add(p.pid)
     return out
 
 
-def workers_appear(before: set[int], timeout: float = 30.0) -> bool:
-    """Two new Dask workers within ``timeout`` (the command's imports and the cluster's
-    start take 2-4 s, more on a loaded machine: a fixed wait missed them there)."""
+def workers_appear(proc, timeout: float = 30.0) -> set[int]:
+    """The command's Dask workers once two have started within ``timeout`` (empty if
+    not: the command's imports and the cluster's start take 2-4 s, more on a loaded
+    machine, so a fixed wait missed them there)."""
     deadline = time.monotonic() + timeout
-    while len(dask_workers() - before) < 2:
+    while len(found := dask_workers(proc)) < 2:
         if time.monotonic() > deadline:
-            return False
+            return set()
         time.sleep(0.05)
-    return True
+    return found
+
+
+def alive(pids: set[int]) -> set[int]:
+    """Those of the processes that still run (a zombie has ended)."""
+    import psutil
+
+    out = set()
+    for pid in pids:
+        try:
+            if psutil.Process(pid).status() != psutil.STATUS_ZOMBIE:
+                out.add(pid)
+        except psutil.NoSuchProcess:
+            pass
+    return out
 
 
 def test_ctrl_c_during_a_parallel_sweep_leaves_no_worker(tmp_path):
@@ -131,10 +155,10 @@ def test_ctrl_c_during_a_parallel_sweep_leaves_no_worker(tmp_path):
         f"name: many\nbase: {ROOT / 'problems/reference.yaml'}\nvary:\n  gap: [{gaps}]\n"
     )
     out = tmp_path / "sweep"
-    before = dask_workers()
     proc = start("sweep", study, "--jobs", "2", "--out", out)
     try:
-        assert workers_appear(before)  # its cluster runs
+        workers = workers_appear(proc)
+        assert workers  # its cluster runs
         elapsed, _, err = interrupt_after(proc, 0.0)
     finally:  # a failed check leaves no process behind (nor a warning in the next test)
         if proc.poll() is None:
@@ -143,8 +167,8 @@ def test_ctrl_c_during_a_parallel_sweep_leaves_no_worker(tmp_path):
     assert proc.returncode == 130 and elapsed < 1.0, err
     assert not out.exists() and leftovers(tmp_path) == []
     deadline = time.monotonic() + 3.0
-    while dask_workers() - before:
-        assert time.monotonic() < deadline, dask_workers() - before
+    while alive(workers):
+        assert time.monotonic() < deadline, alive(workers)
         time.sleep(0.1)
 
 
@@ -234,7 +258,6 @@ def test_leftovers_of_a_dead_run_are_cleaned_and_a_lost_result_restored(tmp_path
 def test_ctrl_c_during_a_tolerance_analysis_stops_its_dask_cluster(tmp_path):
     """Ctrl-C while the local Dask cluster simulates: exit 130 within a second, the
     earlier result as it was, no process of the cluster left."""
-    before = dask_workers()
     f = tmp_path / "tol.yaml"
     f.write_text("name: tol\ntolerances:\n  samples: 20000\n  inputs:\n"
                  "    consistency: {rel_std: 5 %}\n")  # fmt: skip
@@ -245,7 +268,8 @@ def test_ctrl_c_during_a_tolerance_analysis_stops_its_dask_cluster(tmp_path):
     profile = ROOT / "results" / "reference" / "design" / "profile.csv"
     proc = start("tolerance", f, "--profile", profile, "--out", out, "--workers", "2")
     try:
-        assert workers_appear(before)  # the cluster runs
+        workers = workers_appear(proc)
+        assert workers  # the cluster runs
         time.sleep(0.5)  # and simulates
         elapsed, _, err = interrupt_after(proc, 0.0)
     finally:
@@ -255,8 +279,8 @@ def test_ctrl_c_during_a_tolerance_analysis_stops_its_dask_cluster(tmp_path):
     assert proc.returncode == 130 and elapsed < 1.0, err
     assert snapshot(out) == earlier and leftovers(tmp_path) == []
     deadline = time.monotonic() + 3.0
-    while dask_workers() - before:
-        assert time.monotonic() < deadline, dask_workers() - before
+    while alive(workers):
+        assert time.monotonic() < deadline, alive(workers)
         time.sleep(0.1)
 
 

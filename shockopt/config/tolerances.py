@@ -17,6 +17,8 @@ Example::
         time_to_peak_error: 0.2 ms  # optional, as the ones below
         impulse_error: 5 %          # |impulse / target impulse - 1|
         pulse_duration_error: 0.5 ms
+        centroid_time_error: 0.1 ms # temporal moments of F^2: central time, RMS duration
+        rms_duration_error: 0.1 ms
 
 Every input is a model value (``model:`` key; ``oil_temperature`` needs the model's own
 nominal one and an absolute spread, e.g. ``std: 3 K``) or ``gap_offset`` (added to h(s)) or

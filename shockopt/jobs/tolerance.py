@@ -30,6 +30,8 @@ METRICS = (
     "time_to_peak_error_s",
     "impulse_error",
     "duration_error_s",
+    "centroid_time_error_s",
+    "rms_duration_error_s",
     "max_stroke_m",
     "min_gap_m",
 )

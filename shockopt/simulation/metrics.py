@@ -79,6 +79,16 @@ def prediction_difference(curve: TargetCurve, t, F, sim) -> float:
     return float(np.sqrt(np.trapezoid(e**2, tg) / curve.duration) / curve.peak)
 
 
+def temporal_moments(tg, F) -> tuple[float, float]:
+    """(central time, RMS duration) of a force history on the grid tg: Smallwood's
+    temporal moments of F^2, T = m1 / m0 and D = sqrt(m2 / m0 - T^2), m_i the integral
+    of t^i F^2 (trapezoidal rule).  Unlike the time of the maximum, both move smoothly
+    with the force, a flat peak's included."""
+    m0, m1, m2 = (float(np.trapezoid(tg**i * F**2, tg)) for i in range(3))
+    T = m1 / m0
+    return T, float(np.sqrt(max(m2 / m0 - T * T, 0.0)))
+
+
 def match_metrics(curve: TargetCurve, t, F, threshold: float, max_stroke, min_gap) -> dict:
     """The metrics written under `predicted` and `verified` in summary.json."""
     t = np.asarray(t, dtype=float)
@@ -88,6 +98,8 @@ def match_metrics(curve: TargetCurve, t, F, threshold: float, max_stroke, min_ga
     impulse = float(np.trapezoid(_on(tg, t, F), tg))
     start, end = pulse_window(t, F, threshold)
     t_start, t_end = curve.pulse_window(threshold)
+    T, D = temporal_moments(tg, _on(tg, t, F))
+    T0, D0 = temporal_moments(tg, curve.force(tg))
     return {
         "nrmse": nrmse(curve, t, F),
         "peak_force_N": float(F[i]),
@@ -98,6 +110,10 @@ def match_metrics(curve: TargetCurve, t, F, threshold: float, max_stroke, min_ga
         "impulse_error": float(impulse / curve.impulse - 1.0),
         "duration_s": end - start,
         "duration_error_s": (end - start) - (t_end - t_start),
+        "centroid_time_s": T,
+        "centroid_time_error_s": T - T0,
+        "rms_duration_s": D,
+        "rms_duration_error_s": D - D0,
         "pulse_start_s": start,
         "pulse_end_s": end,
         "end_time_s": float(t[-1]),
