@@ -193,3 +193,22 @@ def test_the_machining_tolerance_is_the_last_accepted_offset_each_way(part):
 
     assert ok(low) and ok(high)
     assert not ok(low - 2 * OFFSET_RESOLUTION) and not ok(high + 2 * OFFSET_RESOLUTION)
+
+
+def test_an_srs_criterion_is_judged_on_every_sample(part):
+    """tolerances.acceptance.srs: each sample's row holds its SRS metrics, computed from its
+    own force history, and it is accepted exactly when every criterion, the SRS band's
+    included, holds; pads 30 % softer or stiffer move the spectrum, so the share of
+    points inside the band differs between samples."""
+    from shockopt.criteria import SRS_METRICS, met
+
+    pr = problem(8, {"pad_stiffness": {"distribution": "uniform", "rel_half_width": "30 %"}},
+                 srs={})  # fmt: skip
+    r = run_tolerance(pr, part, workers=1)
+    acceptance = pr.tolerances.acceptance.model_dump()
+    for row in r.rows:
+        assert row["error"] == "" and all(k in row for k in SRS_METRICS)
+        assert 0.0 <= row["srs_inner_share"] <= 1.0
+        assert r.accepted(row) is met(acceptance, row)
+    assert len({row["srs_worst_db"] for row in r.rows}) == len(r.rows)
+    assert any("SRS" in rule for rule in r.criteria())

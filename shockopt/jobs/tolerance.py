@@ -73,7 +73,6 @@ def _run_chunk(job) -> list[dict]:
     """Simulate the samples of one chunk: (problem, part, wavelength, [(index, values)],
     the metrics to keep)."""
     from shockopt.optimal.candidates import simulate_part
-    from shockopt.output.srs import criterion_metrics
     from shockopt.simulation.simulate import SimulationError
 
     problem, part, wavelength, items, metrics = job
@@ -89,13 +88,20 @@ def _run_chunk(job) -> list[dict]:
                 pr, part, machining_error(part, values, wavelength), balance=False, limits=False
             )
             row.update({k: sim.metrics[k] for k in metrics}, ended_by=sim.metrics["ended_by"])
-            band = problem.tolerances.acceptance.srs if problem.tolerances else None
-            if band is not None:  # the SRS criterion reads the force history
-                row.update(criterion_metrics(pr, sim.t, sim.F_n, band.model_dump()))
+            row.update(history_metrics(pr, sim))
         except (SimulationError, ValueError) as e:  # pydantic's errors are ValueErrors
             row["error"] = " ".join(str(e).split())[:200]
         rows.append(row)
     return rows
+
+
+def history_metrics(problem: Problem, sim) -> dict:
+    """The metrics a criterion reads from a run's force history rather than from its
+    match metrics: the SRS band's (``tolerances.acceptance.srs``), {} without one."""
+    from shockopt.output.srs import criterion_metrics
+
+    band = problem.tolerances.acceptance.srs if problem.tolerances else None
+    return {} if band is None else criterion_metrics(problem, sim.t, sim.F_n, band.model_dump())
 
 
 def acceptable(spec: TolerancesSpec, row: dict) -> bool:
@@ -369,12 +375,10 @@ def offset_limits(problem: Problem, part: Profile) -> dict:
     def ok(offset):
         try:
             machining_error(part, {"gap_offset": offset}, None)
-            m = simulate_part(
-                problem, part, (offset, 0.0, 0.0, 0.0), balance=False, limits=False
-            ).metrics
+            sim = simulate_part(problem, part, (offset, 0.0, 0.0, 0.0), balance=False, limits=False)
         except (SimulationError, ValueError):
             return False
-        return acceptable(spec, {**m, "error": ""})
+        return acceptable(spec, {**sim.metrics, **history_metrics(problem, sim), "error": ""})
 
     if not ok(0.0):
         return {
