@@ -18,45 +18,58 @@ from __future__ import annotations
 from collections.abc import Mapping
 from dataclasses import asdict, dataclass
 
-#: a report unit -> (the SI unit of a bound in a problem file, factor from SI, format)
-UNITS = {"%": ("", 100.0, ".2f"), "ms": ("s", 1e3, ".3f")}
+from shockopt.quantities import BY_KEY as QUANTITIES
+from shockopt.quantities import Quantity
+
+#: a shown unit (shockopt.quantities) -> the SI unit of a bound in a problem file
+SI_UNIT = {"%": "", "% of target peak": "", "ms": "s"}
 
 
 @dataclass(frozen=True)
 class Criterion:
-    """One row: ``key`` in ``tolerances.acceptance``, the ``metric`` it bounds (SI), its
-    ``label``, the report's unit (``shown``, a :data:`UNITS` key), its default bound
-    (None: judged only when a file gives one) and whether the metric is a signed error
-    bounded in magnitude (``two_sided``); ``of`` what a percentage is of, in axis labels."""
+    """One row: ``key`` in ``tolerances.acceptance``, the ``metric`` it bounds (SI; its
+    label, unit and format are the quantity table's, :mod:`shockopt.quantities`), its
+    default bound (None: judged only when a file gives one) and whether the metric is a
+    signed error bounded in magnitude (``two_sided``)."""
 
     key: str
     metric: str
-    label: str
-    shown: str
     default: float | None = None
     two_sided: bool = True
-    of: str = ""
+
+    @property
+    def quantity(self) -> Quantity:
+        return QUANTITIES[self.metric]
+
+    @property
+    def label(self) -> str:
+        return self.quantity.label
+
+    @property
+    def shown(self) -> str:
+        """The unit the reports show it in."""
+        return self.quantity.unit
 
     @property
     def axis_label(self) -> str:
         """'nrmse [% of target peak]', 'time-to-peak error [ms]'."""
-        return f"{self.label} [{self.shown}{' ' + self.of if self.of else ''}]"
+        return self.quantity.heading
 
     @property
     def factor(self) -> float:
         """From SI to the report's unit."""
-        return UNITS[self.shown][1]
+        return self.quantity.factor
 
     @property
     def unit(self) -> str:
         """The bound's SI unit (a problem file may give it in any unit of its kind)."""
-        return UNITS[self.shown][0]
+        return SI_UNIT[self.shown]
 
     def show(self, value: float, signed: bool = False, points: bool = False) -> str:
         """A value (SI) in the report's unit, with it: '4.69 %', '+0.120 ms' (``points``:
         a difference of percentages in percentage points, 'pts')."""
-        spec = UNITS[self.shown][2]
-        unit = "pts" if points and self.shown == "%" else self.shown
+        spec = self.quantity.spec.lstrip("+")
+        unit = "pts" if points and self.shown.startswith("%") else self.shown
         return f"{value * self.factor:{'+' if signed else ''}{spec}} {unit}"
 
     def rule(self, bound: float) -> str:
@@ -70,13 +83,13 @@ class Criterion:
 
 
 CRITERIA: tuple[Criterion, ...] = (
-    Criterion("nrmse", "nrmse", "nrmse", "%", 0.08, two_sided=False, of="of target peak"),
-    Criterion("peak_error", "peak_error", "peak error", "%", 0.10),
-    Criterion("time_to_peak_error", "time_to_peak_error_s", "time-to-peak error", "ms"),
-    Criterion("impulse_error", "impulse_error", "impulse error", "%"),
-    Criterion("pulse_duration_error", "duration_error_s", "pulse duration error", "ms"),
-    Criterion("centroid_time_error", "centroid_time_error_s", "central time error", "ms"),
-    Criterion("rms_duration_error", "rms_duration_error_s", "RMS duration error", "ms"),
+    Criterion("nrmse", "nrmse", 0.08, two_sided=False),
+    Criterion("peak_error", "peak_error", 0.10),
+    Criterion("time_to_peak_error", "time_to_peak_error_s"),
+    Criterion("impulse_error", "impulse_error"),
+    Criterion("pulse_duration_error", "duration_error_s"),
+    Criterion("centroid_time_error", "centroid_time_error_s"),
+    Criterion("rms_duration_error", "rms_duration_error_s"),
 )
 BY_KEY = {c.key: c for c in CRITERIA}
 #: the target's corridor (``target.corridor``): the run's excursion outside it, as a
