@@ -22,7 +22,7 @@ from shockopt.quantities import BY_KEY as QUANTITIES
 from shockopt.quantities import Quantity
 
 #: a shown unit (shockopt.quantities) -> the SI unit of a bound in a problem file
-SI_UNIT = {"%": "", "% of target peak": "", "ms": "s"}
+SI_UNIT = {"%": "", "ms": "s"}
 
 
 @dataclass(frozen=True)
@@ -47,8 +47,8 @@ class Criterion:
 
     @property
     def shown(self) -> str:
-        """The unit the reports show it in."""
-        return self.quantity.unit
+        """The unit the reports show it in (in a cell: '%', not '% of target peak')."""
+        return self.quantity.short_unit
 
     @property
     def axis_label(self) -> str:
@@ -69,7 +69,7 @@ class Criterion:
         """A value (SI) in the report's unit, with it: '4.69 %', '+0.120 ms' (``points``:
         a difference of percentages in percentage points, 'pts')."""
         spec = self.quantity.spec.lstrip("+")
-        unit = "pts" if points and self.shown.startswith("%") else self.shown
+        unit = "pts" if points and self.shown == "%" else self.shown
         return f"{value * self.factor:{'+' if signed else ''}{spec}} {unit}"
 
     def rule(self, bound: float) -> str:

@@ -20,6 +20,11 @@ class Quantity:
     spec: str
 
     @property
+    def short_unit(self) -> str:
+        """The unit in a table cell: '%' for '% of target peak' (the heading says of what)."""
+        return self.unit.split(" of ")[0]
+
+    @property
     def heading(self) -> str:
         """'peak force [MN]': the label with its unit, for a column or an axis."""
         return f"{self.label} [{self.unit}]"

@@ -60,7 +60,7 @@ def test_the_acceptance_grammar_is_the_registry():
     assert given.time_to_peak_error == pytest.approx(2e-4)
     assert given.impulse_error == pytest.approx(0.05) and given.nrmse == 0.06
     assert rules(given.model_dump()) == [
-        "nrmse <= 6 % of target peak",
+        "nrmse <= 6 %",
         "|peak error| <= 10 %",
         "|time-to-peak error| <= 0.2 ms",
         "|impulse error| <= 5 %",
