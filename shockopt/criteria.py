@@ -143,7 +143,7 @@ def judge(acceptance: Mapping, metrics: Mapping, corridor: str | None = None) ->
     excursion = metrics.get(CORRIDOR_METRIC)
     if excursion is not None:
         x = float(excursion)
-        rule = "inside the target's corridor" + (f" ({corridor})" if corridor else "")
+        rule = _corridor_rule(corridor)
         shown = "inside" if x <= 0 else f"outside by {x * 100:.2f} % of peak"
         rows.append(
             Judged("corridor", "corridor", rule, x, shown, -x, f"{-x * 100:+.2f} pts", x <= 0)
@@ -188,8 +188,12 @@ def rules(acceptance: Mapping, corridor: str | None = None) -> list[str]:
     if acceptance.get("srs") is not None:
         out.append(srs_rule(acceptance["srs"]))
     if corridor is not None:
-        out.append(f"inside the target's corridor ({corridor})")
+        out.append(_corridor_rule(corridor))
     return out
+
+
+def _corridor_rule(corridor: str | None) -> str:
+    return "inside the target's corridor" + (f" ({corridor})" if corridor else "")
 
 
 @dataclass(frozen=True)

@@ -110,12 +110,12 @@ class DesignResult:
         acc = acceptance_of(self.problem)
         scenarios = [(v["name"], v["metrics"], v["limit_violations"]) for v in self.scenarios]
         limits = self.verified.trajectory.summary["limits"]
-        metrics = self.verified.metrics
-        if acc.get("srs") is not None:  # the SRS criterion reads the force history
-            from shockopt.output.srs import criterion_metrics
+        from shockopt.output.srs import history_metrics
 
-            traj = self.verified.trajectory
-            metrics = {**metrics, **criterion_metrics(self.problem, traj.t, traj.F_n, acc["srs"])}
+        metrics = {
+            **self.verified.metrics,
+            **history_metrics(self.problem, self.verified.trajectory),
+        }
         return verdict_of(acc, metrics, limits, scenarios, acc["corridor"])
 
     @property

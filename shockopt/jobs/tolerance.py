@@ -20,6 +20,7 @@ import numpy as np
 from shockopt.config.schema import Problem
 from shockopt.config.tolerances import GAP_INPUTS, TolerancesSpec
 from shockopt.criteria import rules
+from shockopt.output.srs import history_metrics
 from shockopt.physics.shaft import Profile
 from shockopt.simulation.simulate import Gap
 
@@ -93,15 +94,6 @@ def _run_chunk(job) -> list[dict]:
             row["error"] = " ".join(str(e).split())[:200]
         rows.append(row)
     return rows
-
-
-def history_metrics(problem: Problem, sim) -> dict:
-    """The metrics a criterion reads from a run's force history rather than from its
-    match metrics: the SRS band's (``tolerances.acceptance.srs``), {} without one."""
-    from shockopt.output.srs import criterion_metrics
-
-    band = problem.tolerances.acceptance.srs if problem.tolerances else None
-    return {} if band is None else criterion_metrics(problem, sim.t, sim.F_n, band.model_dump())
 
 
 def acceptable(spec: TolerancesSpec, row: dict) -> bool:

@@ -124,8 +124,8 @@ class ProfileShooting(Transcription):
         self.ln_bounds = (np.log(d.gap_min / H_SCALE), np.log(d.gap_max / H_SCALE))
         self.worst = len(formulation.scenarios) > 1 and d.robust == "worst"
         # a part shared by scenarios aims at the acceptance criteria in each: its peak in
-        # the band (the peak force a path, the force at the target's peak time a row) and
-        # its nrmse below the bound, each with design.margin of it in reserve
+        # the band less design.margin (the peak force a path, the force at the target's
+        # peak time a row); the objective aims at the nrmse
         several = len(formulation.scenarios) > 1
         self.aimed = formulation.aimed_bounds() if aim and several else None
         self.paths = PATHS + (("peak force",) if self.aimed else ())
@@ -198,7 +198,7 @@ class ProfileShooting(Transcription):
             p = self._pfun[i](self._scaled(Ps, Pi[:, i]))
             x0 = ca.vertcat(self.model.initial_state(p[PARAM_NAMES.index("V0")]), 0.0)
             js = [j for j in range(len(self.paths)) if (i, j) in active]
-            F, _, at = self._integrator(i, False)
+            F, _, at_peak = self._integrator(i, False)
             run = F(x0=x0, p=ca.vertcat(c, p, shift))
             qf = run["qf"][[0, *[1 + j for j in js]], -1]
             fits.append(qf[0] * scale)
@@ -212,8 +212,7 @@ class ProfileShooting(Transcription):
                 for k, j in enumerate(js)
             ]
             if self.aimed:
-                xs = run["xf"][: self.model.nx, :]
-                rows += self._criteria_rows(i, xs, at, c, p)
+                rows += self._criteria_rows(i, run["xf"][: self.model.nx, at_peak], c, p)
         mean = ca.dot(self.weights, ca.vertcat(*fits))
         v, t = ca.vertcat(c, Ps, ca.vec(Pi)), ca.MX.sym("t")
         rows.append(("mean-fit bound", t - mean, 0.0, np.inf))
@@ -229,20 +228,17 @@ class ProfileShooting(Transcription):
         nlp = {"x": w, "f": J, "g": g}
         return nlp, names, lbg, ubg, ca.Function("fits", [v], [ca.vertcat(*fits) / scale])
 
-    def _criteria_rows(self, i, xs, at: dict, c, p) -> list:
-        """Scenario i's acceptance row (<= 0) from its states ``xs`` at the outputs ``at``
-        (index by name): the tracked force at the target's peak time at least (1 - band)
-        of its peak, a lower bound on the peak (conservative: the run's peak may come at
-        another time; the upper bound is the "peak force" path).  The nrmse has no row:
-        the objective (the worst or mean fit) aims at it, and a bound row beside the
-        epigraph left the SQP infeasible at the bound.  Nor has the time to peak: a
-        smooth max of the force outside its window below the force at the peak time was
-        infeasible (the breech curve's peak is flat: the max's smoothing offset is above
-        the drop within the window), and the force's slopes at the window's ends as
-        rows sent the SQP's steps out of bounds (robust.yaml, a 0.2 ms bound)."""
+    def _criteria_rows(self, i, x, c, p) -> list:
+        """Scenario i's acceptance row (<= 0) from its states ``x`` at the target's peak
+        time: the tracked force there at least (1 - band) of its peak, a lower bound on
+        the peak (conservative: the run's peak may come at another time; the upper bound
+        is the "peak force" path).  The nrmse has no row: the objective (the worst or
+        mean fit) aims at it, and a bound row beside the epigraph left the SQP infeasible
+        at the bound.  Nor has the time to peak (docs/solver-decisions.md: the three forms
+        tried on robust.yaml, a 0.2 ms bound, were infeasible on the breech curve's flat
+        peak or sent the SQP's steps out of bounds)."""
         curve = self.formulation.scenarios[i].problem.curve
         low = (1.0 - self.aimed["peak_error"]) * curve.peak
-        x = xs[:, at["peak"]]
         h = ca.exp(self.spline.window_value(stroke(x), c, 0)) * H_SCALE
         out = self.model.function("smooth")(x, h, p)
         force = out[1] if self.formulation.tracked == "F_n" else out[2]
@@ -342,7 +338,7 @@ class ProfileShooting(Transcription):
         try:
             sol = solver(x0=w0, lbx=lbx, ubx=ubx, lbg=lbg, ubg=ubg)
         except RuntimeError as e:  # a QP DAQP could not solve, an event CVODES could not
-            return _stopped_by({}, str(e), time.perf_counter() - t0), w_start
+            return _stopped_by(str(e), time.perf_counter() - t0), w_start
         st = solver.stats()
         if st.get("return_status") == "User_Requested_Stop":
             raise KeyboardInterrupt  # CasADi turned Ctrl-C into a solver status
@@ -409,15 +405,16 @@ class ProfileShooting(Transcription):
         )
 
 
-def _stopped_by(stats: dict, error: str, elapsed: float) -> dict:
+def _stopped_by(error: str, elapsed: float) -> dict:
     """The OcpResult fields of an SQP stopped by an error in a step: a QP its solver could
-    not solve, or an event CVODES could not integrate."""
+    not solve, or an event CVODES could not integrate (the solver keeps no statistics of
+    a call that raised: its iterations are not known)."""
     why = error.strip().splitlines()[-1][-160:]
     return {
         "dual_infeasibility": None,
         "status": "failed",
         "return_status": f"Stopped_By_Error ({why})",
-        "iterations": int(stats.get("iter_count", 0)),
+        "iterations": 0,
         "solve_time_s": elapsed,
         "objective": float("nan"),
         "violations": [],
@@ -460,10 +457,9 @@ def _event_integrator(tr: ProfileShooting, problem, grid: bool):
         "augmented_options": {"quad_err_con": False, "abstol": ADJOINT_ATOL * ATOL},
     }
     out_t = (tr.grid_tau[1:] if grid else np.linspace(0, 1, ADJOINT_CHUNKS + 1)[1:]) * H
-    times = {"peak": curve.time_to_peak}  # an output there: a criterion's row reads it
-    if not grid:
-        out_t = np.union1d(out_t, list(times.values()))
-    at = {k: int(np.searchsorted(out_t, v)) for k, v in times.items()}
+    if not grid:  # an output at the target's peak time: a criterion's row reads it
+        out_t = np.union1d(out_t, [curve.time_to_peak])
+    at_peak = int(np.searchsorted(out_t, curve.time_to_peak))
     path = ca.Function("path", [x, c, p], [g]).map(len(tr.grid_tau))
     F = ca.integrator("shock_shooting_event", "cvodes", dae, 0.0, out_t.tolist(), opts)
-    return F, path, at
+    return F, path, at_peak

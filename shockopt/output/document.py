@@ -45,6 +45,12 @@ def verdict(summary: dict) -> tuple[bool, list[dict]]:
     ``verdict`` (judged again by :mod:`shockopt.criteria` for a folder written before
     it had one), and one row per criterion (what, required, value, margin, ok)."""
     v = summary.get("verdict") or _judged_again(summary)
+    return bool(v["met"]), criterion_rows(v) + _limit_rows(summary["limits"])
+
+
+def criterion_rows(v: dict) -> list[dict]:
+    """A verdict block's rows (what, required, value, margin, ok): each criterion, then
+    each scenario of a part shared by several (which must meet them too)."""
     rows = [
         {
             "what": j["label"],
@@ -55,7 +61,7 @@ def verdict(summary: dict) -> tuple[bool, list[dict]]:
         }
         for j in v["criteria"]
     ]
-    for sc in v["scenarios"]:  # one part for all: each must meet them too
+    for sc in v["scenarios"]:
         rows.append(
             {
                 "what": f"scenario {sc['name']}",
@@ -65,8 +71,7 @@ def verdict(summary: dict) -> tuple[bool, list[dict]]:
                 "ok": sc["met"],
             }
         )
-    rows += _limit_rows(summary["limits"])
-    return bool(v["met"]), rows
+    return rows
 
 
 def _judged_again(summary: dict) -> dict:

@@ -355,16 +355,12 @@ def verdict_md(verdict: dict) -> str:
         if verdict["met"]
         else "**Verdict: DOES NOT MEET** (" + "; ".join(verdict["missed"]) + ")."
     )
+    from shockopt.output.document import criterion_rows
+
     rows = [
-        f"| {j['label']} | {j['required'].replace('|', chr(92) + '|')} | {j['shown_value']} | "
-        f"{j['shown_margin']} | {'yes' if j['ok'] else 'NO'} |"
-        for j in verdict["criteria"]
-    ]
-    rows += [
-        f"| scenario {sc['name']} | the criteria above, limits | "
-        f"{', '.join(j['shown_value'] for j in sc['criteria'])} | - | "
-        f"{'yes' if sc['met'] else 'NO'} |"
-        for sc in verdict["scenarios"]
+        f"| {r['what']} | {r['required'].replace('|', chr(92) + '|')} | {r['value']} | "
+        f"{r['margin']} | {'yes' if r['ok'] else 'NO'} |"
+        for r in criterion_rows(verdict)
     ]
     table = "| criterion | required | verified | margin | met |\n|---|---|---:|---:|---|\n"
     return f"{head}\n\n{table}" + "\n".join(rows) + "\n"

@@ -71,6 +71,14 @@ def _residual_peak(s0, s1, E, K, periods: float) -> np.ndarray:
     return out
 
 
+def history_metrics(problem, run) -> dict:
+    """The metrics a criterion reads from a run's force history (``run.t``, ``run.F_n``)
+    rather than from its match metrics: the SRS band's (``tolerances.acceptance.srs``),
+    {} without one."""
+    band = problem.tolerances.acceptance.srs if problem.tolerances else None
+    return {} if band is None else criterion_metrics(problem, run.t, run.F_n, band.model_dump())
+
+
 def criterion_metrics(problem, t, F, band: dict) -> dict:
     """:func:`band_metrics` of a run (t, F) against its problem's target curve."""
     tt = np.arange(0.0, problem.curve.duration + band["dt"] / 2, band["dt"])
