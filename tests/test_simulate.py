@@ -193,3 +193,17 @@ def test_without_the_balance_the_force_is_the_same_run(ref, rtol):
     assert np.max(np.abs(a.F_n - b.F_n)) <= 100 * rtol * a.F_n.max()
     assert all(b.summary[k] is None for k in BALANCE_KEYS)
     assert all(np.isfinite(a.summary[k]) for k in BALANCE_KEYS)
+
+
+def test_the_peak_is_found_between_the_output_samples():
+    """A Gaussian pulse peaking between two samples of a 20 us step: its time and force
+    from the parabola through the largest sample and its neighbours, to a small fraction
+    of the step (the largest sample alone is up to 10 us off)."""
+    from shockopt.simulation.metrics import peak_of
+
+    t = np.arange(0.0, 5e-3, 20e-6)
+    for t_peak in (1.5e-3, 1.509e-3, 1.5137e-3):
+        F = 9.5e6 * np.exp(-(((t - t_peak) / 0.6e-3) ** 2))
+        tp, Fp = peak_of(t, F)
+        assert abs(tp - t_peak) < 0.05e-6
+        assert Fp == pytest.approx(9.5e6, rel=1e-6)

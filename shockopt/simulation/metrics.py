@@ -89,11 +89,28 @@ def temporal_moments(tg, F) -> tuple[float, float]:
     return T, float(np.sqrt(max(m2 / m0 - T * T, 0.0)))
 
 
+def peak_of(t, F) -> tuple[float, float]:
+    """(time, force) of the largest sample's parabola through it and its neighbours: the
+    peak between the output samples.  On the 20 us output step the time of the largest
+    sample alone is 10 us off at worst, 5 % of a 0.2 ms time-to-peak criterion, and
+    flipped the verdict of samples at its bound (benchmarks/bench_yield_surrogate.py)."""
+    i = int(np.argmax(F))
+    if i == 0 or i == len(F) - 1:
+        return float(t[i]), float(F[i])
+    (t0, t1, t2), (f0, f1, f2) = t[i - 1 : i + 2], F[i - 1 : i + 2]
+    d01, d12 = (f1 - f0) / (t1 - t0), (f2 - f1) / (t2 - t1)
+    a = (d12 - d01) / (t2 - t0)  # P(t) = f0 + d01 (t - t0) + a (t - t0) (t - t1)
+    if a >= 0:  # not concave (a flat top): the sample itself
+        return float(t1), float(f1)
+    tv = float(np.clip(0.5 * (t0 + t1) - d01 / (2 * a), t0, t2))
+    return tv, float(f0 + d01 * (tv - t0) + a * (tv - t0) * (tv - t1))
+
+
 def match_metrics(curve: TargetCurve, t, F, threshold: float, max_stroke, min_gap) -> dict:
     """The metrics written under `predicted` and `verified` in summary.json."""
     t = np.asarray(t, dtype=float)
     F = np.asarray(F, dtype=float)
-    i = int(np.argmax(F))
+    t_peak, F_peak = peak_of(t, F)
     tg = compare_grid(curve, t)
     impulse = float(np.trapezoid(_on(tg, t, F), tg))
     start, end = pulse_window(t, F, threshold)
@@ -102,10 +119,10 @@ def match_metrics(curve: TargetCurve, t, F, threshold: float, max_stroke, min_ga
     T0, D0 = temporal_moments(tg, curve.force(tg))
     return {
         "nrmse": nrmse(curve, t, F),
-        "peak_force_N": float(F[i]),
-        "peak_error": float(F[i] / curve.peak - 1.0),
-        "time_to_peak_s": float(t[i]),
-        "time_to_peak_error_s": float(t[i] - curve.time_to_peak),
+        "peak_force_N": F_peak,
+        "peak_error": F_peak / curve.peak - 1.0,
+        "time_to_peak_s": t_peak,
+        "time_to_peak_error_s": t_peak - curve.time_to_peak,
         "impulse_Ns": impulse,
         "impulse_error": float(impulse / curve.impulse - 1.0),
         "duration_s": end - start,
