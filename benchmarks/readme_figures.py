@@ -125,6 +125,8 @@ def render(root: Path = ROOT) -> str:
         )
         + ".",
         "",
+        *yield_lines(root),
+        "",
         *machine_lines(root, ref),
         "",
         *calibration_lines(root),
@@ -191,6 +193,47 @@ def recut_lines(root: Path) -> list[str]:
 def _true_values(root: Path) -> dict:
     """The machine the example's shots come from (benchmarks/example_shots.py)."""
     return json.loads((root / "results/calibration/shots/truth.json").read_text())
+
+
+def yield_lines(root: Path) -> list[str]:
+    """The yield of the reference, robust and yield-designed parts under
+    problems/tolerance.yaml's scatter, and the yield design's own figures."""
+    parts = [
+        ("the reference part", "reference"),
+        ("the robust part (`problems/robust.yaml`, worst of nine scenarios)", "robust"),
+        ("the yield part (`problems/yield.yaml`, design.robust: yield)", "yield"),
+    ]
+    tols = {k: _summary(root, f"{k}/tolerance") for _, k in parts}
+    keys = list(tols["reference"]["failed_by"])
+    labels = {"nrmse": "nrmse", "peak_error": "peak", "time_to_peak_error": "time to peak"}
+    y = _summary(root, "yield/design")
+    share = y["yield"]
+    stage = y["stages"][-1]
+    ref = tols["reference"]
+    criteria = ", ".join(ref["acceptance"]["criteria"])
+    alone = _pct(share["nominal_only_design_verified_share"], ".0f")
+    return [
+        f"Yield under `problems/tolerance.yaml`'s scatter ({ref['samples']} samples, "
+        f"`shockopt tolerance`; {criteria}):",
+        "",
+        "| part | yield [%] | "
+        + " | ".join(f"samples missing the {labels.get(k, k)}" for k in keys)
+        + " |",
+        "|---|---:|" + "---:|" * len(keys),
+        *(
+            f"| {label} | {_pct(tols[k]['yield'], '.1f')} | "
+            + " | ".join(str(tols[k]["failed_by"][c]) for c in keys)
+            + " |"
+            for label, k in parts
+        ),
+        "",
+        "The yield design maximizes a smooth share of its nominal values and "
+        f"{share['samples'] - 1} samples of that scatter: "
+        f"{_pct(share['surrogate_share'], '.0f')} % as designed, {share['met']} of "
+        f"{share['samples']} meeting verified (the part for the nominal values alone: "
+        f"{alone} %); its shared stage took {stage['iterations']} SQP iterations, "
+        f"{stage['solve_time_s']:.0f} s.",
+    ]
 
 
 def machine_lines(root: Path, ref: dict) -> list[str]:

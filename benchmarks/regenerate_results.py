@@ -11,6 +11,7 @@ Runs, through the command line exactly as a user would (user runs without
   shockopt design problems/machine.yaml --compare results/reference/design/profile.csv
       --out results/machine/design
   shockopt design problems/robust.yaml --out results/robust/design
+  shockopt design problems/yield.yaml --out results/yield/design
   python benchmarks/example_shots.py   (synthetic shots of a machine, 1 % noise)
   shockopt calibrate results/calibration/shots/shots.yaml --out results/calibration/fit
   shockopt design results/calibration/recut.yaml --out results/calibration/recut
@@ -18,6 +19,8 @@ Runs, through the command line exactly as a user would (user runs without
   shockopt sweep problems/studies/<study>.yaml --out results/studies/<study>
   shockopt tolerance problems/tolerance.yaml --profile results/reference/design/profile.csv
       --out results/reference/tolerance
+  shockopt tolerance problems/tolerance.yaml --profile results/<robust|yield>/design/profile.csv
+      --out results/<robust|yield>/tolerance
   shockopt report results/reference/design   (now with the tolerance analysis of its part)
 and renders the first page of results/reference/design/report.pdf to
 results/reference/report-page1.png (poppler's pdftoppm) for the README, whose
@@ -62,6 +65,7 @@ if __name__ == "__main__":
     ref_part = ("--compare", "results/reference/design/profile.csv")
     run("design", "problems/machine.yaml", "--quiet", *ref_part, "--out", "results/machine/design")
     run("design", "problems/robust.yaml", "--quiet", "--out", "results/robust/design")
+    run("design", "problems/yield.yaml", "--quiet", "--out", "results/yield/design")
     # from test shots to the machine: the worked example's shots, then their calibration
     subprocess.run([sys.executable, "benchmarks/example_shots.py"], check=True)
     run("calibrate", "results/calibration/shots/shots.yaml", "--out", "results/calibration/fit")
@@ -82,6 +86,10 @@ if __name__ == "__main__":
         run("sweep", str(study.relative_to(ROOT)), "--jobs", "2", "--out", out)
     part = ("--profile", "results/reference/design/profile.csv")
     run("tolerance", "problems/tolerance.yaml", *part, "--out", "results/reference/tolerance")
+    # the robust and the yield parts under the same scatter (the README's yield table)
+    for name in ("robust", "yield"):
+        part = ("--profile", f"results/{name}/design/profile.csv")
+        run("tolerance", "problems/tolerance.yaml", *part, "--out", f"results/{name}/tolerance")
     run("report", "results/reference/design")
     if shutil.which("pdftoppm") and Path("results/reference/design/report.pdf").is_file():
         page = ["pdftoppm", "-png", "-r", "70", "-f", "1", "-l", "1", "-singlefile"]

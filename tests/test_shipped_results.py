@@ -62,7 +62,7 @@ def test_shipped_robust_design_reverifies_in_every_scenario():
     data = np.loadtxt(folder / "profile.csv", delimiter=",", skiprows=1)
     rows = {row["name"]: row for row in summary["scenarios"]}
     fits = {}
-    for name, _, p in problem.scenario_list():
+    for name, _, p, _ in problem.scenario_list():
         p = p.with_model(**rows[name]["per_shot"])
         sim = simulate(p, Gap.profile(data[:, 0], data[:, 1]))
         m = simulation_metrics(p, sim)

@@ -78,7 +78,7 @@ def test_each_scenario_is_fitted_to_its_own_target():
     predicted = np.sqrt(np.asarray(fits(c)).ravel())
     s = tr.spline.samples(50)
     part = Profile(s, tr.spline.gap(s, c), 0.0)
-    verified = [verify_profile(p, part).metrics["nrmse"] for _, _, p in pr.scenario_list()]
+    verified = [verify_profile(p, part).metrics["nrmse"] for _, _, p, _ in pr.scenario_list()]
     assert np.allclose(predicted, verified, atol=5e-4)
     assert abs(verified[0] - verified[1]) > 1e-2
 
@@ -169,7 +169,7 @@ def test_robust_yaml_holds_nine_scenarios_from_its_exported_part(tmp_path):
     table = np.genfromtxt(out / "profile.csv", delimiter=",", names=True)
     rows = json.loads((out / "summary.json").read_text())["scenarios"]
     fits = {}
-    for (name, _, p), row in zip(pr.scenario_list(), rows, strict=True):
+    for (name, _, p, _), row in zip(pr.scenario_list(), rows, strict=True):
         p = p.with_model(impact_velocity=row["per_shot"]["impact_velocity"])
         sim = simulate(p, Gap.profile(table["stroke_m"], table["gap_m"]))
         fits[name] = nrmse(p.curve, sim.t, sim.F_n)

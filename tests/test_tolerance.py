@@ -12,7 +12,8 @@ import psutil
 import pytest
 
 from shockopt.config.schema import Problem
-from shockopt.jobs.tolerance import METRICS, draw_samples, run_tolerance
+from shockopt.criteria import judge
+from shockopt.jobs.tolerance import ENDED_OK, METRICS, draw_samples, run_tolerance
 from shockopt.physics.shaft import Profile
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -79,6 +80,16 @@ def test_same_seed_same_samples_on_one_and_two_workers_and_no_process_left(part)
     two = run_tolerance(pr, part, workers=2)
     assert one.rows == two.rows
     assert len({row["nrmse"] for row in one.rows}) > 100  # the samples differ
+    # the summary's misses per criterion, counted again here from the rows; a sample that
+    # ends is accepted exactly when it misses no criterion
+    failed = one.summary()["failed_by"]
+    ended = [row for row in one.rows if not row["error"] and row["ended_by"] in ENDED_OK]
+    bounds = pr.tolerances.acceptance
+    for key, metric in (("nrmse", "nrmse"), ("peak_error", "peak_error")):
+        v = np.array([row[metric] for row in one.rows if not row["error"]])
+        assert failed[key] == int((np.abs(v) > getattr(bounds, key)).sum())
+    missed_none = [all(j.ok for j in judge(bounds.model_dump(), r)) for r in ended]
+    assert [one.accepted(r) for r in ended] == missed_none
     deadline = time.monotonic() + 10
     while {c.pid for c in _children()} - before and time.monotonic() < deadline:
         time.sleep(0.2)

@@ -2,11 +2,12 @@
 
 from __future__ import annotations
 
-from typing import Any, Literal
+from typing import Annotated, Any, Literal
 
 import numpy as np
 from pydantic import (
     Field,
+    Strict,
     ValidationInfo,
     field_validator,
     model_validator,
@@ -50,8 +51,12 @@ class DesignSpec(_Strict):
     # a lathe only removes material, the gap designed is at least that part's everywhere
     recut_of: str | None = None
     recut_table: Any = None  # filled on load: (stroke_m, gap_m) rows of that part
-    # several scenarios: the worst scenario's fit (epigraph) or their weighted mean
-    robust: Literal["worst", "mean"] = "worst"
+    # several scenarios: the worst scenario's fit (epigraph) or their weighted mean; or
+    # "yield": the share of the tolerances' scatter that meets the acceptance criteria,
+    # as a smooth estimate on the nominal values and ``yield_samples`` seeded samples of
+    # the tolerances: block (optimal/yield_surrogate.py)
+    robust: Literal["worst", "mean", "yield"] = "worst"
+    yield_samples: Annotated[int, Strict(), Field(ge=4, le=49)] = 24
     # the part shared by scenarios meets the acceptance criteria in each (their peak
     # band and nrmse bound are rows of its NLP) with this fraction of each band kept in
     # reserve: 0.1 aims at |peak error| <= 9 % for a bound of 10 %

@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 import itertools
-from typing import Annotated, Any
+from typing import Annotated, Any, NamedTuple
 
 from pydantic import (
     Field,
@@ -21,6 +21,18 @@ from shockopt.physics.parameters import BY_KEY, PARAMETERS
 SCENARIO_KEYS = tuple(p.key for p in PARAMETERS)
 CASE_KEYS = (*SCENARIO_KEYS, "oil_temperature")  # a case may set a temperature
 MAX_SCENARIOS = 50
+#: a part as machined, without an error (offset, waviness amplitude, wavenumber, phase)
+NO_ERROR = (0.0, 0.0, 0.0, 0.0)
+
+
+class Case(NamedTuple):
+    """One scenario of a part: its name, weight and problem (with the scenario's values),
+    and the part's machining error in it (:class:`~shockopt.simulation.simulate.Gap`)."""
+
+    name: str
+    weight: float
+    problem: Any
+    error: tuple = NO_ERROR
 
 
 class ScenarioCase(_Strict):

@@ -34,6 +34,7 @@ from shockopt.config.scenarios_spec import (  # noqa: F401
     CASE_KEYS,
     MAX_SCENARIOS,
     SCENARIO_KEYS,
+    Case,
     ScenarioCase,
     ScenariosSpec,
 )
@@ -192,6 +193,8 @@ class Problem(_Strict):
                 raise ValueError(
                     f"design.per_shot: {name} must also be in design.free (with its bounds)"
                 )
+        if self.design.robust == "yield":
+            return self._check_yield(kind)
         if self.scenarios is None:
             if self.design.per_shot:
                 raise ValueError("design.per_shot: needs a scenarios: block")
@@ -210,30 +213,86 @@ class Problem(_Strict):
                 f"{kind.designs} for one)"
             )
         for i, (name, _, changes, _) in enumerate(cases):
-            try:
-                ModelSpec(**{**self.model.model_dump(), **changes})
-            except ValidationError as e:
-                err = e.errors()[0]
-                where = ".".join(str(x) for x in err["loc"])
-                why = err["msg"].removeprefix("Value error, ")
-                raise ValueError(f"scenarios: {name!r} ({i + 1}): model.{where}: {why}") from None
+            wrong = self._model_error(changes)
+            if wrong:
+                raise ValueError(f"scenarios: {name!r} ({i + 1}): {wrong}")
+
+    def _model_error(self, changes: dict) -> str | None:
+        """'model.<key>: why' when the model with these values is not valid, else None."""
+        try:
+            ModelSpec(**{**self.model.model_dump(), **changes})
+        except ValidationError as e:
+            err = e.errors()[0]
+            where = ".".join(str(x) for x in err["loc"])
+            return f"model.{where}: {err['msg'].removeprefix('Value error, ')}"
+        return None
+
+    def _check_yield(self, kind):
+        """A yield design: its scatter is the ``tolerances:`` block's inputs, judged by its
+        acceptance; its part is shared (the profile transcription), its values its own."""
+        t, d = self.tolerances, self.design
+        if t is None or not t.inputs:
+            raise ValueError(
+                "design.robust: 'yield' needs a tolerances: block with inputs (the scatter "
+                "whose share that meets tolerances.acceptance is maximized)"
+            )
+        for key, what in (
+            ("scenarios", self.scenarios),
+            ("design.free", d.free),
+            ("design.per_shot", d.per_shot),
+        ):
+            if what:
+                raise ValueError(
+                    f"{key}: not with design.robust: 'yield' (its scenarios are samples of "
+                    "the tolerances: block, and every value but the part is the problem's)"
+                )
+        if not kind.scenarios:
+            raise ValueError(
+                "design.robust: 'yield' needs solver.transcription: profile (one machined "
+                f"part h(s); the {kind.name} transcription designs {kind.designs})"
+            )
+        values = t.draw(self.model, d.yield_samples, spread=True)
+        for i in range(d.yield_samples):
+            wrong = self._model_error(t.split({k: float(v[i]) for k, v in values.items()})[0])
+            if wrong:
+                raise ValueError(
+                    f"tolerances.inputs: the yield design's sample {i + 1} is not a valid "
+                    f"model ({wrong}); narrow the spread"
+                )
 
     def nominal(self) -> Problem:
         """The problem with its own values alone (without its scenarios)."""
-        design = self.design.model_copy(update={"per_shot": []})
+        robust = "worst" if self.design.robust == "yield" else self.design.robust
+        design = self.design.model_copy(update={"per_shot": [], "robust": robust})
         return self.model_copy(update={"scenarios": None, "design": design})
 
-    def scenario_list(self) -> list[tuple[str, float, Problem]]:
-        """(name, weight, problem with the scenario's values) of every scenario; without
-        a ``scenarios:`` block, the problem itself as 'nominal'."""
+    @property
+    def shared(self) -> bool:
+        """One part for several scenarios: a ``scenarios:`` block, or a yield design's
+        samples of the tolerances (``design.robust: yield``)."""
+        return self.scenarios is not None or self.design.robust == "yield"
+
+    def scenario_list(self) -> list[Case]:
+        """Every scenario (name, weight, problem with its values, machining error); without
+        a ``scenarios:`` block, the problem itself as 'nominal'.  A yield design's are
+        the nominal values and ``design.yield_samples`` samples of its tolerances, drawn
+        with their seed, each with its machining error."""
+        if self.design.robust == "yield":
+            t = self.tolerances
+            values = t.draw(self.model, self.design.yield_samples, spread=True)
+            out = [Case("nominal", 1.0, self.nominal())]
+            for i in range(self.design.yield_samples):
+                model, error = t.split({k: float(v[i]) for k, v in values.items()})
+                out.append(Case(f"sample {i + 1}", 1.0, self.with_model(**model).nominal(), error))
+            return out
         if self.scenarios is None:
-            return [("nominal", 1.0, self)]
+            return [Case("nominal", 1.0, self)]
         out = []
         for name, weight, changes, target in self.scenarios.expand(self.model):
             pr = self.with_model(**changes).nominal()
             if target is not None:
                 pr = pr.model_copy(update={"target": target})
-            out.append((name, weight, pr))
+            out.append(Case(name, weight, pr))
         return out
 
     @property

@@ -32,6 +32,7 @@ from __future__ import annotations
 
 from typing import Annotated, Any, Literal
 
+import numpy as np
 from pydantic import (
     Field,
     PrivateAttr,
@@ -145,6 +146,54 @@ class TolerancesSpec(_Strict):
     inputs: dict[str, Spread] = Field(default_factory=dict)
     acceptance: Acceptance = Acceptance()
     operating_chart: OperatingChart | None = None
+
+    def draw(self, model, n: int | None = None, spread: bool = False) -> dict[str, np.ndarray]:
+        """Every input's values (SI) for ``n`` samples (``samples`` by default) around the
+        nominal values of ``model`` (a ModelSpec), input by input in the order of their
+        names; ``gap_waviness_phase`` [rad] with ``gap_waviness``.  Pseudo-random from
+        ``numpy.random.default_rng(seed)`` (the tolerance analysis: the same seed, the
+        same samples), or (``spread``) a scrambled Halton sequence seeded by ``seed``, whose
+        few points cover the scatter evenly (a yield design's samples)."""
+        n, out = self.samples if n is None else n, {}
+        keys = sorted(self.inputs)
+        dims = len(keys) + ("gap_waviness" in self.inputs)
+        if spread:
+            from scipy.stats import norm, qmc
+
+            u = iter(qmc.Halton(dims, scramble=True, seed=self.seed).random(n).T)
+            normal, uniform = (lambda: norm.ppf(next(u))), (lambda: 2.0 * next(u) - 1.0)
+            phase = lambda: 2 * np.pi * next(u)  # noqa: E731
+        else:
+            rng = np.random.default_rng(self.seed)
+            normal, uniform = (lambda: rng.standard_normal(n)), (lambda: rng.uniform(-1, 1, n))
+            phase = lambda: rng.uniform(0.0, 2 * np.pi, n)  # noqa: E731
+        for key in keys:
+            s = self.inputs[key]
+            z = normal() if s.distribution == "normal" else uniform()
+            if key in GAP_INPUTS:
+                out[key] = s.width * z
+                if key == "gap_waviness":
+                    out["gap_waviness_phase"] = phase()
+                continue
+            nominal = getattr(model, key)
+            out[key] = nominal * (1 + s.width * z) if s.relative else nominal + s.width * z
+        return out
+
+    @property
+    def wavelength(self) -> float | None:
+        """The machining waviness's wavelength [m] (None without ``gap_waviness``)."""
+        w = self.inputs.get("gap_waviness")
+        return None if w is None else w.wavelength
+
+    def split(self, values: dict) -> tuple[dict, tuple]:
+        """One sample's values (:meth:`draw`) as (model values, machining error): the
+        error is (offset [m], waviness amplitude [m], wavenumber [1/m], phase [rad]) of
+        :class:`~shockopt.simulation.simulate.Gap`."""
+        model = {k: v for k, v in values.items() if k not in (*GAP_INPUTS, "gap_waviness_phase")}
+        k = 2 * np.pi / self.wavelength if self.wavelength else 0.0
+        amp = values.get("gap_waviness", 0.0)
+        error = (values.get("gap_offset", 0.0), amp, k, values.get("gap_waviness_phase", 0.0))
+        return model, tuple(float(e) for e in error)
 
     @field_validator("inputs")
     @classmethod

@@ -28,6 +28,7 @@ import time
 from dataclasses import dataclass, field
 from pathlib import Path
 
+from shockopt.config.scenarios_spec import NO_ERROR
 from shockopt.config.schema import Problem
 from shockopt.criteria import Verdict, verdict_of
 from shockopt.errors import Failure
@@ -102,13 +103,17 @@ class DesignResult:
         """The one verdict (:mod:`shockopt.criteria`): the verified run against every
         acceptance criterion (the problem's ``tolerances.acceptance``, else the
         defaults; the target's corridor), every design limit and, for a part shared by
-        scenarios, every scenario.  Not met without a verified run."""
+        scenarios, every scenario.  A yield design's samples are not scenarios the part
+        must meet: their share is summary.json's ``yield`` (and ``shockopt tolerance``
+        measures it on the whole scatter).  Not met without a verified run."""
         if self.verified is None:
             return Verdict(reason=f"no verified part ({self.status})")
         from shockopt.output.record import acceptance_of
 
         acc = acceptance_of(self.problem)
         scenarios = [(v["name"], v["metrics"], v["limit_violations"]) for v in self.scenarios]
+        if self.problem.design.robust == "yield":  # samples: their share is the yield's
+            scenarios = []
         limits = self.verified.trajectory.summary["limits"]
         from shockopt.output.srs import history_metrics
 
@@ -182,7 +187,7 @@ class DesignResult:
             self.verified = verify_reverse(self.problem, self.reverse)
         else:
             self.verified = verify(self.problem, self.ocp)
-            if self.problem.scenarios is not None:
+            if self.problem.shared:
                 shots = [sc.get("params", self.params) for sc in self.ocp.scenarios]
                 self.scenarios = verify_scenarios(self.problem, self.profile, shots)
                 first = self.log.nominal_only
@@ -301,8 +306,8 @@ def verify_scenarios(problem: Problem, prof: Profile, params) -> list[dict]:
     for all, or one per scenario: ``design.per_shot``): name, weight, verified metrics."""
     out, cases = [], problem.scenario_list()
     shots = [params] * len(cases) if isinstance(params, dict) else params
-    for (name, weight, pr), shot in zip(cases, shots, strict=True):
-        v = verify_profile(with_params(pr, shot), prof)
+    for (name, weight, pr, error), shot in zip(cases, shots, strict=True):
+        v = verify_profile(with_params(pr, shot), prof, error)
         out.append(
             {
                 "name": name,
@@ -321,10 +326,11 @@ def verify_reverse(problem: Problem, rd: ReverseDesign) -> Verified:
     return verify_profile(with_params(problem, {"moving_mass": rd.moving_mass}), prof)
 
 
-def verify_profile(problem: Problem, prof: Profile) -> Verified:
-    """Simulate the profile h(s) with the problem's values, the whole pulse until the
-    muzzle is unloaded; metrics against its target."""
-    sim = simulate_part(problem, prof)
+def verify_profile(problem: Problem, prof: Profile, error=NO_ERROR) -> Verified:
+    """Simulate the profile h(s) with the problem's values (and the machining ``error``
+    of a yield design's sample), the whole pulse until the muzzle is unloaded; metrics
+    against its target."""
+    sim = simulate_part(problem, prof, error)
     return Verified(sim, prof, sim.metrics)
 
 

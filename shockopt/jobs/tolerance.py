@@ -18,8 +18,8 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from shockopt.config.schema import Problem
-from shockopt.config.tolerances import GAP_INPUTS, TolerancesSpec
-from shockopt.criteria import rules
+from shockopt.config.tolerances import TolerancesSpec
+from shockopt.criteria import judge, rules
 from shockopt.output.srs import history_metrics
 from shockopt.physics.shaft import Profile
 from shockopt.simulation.simulate import Gap
@@ -42,32 +42,18 @@ CHUNK = 50
 
 
 def draw_samples(problem: Problem, spec: TolerancesSpec) -> dict[str, np.ndarray]:
-    """Every input's values (SI) for every sample; ``gap_waviness_phase`` [rad] with
-    ``gap_waviness``."""
-    rng = np.random.default_rng(spec.seed)
-    n, out = spec.samples, {}
-    for key in sorted(spec.inputs):
-        s = spec.inputs[key]
-        z = rng.standard_normal(n) if s.distribution == "normal" else rng.uniform(-1.0, 1.0, n)
-        if key in GAP_INPUTS:
-            out[key] = s.width * z
-            if key == "gap_waviness":
-                out["gap_waviness_phase"] = rng.uniform(0.0, 2 * np.pi, n)
-            continue
-        nominal = getattr(problem.model, key)
-        out[key] = nominal * (1 + s.width * z) if s.relative else nominal + s.width * z
-    return out
+    """Every input's values (SI) for every sample (:meth:`TolerancesSpec.draw`)."""
+    return spec.draw(problem.model)
 
 
-def machining_error(part: Profile, values: dict, wavelength: float | None) -> tuple:
-    """A sample's (offset, amplitude, wavenumber, phase) of h(s); ValueError when the
-    part's gap could close with it."""
-    off, amp = values.get("gap_offset", 0.0), values.get("gap_waviness", 0.0)
-    k = 2 * np.pi / wavelength if wavelength else 0.0
+def machining_error(part: Profile, error: tuple) -> tuple:
+    """A sample's machining error of h(s) (:meth:`TolerancesSpec.split`), checked:
+    ValueError when the part's gap could close with it."""
+    off, amp = error[0], error[1]
     lowest = part.gap_m.min() + off - abs(amp)
     if lowest <= 0:
         raise ValueError(f"the machining error may close the gap ({lowest * 1e6:.3g} um)")
-    return (off, amp, k, values.get("gap_waviness_phase", 0.0))
+    return error
 
 
 def _run_chunk(job) -> list[dict]:
@@ -76,18 +62,14 @@ def _run_chunk(job) -> list[dict]:
     from shockopt.optimal.candidates import simulate_part
     from shockopt.simulation.simulate import SimulationError
 
-    problem, part, wavelength, items, metrics = job
+    problem, part, spec, items, metrics = job
     rows = []
     for i, values in items:
         row = {"sample": i, **values, "ended_by": "", "error": ""}
         try:
-            model = {
-                k: v for k, v in values.items() if k not in GAP_INPUTS and k != "gap_waviness_phase"
-            }
+            model, error = spec.split(values)
             pr = problem.with_model(**model) if model else problem
-            sim = simulate_part(
-                pr, part, machining_error(part, values, wavelength), balance=False, limits=False
-            )
+            sim = simulate_part(pr, part, machining_error(part, error), balance=False, limits=False)
             row.update({k: sim.metrics[k] for k in metrics}, ended_by=sim.metrics["ended_by"])
             row.update(history_metrics(pr, sim))
         except (SimulationError, ValueError) as e:  # pydantic's errors are ValueErrors
@@ -158,11 +140,9 @@ def run_tolerance(
     values = draw_samples(problem, spec)
     keys = list(values)
     items = [(i, {k: float(values[k][i]) for k in keys}) for i in range(spec.samples)]
-    wavelength = spec.inputs["gap_waviness"].wavelength if "gap_waviness" in spec.inputs else None
     metrics = METRICS + (("corridor_excursion",) if problem.curve.corridor else ())
     jobs = [
-        (problem, part, wavelength, items[j : j + CHUNK], metrics)
-        for j in range(0, len(items), CHUNK)
+        (problem, part, spec, items[j : j + CHUNK], metrics) for j in range(0, len(items), CHUNK)
     ]
     chart = spec.operating_chart
     with dask_client(workers, scheduler) as client:
@@ -193,6 +173,15 @@ def run_tolerance(
     return ToleranceResult(problem, spec, rows, nominal, keys, metrics, sens, rows_chart, machining)
 
 
+def failed_by(spec: TolerancesSpec, rows: list[dict]) -> dict[str, int]:
+    """Per criterion (:func:`shockopt.criteria.judge`), the rows that miss it."""
+    out: dict[str, int] = {}
+    for row in rows:
+        for j in judge(spec.acceptance.model_dump(), row):
+            out[j.key] = out.get(j.key, 0) + (not j.ok)
+    return out
+
+
 def tolerance_summary(r: ToleranceResult) -> dict:
     """summary.json of a tolerance analysis (SI; fractions for the relative errors)."""
     from shockopt.provenance import stamp
@@ -218,6 +207,8 @@ def tolerance_summary(r: ToleranceResult) -> dict:
         "accepted": sum(r.accepted(row) for row in r.rows),
         "not_simulated": len(r.rows) - len(ok),
         "not_ended": sum(1 for row in ok if row["ended_by"] not in ENDED_OK),
+        # how many simulated samples miss each criterion (a sample may miss several)
+        "failed_by": failed_by(r.spec, ok),
         "nominal": r.nominal,
         "metrics": stats,
         # d metric (fraction) per 1 % of the input (1 um of the gap offset), and at its
@@ -366,8 +357,8 @@ def offset_limits(problem: Problem, part: Profile) -> dict:
 
     def ok(offset):
         try:
-            machining_error(part, {"gap_offset": offset}, None)
-            sim = simulate_part(problem, part, (offset, 0.0, 0.0, 0.0), balance=False, limits=False)
+            error = machining_error(part, (offset, 0.0, 0.0, 0.0))
+            sim = simulate_part(problem, part, error, balance=False, limits=False)
         except (SimulationError, ValueError):
             return False
         return acceptable(spec, {**sim.metrics, **history_metrics(problem, sim), "error": ""})

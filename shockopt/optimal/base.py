@@ -113,6 +113,7 @@ class OcpResult:
     # stroke, and every scenario's prediction (name, weight, fit_nrmse, t, x, h, F_n, ...)
     profile: tuple | None = None
     scenarios: list = field(default_factory=list)
+    yield_share: float | None = None  # a yield design's smooth share at the solution
     dual_infeasibility: float | None = None  # IPOPT's last (unscaled) inf_du
     solver: str = "IPOPT"  # which NLP solver gave it (the diagnosis names it)
     # the objective and the infeasibility at the start, 1/4, 1/2, 3/4 and the end of its

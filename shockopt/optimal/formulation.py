@@ -76,11 +76,13 @@ TAPER_SPEED = 1e-5
 
 @dataclass(frozen=True)
 class Scenario:
-    """One operating case the profile must hold for; ``problem`` carries its values."""
+    """One operating case the profile must hold for; ``problem`` carries its values,
+    ``error`` the part's machining error in it (a yield design's samples)."""
 
     name: str
     weight: float
     problem: Problem
+    error: tuple = (0.0, 0.0, 0.0, 0.0)
 
 
 @dataclass(frozen=True)
@@ -98,7 +100,7 @@ class Formulation:
         bounds = tuple(d.end_time_bounds) if d.end_time == "free" else (D, D)
         return cls(
             problem=problem,
-            scenarios=tuple(Scenario(n, w, pr) for n, w, pr in problem.scenario_list()),
+            scenarios=tuple(Scenario(*case) for case in problem.scenario_list()),
             free=tuple(d.free),
             tracked="F_n" if d.objective == "muzzle_force" else "F_DM",
             T_bounds=bounds,
@@ -129,10 +131,14 @@ class Formulation:
         """The acceptance bounds a design aims at (``tolerances.acceptance``, else the
         defaults; :func:`shockopt.criteria.bounds_of`), each with ``design.margin`` of it
         kept in reserve."""
+        keep = 1.0 - self.problem.design.margin
+        return {k: b * keep for k, b in self.acceptance_bounds().items()}
+
+    def acceptance_bounds(self) -> dict[str, float]:
+        """The acceptance bounds (``tolerances.acceptance``, else the defaults)."""
         pr = self.problem
         given = {} if pr.tolerances is None else pr.tolerances.acceptance.model_dump()
-        keep = 1.0 - pr.design.margin
-        return {k: b * keep for k, b in bounds_of(given).items()}
+        return bounds_of(given)
 
     @property
     def regularization(self) -> float:

@@ -451,7 +451,7 @@ class ProfileCollocation(Transcription):
             f"{s.degree}, {s.intervals} intervals graded towards the start) over "
             f"{s.horizon:g} x the target's duration; IPOPT (MUMPS), exact Hessian."
         )
-        if problem.scenarios is not None:
+        if problem.shared:
             text += (
                 " That for the nominal values alone; the part shared by the scenarios then "
                 "by single shooting from it: the same spline, every scenario one CVODES run "

@@ -48,8 +48,10 @@ from shockopt.optimal.base import (
 from shockopt.optimal.formulation import Formulation
 from shockopt.optimal.profile import PATHS, SMOOTHING, part_rows, roughness
 from shockopt.optimal.spline import H_SCALE, StrokeSpline
+from shockopt.optimal.yield_surrogate import YIELD_TIEBREAK, YIELD_TOL_DU, YieldSurrogate
 from shockopt.physics.model import stroke
 from shockopt.physics.parameters import NP, PARAM_NAMES
+from shockopt.simulation.simulate import NHP, machined
 
 HORIZON = 2.0  # x the longest target duration (1.2 cut a 15 ms event of soft oil)
 KS_RHO = 200.0  # a plateau at its maximum is held about ln(horizon / tau) / rho low
@@ -71,6 +73,8 @@ OUTPUT_SAMPLES = 1201  # the result's trajectories
 # so every step is a checkpoint and the run has ADJOINT_CHUNKS output intervals
 RTOL, ATOL = 1e-5, 1e-8
 ADJOINT_CHUNKS = 20
+# the scenarios' events (and their adjoint sweeps) run on this many threads at a time
+MAP_THREADS = 2
 # the adjoint (backward) sweep: its parameter quadratures (the gradient) out of the step
 # control and an absolute tolerance ADJOINT_ATOL x ATOL on its states make it 1.5x cheaper
 # at the same error against a tight-tolerance adjoint (fit 0.3 %, pressure aggregate 3 %)
@@ -122,12 +126,22 @@ class ProfileShooting(Transcription):
         d = formulation.problem.design
         self.spline = StrokeSpline(solver.profile_knots, d.stroke_limit)
         self.ln_bounds = (np.log(d.gap_min / H_SCALE), np.log(d.gap_max / H_SCALE))
-        self.worst = len(formulation.scenarios) > 1 and d.robust == "worst"
-        # a part shared by scenarios aims at the acceptance criteria in each: its peak in
-        # the band less design.margin (the peak force a path, the force at the target's
-        # peak time a row); the objective aims at the nrmse
         several = len(formulation.scenarios) > 1
-        self.aimed = formulation.aimed_bounds() if aim and several else None
+        self.worst = several and d.robust == "worst"
+        # a yield design's objective is the smooth share of its samples that meets
+        # (optimal/yield_surrogate.py), with the acceptance bounds as the file gives them
+        self.surrogate = None
+        if several and d.robust == "yield":
+            bounds = formulation.acceptance_bounds()
+            curve = formulation.problem.curve
+            self.surrogate = YieldSurrogate(
+                self.model, self.spline, formulation.tracked, curve, bounds
+            )
+        # else a part shared by scenarios aims at the acceptance criteria in each: its peak
+        # in the band less design.margin (the peak force a path, the force at the target's
+        # peak time a row); the objective aims at the nrmse
+        aims = aim and several and self.surrogate is None
+        self.aimed = formulation.aimed_bounds() if aims else None
         self.paths = PATHS + (("peak force",) if self.aimed else ())
         self.grid_tau = np.linspace(0.0, 1.0, OUTPUT_SAMPLES)
         weights = np.array([sc.weight for sc in formulation.scenarios])
@@ -168,9 +182,25 @@ class ProfileShooting(Transcription):
         on the output grid for the coefficients c."""
         F, path, _ = self._integrator(i, True)
         x0 = np.append(self.model.initial_state(p[PARAM_NAMES.index("V0")]), 0.0)
-        xf = np.asarray(F(x0=x0, p=np.concatenate([c, p, np.zeros(len(self.paths))]))["xf"]).T
+        hp = self.formulation.scenarios[i].error
+        xf = np.asarray(F(x0=x0, p=np.concatenate([c, p, hp, np.zeros(len(self.paths))]))["xf"]).T
         x = np.vstack([x0[None, :-1], xf[:, :-1]])
-        return x, np.asarray(path(x.T, c, p))
+        return x, np.asarray(path(x.T, c, p, hp))
+
+    def _margins(self, c, Pv, what: str = "margins") -> np.ndarray:
+        """Every scenario's criterion margins (or ``estimates``: the values the margins are
+        of) of the yield surrogate (scenarios x criteria) for the coefficients c and each
+        scenario's scaled free parameters Pv[i]."""
+        out = []
+        for i, sc in enumerate(self.formulation.scenarios):
+            p = self._param_vector(i, Pv[i])
+            F, _, at_peak = self._integrator(i, False)
+            x0 = np.append(self.model.initial_state(p[PARAM_NAMES.index("V0")]), 0.0)
+            run = F(x0=x0, p=np.concatenate([c, p, sc.error, np.zeros(len(self.paths))]))
+            xp, fit = run["xf"][: self.model.nx, at_peak], run["qf"][0, -1]
+            fun = getattr(self.surrogate, what)
+            out.append(np.asarray(fun(xp, c, p, sc.error, fit)).ravel())
+        return np.array(out)
 
     def _start(self, P, c0):
         """Per scenario the path maxima - 1 at c0, with the scaled free parameters P."""
@@ -194,12 +224,12 @@ class ProfileShooting(Transcription):
         f, n, S = self.formulation, self.spline.n, len(self.formulation.scenarios)
         c, fits, rows = ca.MX.sym("c", n), [], []
         Ps, Pi = ca.MX.sym("Ps", len(self.shared)), ca.MX.sym("Pi", len(self.per_shot), S)
+        margins, ps = [], [self._pfun[i](self._scaled(Ps, Pi[:, i])) for i in range(S)]
+        runs = self._runs(c, ps, start)
         for i, shift in enumerate(start):
-            p = self._pfun[i](self._scaled(Ps, Pi[:, i]))
-            x0 = ca.vertcat(self.model.initial_state(p[PARAM_NAMES.index("V0")]), 0.0)
+            p, run, hp = ps[i], runs[i], f.scenarios[i].error
             js = [j for j in range(len(self.paths)) if (i, j) in active]
-            F, _, at_peak = self._integrator(i, False)
-            run = F(x0=x0, p=ca.vertcat(c, p, shift))
+            at_peak = self._integrator(i, False)[2]
             qf = run["qf"][[0, *[1 + j for j in js]], -1]
             fits.append(qf[0] * scale)
             rows += [
@@ -211,8 +241,11 @@ class ProfileShooting(Transcription):
                 )
                 for k, j in enumerate(js)
             ]
+            xp = run["xf"][: self.model.nx, at_peak]
             if self.aimed:
-                rows += self._criteria_rows(i, run["xf"][: self.model.nx, at_peak], c, p)
+                rows += self._criteria_rows(i, xp, c, p, hp)
+            if self.surrogate is not None:
+                margins.append(self.surrogate.margins(xp, c, p, hp, qf[0]))
         mean = ca.dot(self.weights, ca.vertcat(*fits))
         v, t = ca.vertcat(c, Ps, ca.vec(Pi)), ca.MX.sym("t")
         rows.append(("mean-fit bound", t - mean, 0.0, np.inf))
@@ -221,6 +254,12 @@ class ProfileShooting(Transcription):
             z = ca.MX.sym("z")
             rows += [("worst-case bound", z - fi, 0.0, np.inf) for fi in fits]
             J, w = z + WORST_TIEBREAK * t, ca.vertcat(w, z)
+        if self.surrogate is not None:  # the fits here x scale, as the tiebreak's t
+            bound = self.formulation.acceptance_bounds()["nrmse"]
+            tiebreak = YIELD_TIEBREAK * t / (scale * bound**2)
+            J = self.surrogate.weight * (
+                1.0 - self.surrogate.share(margins, self.weights) + tiebreak
+            )
         rows += part_rows(self.spline, f.problem.design, c)
         # scale: see SQP_SCALE (to ~1 instead, the first step left the start by 1.8 in ln h)
         J = J + scale * f.regularization * SMOOTHING * roughness(c)
@@ -228,18 +267,42 @@ class ProfileShooting(Transcription):
         nlp = {"x": w, "f": J, "g": g}
         return nlp, names, lbg, ubg, ca.Function("fits", [v], [ca.vertcat(*fits) / scale])
 
-    def _criteria_rows(self, i, x, c, p) -> list:
+    def _runs(self, c, ps, shifts) -> list[dict]:
+        """Every scenario's event (the integrator's xf and qf) for the coefficients c, its
+        parameter vector ps[i] and KS shifts: the scenarios that share an integrator
+        (a target) in one call mapped over MAP_THREADS threads."""
+        groups: dict[int, list[int]] = {}
+        for i in range(len(ps)):
+            groups.setdefault(id(self._integrator(i, False)[0]), []).append(i)
+        out = [None] * len(ps)
+        for members in groups.values():
+            F = self._integrator(members[0], False)[0]
+            x0 = [self.model.initial_state(ps[i][PARAM_NAMES.index("V0")]) for i in members]
+            P = [
+                ca.vertcat(c, ps[i], self.formulation.scenarios[i].error, shifts[i])
+                for i in members
+            ]
+            k = len(members)
+            mapped = F if k == 1 else F.map(k, "thread", min(k, MAP_THREADS))
+            run = mapped(x0=ca.horzcat(*[ca.vertcat(x, 0.0) for x in x0]), p=ca.horzcat(*P))
+            n_out = run["xf"].shape[1] // k
+            for j, i in enumerate(members):
+                cols = slice(j * n_out, (j + 1) * n_out)
+                out[i] = {"xf": run["xf"][:, cols], "qf": run["qf"][:, cols]}
+        return out
+
+    def _criteria_rows(self, i, x, c, p, hp) -> list:
         """Scenario i's acceptance row (<= 0) from its states ``x`` at the target's peak
         time: the tracked force there at least (1 - band) of its peak, a lower bound on
         the peak (conservative: the run's peak may come at another time; the upper bound
         is the "peak force" path).  The nrmse has no row: the objective (the worst or
         mean fit) aims at it, and a bound row beside the epigraph left the SQP infeasible
-        at the bound.  Nor has the time to peak (docs/solver-decisions.md: the three forms
+        at the bound.  Nor has the time to peak (docs/solver-decisions.md: the four forms
         tried on robust.yaml, a 0.2 ms bound, were infeasible on the breech curve's flat
-        peak or sent the SQP's steps out of bounds)."""
+        peak, sent the SQP's steps out of bounds or made its first QP infeasible)."""
         curve = self.formulation.scenarios[i].problem.curve
         low = (1.0 - self.aimed["peak_error"]) * curve.peak
-        h = ca.exp(self.spline.window_value(stroke(x), c, 0)) * H_SCALE
+        h = machined(ca.exp(self.spline.window_value(stroke(x), c, 0)) * H_SCALE, stroke(x), hp)
         out = self.model.function("smooth")(x, h, p)
         force = out[1] if self.formulation.tracked == "F_n" else out[2]
         return [("peak at the target's peak time", 1.0 - force / low, -np.inf, 0.0)]
@@ -264,6 +327,13 @@ class ProfileShooting(Transcription):
         P = np.array([f.scaled(name, guess.params[name]) for name in f.free])
         c, t0, iters = self.spline.fit(*guess.profile, *self.ln_bounds), time.perf_counter(), 0
         start = self._start(P, c)
+        if self.surrogate is not None:
+            self.surrogate.set_bandwidths(self._margins(c, [P] * S))
+            self.surrogate.weight = 1.0
+            nlp, *_ = self._nlp(start, set(), 1.0)
+            grad = ca.Function("grad", [nlp["x"]], [ca.gradient(nlp["f"], nlp["x"])])
+            w0 = np.concatenate([c, P, [0.0]])
+            self.surrogate.set_weight(np.asarray(grad(w0)).ravel()[: self.spline.n])
         active = {
             (i, j)
             for i, m in enumerate(start)
@@ -273,8 +343,9 @@ class ProfileShooting(Transcription):
         Ps = np.array([P[f.free.index(k)] for k in self.shared])
         Pi = np.tile([P[f.free.index(k)] for k in self.per_shot], (S, 1)).T
         for _ in range(len(self.paths) + 1):
-            fields, w = self._sqp(start, active, (c, Ps, Pi), verbose, SQP_SCALE)
-            if fields["status"] != "converged":  # the scaled start can stall: go on unscaled
+            first = 1.0 if self.surrogate is not None else SQP_SCALE  # (its own scaling)
+            fields, w = self._sqp(start, active, (c, Ps, Pi), verbose, first)
+            if fields["status"] != "converged" and first != 1.0:  # can stall: go on unscaled
                 n_fast = fields["iterations"]
                 fields, w = self._sqp(start, active, w, verbose, 1.0)
                 fields["iterations"] += n_fast
@@ -327,7 +398,11 @@ class ProfileShooting(Transcription):
             lbx, ubx = np.append(lbx, 0.0), np.append(ubx, np.inf)
         opts = {
             **SQP_OPTIONS,
-            "tol_du": SQP_OPTIONS["tol_du"] * scale,
+            "tol_du": (
+                SQP_OPTIONS["tol_du"] * scale
+                if self.surrogate is None
+                else YIELD_TOL_DU * self.surrogate.weight
+            ),
             "max_iter": min(self.solver.max_iter, SQP_MAX_ITER),
             "print_iteration": bool(verbose),
             "print_header": bool(verbose),
@@ -359,7 +434,7 @@ class ProfileShooting(Transcription):
         t = self.grid_tau * self.horizon
         for i, sc in enumerate(f.scenarios):
             p, x = self._param_vector(i, Pv[i]), xs[i]
-            h = self.spline.gap(stroke(x), c)
+            h = machined(self.spline.gap(stroke(x), c), stroke(x), sc.error, np.sin)
             F_n, F_DM, dp, F_res = signals_on(self.model, "smooth", x, h, p)
             Ft = sc.problem.curve.force(t)
             fit = (
@@ -385,6 +460,11 @@ class ProfileShooting(Transcription):
                     "params": {k: float(f.bound(k, Pv[i][j])) for j, k in enumerate(f.free)},
                 }
             )
+        share = None
+        if self.surrogate is not None:  # its estimates beside each scenario's verification
+            share = float(self.surrogate.share(list(self._margins(c, Pv)), self.weights))
+            for sc, e in zip(scen, self._margins(c, Pv, "estimates"), strict=True):
+                sc["surrogate"] = dict(zip(self.surrogate.keys, map(float, e), strict=True))
         ref, s_part = scen[f.nominal_index() or 0], self.spline.samples(50)
         return OcpResult(
             **fields,
@@ -402,6 +482,7 @@ class ProfileShooting(Transcription):
             param_vector=ref["param_vector"],
             profile=(s_part, self.spline.gap(s_part, c)),
             scenarios=scen,
+            yield_share=share,
         )
 
 
@@ -428,7 +509,8 @@ def _event_integrator(tr: ProfileShooting, problem, grid: bool):
     f, curve, H = tr.formulation, problem.curve, tr.horizon
     x, tau = ca.SX.sym("x", tr.model.nx), ca.SX.sym("t")
     c, p = ca.SX.sym("c", tr.spline.n), ca.SX.sym("p", NP)
-    h = ca.exp(tr.spline.window_value(stroke(x), c, 0)) * H_SCALE  # every coefficient
+    hp = ca.SX.sym("hp", NHP)  # the part's machining error in the scenario
+    h = machined(ca.exp(tr.spline.window_value(stroke(x), c, 0)) * H_SCALE, stroke(x), hp)
     xdot, F_n, F_DM, dp, _, V = problem.model.shock.function("smooth")(x, h, p)
     out = {"F_n": F_n, "F_DM": F_DM, "dp": dp, "V": V}
     tt = np.linspace(0.0, curve.duration, TARGET_SAMPLES)
@@ -443,7 +525,7 @@ def _event_integrator(tr: ProfileShooting, problem, grid: bool):
     ks = ca.exp(KS_RHO * ca.fmin(g - 1 - shift, KS_CLIP)) / (KS_TAU * H)
     dae = {
         "x": ca.vertcat(x, tau),
-        "p": ca.vertcat(c, p, shift),
+        "p": ca.vertcat(c, p, hp, shift),
         "ode": ca.vertcat(xdot, 1),
         "quad": ca.vertcat(fit, ks),
     }
@@ -460,6 +542,6 @@ def _event_integrator(tr: ProfileShooting, problem, grid: bool):
     if not grid:  # an output at the target's peak time: a criterion's row reads it
         out_t = np.union1d(out_t, [curve.time_to_peak])
     at_peak = int(np.searchsorted(out_t, curve.time_to_peak))
-    path = ca.Function("path", [x, c, p], [g]).map(len(tr.grid_tau))
+    path = ca.Function("path", [x, c, p, hp], [g]).map(len(tr.grid_tau))
     F = ca.integrator("shock_shooting_event", "cvodes", dae, 0.0, out_t.tolist(), opts)
     return F, path, at_peak

@@ -134,7 +134,7 @@ def solve_optimal(
     """Solve, in stages when static parameters are free, and with scenarios first for the
     problem's own values alone.  Returns (result, log)."""
     policy = SolvePolicy.of(problem.solver) if policy is None else policy
-    if problem.scenarios is not None:
+    if problem.shared:
         return _solve_scenarios(problem, verbose, policy)
     log = SolveLog()
     free = problem.design.free

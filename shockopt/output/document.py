@@ -74,6 +74,23 @@ def criterion_rows(v: dict) -> list[dict]:
     return rows
 
 
+def yield_sentence(y: dict | None) -> str:
+    """A yield design's share of its samples that meets, verified and as designed ("" for
+    another design); report.md's and report.html's."""
+    if not y:
+        return ""
+    alone = y.get("nominal_only_design_verified_share")
+    alone = (
+        "" if alone is None else f"; the part designed for the nominal values alone: {alone:.0%}"
+    )
+    return (
+        f"Of the nominal values and the design's {y['samples'] - 1} samples of the "
+        f"tolerances, {y['met']} meet every criterion verified ({y['verified_share']:.0%}; "
+        f"the smooth share the design maximized: {y['surrogate_share']:.0%}{alone}). The "
+        "yield of the whole scatter is measured by shockopt tolerance, on its own samples."
+    )
+
+
 def _judged_again(summary: dict) -> dict:
     a = summary["acceptance"]
     scenarios = [
@@ -249,6 +266,7 @@ def build_document(folder: Path, pdf: bool = True) -> dict:
         "criteria": criteria,
         "advice": advice(summary, criteria),
         "scenario_table": scenario_table(summary),
+        "yield_sentence": yield_sentence(summary.get("yield")),
         **_metric_tables(summary, target_metrics(target, problem.get("pulse_threshold", 0.1))),
         "images": {
             k: _img(folder / f"{k}.png") for k in ("force", "gap", "states", "scenarios", "srs")

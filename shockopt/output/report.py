@@ -71,14 +71,27 @@ def describe_problem(problem: Problem) -> str:
     settings = transcription_class(s.transcription).settings_line(s)
     if settings:
         lines.append(f"  {settings}")
-    if problem.scenarios is not None:
-        how = f"{d.robust} of their fits; one shared part, solved by single shooting"
-        lines.append(f"scenarios ({how}):")
-        for name, weight, changes, target in problem.scenarios.expand(problem.model):
-            what = ", ".join(f"{k} {display(k, v)}" for k, v in changes.items()) or "as above"
-            own = f", own target {target.kind}" if target is not None else ""
-            lines.append(f"  {name:<24} weight {weight:g}: {what}{own}")
-    return "\n".join(lines)
+    return "\n".join(lines + scenario_lines(problem))
+
+
+def scenario_lines(problem: Problem) -> list[str]:
+    """The scenarios of a shared part, or a yield design's samples, as lines."""
+    d, t = problem.design, problem.tolerances
+    if d.robust == "yield":
+        return [
+            f"scenarios (yield): the nominal values and {d.yield_samples} samples of the "
+            f"tolerances (seed {t.seed}: {', '.join(sorted(t.inputs))}); one shared part "
+            "maximizing the smooth share that meets the acceptance, solved by single shooting"
+        ]
+    if problem.scenarios is None:
+        return []
+    how = f"{d.robust} of their fits; one shared part, solved by single shooting"
+    lines = [f"scenarios ({how}):"]
+    for name, weight, changes, target in problem.scenarios.expand(problem.model):
+        what = ", ".join(f"{k} {display(k, v)}" for k, v in changes.items()) or "as above"
+        own = f", own target {target.kind}" if target is not None else ""
+        lines.append(f"  {name:<24} weight {weight:g}: {what}{own}")
+    return lines
 
 
 # ------------------------------------------------------------------- reports
@@ -143,6 +156,14 @@ def scenarios_table(rows) -> str:
             f"{m['peak_error'] * 100:+.2f} | {alone} | {ok} |"
         )
     return "\n".join(lines) + "\n"
+
+
+def yield_text(y: dict | None) -> str:
+    """report.md's section of a yield design's share (output/document.yield_sentence)."""
+    from shockopt.output.document import yield_sentence
+
+    text = yield_sentence(y)
+    return f"## Yield on the design's samples\n\n{text}\n\n" if text else ""
 
 
 def completion_note(problem, prof) -> str:
@@ -492,7 +513,7 @@ def _limits_md(problem, summary, ver) -> str:
 
 {_violations_text(summary)}
 {land_note(summary.get("stroke_end_land"))}
-{scenarios_table(summary.get("scenarios"))}
+{yield_text(summary.get("yield"))}{scenarios_table(summary.get("scenarios"))}
 ![muzzle force](force.png)
 
 ![gap](gap.png)

@@ -160,6 +160,7 @@ def _scenarios(r) -> dict:
     if not r.scenarios:
         return {}
     pred = {sc["name"]: sc["fit_nrmse"] for sc in r.ocp.scenarios}
+    surrogate = {sc["name"]: sc.get("surrogate") for sc in r.ocp.scenarios}
     rows = [
         {
             "name": v["name"],
@@ -172,17 +173,48 @@ def _scenarios(r) -> dict:
         }
         for v in r.scenarios
     ]
+    for row in rows:  # a yield design's estimates of the criteria, SI
+        if surrogate.get(row["name"]) is not None:
+            row["surrogate"] = surrogate[row["name"]]
     worst = max(rows, key=lambda row: row["verified"]["nrmse"])
     out = {
         "robust": r.problem.design.robust,
         "scenarios": rows,
         "worst_scenario": {"name": worst["name"], "nrmse": worst["verified"]["nrmse"]},
     }
+    if r.problem.design.robust == "yield":
+        out["yield"] = yield_block(r)
     if r.nominal_only:  # the part designed for the nominal values alone, same scenarios
         by = {v["name"]: v["metrics"]["nrmse"] for v in r.nominal_only}
         for row in rows:
             row["nominal_only_design_nrmse"] = by.get(row["name"])
         out["nominal_only_design_worst_nrmse"] = max(by.values())
+    return out
+
+
+def yield_block(r) -> dict:
+    """A yield design's share of its samples (the nominal values among them) that meets:
+    verified (each sample simulated with the part), the surrogate's at the solution, and
+    the nominal-only part's verified share of the same samples.  The SRS criterion is not
+    judged per sample (their histories are not kept), as for scenarios."""
+    from shockopt.criteria import met
+    from shockopt.output.record import acceptance_of
+
+    acc = {**acceptance_of(r.problem), "srs": None}
+
+    def share(verified) -> tuple[int, int]:
+        ok = [met(acc, v["metrics"]) and not v["limit_violations"] for v in verified]
+        return sum(ok), len(ok)
+
+    n_met, n = share(r.scenarios)
+    out = {
+        "samples": n,
+        "met": n_met,
+        "verified_share": n_met / n,
+        "surrogate_share": r.ocp.yield_share,
+    }
+    if r.nominal_only:
+        out["nominal_only_design_verified_share"] = share(r.nominal_only)[0] / n
     return out
 
 

@@ -131,9 +131,14 @@ def gap_expression(gap_mode: str, table, x, tau, hp=None):
     arg = ca.fmin(ca.fmax(arg, grid[0]), grid[-1])  # hold the end values
     interp = ca.interpolant("h_of", "linear", [grid.tolist()], vals.tolist())
     h = interp(arg)
-    if gap_mode == "profile" and hp is not None:
-        h = h + hp[0] + hp[1] * ca.sin(hp[2] * arg + hp[3])
-    return h
+    return machined(h, arg, hp) if gap_mode == "profile" and hp is not None else h
+
+
+def machined(h, s, hp, sin=ca.sin):
+    """The part's gap h at the stroke s as machined with the error hp (offset,
+    waviness amplitude, wavenumber, phase): h + offset + amplitude sin(wavenumber s +
+    phase).  ``sin``: np.sin for numbers."""
+    return h + hp[0] + hp[1] * sin(hp[2] * s + hp[3])
 
 
 @lru_cache(maxsize=32)
