@@ -72,7 +72,7 @@ def _target_line(ax, curve, t_max):
             lw=0,
             label=f"corridor ({curve.corridor.describe()})",
         )
-    ax.plot(t * MS, curve.force(t) * MN, "k--", lw=1.5, label="target")
+    ax.plot(t * MS, curve.force(t) * MN, "k--", lw=1.5, label="target", zorder=5)  # on top
 
 
 def force_plot(path: Path, curve, lines: list[tuple[str, np.ndarray, np.ndarray]], title: str):

@@ -73,7 +73,10 @@ OUTPUT_SAMPLES = 1201  # the result's trajectories
 # so every step is a checkpoint and the run has ADJOINT_CHUNKS output intervals
 RTOL, ATOL = 1e-5, 1e-8
 ADJOINT_CHUNKS = 20
-# the scenarios' events (and their adjoint sweeps) run on this many threads at a time
+# a yield design's events (and their derivatives) run mapped on this many threads.  Not
+# the scenarios of worst or mean: mapped (on threads or serially alike) robust.yaml's SQP
+# took 105 iterations instead of 21 (204 s instead of 51): CasADi then differentiates the
+# map as a whole, not each event by its own adjoint sweep
 MAP_THREADS = 2
 # the adjoint (backward) sweep: its parameter quadratures (the gradient) out of the step
 # control and an absolute tolerance ADJOINT_ATOL x ATOL on its states make it 1.5x cheaper
@@ -269,11 +272,12 @@ class ProfileShooting(Transcription):
 
     def _runs(self, c, ps, shifts) -> list[dict]:
         """Every scenario's event (the integrator's xf and qf) for the coefficients c, its
-        parameter vector ps[i] and KS shifts: the scenarios that share an integrator
-        (a target) in one call mapped over MAP_THREADS threads."""
+        parameter vector ps[i] and KS shifts; a yield design's samples that share an
+        integrator (a target) in one call mapped over MAP_THREADS threads."""
         groups: dict[int, list[int]] = {}
         for i in range(len(ps)):
-            groups.setdefault(id(self._integrator(i, False)[0]), []).append(i)
+            shared = self.surrogate is not None  # (see MAP_THREADS)
+            groups.setdefault(id(self._integrator(i, False)[0]) if shared else i, []).append(i)
         out = [None] * len(ps)
         for members in groups.values():
             F = self._integrator(members[0], False)[0]

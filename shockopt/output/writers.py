@@ -87,8 +87,14 @@ def _profile_lines(prof):
 
 
 def _scenario_plot(path: Path, problem, rows) -> None:
-    """Every scenario's verified muzzle force against the target (drawn dashed)."""
+    """Every scenario's verified muzzle force against the target (drawn dashed); a yield
+    design's samples under one legend entry."""
     lines = [(r["name"], r["verified"].trajectory.t, r["verified"].trajectory.F_n) for r in rows]
+    if problem.design.robust == "yield":  # "_..." labels stay out of matplotlib's legend
+        samples = f"the design's {len(rows) - 1} samples"
+        lines = lines[:1] + [
+            (samples if i == 0 else "_", t, F) for i, (_, t, F) in enumerate(lines[1:])
+        ]
     force_plot(path, problem.curve, lines, f"{problem.name}: the part in every scenario")
 
 
