@@ -73,11 +73,13 @@ OUTPUT_SAMPLES = 1201  # the result's trajectories
 # so every step is a checkpoint and the run has ADJOINT_CHUNKS output intervals
 RTOL, ATOL = 1e-5, 1e-8
 ADJOINT_CHUNKS = 20
-# a yield design's events (and their derivatives) run mapped on this many threads.  Not
-# the scenarios of worst or mean: mapped (on threads or serially alike) robust.yaml's SQP
-# took 105 iterations instead of 21 (204 s instead of 51): CasADi then differentiates the
-# map as a whole, not each event by its own adjoint sweep
-MAP_THREADS = 2
+# a yield design's events (and their derivatives) in one mapped call, on this many
+# threads.  One: on two, a 6-sample design was 1.4x faster but not reproducible (the
+# gradient's sum over the threads comes in any order; two runs took 157 and 159
+# iterations to different parts); on one, the same part every run.  Not the scenarios of
+# worst or mean: mapped (threads or not), robust.yaml's SQP took 105 iterations instead
+# of 21 (204 s instead of 51): CasADi then differentiates the map as a whole
+MAP_THREADS = 1
 # the adjoint (backward) sweep: its parameter quadratures (the gradient) out of the step
 # control and an absolute tolerance ADJOINT_ATOL x ATOL on its states make it 1.5x cheaper
 # at the same error against a tight-tolerance adjoint (fit 0.3 %, pressure aggregate 3 %)
@@ -287,7 +289,8 @@ class ProfileShooting(Transcription):
                 for i in members
             ]
             k = len(members)
-            mapped = F if k == 1 else F.map(k, "thread", min(k, MAP_THREADS))
+            how = ("thread", min(k, MAP_THREADS)) if MAP_THREADS > 1 else ("serial",)
+            mapped = F if k == 1 else F.map(k, *how)
             run = mapped(x0=ca.horzcat(*[ca.vertcat(x, 0.0) for x in x0]), p=ca.horzcat(*P))
             n_out = run["xf"].shape[1] // k
             for j, i in enumerate(members):
