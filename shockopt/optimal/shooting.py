@@ -5,7 +5,11 @@ transcription's :class:`~shockopt.optimal.spline.StrokeSpline`, ln(h(s) / 1 mm))
 and, for ``design.robust: worst``, the epigraph variable z.  Every scenario is
 one CVODES integration of :func:`shockopt.physics.model.model_function` (the
 ``smooth`` pad) over HORIZON x the longest target duration with the gap
-h = spline(s(t)).  Its quadratures are the fit (nrmse^2 against the scenario's
+h = spline(s(t)), as machined in the scenario (a yield design's samples carry a
+machining error, :func:`shockopt.simulation.simulate.machined`).  A yield design's
+objective is the smooth share of its samples that meets
+(:mod:`shockopt.optimal.yield_surrogate`), from each event's fit and its states at the
+target's peak time.  Its quadratures are the fit (nrmse^2 against the scenario's
 own target, 0 after the target's end, as the verification counts it) and, for a
 path constraint (stroke, pressure, recoil travel) near its limit, the aggregate
 

@@ -11,8 +11,9 @@ sample's event (one CVODES run, :mod:`shockopt.optimal.shooting`):
   time t_p: with F, F' and F'' there (the time derivatives along the model's own
   dynamics, F' = dF/dx f(x), F'' = dF'/dx f(x)), the peak is F - F'^2 / (2 F'') at
   t_p - F' / F'' (Newton's step from t_p to dF/dt = 0).  Exact for a peak within the
-  quadratic's reach of t_p, which is where the margins are small; F'' is held below
-  -CURVATURE_FLOOR x P / D^2 (a run that is not concave at t_p still steps uphill).
+  quadratic's reach of t_p, which is where the margins are small.  F'' is taken as
+  -sqrt(F''^2 + kappa^2), kappa = CURVATURE_FLOOR x P / D^2: negative and at least kappa
+  in size, so that a run that is not concave at t_p still steps uphill, and smooth.
 
 The share is the kernel estimate of P(every margin > 0) over the samples:
 
@@ -34,12 +35,12 @@ import numpy as np
 from shockopt.optimal.spline import H_SCALE
 from shockopt.physics.model import stroke
 from shockopt.physics.parameters import NP
-from shockopt.simulation.simulate import machined
+from shockopt.simulation.simulate import NHP, machined
 
 #: the criteria the surrogate holds; the others of a file's acceptance are judged (by the
 #: design's verdict and ``shockopt tolerance``) but not aimed at
 AIMED = ("nrmse", "peak_error", "time_to_peak_error")
-#: F'' at most -CURVATURE_FLOOR x P / D^2 (P, D the target's peak and duration): 1e-2
+#: kappa / (P / D^2) (P, D the target's peak and duration; module docstring): 1e-2
 #: lets the quadratic's step reach a few D / 10 on the breech curve's rounded peak
 CURVATURE_FLOOR = 1e-2
 #: the smallest bandwidth, as a fraction of a criterion's bound: the metrics themselves
@@ -67,9 +68,8 @@ class YieldSurrogate:
     def __init__(self, model, spline, tracked: str, curve, bounds: dict):
         self.keys = [k for k in AIMED if bounds.get(k) is not None]
         self.bounds = np.array([bounds[k] for k in self.keys])
-        self.curve = curve
         x, c = ca.SX.sym("x", model.nx), ca.SX.sym("c", spline.n)
-        p, hp, fit = ca.SX.sym("p", NP), ca.SX.sym("hp", 4), ca.SX.sym("fit")
+        p, hp, fit = ca.SX.sym("p", NP), ca.SX.sym("hp", NHP), ca.SX.sym("fit")
         s = stroke(x)
         h = machined(ca.exp(spline.window_value(s, c, 0)) * H_SCALE, s, hp)
         out = model.function("smooth")(x, h, p)
