@@ -63,9 +63,8 @@ def main() -> None:
     tr = ProfileShooting(f, yp.solver)
     c = tr.spline.fit(*part.as_table(), *tr.ln_bounds)
     t0 = time.perf_counter()
-    est = tr._margins(c, [np.array([])] * a.samples, "estimates")
+    margins, est = tr._margins(c, [np.array([])] * a.samples)
     t_s = time.perf_counter() - t0
-    margins = tr._margins(c, [np.array([])] * a.samples)
 
     sim = {
         "nrmse": np.array([r["nrmse"] for r in mc.rows]),

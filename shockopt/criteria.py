@@ -280,12 +280,26 @@ def verdict_of(
     """The verdict of a verified run: ``metrics`` and ``limits`` as summary.json holds
     them; ``scenarios``: (name, metrics, broken limits) of each scenario of a shared part.
     The SRS criterion is judged on the run itself (the scenarios' histories are not kept)."""
-    per_scenario = {**acceptance, "srs": None}
     return Verdict(
         tuple(judge(acceptance, metrics, corridor)),
         dict(limits),
-        tuple(
-            ScenarioVerdict(name, tuple(judge(per_scenario, m, corridor)), tuple(broken))
-            for name, m, broken in scenarios
-        ),
+        scenario_verdicts(acceptance, scenarios, corridor),
+    )
+
+
+def judged_rows(verified: list[dict]) -> list[tuple]:
+    """(name, metrics, broken limits) of each of a design's verified scenarios (rows of
+    ``shockopt.jobs.design.verify_scenarios``), as :func:`scenario_verdicts` judges them."""
+    return [(v["name"], v["metrics"], v["limit_violations"]) for v in verified]
+
+
+def scenario_verdicts(
+    acceptance: Mapping, scenarios, corridor: str | None = None
+) -> tuple[ScenarioVerdict, ...]:
+    """Each scenario's verdict, from (name, metrics, broken limits): every criterion but
+    the SRS (judged on the run itself: the scenarios' histories are not kept)."""
+    per_scenario = {**acceptance, "srs": None}
+    return tuple(
+        ScenarioVerdict(name, tuple(judge(per_scenario, m, corridor)), tuple(broken))
+        for name, m, broken in scenarios
     )

@@ -103,7 +103,7 @@ def nominal_part():
     tr = ProfileShooting(Formulation.of(pr), pr.solver)
     c = tr.spline.fit(*res.profile, *tr.ln_bounds)
     S = len(tr.formulation.scenarios)
-    est = tr._margins(c, [np.array([])] * S, "estimates")
+    est = tr._margins(c, [np.array([])] * S)[1]
     # the spline itself over the whole stroke (part_of holds the gap beyond the nominal
     # event's stroke, which samples with a softer pad or thinner oil pass)
     s = tr.spline.samples(50)

@@ -251,14 +251,20 @@ class Problem(_Strict):
                 "design.robust: 'yield' needs solver.transcription: profile (one machined "
                 f"part h(s); the {kind.name} transcription designs {kind.designs})"
             )
-        values = t.draw(self.model, d.yield_samples, spread=True)
-        for i in range(d.yield_samples):
-            wrong = self._model_error(t.split({k: float(v[i]) for k, v in values.items()})[0])
+        for i, (model, _) in enumerate(self._yield_samples()):
+            wrong = self._model_error(model)
             if wrong:
                 raise ValueError(
                     f"tolerances.inputs: the yield design's sample {i + 1} is not a valid "
                     f"model ({wrong}); narrow the spread"
                 )
+
+    def _yield_samples(self) -> list[tuple[dict, tuple]]:
+        """A yield design's samples of its tolerances (:meth:`TolerancesSpec.draw`,
+        spread), each as (model values, machining error)."""
+        t, n = self.tolerances, self.design.yield_samples
+        values = t.draw(self.model, n, spread=True)
+        return [t.split({k: float(v[i]) for k, v in values.items()}) for i in range(n)]
 
     def nominal(self) -> Problem:
         """The problem with its own values alone (without its scenarios)."""
@@ -278,13 +284,10 @@ class Problem(_Strict):
         the nominal values and ``design.yield_samples`` samples of its tolerances, drawn
         with their seed, each with its machining error."""
         if self.design.robust == "yield":
-            t = self.tolerances
-            values = t.draw(self.model, self.design.yield_samples, spread=True)
-            out = [Case("nominal", 1.0, self.nominal())]
-            for i in range(self.design.yield_samples):
-                model, error = t.split({k: float(v[i]) for k, v in values.items()})
-                out.append(Case(f"sample {i + 1}", 1.0, self.with_model(**model).nominal(), error))
-            return out
+            return [Case("nominal", 1.0, self.nominal())] + [
+                Case(f"sample {i + 1}", 1.0, self.with_model(**model).nominal(), error)
+                for i, (model, error) in enumerate(self._yield_samples())
+            ]
         if self.scenarios is None:
             return [Case("nominal", 1.0, self)]
         out = []

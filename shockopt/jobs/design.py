@@ -30,7 +30,7 @@ from pathlib import Path
 
 from shockopt.config.scenarios_spec import NO_ERROR
 from shockopt.config.schema import Problem
-from shockopt.criteria import Verdict, verdict_of
+from shockopt.criteria import Verdict, judged_rows, verdict_of
 from shockopt.errors import Failure
 from shockopt.optimal.attainability import Check, check_target
 from shockopt.optimal.base import OcpResult
@@ -111,9 +111,8 @@ class DesignResult:
         from shockopt.output.record import acceptance_of
 
         acc = acceptance_of(self.problem)
-        scenarios = [(v["name"], v["metrics"], v["limit_violations"]) for v in self.scenarios]
-        if self.problem.design.robust == "yield":  # samples: their share is the yield's
-            scenarios = []
+        samples = self.problem.design.robust == "yield"  # their share is the yield's
+        scenarios = [] if samples else judged_rows(self.scenarios)
         limits = self.verified.trajectory.summary["limits"]
         from shockopt.output.srs import history_metrics
 

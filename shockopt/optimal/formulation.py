@@ -28,6 +28,7 @@ from functools import cached_property
 import casadi as ca
 import numpy as np
 
+from shockopt.config.scenarios_spec import NO_ERROR
 from shockopt.config.schema import Problem
 from shockopt.criteria import bounds_of
 from shockopt.physics.model import closing_speed, state, stroke
@@ -82,7 +83,7 @@ class Scenario:
     name: str
     weight: float
     problem: Problem
-    error: tuple = (0.0, 0.0, 0.0, 0.0)
+    error: tuple = NO_ERROR
 
 
 @dataclass(frozen=True)

@@ -196,20 +196,19 @@ class ProfileShooting(Transcription):
         x = np.vstack([x0[None, :-1], xf[:, :-1]])
         return x, np.asarray(path(x.T, c, p, hp))
 
-    def _margins(self, c, Pv, what: str = "margins") -> np.ndarray:
-        """Every scenario's criterion margins (or ``estimates``: the values the margins are
-        of) of the yield surrogate (scenarios x criteria) for the coefficients c and each
-        scenario's scaled free parameters Pv[i]."""
-        out = []
-        for i, sc in enumerate(self.formulation.scenarios):
-            p = self._param_vector(i, Pv[i])
-            F, _, at_peak = self._integrator(i, False)
-            x0 = np.append(self.model.initial_state(p[PARAM_NAMES.index("V0")]), 0.0)
-            run = F(x0=x0, p=np.concatenate([c, p, sc.error, np.zeros(len(self.paths))]))
-            xp, fit = run["xf"][: self.model.nx, at_peak], run["qf"][0, -1]
-            fun = getattr(self.surrogate, what)
-            out.append(np.asarray(fun(xp, c, p, sc.error, fit)).ravel())
-        return np.array(out)
+    def _margins(self, c, Pv) -> tuple[np.ndarray, np.ndarray]:
+        """The yield surrogate's (margins, estimates: the values the margins are of), each
+        scenarios x criteria, for the coefficients c and each scenario's scaled free
+        parameters Pv[i]: every event run once (:meth:`_runs`)."""
+        S, none = len(self.formulation.scenarios), np.zeros(len(self.paths))
+        ps = [self._param_vector(i, Pv[i]) for i in range(S)]
+        margins, estimates = [], []
+        for i, run in enumerate(self._runs(c, ps, [none] * S)):
+            xp, fit = run["xf"][: self.model.nx, self._integrator(i, False)[2]], run["qf"][0, -1]
+            args = (xp, c, ps[i], self.formulation.scenarios[i].error, fit)
+            margins.append(np.asarray(self.surrogate.margins(*args)).ravel())
+            estimates.append(np.asarray(self.surrogate.estimates(*args)).ravel())
+        return np.array(margins), np.array(estimates)
 
     def _start(self, P, c0):
         """Per scenario the path maxima - 1 at c0, with the scaled free parameters P."""
@@ -281,9 +280,9 @@ class ProfileShooting(Transcription):
         parameter vector ps[i] and KS shifts; a yield design's samples that share an
         integrator (a target) in one call mapped over MAP_THREADS threads."""
         groups: dict[int, list[int]] = {}
+        by_target = self.surrogate is not None  # (see MAP_THREADS)
         for i in range(len(ps)):
-            shared = self.surrogate is not None  # (see MAP_THREADS)
-            groups.setdefault(id(self._integrator(i, False)[0]) if shared else i, []).append(i)
+            groups.setdefault(id(self._integrator(i, False)[0]) if by_target else i, []).append(i)
         out = [None] * len(ps)
         for members in groups.values():
             F = self._integrator(members[0], False)[0]
@@ -313,7 +312,7 @@ class ProfileShooting(Transcription):
         peak, sent the SQP's steps out of bounds or made its first QP infeasible)."""
         curve = self.formulation.scenarios[i].problem.curve
         low = (1.0 - self.aimed["peak_error"]) * curve.peak
-        h = machined(ca.exp(self.spline.window_value(stroke(x), c, 0)) * H_SCALE, stroke(x), hp)
+        h = self.spline.machined_gap(stroke(x), c, hp)
         out = self.model.function("smooth")(x, h, p)
         force = out[1] if self.formulation.tracked == "F_n" else out[2]
         return [("peak at the target's peak time", 1.0 - force / low, -np.inf, 0.0)]
@@ -339,7 +338,7 @@ class ProfileShooting(Transcription):
         c, t0, iters = self.spline.fit(*guess.profile, *self.ln_bounds), time.perf_counter(), 0
         start = self._start(P, c)
         if self.surrogate is not None:
-            self.surrogate.set_bandwidths(self._margins(c, [P] * S))
+            self.surrogate.set_bandwidths(self._margins(c, [P] * S)[0])
             self.surrogate.weight = 1.0
             nlp, *_ = self._nlp(start, set(), 1.0)
             grad = ca.Function("grad", [nlp["x"]], [ca.gradient(nlp["f"], nlp["x"])])
@@ -473,8 +472,9 @@ class ProfileShooting(Transcription):
             )
         share = None
         if self.surrogate is not None:  # its estimates beside each scenario's verification
-            share = float(self.surrogate.share(list(self._margins(c, Pv)), self.weights))
-            for sc, e in zip(scen, self._margins(c, Pv, "estimates"), strict=True):
+            margins, estimates = self._margins(c, Pv)
+            share = float(self.surrogate.share(list(margins), self.weights))
+            for sc, e in zip(scen, estimates, strict=True):
                 sc["surrogate"] = dict(zip(self.surrogate.keys, map(float, e), strict=True))
         ref, s_part = scen[f.nominal_index() or 0], self.spline.samples(50)
         return OcpResult(
@@ -521,7 +521,7 @@ def _event_integrator(tr: ProfileShooting, problem, grid: bool):
     x, tau = ca.SX.sym("x", tr.model.nx), ca.SX.sym("t")
     c, p = ca.SX.sym("c", tr.spline.n), ca.SX.sym("p", NP)
     hp = ca.SX.sym("hp", NHP)  # the part's machining error in the scenario
-    h = machined(ca.exp(tr.spline.window_value(stroke(x), c, 0)) * H_SCALE, stroke(x), hp)
+    h = tr.spline.machined_gap(stroke(x), c, hp)
     xdot, F_n, F_DM, dp, _, V = problem.model.shock.function("smooth")(x, h, p)
     out = {"F_n": F_n, "F_DM": F_DM, "dp": dp, "V": V}
     tt = np.linspace(0.0, curve.duration, TARGET_SAMPLES)

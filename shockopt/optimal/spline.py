@@ -66,6 +66,13 @@ class StrokeSpline:
         u = self.u(s)
         return sum(cw[m] * _basis(u - k0 - m + 1) for m in range(cw.numel()))
 
+    def machined_gap(self, s, c, hp):
+        """h(s) [m] from every coefficient c, as machined with the error hp
+        (:func:`shockopt.simulation.simulate.machined`)."""
+        from shockopt.simulation.simulate import machined
+
+        return machined(ca.exp(self.window_value(s, c, 0)) * H_SCALE, s, hp)
+
     # ---------------------------------------------------------------- numpy
     def design_matrix(self, s, order: int = 0) -> np.ndarray:
         """(len(s), n): d^order/ds^order of the basis at the strokes s [m]."""

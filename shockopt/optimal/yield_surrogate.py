@@ -32,10 +32,9 @@ from __future__ import annotations
 import casadi as ca
 import numpy as np
 
-from shockopt.optimal.spline import H_SCALE
 from shockopt.physics.model import stroke
 from shockopt.physics.parameters import NP
-from shockopt.simulation.simulate import NHP, machined
+from shockopt.simulation.simulate import NHP
 
 #: the criteria the surrogate holds; the others of a file's acceptance are judged (by the
 #: design's verdict and ``shockopt tolerance``) but not aimed at
@@ -43,9 +42,10 @@ AIMED = ("nrmse", "peak_error", "time_to_peak_error")
 #: kappa / (P / D^2) (P, D the target's peak and duration; module docstring): 1e-2
 #: lets the quadratic's step reach a few D / 10 on the breech curve's rounded peak
 CURVATURE_FLOOR = 1e-2
-#: the smallest bandwidth, as a fraction of a criterion's bound: the metrics themselves
-#: are known to a few % of their bounds (the time to peak on a 20 us output step against
-#: 0.2 ms; CVODES's tolerance)
+#: the smallest bandwidth, as a fraction of a criterion's bound: the estimates are within
+#: 1 % of the bounds of the simulated metrics (0.056 points of 6 % nrmse, the 99th
+#: percentile of benchmarks/bench_yield_surrogate.py), a kernel narrower than that would
+#: resolve the surrogate's error, not the scatter
 BANDWIDTH_FLOOR = 0.02
 #: the mean fit's weight beside 1 - Y (over the nrmse bound squared, so that it is about
 #: 0.07 x YIELD_TIEBREAK for a nrmse at 0.26 of its bound: small against one sample in 25)
@@ -55,8 +55,8 @@ YIELD_TIEBREAK = 0.01
 #: sigmoids' gradients sent the first steps to parts no sample passes, where every
 #: sigmoid is flat (robust problems with 6 samples: the share fell from 0.89 to 0)
 FIRST_STEP = 0.05
-#: the SQP's tolerance on the weighted objective's gradient, over the weight: 1e-3 of the
-#: share per unit of ln h (a 1 % change of the gap then moves it by 1e-5 of a sample)
+#: the SQP's tolerance on the weighted objective's gradient, over the weight: 1e-2 of the
+#: share per unit of ln h (a 1 % change of one coefficient then moves it by < 1e-4)
 YIELD_TOL_DU = 1e-2
 #: |error| as sqrt(error^2 + (ABS_SMOOTHING x bound)^2)
 ABS_SMOOTHING = 0.05
@@ -70,8 +70,7 @@ class YieldSurrogate:
         self.bounds = np.array([bounds[k] for k in self.keys])
         x, c = ca.SX.sym("x", model.nx), ca.SX.sym("c", spline.n)
         p, hp, fit = ca.SX.sym("p", NP), ca.SX.sym("hp", NHP), ca.SX.sym("fit")
-        s = stroke(x)
-        h = machined(ca.exp(spline.window_value(s, c, 0)) * H_SCALE, s, hp)
+        h = spline.machined_gap(stroke(x), c, hp)
         out = model.function("smooth")(x, h, p)
         force = out[1] if tracked == "F_n" else out[2]
         F1 = ca.jtimes(force, x, out[0])

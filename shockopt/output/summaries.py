@@ -197,14 +197,14 @@ def yield_block(r) -> dict:
     verified (each sample simulated with the part), the surrogate's at the solution, and
     the nominal-only part's verified share of the same samples.  The SRS criterion is not
     judged per sample (their histories are not kept), as for scenarios."""
-    from shockopt.criteria import met
+    from shockopt.criteria import judged_rows, scenario_verdicts
     from shockopt.output.record import acceptance_of
 
-    acc = {**acceptance_of(r.problem), "srs": None}
+    acc = acceptance_of(r.problem)
 
     def share(verified) -> tuple[int, int]:
-        ok = [met(acc, v["metrics"]) and not v["limit_violations"] for v in verified]
-        return sum(ok), len(ok)
+        judged = scenario_verdicts(acc, judged_rows(verified), acc["corridor"])
+        return sum(v.met for v in judged), len(judged)
 
     n_met, n = share(r.scenarios)
     out = {
