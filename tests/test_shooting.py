@@ -14,7 +14,7 @@ from shockopt.optimal.formulation import Formulation
 from shockopt.optimal.profile import PATHS
 from shockopt.optimal.shooting import KS_RHO, KS_TAU, ProfileShooting
 from shockopt.physics.shaft import Profile
-from shockopt.simulation.metrics import nrmse
+from shockopt.simulation.metrics import nrmse, peak_of
 from shockopt.simulation.simulate import Gap, simulate
 
 TAPER = (np.array([0.0, 0.02, 0.1]), np.array([2.0e-3, 1.2e-3, 1.0e-3]))  # a plain part
@@ -159,23 +159,27 @@ def test_bad_per_shot_parameters_are_refused(tmp_path, text, needle):
 @pytest.mark.slow
 def test_robust_yaml_holds_nine_scenarios_from_its_exported_part(tmp_path):
     """problems/robust.yaml (about 2 min): the exported profile.csv, simulated with every
-    scenario's values and its impact velocity from summary.json, gives a worst scenario
-    of at most 6.0 % and the nominal at most 4.4 % (issue 9); two scenarios share the
-    worst."""
+    scenario's values and its impact velocity from summary.json, gives the nrmse and peak
+    error summary.json reports for that scenario, and meets the file's criteria in all
+    nine (|peak error| <= 10 %, nrmse <= 8 %: issue 31).  Since the shared NLP holds each
+    scenario's peak in the band, the worst nrmse is no longer the minimax's 6.0 % of
+    issue 9 (6.3 %): the part trades fit for the peak band."""
     pr = load_problem("problems/robust.yaml")
     r = design(pr, baseline=False)
     assert r.status == "converged", r.message
     out = r.save(tmp_path / "robust")
     table = np.genfromtxt(out / "profile.csv", delimiter=",", names=True)
-    rows = json.loads((out / "summary.json").read_text())["scenarios"]
-    fits = {}
-    for (name, _, p, _), row in zip(pr.scenario_list(), rows, strict=True):
-        p = p.with_model(impact_velocity=row["per_shot"]["impact_velocity"])
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["verdict"]["met"]
+    for case, row in zip(pr.scenario_list(), summary["scenarios"], strict=True):
+        p = case.problem.with_model(impact_velocity=row["per_shot"]["impact_velocity"])
         sim = simulate(p, Gap.profile(table["stroke_m"], table["gap_m"]))
-        fits[name] = nrmse(p.curve, sim.t, sim.F_n)
-    top = sorted(fits.values())
-    assert top[-1] <= 0.060 and fits["K x1 k_p x1"] <= 0.044
-    assert top[-1] - top[-2] <= 5e-4
+        fit = nrmse(p.curve, sim.t, sim.F_n)
+        peak = peak_of(sim.t, sim.F_n)[1] / p.curve.peak - 1
+        # the same part as the design's verification, through profile.csv's 9 digits
+        assert abs(fit - row["verified"]["nrmse"]) <= 1e-4, case.name
+        assert abs(peak - row["verified"]["peak_error"]) <= 1e-4, case.name
+        assert fit <= 0.08 and abs(peak) <= 0.10, (case.name, fit, peak)
 
 
 def test_a_shared_part_meets_the_peak_band_in_every_scenario():
