@@ -208,3 +208,34 @@ def test_a_part_of_yours_is_verified_beside_the_design(tmp_path, run_cli):
     assert "profile.csv, verified" in (out / "report.html").read_text()
     code, out_, err = run_cli("design", "--compare", tmp_path / "nope.csv", "--out", out)
     assert code == 2 and "--compare" in err and "not found" in err and "solving" not in out_
+
+
+def test_report_md_says_what_summary_json_says(designed):
+    """report.md is rendered from summary.json: its verdict, every criterion's value and
+    margin, every limit's value in its unit and the verified fit are the file's."""
+    from shockopt.quantities import BY_KEY
+
+    summary = json.loads((designed / "summary.json").read_text())
+    md = (designed / "report.md").read_text()
+    assert "**Verdict: MEETS every acceptance criterion and design limit.**" in md
+    for c in summary["verdict"]["criteria"]:
+        assert f"| {c['shown_value']} | {c['shown_margin']} | yes |" in md, c["key"]
+    for key, lim in summary["limits"].items():
+        q = BY_KEY[key]
+        assert f"| {lim['value'] * q.factor:.4g} {q.unit} |" in md, key
+    fit = [summary[k]["nrmse"] * 100 for k in ("predicted", "verified")]
+    assert "| nrmse [% of target peak] | {:.2f} | {:.2f} |".format(*fit) in md
+    assert f"Total: {summary['iterations']} iterations" in md
+
+
+def test_report_md_is_rendered_from_the_summary_it_is_given():
+    """The same result with a summary whose verdict misses: report.md says DOES NOT MEET
+    and names the miss (the template reads the summary, not the result)."""
+    from shockopt.jobs.design import design
+    from shockopt.output.report import report_for
+
+    r = design(Problem(), baseline=False)
+    summary = r.summary()
+    assert "MEETS every acceptance" in report_for(r, summary)
+    summary["verdict"] = {**summary["verdict"], "met": False, "missed": ["nrmse 9.99 %"]}
+    assert "**Verdict: DOES NOT MEET** (nrmse 9.99 %)." in report_for(r, summary)

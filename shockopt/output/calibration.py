@@ -183,18 +183,17 @@ normalized by its own peak; residual rms {s["residual_rms"] * 100:.3g} % of the 
 
 
 def report_html(folder: Path, s: dict) -> str:
-    import jinja2
-
     from shockopt.output.document import _img
+    from shockopt.output.templating import render
 
-    env = jinja2.Environment(
-        loader=jinja2.PackageLoader("shockopt.output", "templates"),
-        autoescape=jinja2.select_autoescape(["html"]),
-        undefined=jinja2.StrictUndefined,
-    )
     images = [_img(folder / f"shot{i + 1}.png") for i in range(len(s["shots"]))]
-    template = env.get_template("calibration.html")
     rows = parameter_rows(s)
-    return template.render(
-        s=s, heads=HEADS, rows=rows, shot_heads=SHOT_HEADS, shot_rows=shot_rows(s), images=images
+    return render(
+        "calibration.html",
+        s=s,
+        heads=HEADS,
+        rows=rows,
+        shot_heads=SHOT_HEADS,
+        shot_rows=shot_rows(s),
+        images=images,
     )

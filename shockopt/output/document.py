@@ -328,11 +328,6 @@ def adequacy_rows(adequacy: dict | None) -> list | None:
 
 
 def _render(context: dict) -> str:
-    import jinja2
+    from shockopt.output.templating import render
 
-    env = jinja2.Environment(
-        loader=jinja2.PackageLoader("shockopt.output", "templates"),
-        autoescape=jinja2.select_autoescape(["html"]),
-        undefined=jinja2.StrictUndefined,
-    )
-    return env.get_template("report.html").render(**context)
+    return render("report.html", **context)

@@ -95,23 +95,6 @@ def scenario_lines(problem: Problem) -> list[str]:
 
 
 # ------------------------------------------------------------------- reports
-def _metrics_rows(cols: list[tuple[str, dict | None]], threshold: float) -> str:
-    """Every metric (:data:`shockopt.quantities.METRICS`) of each column; the corridor's
-    excursion when a column has one."""
-    head = "| metric | " + " | ".join(c for c, _ in cols) + " |"
-    lines = [head, "|---|" + "---:|" * len(cols)]
-    corridor = any(m is not None and m.get("corridor_excursion") is not None for _, m in cols)
-    for q in METRICS:
-        if q.key == "corridor_excursion" and not corridor:
-            continue
-        label = q.heading
-        if q.key == "duration_s":
-            label = f"{q.label}, force >= {threshold:.0%} of its peak [{q.unit}]"
-        vals = ["n/a" if m is None or m.get(q.key) is None else q.number(m[q.key]) for _, m in cols]
-        lines.append(f"| {label} | " + " | ".join(vals) + " |")
-    return "\n".join(lines)
-
-
 def machining_table(problem, prof) -> str:
     """report.md's machining table (output/machining.py; the report document writes it
     again between the markers, with the tolerance band once the part has one)."""
@@ -130,42 +113,6 @@ def transcription_text(problem) -> str:
     return transcription_class(problem.solver.transcription).describe(problem)
 
 
-def scenarios_table(rows) -> str:
-    """The part verified with every scenario's values."""
-    if not rows:
-        return ""
-    shots = [BY_KEY[k] for k in rows[0].get("per_shot", {})]  # set per scenario
-    lines = [
-        "## Scenarios: the part verified with each scenario's values",
-        "",
-        "![every scenario](scenarios.png)",
-        "",
-        "| scenario | weight | "
-        + "".join(f"{p.label} (this shot) [{p.display}] | " for p in shots)
-        + "nrmse [%] | peak error [%] | nominal-only part: nrmse [%] | limits |",
-        "|---|---:|" + "---:|" * len(shots) + "---:|---:|---:|---|",
-    ]
-    for r in rows:
-        m = r["verified"]
-        ok = "ok" if not r["limit_violations"] else "; ".join(r["limit_violations"])
-        alone = r.get("nominal_only_design_nrmse")
-        alone = "-" if alone is None else f"{alone * 100:.2f}"
-        shot = "".join(f"{r['per_shot'][p.key] * p.factor:.4g} | " for p in shots)
-        lines.append(
-            f"| {r['name']} | {r['weight']:g} | {shot}{m['nrmse'] * 100:.2f} | "
-            f"{m['peak_error'] * 100:+.2f} | {alone} | {ok} |"
-        )
-    return "\n".join(lines) + "\n"
-
-
-def yield_text(y: dict | None) -> str:
-    """report.md's section of a yield design's share (output/document.yield_sentence)."""
-    from shockopt.output.document import yield_sentence
-
-    text = yield_sentence(y)
-    return f"## Yield on the design's samples\n\n{text}\n\n" if text else ""
-
-
 def completion_note(problem, prof) -> str:
     """Which part of the shaft the nominal event exercises, and the rule for the rest."""
     lim = problem.design.stroke_limit
@@ -179,24 +126,6 @@ def completion_note(problem, prof) -> str:
         f"{prof.gap_m[-1] * 1e3:.4f} mm (a cylindrical land): the completion rule of shockopt; "
         f"that part is not exercised by the {events} and its fit is not verified."
     )
-
-
-def limits_table(limits: dict) -> str:
-    """Every limit on the verified run: value, limit, margin [%], ok."""
-    lines = [
-        "Each value is the extreme of the continuous run, between the output samples too.",
-        "",
-        "| limit (verified run) | value | limit | margin [%] | holds |",
-        "|---|---:|---:|---:|---|",
-    ]
-    for name, r in limits.items():
-        q = LIMIT_QUANTITIES[name]
-        label, unit, f = q.label.replace("|", "\\|"), q.unit, q.factor  # a Markdown cell
-        lim = "-" if r["limit"] is None else f"{r['limit'] * f:.4g} {unit}"
-        margin = "-" if r["margin"] is None else f"{r['margin'] * 100:+.2f}"
-        ok = "-" if r["limit"] is None else ("yes" if r["ok"] else "**NO**")
-        lines.append(f"| {label} | {r['value'] * f:.4g} {unit} | {lim} | {margin} | {ok} |")
-    return "\n".join(lines)
 
 
 def mismatch_analysis(problem, t, F) -> str:
@@ -304,352 +233,59 @@ def rise_limit_note(problem, params, t, F) -> str:
     return " ".join(lines)
 
 
-def _stage_line(s: dict) -> str:
-    """One solver stage: status (and whether it stalled), iterations, time, the
-    predicted fit and, when converged, its part's verified fit."""
-    status = s["return_status"]
-    if s["status"] != "converged" and s.get("progress"):
-        status += f" ({s['progress']})"
-    if s.get("restarts"):
-        status += f", restarted {s['restarts']}x from its last iterate"
-    line = (
-        f"- {s['stage']}: {status}, {s['iterations']} iterations, "
-        f"{s['solve_time_s']:.2f} s, fit nrmse {s['fit_nrmse'] * 100:.2f} %"
-    )
-    if s.get("verified_nrmse") is not None:
-        line += f" (its part verified: {s['verified_nrmse'] * 100:.2f} %"
-        if s.get("predicted_vs_verified") is not None:
-            line += f", predicted vs verified {s['predicted_vs_verified'] * 100:.3f} %"
-        line += ")"
-    return line
-
-
-def refinement_text(mesh: dict | None) -> str:
-    """One sentence on the mesh refinement, empty without one."""
-    if not mesh:
-        return ""
-    pv = mesh.get("predicted_vs_verified")
-    pv = "not verified" if pv is None else f"{pv * 100:.3f} %"
-    end = ""
-    if mesh.get("end_tolerance") is not None:
-        end = f" and a verified damper force at T of at most {mesh['end_tolerance'] * 100:g} %"
-    return (
-        f" Mesh refinement to a predicted-vs-verified difference of at most "
-        f"{mesh['tolerance'] * 100:g} % of the peak{end}: {mesh['initial_intervals']} -> "
-        f"{mesh['final_intervals']} intervals, {pv} ({mesh['ended']})."
-    )
-
-
-def end_condition_text(end: dict | None) -> str:
-    """The damper force left at T, predicted and verified, and the verdict (empty when
-    the NLP has no such end condition)."""
-    if end is None:
-        return ""
-    line = (
-        f"End of the event at T = {end['end_time_s'] * 1e3:.3f} ms (the damper stopped): "
-        f"damper force predicted {end['predicted_damper_force_N'] / 1e6:.3f} MN, verified "
-        f"{end['verified_damper_force_N'] / 1e6:.3f} MN, "
-        f"{end['verified_fraction_of_peak'] * 100:.2f} % of the target's peak"
-    )
-    if end["met"]:
-        return f"{line} (at most {end['tolerance_fraction_of_peak'] * 100:g} %)."
-    return (
-        f"{line}: **above {end['tolerance_fraction_of_peak'] * 100:g} %, the damper stopped "
-        "on the collocation mesh only** (the last intervals' discretization error; more "
-        "intervals, or a smaller solver.mesh_tolerance)."
-    )
-
-
-def backoff_text(backoff: dict) -> str:
-    """One sentence on the path limits backed off (optimal.backoff)."""
-    kept = describe(backoff["factors"]) or "none kept"
-    return (
-        "Path limits backed off where the verified part broke them between the "
-        f"collocation points (the collocation's limits scaled by): {kept} ({backoff['ended']})."
-    )
-
-
-def verdict_md(verdict: dict) -> str:
-    """The verdict (summary.json's ``verdict``) and its criteria as a table."""
-    head = (
-        "**Verdict: MEETS every acceptance criterion and design limit.**"
-        if verdict["met"]
-        else "**Verdict: DOES NOT MEET** (" + "; ".join(verdict["missed"]) + ")."
-    )
-    from shockopt.output.document import criterion_rows
-
-    rows = [
-        f"| {r['what']} | {r['required'].replace('|', chr(92) + '|')} | {r['value']} | "
-        f"{r['margin']} | {'yes' if r['ok'] else 'NO'} |"
-        for r in criterion_rows(verdict)
-    ]
-    table = "| criterion | required | verified | margin | met |\n|---|---|---:|---:|---|\n"
-    return f"{head}\n\n{table}" + "\n".join(rows) + "\n"
-
-
-def design_report(problem, summary, res, ver, rd, rev) -> str:
-    """report.md of a design: the verdict, the problem and its assumptions, the solve,
-    the match with the target, the limits and the part."""
-    return (
-        _problem_md(problem, summary)
-        + _solver_md(problem, summary, res)
-        + _match_md(problem, summary, res, ver, rev)
-        + _limits_md(problem, summary, ver)
-    )
-
-
-def _problem_md(problem, summary) -> str:
-    m = problem.model
-    return f"""# Design report: {problem.name}
-
-Status: **{summary["status"]}**. Problem file: `{problem.source}`.
-
-{verdict_md(summary["verdict"])}
-## Problem
-
-```
-{describe_problem(problem)}
-```
-
-## Assumptions
-
-- Damping law: **{m.damping_law}** ({
-        "eq. (45) as printed in the paper"
-        if m.damping_law == "paper"
-        else "the annular law consistent with the velocity profile (35)"
-    }); the two differ by a factor
-  of about 2 in force (model.md), so a gap designed with one law is not valid for the other.
-- Smooth V^n: V (V^2 + v_eps^2)^((n-1)/2), v_eps = {m.speed_smoothing:g} m/s, in the optimizer
-  and the simulator alike.
-- {pad_assumption(problem)} and the cannon's
-  start from rest is smoothed over 1 mm/s; the verification simulates the unilateral pad and
-  the exact stick/slip of the recoil resistance, eqs. (5), (8), (9).
-- The verified event runs through the target's {problem.curve.duration * 1e3:g} ms and on
-  until the muzzle is unloaded: the pad has separated, or its force is below
-  {problem.simulation.unload_fraction * 100:g} % of the target's peak while the blocks no longer
-  close (V <= {problem.simulation.end_speed:g} m/s; afterwards they only creep under the recoil
-  resistance). The verified run ended by **{summary["verified_event"]["ended_by"]}** at
-  {summary["verified_event"]["end_time_s"] * 1e3:.3f} ms. Every match metric compares force and
-  target over both spans; the pulse duration is read from the first to the last time the force
-  is at or above {problem.simulation.pulse_threshold * 100:g} % of its own peak.
-- Geometry: the orifice bore in the moving block is fixed, radius R_p =
-  {m.gap_radius * 1e3:g} mm; the core shaft passing through it has diameter 2 (R_p - h), the
-  annular gap is r in [R_p - h, R_p].
-
-{adequacy_section(problem, summary.get("adequacy"))}
-"""
-
-
-def _solver_md(problem, summary, res) -> str:
-    free = (
-        "".join(f"- {k} = {display(k, v)}\n" for k, v in res.params.items())
-        or "- none (h(t) alone)\n"
-    )
-    checks = "\n".join(
-        f"- {c['name']}: {'ok' if c['ok'] else 'FAILS'}: {c['detail']}"
-        for c in summary["attainability"]
-    )
-    stages = "\n".join(_stage_line(s) for s in summary["stages"])
-    if summary.get("fallback"):
-        stages += f"\n- **Fallback**: {summary['fallback']}."
-    if summary.get("explored"):
-        stages += f"\n- **Another start**: {summary['explored']}."
-    if summary.get("limits_backoff"):
-        stages += f"\n- {backoff_text(summary['limits_backoff'])}"
-    return f"""## Attainability
-
-{checks}
-
-## Solver
-
-- {transcription_text(problem)}{refinement_text(summary["mesh"].get("refinement"))}
-- Initial guess: {summary["initial_guess"]}.
-{stages}
-- Total: {summary["iterations"]} iterations, {summary["solve_time_s"]:.2f} s,
-  largest constraint violation {summary["max_constraint_violation"]:.2g} (scaled).
-
-Free parameters:
-{free}
-"""
-
-
-def _match_md(problem, summary, res, ver, rev) -> str:
-    pred, verf = summary["predicted"], summary["verified"]
-    rev_m = None if rev is None else rev.metrics
-    return f"""## Match with the target
-
-{
-        _metrics_rows(
-            [
-                ("optimal, predicted", pred),
-                ("optimal, verified", verf),
-                ("reverse method, verified", rev_m),
-            ],
-            problem.simulation.pulse_threshold,
-        )
+def report_for(r, summary: dict | None = None) -> str:
+    """report.md of a :class:`~shockopt.jobs.design.DesignResult`, whatever its status:
+    a jinja template (``output/templates``) rendered from its summary.json (``summary``)
+    and the blocks of the result that summary.json does not keep (the problem's text,
+    the mismatch in time, the active constraints, the machining table)."""
+    summary = r.summary() if summary is None else summary
+    p = r.problem
+    if r.status in ("failed", "unattainable"):
+        return render("failed_report.md", s=summary, p=p, text={})
+    text = {
+        "completion": completion_note(p, r.verified.profile),
+        "machining": machining_table(p, r.verified.profile),
     }
-
-Predicted vs verified (RMS difference / target peak):
-{summary["predicted_vs_verified_nrmse"] * 100:.3f} %.
-
-{end_condition_text(summary["end_condition"])}
-
-Where the remaining mismatch sits (verified):
-{mismatch_analysis(problem, ver.trajectory.t, ver.trajectory.F_n)}
-
-Active constraints and bounds at the optimum:
-{active_constraints(problem, res)}
-
-{rise_limit_note(problem, res.params, ver.trajectory.t, ver.trajectory.F_n)}
-
-"""
+    if r.method == "reverse":
+        return render("reverse_report.md", s=summary, p=p, text=text)
+    res, sim = r.ocp, r.verified.trajectory
+    text |= {
+        "problem": describe_problem(p),
+        "pad": pad_assumption(p),
+        "transcription": transcription_text(p),
+        "free": [f"{k} = {display(k, v)}" for k, v in res.params.items()],
+        "mismatch": mismatch_analysis(p, sim.t, sim.F_n),
+        "active": active_constraints(p, res),
+        "rise": rise_limit_note(p, res.params, sim.t, sim.F_n),
+    }
+    return render("report.md", s=summary, p=p, text=text)
 
 
-def _limits_md(problem, summary, ver) -> str:
-    m, verf = problem.model, summary["verified"]
-    return f"""## Limits on the verified run
-
-{limits_table(summary["limits"])}
-
-{_violations_text(summary)}
-{land_note(summary.get("stroke_end_land"))}
-{yield_text(summary.get("yield"))}{scenarios_table(summary.get("scenarios"))}
-![muzzle force](force.png)
-
-![gap](gap.png)
-
-![states](states.png)
-
-## Core shaft: machining table
-
-Gap and shaft diameter along the land, from the land entry (stroke 0). The force goes as
-h^-(2n+1): a gap error of 0.01 mm at {verf["min_gap_m"] * 1e3:.3f} mm changes the force by
-about {(2 * m.flow_index + 1) * 0.01 / (verf["min_gap_m"] * 1e3) * 100:.1f} %.
-The full profile is in `profile.csv`. {completion_note(problem, ver.profile)}
-
-{machining_table(problem, ver.profile)}
-"""
-
-
-def land_note(land) -> str:
-    """The stroke-end land's sentence (a warning when the damper locks on it)."""
+def render(template: str, /, **context) -> str:
+    """A Markdown report of ``output/templates`` with the helpers its blocks call."""
+    from shockopt.output.document import criterion_rows, yield_sentence
+    from shockopt.output.templating import render
+    from shockopt.simulation.adequacy import table_rows
     from shockopt.simulation.limits import describe_land
 
-    text = describe_land(land)
-    if text is None:
-        return ""
-    text = text[0].upper() + text[1:] + "."
-    return f"\n**Stroke-end land: {text}**\n" if land["locks"] else f"\nStroke-end land: {text}\n"
+    helpers = {
+        "METRICS": METRICS,
+        "criterion_rows": criterion_rows,
+        "yield_sentence": yield_sentence,
+        "describe_land": describe_land,
+        "describe_factors": describe,
+        "adequacy_rows": table_rows,
+        "limit_quantity": LIMIT_QUANTITIES.get,
+        "parameter": BY_KEY.get,
+        "display": display,
+        "submodel_keys": _submodel_keys,
+    }
+    return render(template, **helpers, **context)
 
 
-def _violations_text(summary) -> str:
-    broken = summary["limit_violations"]
-    if not broken:
-        return "Every limit holds on the verified run."
-    head = (
-        "**The verified run breaks these limits; this design is NOT accepted:**"
-        if summary["status"] == "limit_violated"
-        else "**The verified run breaks these limits (allowed by the user):**"
-    )
-    return head + "\n" + "\n".join(f"- {b}" for b in broken)
-
-
-def adequacy_section(problem, adequacy: dict | None, what: str = "This fit") -> str:
-    """'Model and its adequacy': the submodels with their values, the adequacy table of
-    the verified run and its warnings (markdown)."""
-    from shockopt.physics.parameters import BY_KEY, display
-    from shockopt.simulation.adequacy import table_rows
-
-    m = problem.model
-    if m.is_paper:
-        head = (
-            f"**{what} is that of the paper's idealized damper**: laminar, viscous, "
-            "incompressible oil, no kinetic loss of the gap jet (docs/model.md, 'Beyond the "
-            "paper'). Where the rows below leave its assumptions, a real machine departs from it."
-        )
-    else:
-        head = f"{what} is that of a model beyond the paper: {m.describe_submodels()}."
+def _submodel_keys(m) -> list[str]:
+    """The model values of the adequacy section's submodel table."""
     keys = ["kinetic_loss", "oil_density", "oil_specific_heat"]
     if m.bulk_modulus is not None:
         keys[1:1] = ["bulk_modulus", "bulk_modulus_slope", "oil_column"]
-    values = "\n".join(f"| {BY_KEY[k].label} | {display(k, getattr(m, k))} |" for k in keys)
-    out = f"""## Model and its adequacy
-
-{head}
-
-| submodel value | value |
-|---|---|
-| damping law | {m.damping_law} |
-| oil | {"compressible column" if m.bulk_modulus is not None else "incompressible"} |
-{values}
-"""
-    if adequacy is None:
-        return out
-    rows = "\n".join(f"| {name} [{unit}] | {value} |" for name, value, unit in table_rows(adequacy))
-    warnings = "\n".join(f"- **{w}**" for w in adequacy["warnings"]) or "- none"
-    return (
-        out
-        + f"""
-On the verified run (definitions and thresholds: docs/model.md, 'Adequacy'):
-
-| quantity | value |
-|---|---|
-{rows}
-
-Where the run leaves the model's assumptions:
-{warnings}
-"""
-    )
-
-
-def reverse_report(problem, rd, ver, status: str = "converged", judged=None) -> str:
-    """report.md of the reverse method's profile (``judged``: summary.json's verdict)."""
-    notes = "\n".join(f"- {n}" for n in rd.notes) or "- none"
-    verdict = (
-        "\n**The verified run breaks a limit: this profile is NOT accepted.**\n"
-        if status == "limit_violated"
-        else ""
-    )
-    judged = "" if judged is None else "\n" + verdict_md(judged)
-    return f"""# Reverse method (paper Sec. 4): {problem.name}
-{verdict}{judged}
-Mass split from the target impulse and momentum, eqs. (47)-(49): moving block
-{rd.moving_mass:.1f} kg, fixed block {rd.fixed_mass:.1f} kg (recoil impulse
-{rd.recoil_impulse * 1e-3:.3f} kN s).
-
-Where the idealization breaks:
-{notes}
-
-{adequacy_section(problem, ver.trajectory.summary.get("adequacy"), "This profile's fit")}
-## Verified by the full model (pad, recoil resistance), profile h(s)
-
-{_metrics_rows([("reverse method, verified", ver.metrics)], problem.simulation.pulse_threshold)}
-
-![muzzle force](force.png)
-
-## Limits on the verified run
-
-{limits_table(ver.trajectory.summary["limits"])}
-
-{_violations_text({"limit_violations": ver.limit_violations, "status": status})}
-{land_note(ver.trajectory.summary.get("stroke_end_land"))}
-
-## Core shaft
-
-{completion_note(problem, ver.profile)}
-
-{machining_table(problem, ver.profile)}
-"""
-
-
-def report_for(r, summary: dict | None = None) -> str:
-    """The report of a :class:`~shockopt.jobs.design.DesignResult`, whatever its status."""
-    if r.status in ("failed", "unattainable"):
-        return (
-            f"# {r.problem.name}: design {r.status.upper()}\n\n{r.message}\n\n"
-            "No core-shaft profile was produced: this is not a design.\n"
-        )
-    if r.method == "reverse":
-        return reverse_report(r.problem, r.reverse, r.verified, r.status, r.verdict.as_dict())
-    summary = r.summary() if summary is None else summary
-    return design_report(r.problem, summary, r.ocp, r.verified, r.reverse, r.baseline)
+    return keys
