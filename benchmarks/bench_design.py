@@ -31,7 +31,7 @@ def main():
     ap.add_argument("--repeat", type=int, default=5)
     ap.add_argument("--meshes", type=int, nargs="*", default=[50, 100, 200, 400, 800])
     args = ap.parse_args()
-    ref = reference_problem()
+    ref = reference_problem().to_domain()
     print(f"machine: {platform.machine()}, Python {platform.python_version()}")
     solves, walls = [], []
     for _ in range(args.repeat):
@@ -46,7 +46,7 @@ def main():
     print("| intervals | iterations | solve time [s] | wall [s] | verified nrmse [%] |")
     print("|---:|---:|---:|---:|---:|")
     for n in args.meshes:
-        pr = ref.model_copy(update={"solver": ref.solver.model_copy(update={"intervals": n})})
+        pr = ref.with_solver(intervals=n)
         res, wall, nrmse = run(pr)
         print(
             f"| {n} | {res.iterations} | {res.solve_time_s:.2f} | {wall:.2f} | "

@@ -46,7 +46,7 @@ def main():
     ap.add_argument("--repeat", type=int, default=7)
     args = ap.parse_args()
     print(f"{platform.processor() or platform.machine()}, {os.cpu_count()} cores")
-    base = load_problem(ROOT / "problems/reference.yaml")
+    base = load_problem(ROOT / "problems/reference.yaml").to_domain()
     import json
 
     rev = json.loads((ROOT / "results/reference/reverse/summary.json").read_text())
@@ -61,8 +61,7 @@ def main():
     }
     for name, (problem, gap) in cases.items():
         for step in (2e-5, 1e-6):
-            sim = problem.simulation.model_copy(update={"output_step": step})
-            p = problem.model_copy(update={"simulation": sim})
+            p = problem.with_simulation(output_step=step)
             on = median_time(p, gap, True, args.repeat)
             off = median_time(p, gap, False, args.repeat)
             peak = simulate(p, gap).summary["limits"]["chamber_pressure"]["value"]

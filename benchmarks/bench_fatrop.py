@@ -113,8 +113,7 @@ def main():
     ap.add_argument("--repeat", type=int, default=5)
     ap.add_argument("--intervals", type=int, default=100)
     a = ap.parse_args()
-    pr = reference_problem()
-    pr = pr.model_copy(update={"solver": pr.solver.model_copy(update={"intervals": a.intervals})})
+    pr = reference_problem().to_domain().with_solver(intervals=a.intervals)
     tr = transcribe(pr)
     x0 = tr.pack(tr.guess_from(pr, first_start(pr)))
     machine = f"{platform.machine()}, {os.cpu_count()} cores, Python {platform.python_version()}"

@@ -32,7 +32,7 @@ def main():
           "per iteration and interval [us] |")  # fmt: skip
     print("|---:|---:|---:|---:|---:|---:|")
     for n in args.meshes:
-        pr = Problem(solver={"intervals": n})
+        pr = Problem(solver={"intervals": n}).to_domain()
         builds, per_it, its = [], [], 0
         for _ in range(args.repeat):
             t0 = time.perf_counter()

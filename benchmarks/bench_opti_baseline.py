@@ -100,7 +100,7 @@ def main():
     ap = argparse.ArgumentParser()
     ap.add_argument("--repeat", type=int, default=5)
     args = ap.parse_args()
-    pr = reference_problem()
+    pr = reference_problem().to_domain()
     print(f"machine: {platform.machine()}, Python {platform.python_version()}")
     times = {"shockopt": [], "limits": [], "free": []}
     for _ in range(args.repeat):

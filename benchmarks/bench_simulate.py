@@ -24,7 +24,7 @@ def main():
     ap = argparse.ArgumentParser()
     ap.add_argument("--repeat", type=int, default=7)
     args = ap.parse_args()
-    pr = reference_problem()
+    pr = reference_problem().to_domain()
     gap = Gap.constant(1.35e-3)  # an event of about the target's length
     t0 = time.perf_counter()
     simulate(pr, gap)

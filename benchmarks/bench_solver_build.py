@@ -59,7 +59,7 @@ def main():
     ap = argparse.ArgumentParser()
     ap.add_argument("--repeat", type=int, default=5)
     a = ap.parse_args()
-    pr = reference_problem()
+    pr = reference_problem().to_domain()
     machine = f"{platform.machine()}, {os.cpu_count()} cores, Python {platform.python_version()}"
     print(f"machine: {machine}, CasADi {ca.__version__}; median of {a.repeat}")
     with tempfile.TemporaryDirectory() as folder:

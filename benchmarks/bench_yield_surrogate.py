@@ -53,12 +53,12 @@ def main() -> None:
     ok = np.array([mc.accepted(r) for r in mc.rows])
 
     yp = load_problem(ROOT / "problems/yield.yaml")
-    yp = yp.model_copy(update={"tolerances": spec})
-    values = spec.draw(tol.model)
+    yp = yp.model_copy(update={"tolerances": spec}).to_domain()
+    values, nominal = spec.draw(tol.model), tol.to_domain()
     cases = []
     for i in range(a.samples):
         model, error = spec.split({k: float(v[i]) for k, v in values.items()})
-        cases.append(Scenario(f"sample {i}", 1.0, tol.with_model(**model).nominal(), error))
+        cases.append(Scenario(f"sample {i}", 1.0, nominal.with_model(**model), error))
     f = dataclasses.replace(Formulation.of(yp), scenarios=tuple(cases))
     tr = ProfileShooting(f, yp.solver)
     c = tr.spline.fit(*part.as_table(), *tr.ln_bounds)

@@ -39,14 +39,8 @@ def main() -> None:
     base = load_problem(ROOT / "problems/machine.yaml")
     rows = []
     for i, (V, part) in enumerate(SHOTS):
-        pr = base.with_model(**TRUE, impact_velocity=V)
-        pr = pr.model_copy(
-            update={
-                "simulation": pr.simulation.model_copy(
-                    update={"output_step": 1 / RATE, "max_time": SAMPLES / RATE}
-                )
-            }
-        )
+        pr = base.with_model(**TRUE, impact_velocity=V).to_domain()
+        pr = pr.with_simulation(output_step=1 / RATE, max_time=SAMPLES / RATE)
         profile = ROOT / "results" / part / "design" / "profile.csv"
         d = np.loadtxt(profile, delimiter=",", skiprows=1)
         sim = simulate(pr, Gap.profile(d[:, 0], d[:, 1]), limits=False)

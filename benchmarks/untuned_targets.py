@@ -60,7 +60,8 @@ def _model(rng) -> dict:
 
 
 def problem_from_dict(doc: dict):
-    return validate(dict(doc), doc["name"], FOLDER)
+    """The design problem of a generated document."""
+    return validate(dict(doc), doc["name"], FOLDER).to_domain()
 
 
 def _impulse_matched(doc: dict) -> dict | None:

@@ -11,7 +11,8 @@ line starts fast)::
     result.save("my-design")
 
 Packages by role: ``physics`` (the model, once, in CasADi; the parameter table;
-target kinds; the machined part), ``config`` (problem files), ``simulation``
+target kinds; the machined part), ``domain`` (the design problem the inner layers
+read), ``config`` (problem files, and their design problem), ``simulation``
 (CVODES, trajectories, metrics, limits), ``optimal`` (formulation, transcriptions,
 solve strategy) beside ``reverse`` (the paper's method), ``output`` (summaries,
 report, result folders), ``jobs`` (``design`` and ``sweep``), ``api`` and ``cli``
@@ -21,6 +22,7 @@ report, result folders), ``jobs`` (``design`` and ``sweep``), ``api`` and ``cli`
 __version__ = "0.1.0"
 
 _API = (
+    "DesignProblem",
     "DesignResult",
     "Problem",
     "ProblemError",

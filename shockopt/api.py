@@ -30,6 +30,8 @@ from shockopt.config.schema import Problem as Problem
 from shockopt.config.schema import ProblemError as ProblemError
 from shockopt.config.schema import load_problem as load_problem
 from shockopt.config.schema import reference_problem as reference_problem
+from shockopt.domain.problem import DesignProblem as DesignProblem
+from shockopt.domain.problem import as_domain
 from shockopt.jobs.design import DesignResult as DesignResult
 from shockopt.jobs.design import design as design
 from shockopt.jobs.sweep import SweepResult as SweepResult
@@ -62,7 +64,9 @@ def _length(value, name: str) -> float:
     raise ProblemError(f"{name}: {value!r} has no unit (it would be metres); {hint}")
 
 
-def simulate(problem: Problem, gap=None, *, gap_m=None, profile=None, schedule=None) -> Trajectory:
+def simulate(
+    problem: Problem | DesignProblem, gap=None, *, gap_m=None, profile=None, schedule=None
+) -> Trajectory:
     """Simulate the shock event with CVODES, the whole pulse until the muzzle unloads.
 
     Parameters
@@ -94,6 +98,7 @@ def simulate(problem: Problem, gap=None, *, gap_m=None, profile=None, schedule=N
     >>> shockopt.simulate(shockopt.reference_problem(), gap_m=1.2e-3).metrics["nrmse"] < 0.3
     True
     """
+    problem = as_domain(problem)
     given = [g for g in (gap, gap_m, profile, schedule) if g is not None]
     if len(given) > 1:
         raise ValueError("give at most one of gap, gap_m, profile, schedule")

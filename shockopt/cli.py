@@ -100,7 +100,7 @@ def cmd_check(args) -> int:
     from shockopt.output.report import describe_problem
     from shockopt.simulation.adequacy import estimate
 
-    problem = _load(args.problem)
+    problem = _load(args.problem).to_domain()
     print(describe_problem(problem))
     checks = check_target(problem)
     _print_adequacy(estimate(problem), "quasi-static: the target's peak at V0, before any solve")
@@ -133,7 +133,8 @@ def cmd_simulate(args) -> int:
         write_json(tmp / "summary.json", summary)
         sim.to_csv(tmp / "trajectories.csv")
         title = f"{problem.name}: muzzle force ({ENDINGS[s['ended_by']]})"
-        sim.plot(tmp / "force.png", problem.curve, f"simulation ({gap.describe()})", title)
+        curve = problem.target.target_curve()
+        sim.plot(tmp / "force.png", curve, f"simulation ({gap.describe()})", title)
     print(
         f"{problem.name}: {gap.describe()}: peak {s['peak_force_N'] * 1e-6:.3f} MN at "
         f"{s['time_to_peak_s'] * 1e3:.3f} ms, pulse {s['duration_s'] * 1e3:.3f} ms "
@@ -425,7 +426,8 @@ def cmd_calibrate(args) -> int:
     except RuntimeError as e:
         raise Failure(f"{path}: the fit failed: {e}") from None
     with atomic_dir(out) as tmp:
-        s = calibration.write(tmp, cal, spec, problem, str(path), path.parent / spec.problem)
+        dom = problem.to_domain()
+        s = calibration.write(tmp, cal, spec, dom, str(path), path.parent / spec.problem)
     for key, p in s["parameters"].items():
         lo, hi = p["ci95"]
         flag = "" if p["identified"] else "  (not identified)"

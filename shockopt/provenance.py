@@ -60,16 +60,7 @@ def file_entry(path: Path) -> dict:
 def input_files(problem) -> list[dict]:
     """The problem file and the files it names (a target CSV, a gap schedule or profile),
     each with its path and hash; the built-in reference problem has none."""
-    files = []
-    src = problem.source
-    if src and Path(src).is_file():
-        files.append(Path(src))
-        base = Path(src).parent
-        named = [getattr(problem.target, "file", None)]
-        if problem.gap is not None:
-            named += [problem.gap.schedule, problem.gap.profile]
-        files += [base / f for f in named if f and (base / f).is_file()]
-    return [file_entry(f) for f in files]
+    return [file_entry(Path(f)) for f in problem.files]
 
 
 def stamp(problem, extra_files=()) -> dict:

@@ -25,7 +25,7 @@ from dataclasses import dataclass, field
 import casadi as ca
 import numpy as np
 
-from shockopt.config.schema import Problem
+from shockopt.domain.problem import DesignProblem
 from shockopt.physics.model import (
     BODIES,
     INDEX,
@@ -54,7 +54,7 @@ class ReverseDesign:
     notes: list[str] = field(default_factory=list)
 
 
-def mass_split(problem: Problem, recoil_impulse: float) -> tuple[float, float]:
+def mass_split(problem: DesignProblem, recoil_impulse: float) -> tuple[float, float]:
     """(m_v, m_f) from the target impulse and momentum, eqs. (47)-(49)."""
     m = problem.model
     impulse = problem.curve.impulse
@@ -63,7 +63,7 @@ def mass_split(problem: Problem, recoil_impulse: float) -> tuple[float, float]:
     return m.shock_mass - m_f, m_f
 
 
-def reverse_design(problem: Problem, min_moving_mass: float = 10.0) -> ReverseDesign:
+def reverse_design(problem: DesignProblem, min_moving_mass: float = 10.0) -> ReverseDesign:
     m, d, curve = problem.model, problem.design, problem.curve
     t = np.linspace(0.0, curve.duration, SAMPLES)
     F = curve.force(t)
@@ -179,7 +179,7 @@ def _cumtrapz(y, t):
     return np.concatenate([[0.0], np.cumsum(0.5 * (y[1:] + y[:-1]) * np.diff(t))])
 
 
-def simulate_idealized(problem: Problem, t, h, m_v: float, m_f: float):
+def simulate_idealized(problem: DesignProblem, t, h, m_v: float, m_f: float):
     """Forward-simulate the rigid-pad model with a gap schedule h(t) (CVODES).
 
     The model the reverse method inverts (the ``rigid`` pad of

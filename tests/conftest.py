@@ -10,7 +10,8 @@ from shockopt.config.schema import reference_problem
 
 @pytest.fixture(scope="session")
 def ref():
-    return reference_problem()
+    """The reference problem as the inner layers read it (a DesignProblem)."""
+    return reference_problem().to_domain()
 
 
 @pytest.fixture

@@ -35,10 +35,8 @@ def part_gap(name: str) -> Gap:
 
 
 def true_run(V: float, part: str, step: float = 1e-5):
-    pr = load_problem(MACHINE).with_model(**TRUE, impact_velocity=V)
-    pr = pr.model_copy(
-        update={"simulation": pr.simulation.model_copy(update={"output_step": step})}
-    )
+    pr = load_problem(MACHINE).to_domain().with_model(**TRUE, impact_velocity=V)
+    pr = pr.with_simulation(output_step=step)
     return pr, simulate(pr, part_gap(part), limits=False)
 
 
@@ -110,7 +108,9 @@ def test_held_out_shots_are_predicted_within_1_5_percent(three_shots):
     fitted = problem.with_model(**dict(zip(cal.fit, cal.values, strict=True)))
     for V, part in ((13.0, "a"), (16.0, "b")):
         truth_pr, truth = true_run(V, part, 2e-5)
-        sim = simulate(fitted.with_model(impact_velocity=V), part_gap(part), limits=False)
+        sim = simulate(
+            fitted.to_domain().with_model(impact_velocity=V), part_gap(part), limits=False
+        )
         F = np.interp(truth.t, sim.t, sim.F_n, right=0.0)
         nrmse = np.sqrt(np.mean((F - truth.F_n) ** 2)) / truth.F_n.max()
         assert nrmse < 0.015, (V, part, nrmse)
@@ -126,7 +126,7 @@ def test_a_design_on_the_calibrated_model_is_as_good_on_the_true_machine(three_s
     own = design(true_pr, baseline=False)
     ours = design(fitted, baseline=False)
     assert own.status == ours.status == "converged"
-    on_truth = verify_profile(true_pr, ours.profile).metrics["nrmse"]
+    on_truth = verify_profile(true_pr.to_domain(), ours.profile).metrics["nrmse"]
     assert on_truth < own.verified.metrics["nrmse"] + 0.005
 
 

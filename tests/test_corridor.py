@@ -11,7 +11,7 @@ from shockopt.config.schema import Problem
 
 def curve(band, time_tolerance=0.0):
     corridor = {"band": band, "time_tolerance": time_tolerance}
-    return Problem(target={"kind": "breech", "corridor": corridor}).curve
+    return Problem(target={"kind": "breech", "corridor": corridor}).to_domain().curve
 
 
 T = np.linspace(0.0, 0.012, 601)  # the simulation's output grid, past the target's end
@@ -56,4 +56,4 @@ def test_after_the_target_the_force_must_stay_below_the_band():
 
 
 def test_no_corridor_no_excursion():
-    assert Problem().curve.corridor_excursion(T, np.zeros_like(T)) is None
+    assert Problem().to_domain().curve.corridor_excursion(T, np.zeros_like(T)) is None

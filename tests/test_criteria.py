@@ -113,7 +113,7 @@ def test_the_srs_criterion_reads_a_scaled_history_exactly():
     from shockopt.config.tolerances import SrsBand
     from shockopt.output.srs import criterion_metrics
 
-    pr, band = Problem(), SrsBand().model_dump()
+    pr, band = Problem().to_domain(), SrsBand().model_dump()
     t = np.arange(0.0, pr.curve.duration, 1e-5)
     rule = {"nrmse": None, "peak_error": None, "srs": band}
     for a, share, outer in ((1.2, 1.0, 6 - 20 * np.log10(1.2)), (1.5, 0.0, 6 - 20 * np.log10(1.5))):
@@ -155,7 +155,7 @@ def test_temporal_moments_of_a_gaussian_and_of_a_shifted_target():
     t = np.linspace(0.0, 8e-3, 20001)
     T, D = temporal_moments(t, np.exp(-((t - mu) ** 2) / (2 * s**2)))
     assert T == pytest.approx(mu, rel=1e-9) and D == pytest.approx(s / np.sqrt(2), rel=1e-6)
-    curve, delay = Problem().curve, 1e-4
+    curve, delay = Problem().to_domain().curve, 1e-4
     t = np.linspace(0.0, curve.duration, 20001)
     m = match_metrics(curve, t + delay, curve.force(t), 0.1, 0.0, 0.0)
     assert m["centroid_time_error_s"] == pytest.approx(delay, rel=1e-3)

@@ -9,6 +9,7 @@ import numpy as np
 import pytest
 
 from shockopt.config.schema import load_problem, validate
+from shockopt.domain.problem import as_domain
 from shockopt.jobs.design import verify
 from shockopt.optimal.base import resample_guess
 from shockopt.optimal.strategy import solve_optimal
@@ -20,13 +21,13 @@ ROOT = Path(__file__).parent.parent
 
 
 def variant(problem, *, design=None, solver=None, model=None):
-    upd = {}
+    """The design problem (of a problem file, or itself) with some settings replaced."""
+    out = as_domain(problem)
     if design:
-        upd["design"] = problem.design.model_copy(update=design)
+        out = out.with_design(**design)
     if solver:
-        upd["solver"] = problem.solver.model_copy(update=solver)
-    out = problem.model_copy(update=upd)
-    return out.with_model(**model) if model else out
+        out = out.with_solver(**solver)
+    return out.with_model(**(model or {}))
 
 
 @pytest.fixture(scope="module")
@@ -115,7 +116,7 @@ def test_known_gap_schedule_is_recovered(ref, tmp_path):
     rows = "\n".join(f"{a:.10g},{b:.10g}" for a, b in zip(sim.t, sim.F_n, strict=True))
     (tmp_path / "target.csv").write_text("time_s,force_N\n" + rows + "\n")
     raw = {"target": {"kind": "csv", "file": "target.csv"}, "design": {"taper_limit": None}}
-    problem = validate(raw, "known", tmp_path)
+    problem = validate(raw, "known", tmp_path).to_domain()
     res, _ = solve_optimal(problem)
     assert res.status == "converged"
     assert verify(problem, res).metrics["nrmse"] <= 0.01
@@ -317,7 +318,7 @@ def test_codesign_converges_from_every_constant_start(reference_design):
     reaches a neighbouring optimum).  It asked for at most 3.5 % from a time when the
     co-design reached 2.9 %, before the taper limit and the end condition; it failed so
     before issue 30 too."""
-    problem = load_problem(ROOT / "problems/codesign.yaml")
+    problem = load_problem(ROOT / "problems/codesign.yaml").to_domain()
     alone = reference_design[1]["verified"]["nrmse"]
     results = []
     for h0 in (0.5e-3, 1e-3, 2e-3, 3e-3):

@@ -26,7 +26,7 @@ def test_srs_is_the_peak_response_of_an_independently_integrated_oscillator():
     filter's maximax response equals scipy's integration of z'' + 2 z w z' + w^2 z = -y
     (y linear between samples, free vibration after the pulse) to 0.1 %; far above the
     pulse's frequencies the response follows the input (SRS -> peak)."""
-    c = Problem().curve
+    c = Problem().to_domain().curve
     dt = 1e-5
     t = np.arange(0.0, c.duration + dt / 2, dt)
     y = c.force(t)
@@ -50,7 +50,7 @@ def test_the_srs_free_vibration_in_closed_form_is_the_filter_run_on_zeros():
     """After the record the response is the free vibration: its closed form gives the
     same maximax as running the filter on two periods of zeros, at 10 Hz (where the
     largest response comes after a 10 ms pulse) and above."""
-    c = Problem().curve
+    c = Problem().to_domain().curve
     dt = 1e-5
     t = np.arange(0.0, c.duration + dt / 2, dt)
     y = c.force(t)

@@ -27,13 +27,12 @@ LIMITED = ("chamber_pressure", "damper_force", "stroke", "gap_rate", "min_gap", 
 
 
 def with_step(problem, step):
-    sim = problem.simulation.model_copy(update={"output_step": step})
-    return problem.model_copy(update={"simulation": sim})
+    return problem.with_simulation(output_step=step)
 
 
 def shipped(folder, problem_file):
     summary = json.loads((ROOT / folder / "summary.json").read_text())
-    problem = load_problem(ROOT / problem_file)
+    problem = load_problem(ROOT / problem_file).to_domain()
     if "free_parameters" in summary:
         keys = {free_key(n): n for n in FREEABLE}
         free = {keys[k]: v for k, v in summary["free_parameters"].items()}
@@ -61,7 +60,7 @@ def test_a_dip_narrower_than_the_output_step_is_seen_at_its_quasi_static_pressur
     """The piston passes the 2 um dip in about 0.15 us, one 130th of an output step.
     Its pressure there is C(dip) V^n / (pi A) at the speed it carries into the dip
     (the dip decelerates it by a few mm/s at most: 2e-4 of V)."""
-    problem = reference_problem()
+    problem = reference_problem().to_domain()
     gap = dip_profile()
     sim = simulate(problem, gap)
     rows = sim.summary["limits"]
@@ -85,7 +84,7 @@ def test_a_dip_narrower_than_the_output_step_is_seen_at_its_quasi_static_pressur
 
 @pytest.mark.parametrize("step", [5e-6, 1e-4])
 def test_the_dip_is_the_same_at_every_output_step(step):
-    problem, gap = reference_problem(), dip_profile()
+    problem, gap = reference_problem().to_domain(), dip_profile()
     base = limit_values(problem, gap, 2e-5)
     other = limit_values(problem, gap, step)
     for k in LIMITED:
@@ -146,7 +145,7 @@ def test_the_reverse_part_at_1_us_samples():
 def test_a_schedule_rate_is_its_steepest_segment_in_the_run():
     """h(t) is linear between its points: its |dh/dt| is the steepest segment that the
     run reaches, wherever the samples fall (here a 0.3 us ramp)."""
-    problem = reference_problem()
+    problem = reference_problem().to_domain()
     t = np.array([0.0, 1e-3, 1e-3 + 3e-7, 0.2])
     h = np.array([1.2e-3, 1.2e-3, 1.3e-3, 1.3e-3])
     rows = simulate(problem, Gap.schedule(t, h)).summary["limits"]
@@ -154,7 +153,7 @@ def test_a_schedule_rate_is_its_steepest_segment_in_the_run():
 
 
 def test_a_design_land_that_the_run_does_not_reach_is_named_without_a_lock():
-    problem = reference_problem()
+    problem = reference_problem().to_domain()
     s = np.array([0.0, 0.06, 0.1])
     h = np.array([1.2e-3, 1.0e-3, 1.0e-3])  # a land from 60 mm, beyond the stroke
     land = simulate(problem, Gap.profile(s, h)).summary["stroke_end_land"]

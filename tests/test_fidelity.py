@@ -12,6 +12,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from shockopt.config.schema import reference_problem
+from shockopt.domain.problem import as_domain
 from shockopt.physics import column
 from shockopt.physics.model import (
     INDEX,
@@ -35,8 +36,7 @@ def reference_part() -> Gap:
 
 def with_settings(problem, model: dict, **simulation):
     """The problem with model values and simulation settings replaced."""
-    sim = problem.simulation.model_copy(update=simulation)
-    return problem.with_model(**model).model_copy(update={"simulation": sim})
+    return as_domain(problem).with_model(**model).with_simulation(**simulation)
 
 
 def _metrics(problem, sim):
@@ -238,10 +238,10 @@ def _design(problem, **solver):
     default of no taper limit (the time transcription's 0.5 mm/mm came with the file)."""
     from shockopt.jobs.design import design
 
-    update = {"solver": problem.solver.model_copy(update=solver)}
+    problem = as_domain(problem).with_solver(**solver)
     if solver.get("transcription") == "profile":
-        update["design"] = problem.design.model_copy(update={"taper_limit": None})
-    return design(problem.model_copy(update=update), baseline=False)
+        problem = problem.with_design(taper_limit=None)
+    return design(problem, baseline=False)
 
 
 def _resimulated_nrmse(problem, r) -> float:

@@ -15,13 +15,14 @@ PKG = Path(__file__).parent.parent / "shockopt"
 LAYERS = {
     "errors": 0, "early_stop": 0, "plotting": 0, "folders": 0, "provenance": 0, "physics": 0,
     "progress": 0, "criteria": 0, "quantities": 0,
-    "config": 1,
-    "simulation": 2,
-    "optimal": 3, "reverse": 3,
-    "output": 4,
-    "jobs": 5,
-    "api": 6, "cli": 6, "supervise": 6,
-    "__main__": 7,  # the entry point: the command line, Ctrl-C handled from its first line
+    "domain": 1,  # the design problem the inner layers read
+    "config": 2,  # the problem files' grammar, which builds it
+    "simulation": 3,
+    "optimal": 4, "reverse": 4,
+    "output": 5,
+    "jobs": 6,
+    "api": 7, "cli": 7, "supervise": 7,
+    "__main__": 8,  # the entry point: the command line, Ctrl-C handled from its first line
 }  # fmt: skip
 
 
@@ -100,6 +101,42 @@ def test_parameter_table_and_schema_agree():
     # not in the table: the law's name, and the oil law's inputs, which set K in p
     fields = set(ModelSpec.model_fields) - {"damping_law", "oil_temperature", "oil"}
     assert fields == {p.key for p in PARAMETERS}
+
+
+#: the problem files' grammar (pydantic): read by api, jobs and cli only
+GRAMMAR = ("schema", "model_spec", "design_spec", "solver_spec", "scenarios_spec",
+           "target_spec", "tolerances", "to_domain")  # fmt: skip
+#: the layers that read the design problem (shockopt.domain), never the grammar
+INNER = ("domain", "simulation", "optimal", "reverse", "output")
+
+
+def test_the_inner_layers_read_the_design_problem_not_the_file_grammar():
+    grammar = {f"shockopt.config.{m}" for m in GRAMMAR}
+    for name, f in modules():
+        if name.split(".")[1:2] and name.split(".")[1] in INNER:
+            wrong = {t for t in imports(f) if any(t.startswith(g) for g in grammar)}
+            assert not wrong, f"{name} imports the file grammar: {sorted(wrong)}"
+
+
+def test_the_domain_problem_has_the_grammar_sections_fields():
+    """Each section of the file grammar and its settings in the domain problem have the
+    same fields (the grammar keeps units, defaults and allowed values; the domain the SI
+    values the inner layers read), and the machine one per parameter-table row."""
+    import dataclasses
+
+    from shockopt.config.schema import DesignSpec, ModelSpec, SimulationSpec, SolverSpec
+    from shockopt.domain.machine import Machine
+    from shockopt.domain.settings import DesignSettings, SimulationSettings, SolverSettings
+
+    pairs = [
+        (DesignSpec, DesignSettings),
+        (SolverSpec, SolverSettings),
+        (SimulationSpec, SimulationSettings),
+        (ModelSpec, Machine),
+    ]
+    for spec, settings in pairs:
+        fields = [f.name for f in dataclasses.fields(settings) if f.name != "given"]
+        assert set(fields) == set(spec.model_fields), settings.__name__
 
 
 def test_readme_python_example_runs(tmp_path, monkeypatch):

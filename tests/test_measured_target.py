@@ -43,7 +43,7 @@ def test_the_response_of_each_class(name):
 def _measured(tmp_path, seed=1, filt="CFC1000", load=True, noise=0.01):
     """The reference target sampled at 100 kHz with white noise (a fraction of the
     peak), and 4 ms of the zero line after it."""
-    ref = shockopt.reference_problem().curve
+    ref = shockopt.reference_problem().to_domain().curve
     t = np.arange(0, ref.duration + 4e-3, 1e-5)
     rng = np.random.default_rng(seed)
     f = np.where(t <= ref.duration, ref.force(t), 0.0)
@@ -53,14 +53,14 @@ def _measured(tmp_path, seed=1, filt="CFC1000", load=True, noise=0.01):
     y = tmp_path / "p.yaml"
     extra = f"  filter: {filt}\n" if filt else ""
     y.write_text("target:\n  kind: csv\n  file: shot.csv\n" + extra)
-    return ref, (shockopt.load_problem(y) if load else y), f
+    return ref, (shockopt.load_problem(y).to_domain() if load else y), f
 
 
 def test_noise_below_zero_is_clipped_after_filtering_and_said_so(tmp_path):
     ref, p, raw = _measured(tmp_path, filt=None)
     assert (raw < 0).sum() > 10  # the noisy tail dips below zero
     assert p.curve.samples[1].min() >= 0
-    assert "clipped to 0" in p.target.treatment and "filtered" not in p.target.treatment
+    assert "clipped to 0" in p.target["treatment"] and "filtered" not in p.target["treatment"]
 
 
 def test_peak_metrics_come_from_the_filtered_curve(tmp_path):
@@ -78,7 +78,7 @@ def test_peak_metrics_come_from_the_filtered_curve(tmp_path):
         noisy = abs(unfiltered.curve.peak - ref.peak)
         assert noisy > 2 * abs(filtered.curve.peak - clean.curve.peak)
         assert filtered.curve.time_to_peak == pytest.approx(clean.curve.time_to_peak, abs=5e-5)
-        assert "filtered CFC1000" in filtered.target.treatment
+        assert "filtered CFC1000" in filtered.target["treatment"]
 
 
 def test_a_bad_filter_or_an_uneven_record_is_one_message(tmp_path):

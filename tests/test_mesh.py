@@ -52,7 +52,7 @@ def test_a_refined_mesh_splits_exactly_the_intervals_above_the_tolerance(widths,
 @pytest.fixture(scope="module")
 def solved():
     """The reference on 40 intervals, solved from the default guess."""
-    pr = Problem(solver={"intervals": 40})
+    pr = Problem(solver={"intervals": 40}).to_domain()
     tr = transcribe(pr)
     res = tr.solve(tr.guess_from(pr, first_start(pr)))
     assert res.status == "converged"
@@ -106,7 +106,7 @@ def test_the_error_estimate_falls_with_the_interval_width(solved):
     """Equal intervals 40 -> 100: the largest error falls at least as width^2 (Radau
     degree 3 is of higher order; measured 0.027 % -> 0.001 %)."""
     pr, tr, res = solved
-    fine = Problem(solver={"intervals": 100})
+    fine = Problem(solver={"intervals": 100}).to_domain()
     trf = transcribe(fine)
     rf = trf.solve(trf.guess_from(fine, first_start(fine)))
     e40, e100 = (

@@ -35,8 +35,8 @@ def test_the_oil_temperature_sets_the_consistency_of_the_model():
     in the parameter vector the equations use, and the warmer oil damps less: a lower
     peak with the same constant gap."""
     K = PARAM_NAMES.index("K")
-    at_ref = Problem(model={"oil_temperature": "40 degC"})
-    warm = Problem(model={"oil_temperature": "45 degC"})
+    at_ref = Problem(model={"oil_temperature": "40 degC"}).to_domain()
+    warm = Problem(model={"oil_temperature": "45 degC"}).to_domain()
     ratio = kinematic_viscosity(318.15, 46e-6, 6.8e-6) / kinematic_viscosity(313.15, 46e-6, 6.8e-6)
     assert at_ref.model.param_vector()[K] == Problem().model.consistency
     assert warm.model.param_vector()[K] == pytest.approx(0.55 * ratio, rel=1e-12)
@@ -74,7 +74,7 @@ def test_the_best_velocity_is_a_minimum_of_the_fit():
     rows = list(csv.DictReader(PART.read_text().splitlines()))
     s = np.array([float(r["stroke_m"]) for r in rows])
     part = Profile(s, np.array([float(r["gap_m"]) for r in rows]), reached_m=float(s[-1]))
-    pr = Problem()
+    pr = Problem().to_domain()
     row = best_velocity(pr, part, 309.15, 10.0, 20.0)
     v = row["impact_velocity"]
     assert 10 < v < 15 and not row["at_range_end"]  # thicker oil: a slower shot

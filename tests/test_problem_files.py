@@ -159,18 +159,22 @@ def test_check_prints_units(run_cli):
 def test_the_target_curve_is_built_once_and_is_the_analytic_one():
     """A Monte Carlo compares thousands of model variants with one target: the curve
     (with its peak and impulse) is built once per target and shared by every
-    ``with_model`` copy; it is the breech pulse's closed form (impulse = P t_r / 2 +
-    P tau (1 - exp(-(T - t_r) / tau))); a pickled problem (sent to a Dask worker)
-    rebuilds it instead of carrying its closures."""
+    ``with_model`` copy of the design problem; it is the breech pulse's closed form
+    (impulse = P t_r / 2 + P tau (1 - exp(-(T - t_r) / tau))); the design problem
+    pickles whole (sent to a Dask worker), its curve the same function."""
     import pickle
 
     pr = Problem()
-    t = pr.target
-    curve = pr.curve
-    assert pr.with_model(impact_velocity=14.0).curve is curve and pr.curve is curve
+    t, problem = pr.target, pr.to_domain()
+    curve = problem.curve
+    assert curve is pr.target.target_curve()
+    assert problem.with_model(impact_velocity=14.0).curve is curve
     P, tr, tau, T = t.peak, t.rise_time, t.decay_time, t.duration
     exact = P * tr / 2 + P * tau * (1 - np.exp(-(T - tr) / tau))
     assert curve.impulse == pytest.approx(exact, rel=1e-12) and curve.peak == P
-    copy = pickle.loads(pickle.dumps(pr))
-    assert copy.target._curve is None and copy == pr
-    assert copy.curve.impulse == curve.impulse
+    copy = pickle.loads(pickle.dumps(problem))
+    grid = np.linspace(-1e-3, T + 1e-3, 997)
+    assert np.array_equal(copy.curve.force(grid), curve.force(grid))
+    assert copy.curve.impulse == curve.impulse and copy.model == problem.model
+    again = pickle.loads(pickle.dumps(pr))  # the file's problem leaves its cache behind
+    assert again.target._curve is None and again == pr

@@ -160,7 +160,7 @@ def test_a_grid_of_scenarios_expands_to_every_combination(tmp_path):
         "solver: {transcription: profile}\n"
         "scenarios:\n  grid: {consistency: [0.9, 1.0, 1.1], pad_stiffness: [0.9, 1.0, 1.1]}\n",
     )
-    pr = load_problem(path)
+    pr = load_problem(path).to_domain()
     cases = pr.scenario_list()
     assert len(cases) == 9
     K = sorted({c[2].model.consistency for c in cases})

@@ -24,7 +24,7 @@ def test_recovers_a_known_schedule_and_mass_split(ref, tmp_path):
     (tmp_path / "ideal.csv").write_text("time_s,force_N\n" + rows + "\n")
     problem = validate(
         {"model": NO_RECOIL, "target": {"kind": "csv", "file": "ideal.csv"}}, "ideal", tmp_path
-    )
+    ).to_domain()
     rd = reverse_design(problem)
     assert rd.moving_mass == pytest.approx(150.0, rel=0.01)
     h_known = np.interp(rd.t, t, h)

@@ -34,8 +34,7 @@ def test_the_force_jacobian_matches_finite_differences_where_the_dynamics_are_sm
     rtol 1e-10, so that a step of 1e-5 of each value is above CVODES' noise; larger
     steps see the kinks of the part's linear table (the force is only once
     differentiable across them: at 1e-3 they agree to 6e-4, at 1e-5 to 2e-4)."""
-    tight = ref.simulation.model_copy(update={"rtol": 1e-10, "atol": 1e-12})
-    ref = ref.model_copy(update={"simulation": tight})
+    ref = ref.with_simulation(rtol=1e-10, atol=1e-12)
     gap = Gap.profile(*part.as_table())
     sim, F, J = force_jacobian(ref, gap, COLUMNS)
     _, fn, q0 = force_samples(ref, gap)

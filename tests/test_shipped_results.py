@@ -33,7 +33,7 @@ def shipped_params(problem, summary) -> dict:
 @pytest.mark.parametrize("folder,problem_file", SHIPPED, ids=[s[0] for s in SHIPPED])
 def test_shipped_design_reverifies(folder, problem_file):
     summary = json.loads((ROOT / folder / "summary.json").read_text())
-    problem = load_problem(ROOT / problem_file)
+    problem = load_problem(ROOT / problem_file).to_domain()
     problem = problem.with_model(
         **apply_free(shipped_params(problem, summary), problem.model.shock_mass)
     )
@@ -58,7 +58,7 @@ def test_shipped_robust_design_reverifies_in_every_scenario():
     5.68 % worst, left three soft-pad peaks 12.7-13.4 % low), the nominal within 4.4 %."""
     folder = ROOT / "results/robust/design"
     summary = json.loads((folder / "summary.json").read_text())
-    problem = load_problem(ROOT / "problems/robust.yaml")
+    problem = load_problem(ROOT / "problems/robust.yaml").to_domain()
     data = np.loadtxt(folder / "profile.csv", delimiter=",", skiprows=1)
     rows = {row["name"]: row for row in summary["scenarios"]}
     fits = {}

@@ -22,7 +22,7 @@ TAPER = (np.array([0.0, 0.02, 0.1]), np.array([2.0e-3, 1.2e-3, 1.0e-3]))  # a pl
 
 @pytest.fixture(scope="module")
 def shooting():
-    pr = Problem(solver={"transcription": "profile"})
+    pr = Problem(solver={"transcription": "profile"}).to_domain()
     tr = ProfileShooting(Formulation.of(pr), pr.solver)
     c = tr.spline.fit(*TAPER, *tr.ln_bounds)
     start = tr._start(np.array([]), c)
@@ -37,7 +37,7 @@ def test_adjoint_gradients_match_central_differences(monkeypatch):
 
     monkeypatch.setattr(shooting_module, "RTOL", 1e-10)
     monkeypatch.setattr(shooting_module, "ATOL", 1e-13)
-    pr = Problem(solver={"transcription": "profile"})
+    pr = Problem(solver={"transcription": "profile"}).to_domain()
     tr = ProfileShooting(Formulation.of(pr), pr.solver)
     c = tr.spline.fit(*TAPER, *tr.ln_bounds)
     nlp, names, _, _, fits = tr._nlp(tr._start(np.array([]), c), {(0, PATHS.index("pressure"))})
@@ -71,7 +71,7 @@ def test_each_scenario_is_fitted_to_its_own_target():
         solver={"transcription": "profile"},
         scenarios={"cases": [{"name": "breech"}, {"name": "sine", "target": {
             "kind": "half_sine", "peak": "9 MN", "duration": "10 ms"}}]},
-    )  # fmt: skip
+    ).to_domain()  # fmt: skip
     tr = ProfileShooting(Formulation.of(pr), pr.solver)
     c = tr.spline.fit(*TAPER, *tr.ln_bounds)
     fits = tr._nlp(tr._start(np.array([]), c), set())[4]  # of the part (no free values)
@@ -124,7 +124,7 @@ def test_a_shooting_solve_that_stops_early_is_a_failure_with_its_diagnosis(shoot
     from shockopt.optimal.base import Guess
 
     pr, *_ = shooting
-    pr = pr.model_copy(update={"solver": pr.solver.model_copy(update={"max_iter": 3})})
+    pr = pr.with_solver(max_iter=3)
     tr = ProfileShooting(Formulation.of(pr), pr.solver)
     res = tr.solve(Guess(None, None, None, {}, TAPER))
     assert res.status == "failed" and res.iterations == 6
@@ -164,7 +164,7 @@ def test_robust_yaml_holds_nine_scenarios_from_its_exported_part(tmp_path):
     nine (|peak error| <= 10 %, nrmse <= 8 %: issue 31).  Since the shared NLP holds each
     scenario's peak in the band, the worst nrmse is no longer the minimax's 6.0 % of
     issue 9 (6.3 %): the part trades fit for the peak band."""
-    pr = load_problem("problems/robust.yaml")
+    pr = load_problem("problems/robust.yaml").to_domain()
     r = design(pr, baseline=False)
     assert r.status == "converged", r.message
     out = r.save(tmp_path / "robust")
@@ -200,7 +200,7 @@ def test_a_shared_part_meets_the_peak_band_in_every_scenario():
     # predicted (the optimizer's smooth pad) within the aimed band, verified within the bound
     band = 0.10 * (1 - pr.design.margin)
     for sc in r.ocp.scenarios:
-        assert abs(sc["F_n"].max() / pr.curve.peak - 1) <= band + 1e-6, sc["name"]
+        assert abs(sc["F_n"].max() / r.problem.curve.peak - 1) <= band + 1e-6, sc["name"]
     for v in r.scenarios:
         assert abs(v["metrics"]["peak_error"]) <= 0.10, (v["name"], v["metrics"])
     assert r.verdict.met and all(s.met for s in r.verdict.scenarios)

@@ -186,7 +186,7 @@ def test_without_the_balance_the_force_is_the_same_run(ref, rtol):
     None rather than numbers."""
     from shockopt.simulation.simulate import BALANCE_KEYS
 
-    pr = ref.model_copy(update={"simulation": ref.simulation.model_copy(update={"rtol": rtol})})
+    pr = ref.with_simulation(rtol=rtol)
     a = simulate(pr, Gap.constant(1.2e-3))
     b = simulate(pr, Gap.constant(1.2e-3), balance=False)
     assert len(a.t) == len(b.t) and a.summary["ended_by"] == b.summary["ended_by"]

@@ -191,7 +191,7 @@ def test_a_solve_stopped_while_progressing_goes_on_from_where_it_stopped():
     uncut run's iterations, give or take two, to its optimum.  (With a fresh barrier
     parameter instead, a restart cost from 11 to 58 more iterations, or stalled, by where
     the cut fell.  The cut is relative because n is the machine's: 63 on an AMD EPYC.)"""
-    pr = Problem()
+    pr = Problem().to_domain()
     tr = transcribe(pr)
     guess = tr.guess_from(pr, first_start(pr))
     at = At("a start", "gap", "full", "guess")
@@ -363,7 +363,7 @@ def test_a_finer_mesh_is_not_worse(kind):
 def test_max_iter_0_evaluates_the_start_only():
     """``solve(guess, max_iter=0)`` is the diagnostic of a start: no iteration, a failure
     with the start's violations (0 once fell back to solver.max_iter and solved fully)."""
-    pr = Problem()
+    pr = Problem().to_domain()
     tr = transcribe(pr)
     res = tr.solve(tr.guess_from(pr, first_start(pr)), max_iter=0)
     assert res.iterations == 0 and res.status == "failed" and res.violations

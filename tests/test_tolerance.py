@@ -68,7 +68,17 @@ def test_zero_spreads_give_the_nominal_metrics_exactly(part):
 
 
 def _children():
-    return [c for c in psutil.Process().children(recursive=True) if c.is_running()]
+    """This process's children but multiprocessing's resource tracker, which the first
+    spawned worker starts and which lives until this process ends (not a worker: the
+    test's verdict hung on whether an earlier test had started it)."""
+    out = []
+    for c in psutil.Process().children(recursive=True):
+        try:
+            if c.is_running() and "resource_tracker" not in " ".join(c.cmdline()):
+                out.append(c)
+        except psutil.NoSuchProcess:
+            continue
+    return out
 
 
 def test_same_seed_same_samples_on_one_and_two_workers_and_no_process_left(part):
@@ -193,14 +203,15 @@ def test_the_machining_tolerance_is_the_last_accepted_offset_each_way(part):
     from shockopt.optimal.candidates import simulate_part
 
     pr = problem(1, {}, nrmse=0.06, peak_error=0.10)
-    lim = offset_limits(pr, part)
+    spec, pr = pr.tolerances, pr.to_domain()
+    lim = offset_limits(pr, part, spec)
     low, high = lim["gap_offset_m"]
     assert -100e-6 < low < 0 < high < 100e-6
     assert lim["diameter_m"] == [-2 * high, -2 * low]
 
     def ok(x):
         m = simulate_part(pr, part, (x, 0.0, 0.0, 0.0), balance=False).metrics
-        return acceptable(pr.tolerances, {**m, "error": ""})
+        return acceptable(spec, {**m, "error": ""})
 
     assert ok(low) and ok(high)
     assert not ok(low - 2 * OFFSET_RESOLUTION) and not ok(high + 2 * OFFSET_RESOLUTION)

@@ -33,7 +33,8 @@ def test_the_grid_is_as_it_was_drawn():
     for f in FILES:
         pr, doc = load_problem(f), drawn[f.stem]
         assert pr.target.kind == doc["target"]["kind"]
-        assert pr.curve.peak == pytest.approx(float(doc["target"]["peak"].split()[0]) * 1e6)
+        peak = float(doc["target"]["peak"].split()[0]) * 1e6
+        assert pr.to_domain().curve.peak == pytest.approx(peak)
 
 
 @pytest.mark.slow

@@ -48,10 +48,10 @@ def test_the_samples_are_the_tolerances_seeded_draw():
     """The nominal values and yield_samples samples: the same for the same seed, others
     for another; each sample's machining error and model values are its draw's."""
     pr = yield_problem()
-    cases = pr.scenario_list()
+    cases = pr.to_domain().scenario_list()
     assert [c.name for c in cases] == ["nominal"] + [f"sample {i}" for i in range(1, 7)]
-    assert cases[0].problem.model == pr.model and cases[0].error == (0.0,) * 4
-    again = yield_problem().scenario_list()
+    assert cases[0].problem.model == pr.to_domain().model and cases[0].error == (0.0,) * 4
+    again = yield_problem().to_domain().scenario_list()
     assert [c.error for c in again] == [c.error for c in cases]
     drawn = pr.tolerances.draw(pr.model, 6, spread=True)
     for i, case in enumerate(cases[1:]):
@@ -59,7 +59,7 @@ def test_the_samples_are_the_tolerances_seeded_draw():
         assert case.error[0] == pytest.approx(drawn["gap_offset"][i])
         assert case.error[2] == pytest.approx(2 * math.pi / 0.02)
     other = Problem(**{**pr.model_dump(), "tolerances": {**SCATTER, "seed": 2}})
-    assert other.scenario_list()[1].error != cases[1].error
+    assert other.to_domain().scenario_list()[1].error != cases[1].error
 
 
 @pytest.mark.parametrize(
@@ -98,7 +98,7 @@ def test_a_yield_design_names_what_it_cannot_take(tmp_path, change, where):
 def nominal_part():
     """The part designed for the nominal values alone, the yield transcription and every
     sample's estimates with that part."""
-    pr = yield_problem()
+    pr = yield_problem().to_domain()
     res, _ = solve_optimal(pr.nominal())
     tr = ProfileShooting(Formulation.of(pr), pr.solver)
     c = tr.spline.fit(*res.profile, *tr.ln_bounds)
@@ -174,7 +174,7 @@ def test_a_yield_design_passes_more_of_the_scatter_than_the_nominal_part():
     assert 0.0 < y["surrogate_share"] <= 1.0
     assert [s.name for s in r.verdict.scenarios] == []  # the samples are not scenarios
     mc = pr.model_copy(update={"tolerances": pr.tolerances.model_copy(update={"samples": 400})})
-    alone = part_of(pr, r.log.nominal_only)
+    alone = part_of(r.problem, r.log.nominal_only)
     yields = [run_tolerance(mc, p, workers=2).yield_fraction for p in (r.profile, alone)]
     assert yields[0] > yields[1]
 

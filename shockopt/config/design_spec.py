@@ -4,7 +4,6 @@ from __future__ import annotations
 
 from typing import Annotated, Any, Literal
 
-import numpy as np
 from pydantic import (
     Field,
     Strict,
@@ -78,11 +77,6 @@ class DesignSpec(_Strict):
                 raise ValueError(f"recut_of: {e}") from None
             object.__setattr__(self, "recut_table", tab)
         return self
-
-    def recut_gap(self, s):
-        """The shot part's gap at the strokes s (its end values held beyond it)."""
-        tab = np.asarray(self.recut_table)
-        return np.interp(s, tab[:, 0], tab[:, 1])
 
     @field_validator("free", mode="before")
     @classmethod

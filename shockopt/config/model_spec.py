@@ -5,7 +5,6 @@ from __future__ import annotations
 
 from typing import Any, Literal
 
-import numpy as np
 from pydantic import (
     field_validator,
     model_validator,
@@ -15,8 +14,8 @@ from shockopt.config.basics import _short
 from shockopt.config.fields import Q, Temperature
 from shockopt.config.fields import StrictModel as _Strict
 from shockopt.config.units import to_si
+from shockopt.domain.machine import MachineValues
 from shockopt.physics.damper import DAMPING_LAWS
-from shockopt.physics.parameters import PARAM_NAMES, PARAMETERS
 
 #: the damping laws a problem may name (physics.damper.DAMPING_LAWS)
 LAW_NAMES = tuple(DAMPING_LAWS)
@@ -43,7 +42,7 @@ class OilSpec(_Strict):
         return self
 
 
-class ModelSpec(_Strict):
+class ModelSpec(MachineValues, _Strict):
     """Physical parameters; defaults are the reference values of model.md."""
 
     impact_velocity: Q("m/s", gt=0) = 15.0  # V0, paper 5.1
@@ -113,67 +112,3 @@ class ModelSpec(_Strict):
                 f"({self.recuperator_length:g} m), got {self.recoil_length:g} m"
             )
         return self
-
-    def param_vector(self, **override) -> np.ndarray:
-        """The parameter vector p (SI), in :data:`PARAM_NAMES` order; ``override`` by
-        symbol, e.g. ``param_vector(m_v=119.0, m_f=6781.0)``."""
-        v = {p.symbol: getattr(self, p.key) for p in PARAMETERS if p.symbol is not None}
-        v["K"] = self.effective_consistency
-        v["beta0"] = self.bulk_modulus or 0.0  # unused by an incompressible model
-        unknown = set(override) - set(v)
-        if unknown:
-            raise KeyError(f"not parameter symbols: {sorted(unknown)}; see PARAM_NAMES")
-        v.update(override)
-        return np.array([v[k] for k in PARAM_NAMES], dtype=float)
-
-    @property
-    def shock(self):
-        """The submodels (:class:`shockopt.physics.model.ShockModel`) these values use."""
-        from shockopt.physics.model import ShockModel
-
-        return ShockModel(self.damping_law, self.bulk_modulus is not None)
-
-    @property
-    def is_paper(self) -> bool:
-        """The paper's idealized damper: no kinetic loss, incompressible oil."""
-        return self.kinetic_loss == 0 and self.bulk_modulus is None
-
-    def describe_submodels(self) -> str:
-        """One line: which effects beyond the paper the model has, with their values."""
-        if self.is_paper:
-            return (
-                "the paper's idealized damper (laminar, viscous, incompressible oil; no "
-                "kinetic loss)"
-            )
-        zeta = self.kinetic_loss
-        parts = [f"kinetic loss zeta = {zeta:g}" if zeta else "no kinetic loss"]
-        if self.bulk_modulus is None:
-            parts.append("incompressible oil")
-        else:
-            parts.append(
-                f"compressible oil column (beta0 = {self.bulk_modulus * 1e-9:.4g} GPa, slope "
-                f"{self.bulk_modulus_slope:g}, {self.oil_column * 1e3:.4g} mm at stroke 0)"
-            )
-        return "beyond the paper: " + ", ".join(parts)
-
-    @property
-    def shock_mass(self) -> float:
-        return self.moving_mass + self.fixed_mass
-
-    @property
-    def effective_consistency(self) -> float:
-        """K [Pa s^n] at the oil's temperature (``consistency`` without one)."""
-        if self.oil_temperature is None:
-            return self.consistency
-        from shockopt.physics.oil import consistency_at
-
-        o = self.oil
-        return float(
-            consistency_at(
-                self.oil_temperature,
-                self.consistency,
-                o.reference_temperature,
-                o.viscosity_40C,
-                o.viscosity_100C,
-            )
-        )

@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 import itertools
-from typing import Annotated, Any, NamedTuple
+from typing import Annotated, Any
 
 from pydantic import (
     Field,
@@ -14,6 +14,7 @@ from shockopt.config.basics import Real
 from shockopt.config.fields import StrictModel as _Strict
 from shockopt.config.model_spec import ModelSpec
 from shockopt.config.target_spec import TargetSpec
+from shockopt.domain.problem import NO_ERROR, Case  # noqa: F401 (the scenarios' cases)
 from shockopt.physics.parameters import BY_KEY, PARAMETERS
 
 # ----------------------------------------------------------------------- scenarios
@@ -21,18 +22,6 @@ from shockopt.physics.parameters import BY_KEY, PARAMETERS
 SCENARIO_KEYS = tuple(p.key for p in PARAMETERS)
 CASE_KEYS = (*SCENARIO_KEYS, "oil_temperature")  # a case may set a temperature
 MAX_SCENARIOS = 50
-#: a part as machined, without an error (offset, waviness amplitude, wavenumber, phase)
-NO_ERROR = (0.0, 0.0, 0.0, 0.0)
-
-
-class Case(NamedTuple):
-    """One scenario of a part: its name, weight and problem (with the scenario's values),
-    and the part's machining error in it (:class:`~shockopt.simulation.simulate.Gap`)."""
-
-    name: str
-    weight: float
-    problem: Any
-    error: tuple = NO_ERROR
 
 
 class ScenarioCase(_Strict):
@@ -72,14 +61,21 @@ class ScenariosSpec(_Strict):
                 raise ValueError(f"{k}: need a list of distinct factors, got {factors}")
         return v
 
-    def expand(self, model: ModelSpec) -> list[tuple[str, float, dict, Any]]:
-        """(name, weight, model changes, target or None) of every scenario."""
+    def recipes(self) -> list[tuple[str, float, dict, dict, Any]]:
+        """(name, weight, factors on the model's values, values set outright, target or
+        None) of every scenario: a grid's combinations, then the cases."""
         out = []
         keys = list(self.grid)
         for combo in itertools.product(*(self.grid[k] for k in keys)) if keys else []:
             pairs = list(zip(keys, combo, strict=True))
             name = " ".join(f"{BY_KEY[k].symbol or k} x{f:g}" for k, f in pairs)
-            changes = {k: getattr(model, k) * f for k, f in pairs}
-            out.append((name, 1.0, changes, None))
-        out += [(c.name, c.weight, dict(c.model), c.target) for c in self.cases]
+            out.append((name, 1.0, dict(pairs), {}, None))
+        out += [(c.name, c.weight, {}, dict(c.model), c.target) for c in self.cases]
         return out
+
+    def expand(self, model: ModelSpec) -> list[tuple[str, float, dict, Any]]:
+        """(name, weight, model changes, target or None) of every scenario."""
+        return [
+            (name, weight, {k: getattr(model, k) * f for k, f in factors.items()} | values, target)
+            for name, weight, factors, values, target in self.recipes()
+        ]

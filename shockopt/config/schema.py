@@ -34,7 +34,6 @@ from shockopt.config.scenarios_spec import (  # noqa: F401
     CASE_KEYS,
     MAX_SCENARIOS,
     SCENARIO_KEYS,
-    Case,
     ScenarioCase,
     ScenariosSpec,
 )
@@ -55,7 +54,6 @@ from shockopt.config.textfiles import InputFileError
 from shockopt.config.textfiles import read_yaml_mapping as _read_yaml
 from shockopt.config.tolerances import TolerancesSpec
 from shockopt.config.transcription_kinds import TRANSCRIPTION_KINDS, kind_of
-from shockopt.physics import targets
 from shockopt.physics.parameters import FREEABLE, PARAMETERS, apply_free
 
 #: a problem's name becomes its folder name: letters of any script, digits, '_', '.', '-'
@@ -138,13 +136,13 @@ class Problem(_Strict):
                         f"valid model value ({where or 'model'}: {why})"
                     ) from None
         self._check_column()
-        self._check_scenarios()
-        t = self.tolerances
+        t = self.tolerances  # before the scenarios: a yield design draws its samples
         if t is not None and "oil_temperature" in t.inputs and m.oil_temperature is None:
             raise ValueError(
                 "tolerances.inputs.oil_temperature: needs model.oil_temperature (the "
                 "nominal temperature the spread is around)"
             )
+        self._check_scenarios()
         steps = self.simulation.max_time / self.simulation.output_step
         if steps > 1e6:
             raise ValueError(
@@ -266,41 +264,12 @@ class Problem(_Strict):
         values = t.draw(self.model, n, spread=True)
         return [t.split({k: float(v[i]) for k, v in values.items()}) for i in range(n)]
 
-    def nominal(self) -> Problem:
-        """The problem with its own values alone (without its scenarios)."""
-        robust = "worst" if self.design.robust == "yield" else self.design.robust
-        design = self.design.model_copy(update={"per_shot": [], "robust": robust})
-        return self.model_copy(update={"scenarios": None, "design": design})
+    def to_domain(self):
+        """The design problem the inner layers read (:mod:`shockopt.domain`): frozen SI
+        values, its scenarios and acceptance (:func:`shockopt.config.to_domain.domain_of`)."""
+        from shockopt.config.to_domain import domain_of
 
-    @property
-    def shared(self) -> bool:
-        """One part for several scenarios: a ``scenarios:`` block, or a yield design's
-        samples of the tolerances (``design.robust: yield``)."""
-        return self.scenarios is not None or self.design.robust == "yield"
-
-    def scenario_list(self) -> list[Case]:
-        """Every scenario (name, weight, problem with its values, machining error); without
-        a ``scenarios:`` block, the problem itself as 'nominal'.  A yield design's are
-        the nominal values and ``design.yield_samples`` samples of its tolerances, drawn
-        with their seed, each with its machining error."""
-        if self.design.robust == "yield":
-            return [Case("nominal", 1.0, self.nominal())] + [
-                Case(f"sample {i + 1}", 1.0, self.with_model(**model).nominal(), error)
-                for i, (model, error) in enumerate(self._yield_samples())
-            ]
-        if self.scenarios is None:
-            return [Case("nominal", 1.0, self)]
-        out = []
-        for name, weight, changes, target in self.scenarios.expand(self.model):
-            pr = self.with_model(**changes).nominal()
-            if target is not None:
-                pr = pr.model_copy(update={"target": target})
-            out.append(Case(name, weight, pr))
-        return out
-
-    @property
-    def curve(self) -> targets.TargetCurve:
-        return self.target.target_curve()
+        return domain_of(self)
 
     def with_model(self, **changes) -> Problem:
         """A copy with some model values replaced (SI), re-validated."""

@@ -93,13 +93,13 @@ def shot_model(problem, shot, fit: list[str]) -> ShotModel:
     changes = {"impact_velocity": shot.spec.impact_velocity}
     if shot.spec.oil_temperature is not None:
         changes["oil_temperature"] = shot.spec.oil_temperature
-    pr = problem.with_model(**changes)
+    pr = problem.with_model(**changes).to_domain()  # the file grammar checks the shot's values
     # the model on the record's own sample step (at most the problem's): the pad's force
     # jumps by c_p V0 at the impact, and a coarser grid smears that over its step, which
     # a fitted trigger delay then followed by half the step (10 us at 20 us)
     dt = float(np.clip(np.median(np.diff(shot.t)), 1e-6, pr.simulation.output_step))
     update = {"rtol": FIT_RTOL, "atol": FIT_ATOL, "output_step": dt}
-    pr = pr.model_copy(update={"simulation": pr.simulation.model_copy(update=update)})
+    pr = pr.with_simulation(**update)
     gap = Gap.profile(shot.part.stroke_m, shot.part.gap_m)
     samples = int(np.ceil(shot.t[-1] / dt)) + 1
     channels = list(shot.channels)

@@ -28,9 +28,9 @@ import time
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from shockopt.config.scenarios_spec import NO_ERROR
 from shockopt.config.schema import Problem
 from shockopt.criteria import Verdict, judged_rows, verdict_of
+from shockopt.domain.problem import NO_ERROR, DesignProblem, as_domain
 from shockopt.errors import Failure
 from shockopt.optimal.attainability import Check, check_target
 from shockopt.optimal.base import OcpResult
@@ -67,7 +67,7 @@ class DesignResult:
     the verified run breaks a limit).  Only ``converged`` is a design to machine.
     """
 
-    problem: Problem
+    problem: DesignProblem
     method: str  # optimal | reverse
     status: str
     message: str = ""
@@ -217,7 +217,7 @@ class DesignResult:
 
 
 def design(
-    problem: Problem,
+    problem: Problem | DesignProblem,
     method: str = "optimal",
     allow_violations: bool = False,
     baseline=True,
@@ -227,8 +227,9 @@ def design(
 
     Parameters
     ----------
-    problem : Problem
-        From :func:`shockopt.load_problem` or :func:`shockopt.reference_problem`.
+    problem : Problem or DesignProblem
+        From :func:`shockopt.load_problem` or :func:`shockopt.reference_problem` (the
+        result's ``problem`` is its :class:`~shockopt.domain.problem.DesignProblem`).
     method : {'optimal', 'reverse'}
         Optimal control (direct collocation, IPOPT) or the paper's reverse method.
     allow_violations : bool
@@ -250,6 +251,7 @@ def design(
     ('converged', 0.0469)
     """
     t0 = time.perf_counter()
+    problem = as_domain(problem)
     if method == "reverse":
         result = DesignResult(problem, "reverse", "converged", reverse=reverse_design(problem))
     elif method == "optimal":
@@ -267,7 +269,7 @@ def design(
     return result
 
 
-def _optimal(problem: Problem, baseline: bool, policy=None) -> DesignResult:
+def _optimal(problem: DesignProblem, baseline: bool, policy=None) -> DesignResult:
     checks = check_target(problem)
     bad = [c for c in checks if not c.ok]
     if bad:
@@ -295,12 +297,12 @@ def _verify_or_fail(result: DesignResult) -> None:
         ) from None
 
 
-def verify(problem: Problem, res: OcpResult) -> Verified:
+def verify(problem: DesignProblem, res: OcpResult) -> Verified:
     """Simulate the full model with the machined core-shaft profile h(s) (not h(t))."""
     return verify_profile(with_params(problem, res.params), part_of(problem, res))
 
 
-def verify_scenarios(problem: Problem, prof: Profile, params) -> list[dict]:
+def verify_scenarios(problem: DesignProblem, prof: Profile, params) -> list[dict]:
     """The part simulated with every scenario's values and free parameters (one dict
     for all, or one per scenario: ``design.per_shot``): name, weight, verified metrics."""
     out, cases = [], problem.scenario_list()
@@ -320,12 +322,12 @@ def verify_scenarios(problem: Problem, prof: Profile, params) -> list[dict]:
     return out
 
 
-def verify_reverse(problem: Problem, rd: ReverseDesign) -> Verified:
+def verify_reverse(problem: DesignProblem, rd: ReverseDesign) -> Verified:
     prof = machined_profile(rd.stroke, rd.h, problem.design.stroke_limit)
     return verify_profile(with_params(problem, {"moving_mass": rd.moving_mass}), prof)
 
 
-def verify_profile(problem: Problem, prof: Profile, error=NO_ERROR) -> Verified:
+def verify_profile(problem: DesignProblem, prof: Profile, error=NO_ERROR) -> Verified:
     """Simulate the profile h(s) with the problem's values (and the machining ``error``
     of a yield design's sample), the whole pulse until the muzzle is unloaded; metrics
     against its target."""

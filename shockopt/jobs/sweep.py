@@ -140,7 +140,7 @@ def _point_problem(study: StudySpec, base: Problem, values: dict, where: str, i:
 def _run_point(point: dict) -> dict:
     row = {"ended_by": "failed", "error": None}
     try:
-        sim = simulate(point["problem"], Gap.constant(point["gap"]))
+        sim = simulate(point["problem"].to_domain(), Gap.constant(point["gap"]))
     except SimulationError as e:
         row["error"] = str(e)
         return {"row": row, "t": None, "F": None}
@@ -257,7 +257,7 @@ def _plot(path, study, base, pts, results, rows):
     from shockopt.plotting import figure
 
     with figure(path, figsize=(7, 4.2)) as (_, ax):
-        c = base.curve  # the base problem's target, for reference
+        c = base.target.target_curve()  # the base problem's target, for reference
         t = np.linspace(0.0, c.duration, 1000)
         ax.plot(t * MS, c.force(t) * MN, "k--", lw=1.2, label=f"target of {base.name} (dashed)")
         colors = colormaps["viridis"]([i / max(1, len(pts) - 1) for i in range(len(pts))])

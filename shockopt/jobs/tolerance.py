@@ -20,6 +20,7 @@ import numpy as np
 from shockopt.config.schema import Problem
 from shockopt.config.tolerances import TolerancesSpec
 from shockopt.criteria import judge, rules
+from shockopt.domain.problem import DesignProblem
 from shockopt.output.srs import history_metrics
 from shockopt.physics.shaft import Profile
 from shockopt.simulation.simulate import Gap
@@ -62,13 +63,15 @@ def _run_chunk(job) -> list[dict]:
     from shockopt.optimal.candidates import simulate_part
     from shockopt.simulation.simulate import SimulationError
 
-    problem, part, spec, items, metrics = job
+    grammar, problem, part, spec, items, metrics = job
     rows = []
     for i, values in items:
         row = {"sample": i, **values, "ended_by": "", "error": ""}
         try:
             model, error = spec.split(values)
-            pr = problem.with_model(**model) if model else problem
+            if model:  # a sample outside the model's range: the file grammar's message
+                grammar.with_model(**model)
+            pr = problem.with_model(**model)
             sim = simulate_part(pr, part, machining_error(part, error), balance=False, limits=False)
             row.update({k: sim.metrics[k] for k in metrics}, ended_by=sim.metrics["ended_by"])
             row.update(history_metrics(pr, sim))
@@ -90,7 +93,7 @@ def acceptable(spec: TolerancesSpec, row: dict) -> bool:
 class ToleranceResult:
     """The samples (one row each: inputs SI, metrics SI, how it ended, whether accepted)."""
 
-    problem: Problem
+    problem: DesignProblem
     spec: TolerancesSpec
     rows: list[dict]
     nominal: dict  # the part's metrics with the nominal values
@@ -135,19 +138,19 @@ def run_tolerance(
     from shockopt.optimal.candidates import simulate_part
 
     spec = problem.tolerances or TolerancesSpec()
-    sim = problem.simulation.model_copy(update={"rtol": spec.rtol, "atol": spec.atol})
-    problem = problem.model_copy(update={"simulation": sim})
     values = draw_samples(problem, spec)
+    grammar, problem = problem, problem.to_domain().with_simulation(rtol=spec.rtol, atol=spec.atol)
     keys = list(values)
     items = [(i, {k: float(values[k][i]) for k in keys}) for i in range(spec.samples)]
     metrics = METRICS + (("corridor_excursion",) if problem.curve.corridor else ())
     jobs = [
-        (problem, part, spec, items[j : j + CHUNK], metrics) for j in range(0, len(items), CHUNK)
+        (grammar, problem, part, spec, items[j : j + CHUNK], metrics)
+        for j in range(0, len(items), CHUNK)
     ]
     chart = spec.operating_chart
     with dask_client(workers, scheduler) as client:
         # the sensitivities (about 30 runs) and the chart's temperatures as more tasks
-        sens = client.submit(sensitivities, problem, part, sorted(spec.inputs), pure=False)
+        sens = client.submit(sensitivities, problem, part, spec.inputs, pure=False)
         temps = (
             []
             if chart is None
@@ -164,7 +167,7 @@ def run_tolerance(
                 for T in chart.oil_temperatures
             ]
         )
-        machining = client.submit(offset_limits, problem, part, pure=False)
+        machining = client.submit(offset_limits, problem, part, spec, pure=False)
         chunks = map_chunks(client, _run_chunk, jobs, progress)
         sens, rows_chart = sens.result(), [f.result() for f in temps]
         machining = machining.result()
@@ -226,9 +229,10 @@ def tolerance_summary(r: ToleranceResult) -> dict:
 SENSITIVE = ("nrmse", "peak_error", "time_to_peak_error_s", "impulse_error", "duration_error_s")
 
 
-def sensitivities(problem: Problem, part: Profile, keys) -> list[dict]:
-    """The nominal part's sensitivities to each input of ``keys`` (model values of the
-    parameter vector and the gap offset), ranked by the nrmse's.
+def sensitivities(problem: DesignProblem, part: Profile, spreads) -> list[dict]:
+    """The nominal part's sensitivities to each input of ``spreads`` (model values of the
+    parameter vector and the gap offset: ``tolerances.inputs``, or their names), ranked
+    by the nrmse's.
 
     Per step of the input (1 % of its nominal value, 1 um of the gap offset): central
     secants of whole simulations at +- one step, so that the end of the event, where
@@ -242,7 +246,7 @@ def sensitivities(problem: Problem, part: Profile, keys) -> list[dict]:
     from shockopt.simulation.sensitivity import peak_slopes
 
     cols = []  # (input, its column of q or None, step, step's name)
-    for key in keys:
+    for key in sorted(spreads):
         if key == "gap_offset":
             cols.append((key, NP, 1e-6, "1 um"))
         elif key == "oil_temperature":
@@ -263,7 +267,6 @@ def sensitivities(problem: Problem, part: Profile, keys) -> list[dict]:
 
     in_q = [c[1] for c in cols if c[1] is not None]
     slopes = iter(peak_slopes(problem, Gap.profile(*part.as_table()), in_q) if in_q else [])
-    spreads = problem.tolerances.inputs if problem.tolerances else {}
     rows = []
     for key, col, step, per in cols:
         up, down, up2, down2 = (run(key, d) for d in (step, -step, step / 2, -step / 2))
@@ -274,7 +277,7 @@ def sensitivities(problem: Problem, part: Profile, keys) -> list[dict]:
             abs(half[m] - full[m]) / max(abs(full[m]), 1e-12) for m in ("nrmse", "peak_error")
         )
         row["peak_error_local_slope_per_step"] = None if col is None else float(next(slopes) * step)
-        s = spreads.get(key)
+        s = spreads.get(key) if isinstance(spreads, dict) else None
         if s is not None:
             width = s.width * (getattr(problem.model, key) if s.relative else 1.0)
             row.update({f"d_{m}_at_spread": full[m] * width / step for m in SENSITIVE})
@@ -287,7 +290,7 @@ def sensitivities(problem: Problem, part: Profile, keys) -> list[dict]:
 SCAN_POINTS, VELOCITY_TOLERANCE = 9, 1e-3
 
 
-def best_velocity(problem: Problem, part: Profile, T: float, lo: float, hi: float) -> dict:
+def best_velocity(problem: DesignProblem, part: Profile, T: float, lo: float, hi: float) -> dict:
     """At oil temperature T [K]: the impact velocity in [lo, hi] whose verified run fits
     the target best (least nrmse) with ``part``, the fit it reaches, and the fit at the
     problem's own velocity.  A run that cannot be simulated or bottoms out counts as no
@@ -343,7 +346,7 @@ def best_velocity(problem: Problem, part: Profile, T: float, lo: float, hi: floa
 OFFSET_RANGE, OFFSET_RESOLUTION = 100e-6, 0.25e-6
 
 
-def offset_limits(problem: Problem, part: Profile) -> dict:
+def offset_limits(problem: DesignProblem, part: Profile, spec: TolerancesSpec) -> dict:
     """The machining tolerance of the part: the largest uniform gap offsets, each way,
     with which the run at the nominal values is still accepted (bisection of whole
     simulations to OFFSET_RESOLUTION; at most OFFSET_RANGE).  The gap is the bore radius
@@ -352,8 +355,6 @@ def offset_limits(problem: Problem, part: Profile) -> dict:
     not accepted."""
     from shockopt.optimal.candidates import simulate_part
     from shockopt.simulation.simulate import SimulationError
-
-    spec = problem.tolerances or TolerancesSpec()
 
     def ok(offset):
         try:

@@ -18,7 +18,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from shockopt.config.schema import Problem
+from shockopt.domain.problem import DesignProblem
 from shockopt.physics.model import annulus_area
 
 RISE_FRACTION = 0.75
@@ -32,13 +32,13 @@ class Check:
     fix: str
 
 
-def recoil_impulse_estimate(problem: Problem) -> float:
+def recoil_impulse_estimate(problem: DesignProblem) -> float:
     """R ~ (F_rec + F_fr) T: the resistance at rest over the target's duration [N s]."""
     m = problem.model
     return (m.recuperator_force + m.friction) * problem.curve.duration
 
 
-def check_target(problem: Problem, params: dict | None = None) -> list[Check]:
+def check_target(problem: DesignProblem, params: dict | None = None) -> list[Check]:
     """The three checks, for the model values (or ``params`` overrides, SI)."""
     m = problem.model
     vals = {k: getattr(m, k) for k in ("impact_velocity", "moving_mass")}
@@ -47,7 +47,7 @@ def check_target(problem: Problem, params: dict | None = None) -> list[Check]:
     return [check_impulse(problem, vals), check_rise(problem, vals), check_pressure(problem, vals)]
 
 
-def check_impulse(problem: Problem, vals: dict) -> Check:
+def check_impulse(problem: DesignProblem, vals: dict) -> Check:
     """The target's impulse against what the momentum gives (eqs. 47-49)."""
     m, d, c = problem.model, problem.design, problem.curve
     V0, M, m_C = vals["impact_velocity"], m.shock_mass, m.recoil_mass
@@ -69,7 +69,7 @@ def check_impulse(problem: Problem, vals: dict) -> Check:
     )
 
 
-def check_rise(problem: Problem, vals: dict) -> Check:
+def check_rise(problem: DesignProblem, vals: dict) -> Check:
     """Can the pad reach the peak in time (k_p V0 t + c_p V0, the stiffest allowed pad)?"""
     d, c = problem.design, problem.curve
     V0 = vals["impact_velocity"]
@@ -88,7 +88,7 @@ def check_rise(problem: Problem, vals: dict) -> Check:
     )
 
 
-def check_pressure(problem: Problem, vals: dict) -> Check:
+def check_pressure(problem: DesignProblem, vals: dict) -> Check:
     """The damper's share of the peak force as chamber pressure, against the limit."""
     m, d, c = problem.model, problem.design, problem.curve
     M = m.shock_mass

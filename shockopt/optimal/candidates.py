@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from shockopt.config.schema import Problem
+from shockopt.domain.problem import DesignProblem
 from shockopt.optimal.base import OcpResult, Verification
 from shockopt.physics.model import stroke
 from shockopt.physics.parameters import apply_free
@@ -19,7 +19,7 @@ from shockopt.simulation.metrics import prediction_difference, simulation_metric
 from shockopt.simulation.simulate import Gap, SimulationError, simulate
 
 
-def end_force(problem: Problem, res: OcpResult, sim) -> float | None:
+def end_force(problem: DesignProblem, res: OcpResult, sim) -> float | None:
     """The verified damper force at the solution's end time T / the target's peak, for a
     time-transcription solution (``res.profile`` None).  The profile transcription's
     horizon ends 0.2 x the target's duration after it, with the closing speed bounded
@@ -30,7 +30,7 @@ def end_force(problem: Problem, res: OcpResult, sim) -> float | None:
     return float(np.interp(res.t[-1], sim.t, sim.F_DM)) / problem.curve.peak
 
 
-def part_of(problem: Problem, res: OcpResult) -> Profile:
+def part_of(problem: DesignProblem, res: OcpResult) -> Profile:
     """The part of a solution: the optimized spline itself (profile transcription, reached
     as deep as its deepest scenario) or h(t) mapped through s(t) and completed."""
     lim, old = problem.design.stroke_limit, problem.design.recut_table
@@ -50,13 +50,13 @@ def _designed_part(res: OcpResult, lim: float) -> Profile:
     return Profile(s, held, reached_m=reached)
 
 
-def with_params(problem: Problem, params: dict) -> Problem:
+def with_params(problem: DesignProblem, params: dict) -> DesignProblem:
     """The problem with the free parameters' values (SI) set in its model."""
     return problem.with_model(**apply_free(params, problem.model.shock_mass))
 
 
 def simulate_part(
-    problem: Problem, prof: Profile, error=(0.0, 0.0, 0.0, 0.0), balance=True, limits=True
+    problem: DesignProblem, prof: Profile, error=(0.0, 0.0, 0.0, 0.0), balance=True, limits=True
 ):
     """The part h(s) simulated with the problem's values, the whole pulse until the
     muzzle is unloaded; ``sim.metrics`` its match with the target.  ``error``: a
@@ -69,7 +69,7 @@ def simulate_part(
     return sim
 
 
-def verify(problem: Problem, res: OcpResult) -> Profile | None:
+def verify(problem: DesignProblem, res: OcpResult) -> Profile | None:
     """Simulate the solution's part with the problem's values and the solution's free
     parameters, and set its frozen :class:`Verification`: the fit, whether every limit
     holds, the RMS difference of the predicted and the verified force over the predicted

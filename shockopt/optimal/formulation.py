@@ -28,9 +28,8 @@ from functools import cached_property
 import casadi as ca
 import numpy as np
 
-from shockopt.config.scenarios_spec import NO_ERROR
-from shockopt.config.schema import Problem
 from shockopt.criteria import bounds_of
+from shockopt.domain.problem import NO_ERROR, DesignProblem
 from shockopt.physics.model import closing_speed, state, stroke
 from shockopt.physics.parameters import BY_KEY, PARAM_NAMES, apply_free
 
@@ -82,20 +81,20 @@ class Scenario:
 
     name: str
     weight: float
-    problem: Problem
+    problem: DesignProblem
     error: tuple = NO_ERROR
 
 
 @dataclass(frozen=True)
 class Formulation:
-    problem: Problem
+    problem: DesignProblem
     scenarios: tuple[Scenario, ...]
     free: tuple[str, ...]  # model keys of the free static parameters
     tracked: str  # 'F_n' (muzzle force) or 'F_DM' (damper force)
     T_bounds: tuple[float, float]  # equal bounds: the end time is fixed
 
     @classmethod
-    def of(cls, problem: Problem) -> Formulation:
+    def of(cls, problem: DesignProblem) -> Formulation:
         d = problem.design
         D = problem.curve.duration
         bounds = tuple(d.end_time_bounds) if d.end_time == "free" else (D, D)
@@ -137,9 +136,7 @@ class Formulation:
 
     def acceptance_bounds(self) -> dict[str, float]:
         """The acceptance bounds (``tolerances.acceptance``, else the defaults)."""
-        pr = self.problem
-        given = {} if pr.tolerances is None else pr.tolerances.acceptance.model_dump()
-        return bounds_of(given)
+        return bounds_of(self.problem.acceptance)
 
     @property
     def regularization(self) -> float:

@@ -43,8 +43,8 @@ from dataclasses import dataclass
 import numpy as np
 
 from shockopt import progress
-from shockopt.config.schema import Problem
 from shockopt.config.transcription_kinds import kind_of
+from shockopt.domain.problem import DesignProblem
 from shockopt.optimal.attempts import At, attempt, record, stage_of
 from shockopt.optimal.base import Guess, OcpResult, Transcription
 from shockopt.optimal.base import Start as GuessStart
@@ -61,7 +61,7 @@ from shockopt.simulation.simulate import Gap, SimulationError, simulate
 CURVATURE_TEST = "inertia-free curvature test"
 
 
-def duration_matched_gap(problem: Problem) -> float:
+def duration_matched_gap(problem: DesignProblem) -> float:
     """The constant gap whose damper stroke (until the closing speed is back to ~0)
     lasts as long as the target."""
     d, D = problem.design, problem.curve.duration
@@ -79,7 +79,7 @@ def duration_matched_gap(problem: Problem) -> float:
     return float(np.exp(0.5 * (lo + hi)))
 
 
-def first_start(problem: Problem) -> GuessStart:
+def first_start(problem: DesignProblem) -> GuessStart:
     """The problem's start (``solver.initial_guess``), as a gap to simulate and as a
     part; ``how`` says what each transcription takes, by what it designs."""
     s, lim = problem.solver, problem.design.stroke_limit
@@ -102,7 +102,7 @@ def first_start(problem: Problem) -> GuessStart:
     return GuessStart(Gap.constant(h0), prof, params, {"h(t)": text, "h(s)": text})
 
 
-def held_at_start(problem: Problem) -> tuple[Problem, dict]:
+def held_at_start(problem: DesignProblem) -> tuple[DesignProblem, dict]:
     """(the problem with its free static parameters fixed at their values clipped into
     their bounds, those values); the problem itself without free parameters."""
     free = problem.design.free
@@ -110,7 +110,7 @@ def held_at_start(problem: Problem) -> tuple[Problem, dict]:
         return problem, {}
     start = {k: float(np.clip(getattr(problem.model, k), b.min, b.max)) for k, b in free.items()}
     fixed = with_params(problem, start)
-    return fixed.model_copy(update={"design": fixed.design.model_copy(update={"free": {}})}), start
+    return fixed.with_design(free={}), start
 
 
 @dataclass(frozen=True)
@@ -123,13 +123,13 @@ class Planned:
     curvature_test: bool = False
 
 
-def _guess_from(problem: Problem):
+def _guess_from(problem: DesignProblem):
     """The guess function of the problem's own start (made when first asked)."""
     return lambda tr: tr.guess_from(problem, first_start(problem))
 
 
 def solve_optimal(
-    problem: Problem, verbose: bool = False, policy: SolvePolicy | None = None
+    problem: DesignProblem, verbose: bool = False, policy: SolvePolicy | None = None
 ) -> tuple[OcpResult, SolveLog]:
     """Solve, in stages when static parameters are free, and with scenarios first for the
     problem's own values alone.  Returns (result, log)."""
@@ -142,9 +142,7 @@ def solve_optimal(
     first = first_start(staged)
     starts = [Planned("guess", "", lambda tr: tr.guess_from(staged, first))]
     if problem.solver.initial_guess != "reverse":
-        reverse = staged.model_copy(
-            update={"solver": staged.solver.model_copy(update={"initial_guess": "reverse"})}
-        )
+        reverse = staged.with_solver(initial_guess="reverse")
         label = " from the reverse method's start"
         starts.append(Planned("reverse", label, _guess_from(reverse)))
     step = "gap only" if free else "gap"
@@ -166,13 +164,13 @@ def _with_totals(res: OcpResult, log: SolveLog) -> tuple[OcpResult, SolveLog]:
 
 
 def solve_on_mesh(
-    problem: Problem, starts, log, step, policy, verbose=False, limits_backoff=False
+    problem: DesignProblem, starts, log, step, policy, verbose=False, limits_backoff=False
 ) -> OcpResult:
     """Solve on the problem's mesh, first on a coarser one (mesh continuation), keeping
     the best candidate (see the module docstring, 2.-3.).  ``starts``: [Planned]."""
     s, tr, rc, trc = problem.solver, transcribe(problem), None, None
     coarse_n = max(10, round(policy.coarse_fraction * s.intervals))
-    coarse = problem.model_copy(update={"solver": s.model_copy(update={"intervals": coarse_n})})
+    coarse = problem.with_solver(intervals=coarse_n)
     if tr.meshed and policy.continuation and coarse_n < s.intervals:
         if coarse_n > policy.direct_intervals:  # the coarse mesh by continuation too
             rc = solve_on_mesh(coarse, starts[:1], log, step, policy, verbose, limits_backoff)
@@ -260,7 +258,7 @@ def _why_fallback(s, policy: SolvePolicy, best, rc) -> str:
     return f"every {s.intervals}-interval optimum {worse} ({fits})"
 
 
-def _solve_scenarios(problem: Problem, verbose: bool, policy) -> tuple[OcpResult, SolveLog]:
+def _solve_scenarios(problem: DesignProblem, verbose: bool, policy) -> tuple[OcpResult, SolveLog]:
     """The part for the nominal values alone, then shared by every scenario from it by
     the shooting transcription.  The nominal part is the profile transcription's with the
     free parameters fixed (1.-4.); with free ones, they are then freed by shooting that

@@ -5,6 +5,7 @@ from the folder alone (``shockopt report DIR``): the problem as designed
 
 from __future__ import annotations
 
+import dataclasses
 from pathlib import Path
 
 import numpy as np
@@ -17,13 +18,10 @@ def acceptance_of(problem) -> dict:
     """The criteria a design is judged by: the problem's ``tolerances.acceptance`` (the
     same the tolerance analysis counts), else its defaults; the corridor when the target
     has one.  Every design limit must hold as well."""
-    from shockopt.config.tolerances import Acceptance
-
-    given = problem.tolerances is not None
-    a = problem.tolerances.acceptance if given else Acceptance()
+    given = problem.acceptance_given
     corridor = problem.curve.corridor
     return {
-        **a.model_dump(),
+        **problem.acceptance,
         "corridor": None if corridor is None else corridor.describe(),
         "source": "tolerances.acceptance" if given else "defaults (no tolerances: block)",
     }
@@ -33,7 +31,7 @@ def problem_record(problem) -> dict:
     """problem.json: the values the design used (SI), whether the file gave each model
     value (``given``) or it is the reference default of model.md."""
     m = problem.model
-    given = m.model_fields_set
+    given = m.given
     model = {
         p.key: {
             "label": p.label,
@@ -54,11 +52,19 @@ def problem_record(problem) -> dict:
         "oil_temperature_K": m.oil_temperature,
         "effective_consistency": m.effective_consistency,
         "model": model,
-        "target": problem.target.model_dump(exclude={"data"}),
-        "design": problem.design.model_dump(),
+        "target": problem.target,
+        "design": _fields(problem.design),
         "pulse_threshold": problem.simulation.pulse_threshold,
-        "solver": {k: v for k, v in problem.solver.model_dump().items() if k != "ipopt"},
+        "solver": {k: v for k, v in _fields(problem.solver).items() if k != "ipopt"},
     }
+
+
+def _fields(settings) -> dict:
+    """A settings object's fields as problem.json writes them (free bounds as min/max)."""
+    out = dataclasses.asdict(settings)
+    if "free" in out:
+        out["free"] = {k: {"min": b.min, "max": b.max} for k, b in settings.free.items()}
+    return out
 
 
 def write_record(folder: Path, problem, predicted=None) -> None:

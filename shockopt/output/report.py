@@ -4,8 +4,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from shockopt.config.schema import Problem
 from shockopt.config.transcription_kinds import kind_of
+from shockopt.domain.problem import DesignProblem
 from shockopt.optimal.backoff import describe
 from shockopt.optimal.transcriptions import transcription_class
 from shockopt.physics.model import stroke
@@ -22,7 +22,7 @@ DESIGN_ROWS = [
 ]
 
 
-def describe_problem(problem: Problem) -> str:
+def describe_problem(problem: DesignProblem) -> str:
     m, d, c = problem.model, problem.design, problem.curve
     lines = [f"problem: {problem.name}  ({problem.source})"]
     if problem.description:
@@ -43,8 +43,8 @@ def describe_problem(problem: Problem) -> str:
             "mm^2/s at 100 degC)"
         )
     lines.append(f"target: {c.kind}")
-    if getattr(problem.target, "treatment", None):
-        lines.append(f"  measured curve: {problem.target.treatment}")
+    if problem.target.get("treatment"):
+        lines.append(f"  measured curve: {problem.target['treatment']}")
     lines.append(f"  {'peak':<34} {c.peak * 1e-6:>12.6g} MN")
     lines.append(f"  {'time to peak':<34} {c.time_to_peak * 1e3:>12.6g} ms")
     lines.append(f"  {'duration':<34} {c.duration * 1e3:>12.6g} ms")
@@ -74,23 +74,24 @@ def describe_problem(problem: Problem) -> str:
     return "\n".join(lines + scenario_lines(problem))
 
 
-def scenario_lines(problem: Problem) -> list[str]:
+def scenario_lines(problem: DesignProblem) -> list[str]:
     """The scenarios of a shared part, or a yield design's samples, as lines."""
-    d, t = problem.design, problem.tolerances
+    d, t = problem.design, problem.scatter
     if d.robust == "yield":
         return [
             f"scenarios (yield): the nominal values and {d.yield_samples} samples of the "
-            f"tolerances (seed {t.seed}: {', '.join(sorted(t.inputs))}); one shared part "
+            f"tolerances (seed {t['seed']}: {', '.join(t['inputs'])}); one shared part "
             "maximizing the smooth share that meets the acceptance, solved by single shooting"
         ]
-    if problem.scenarios is None:
+    if not problem.scenarios:
         return []
     how = f"{d.robust} of their fits; one shared part, solved by single shooting"
     lines = [f"scenarios ({how}):"]
-    for name, weight, changes, target in problem.scenarios.expand(problem.model):
+    for sc in problem.scenarios:
+        changes = problem.changes_of(sc)
         what = ", ".join(f"{k} {display(k, v)}" for k, v in changes.items()) or "as above"
-        own = f", own target {target.kind}" if target is not None else ""
-        lines.append(f"  {name:<24} weight {weight:g}: {what}{own}")
+        own = f", own target {sc.target['kind']}" if sc.target is not None else ""
+        lines.append(f"  {sc.name:<24} weight {sc.weight:g}: {what}{own}")
     return lines
 
 

@@ -75,8 +75,8 @@ def history_metrics(problem, run) -> dict:
     """The metrics a criterion reads from a run's force history (``run.t``, ``run.F_n``)
     rather than from its match metrics: the SRS band's (``tolerances.acceptance.srs``),
     {} without one."""
-    band = problem.tolerances.acceptance.srs if problem.tolerances else None
-    return {} if band is None else criterion_metrics(problem, run.t, run.F_n, band.model_dump())
+    band = problem.acceptance.get("srs")
+    return {} if band is None else criterion_metrics(problem, run.t, run.F_n, band)
 
 
 def criterion_metrics(problem, t, F, band: dict) -> dict:

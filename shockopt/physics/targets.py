@@ -9,7 +9,7 @@ Kinds (the ``target.kind`` of a problem file):
 from __future__ import annotations
 
 from dataclasses import dataclass
-from functools import cached_property
+from functools import cached_property, partial
 
 import numpy as np
 
@@ -169,40 +169,53 @@ class TargetCurve:
         return np.append(inner.ravel(), self.duration)
 
 
+# the curves' force functions: module-level, bound by functools.partial, so that a curve
+# (and the design problem holding it) pickles, e.g. to a Dask worker or a process pool
+def _breech(t, peak, rise_time, decay_time):
+    rise = peak * np.sin(0.5 * np.pi * np.minimum(t, rise_time) / rise_time) ** 2
+    decay = peak * np.exp(-(np.maximum(t, rise_time) - rise_time) / decay_time)
+    return np.where(t <= rise_time, rise, decay)
+
+
+def _half_sine(t, peak, duration):
+    return peak * np.sin(np.pi * t / duration)
+
+
+def _sawtooth(t, peak, rise_time, fall_time):
+    duration = rise_time + fall_time
+    return np.where(t <= rise_time, peak * t / rise_time, peak * (duration - t) / fall_time)
+
+
+def _trapezoid(t, peak, rise_time, duration, fall_time):
+    return peak * np.clip(np.minimum(t / rise_time, (duration - t) / fall_time), 0, 1)
+
+
+def _table(t, t0, f0):
+    return np.interp(t, t0, f0)
+
+
 def breech(peak: float, rise_time: float, decay_time: float, duration: float) -> TargetCurve:
     """Haversine rise to ``peak`` at ``rise_time``, then peak exp(-(t - rise)/decay)."""
-
-    def f(t):
-        rise = peak * np.sin(0.5 * np.pi * np.minimum(t, rise_time) / rise_time) ** 2
-        decay = peak * np.exp(-(np.maximum(t, rise_time) - rise_time) / decay_time)
-        return np.where(t <= rise_time, rise, decay)
-
+    f = partial(_breech, peak=peak, rise_time=rise_time, decay_time=decay_time)
     return TargetCurve("breech", duration, _knots(duration, rise_time), f)
 
 
 def half_sine(peak: float, duration: float) -> TargetCurve:
-    return TargetCurve(
-        "half_sine", duration, _knots(duration), lambda t: peak * np.sin(np.pi * t / duration)
-    )
+    f = partial(_half_sine, peak=peak, duration=duration)
+    return TargetCurve("half_sine", duration, _knots(duration), f)
 
 
 def terminal_peak_sawtooth(peak: float, rise_time: float, fall_time: float) -> TargetCurve:
     """Linear rise to ``peak`` over ``rise_time``, linear fall to zero over ``fall_time``."""
     duration = rise_time + fall_time
-
-    def f(t):
-        return np.where(t <= rise_time, peak * t / rise_time, peak * (duration - t) / fall_time)
-
+    f = partial(_sawtooth, peak=peak, rise_time=rise_time, fall_time=fall_time)
     return TargetCurve("terminal_peak_sawtooth", duration, _knots(duration, rise_time), f)
 
 
 def trapezoid(peak: float, rise_time: float, hold_time: float, fall_time: float) -> TargetCurve:
     t1, t2 = rise_time, rise_time + hold_time
     duration = t2 + fall_time
-
-    def f(t):
-        return peak * np.clip(np.minimum(t / t1, (duration - t) / fall_time), 0, 1)
-
+    f = partial(_trapezoid, peak=peak, rise_time=t1, duration=duration, fall_time=fall_time)
     return TargetCurve("trapezoid", duration, _knots(duration, t1, t2), f)
 
 
@@ -211,9 +224,8 @@ def tabulated(time_s: np.ndarray, force_N: np.ndarray) -> TargetCurve:
     f0 = np.asarray(force_N, dtype=float)
     if t0[0] > 0:  # the interpolant holds the first value back to t = 0
         t0, f0 = np.insert(t0, 0, 0.0), np.insert(f0, 0, f0[0])
-    return TargetCurve(
-        "csv", float(t0[-1]), t0.copy(), lambda t: np.interp(t, t0, f0), samples=(t0, f0)
-    )
+    f = partial(_table, t0=t0, f0=f0)
+    return TargetCurve("csv", float(t0[-1]), t0.copy(), f, samples=(t0, f0))
 
 
 def _knots(duration, *inner):

@@ -22,7 +22,7 @@ from __future__ import annotations
 import casadi as ca
 import numpy as np
 
-from shockopt.config.schema import Problem
+from shockopt.domain.problem import DesignProblem
 from shockopt.physics.parameters import NP, PARAM_NAMES
 from shockopt.simulation.simulate import (
     CHUNK_SAMPLES,
@@ -40,7 +40,7 @@ SIGNALS = {"muzzle_force_N": 1, "damper_force_N": 2, "pressure_Pa": 3, "stroke_m
 
 
 def signal_graph(
-    problem: Problem, gap: Gap, samples: int, signals=("muzzle_force_N",), balance=True
+    problem: DesignProblem, gap: Gap, samples: int, signals=("muzzle_force_N",), balance=True
 ):
     """A CasADi Function q -> the ``signals`` (samples, len(signals)) on the output grid
     from t = 0, q = (p, hp): the event's chunks as one graph, whatever ends it (CVODES'
@@ -70,7 +70,7 @@ def signal_graph(
     return ca.Function("signals", [q], [ca.horzcat(*parts).T[:samples, :]])
 
 
-def force_samples(problem: Problem, gap: Gap, params=None):
+def force_samples(problem: DesignProblem, gap: Gap, params=None):
     """(the nominal run, a CasADi Function q -> the muzzle force at the run's samples,
     the nominal q), q = (p, hp): the run's chunks as one graph, its end held."""
     # the same integration as the graph's (the balance, no limits' variations), so that
@@ -84,7 +84,7 @@ def force_samples(problem: Problem, gap: Gap, params=None):
     return sim, fn, np.append(p0, gap.parameters())
 
 
-def force_jacobian(problem: Problem, gap: Gap, columns=None, params=None):
+def force_jacobian(problem: DesignProblem, gap: Gap, columns=None, params=None):
     """(run, F_n at its samples, dF_n/dq (samples, len(columns))), q = (p, hp); only
     the ``columns`` of q asked for (default all): CVODES carries one sensitivity each."""
     sim, fn, q0 = force_samples(problem, gap, params)
@@ -97,7 +97,7 @@ def force_jacobian(problem: Problem, gap: Gap, columns=None, params=None):
     return sim, np.asarray(Fv).ravel(), np.asarray(J)
 
 
-def peak_slopes(problem: Problem, gap: Gap, columns=None) -> np.ndarray:
+def peak_slopes(problem: DesignProblem, gap: Gap, columns=None) -> np.ndarray:
     """d peak error / d q[columns] (see force_jacobian): dF/dq at the peak's sample."""
     sim, F, J = force_jacobian(problem, gap, columns)
     return J[int(np.argmax(F))] / problem.curve.peak

@@ -35,7 +35,7 @@ from functools import lru_cache
 import casadi as ca
 import numpy as np
 
-from shockopt.config.schema import GapSpec, Problem
+from shockopt.domain.problem import DesignProblem
 from shockopt.physics.model import (
     BODIES,
     FLOW_OUTPUTS,
@@ -102,7 +102,7 @@ class Gap:
         return np.array(self.error, dtype=float)
 
     @classmethod
-    def from_spec(cls, spec: GapSpec) -> Gap:
+    def from_spec(cls, spec) -> Gap:
         if spec.mode == "constant":
             return cls.constant(spec.constant)
         return cls(spec.mode, table=np.asarray(spec.table, dtype=float))
@@ -254,7 +254,7 @@ def _outputs(model, gap, tab, X, p, hp):
 
 
 def simulate(
-    problem: Problem, gap: Gap, params=None, balance: bool = True, limits: bool = True
+    problem: DesignProblem, gap: Gap, params=None, balance: bool = True, limits: bool = True
 ) -> Trajectory:
     """Integrate the event until the muzzle is unloaded (see module docstring).
 
@@ -357,7 +357,7 @@ def _stretch(X, TV, Y, table=None) -> Stretch:
     return Stretch(t=X[:, -1], x=X, tv=TV, signals=signals, gap=table)
 
 
-def _refiner(problem: Problem, gap: Gap, p):
+def _refiner(problem: DesignProblem, gap: Gap, p):
     """(refine, at_states): refine(x0, duration, substeps), the Stretch of a run
     integrated again from x0; at_states(X), the Stretch of the signals at states X."""
     so, model, tab = problem.simulation, problem.model.shock, gap.key()
@@ -402,7 +402,7 @@ class EndRule:
     stroke_limit: float  # [m]
 
     @classmethod
-    def of(cls, problem: Problem) -> EndRule:
+    def of(cls, problem: DesignProblem) -> EndRule:
         curve, so = problem.curve, problem.simulation
         return cls(
             curve.duration,
@@ -505,7 +505,7 @@ def _summary(sim: Trajectory, Q, p, ended_by, problem, rule: EndRule, ext=None) 
     return out
 
 
-def stored_energy(problem: Problem, sim: Trajectory, p, k: int = -1) -> float:
+def stored_energy(problem: DesignProblem, sim: Trajectory, p, k: int = -1) -> float:
     """The energy the oil stores at sample k of a run [J] (0: incompressible)."""
     flow = problem.model.shock.flow_function("unilateral")
     out = flow(sim.x[k], sim.h[k], p)
