@@ -69,11 +69,15 @@ def test_the_samples_are_the_tolerances_seeded_draw():
         ({"scenarios": {"grid": {"consistency": [0.9, 1.1]}}}, "scenarios"),
         ({"design": {"free": {"impact_velocity": {"min": 14, "max": 16}}}}, "design.free"),
         ({"solver": {"transcription": "time"}}, "design.robust"),
+        # a scatter around a temperature the model does not have (drawn before the check,
+        # it once raised a TypeError with a traceback)
+        ({"model": None}, "tolerances.inputs.oil_temperature"),
     ],
 )
 def test_a_yield_design_names_what_it_cannot_take(tmp_path, change, where):
     """Every misuse is one message naming the key: no scatter, a scenarios: block beside
-    the samples, free parameters, a transcription of h(t)."""
+    the samples, free parameters, a transcription of h(t), a temperature scatter with no
+    nominal temperature."""
     import yaml
 
     doc = {
@@ -85,8 +89,9 @@ def test_a_yield_design_names_what_it_cannot_take(tmp_path, change, where):
     }
     for k, v in change.items():
         doc[k] = {**doc[k], **v} if isinstance(v, dict) and k in doc and k != "scenarios" else v
-    if doc["tolerances"] is None:
-        del doc["tolerances"]
+    for key in ("tolerances", "model"):
+        if doc[key] is None:
+            del doc[key]
     path = tmp_path / "y.yaml"
     path.write_text(yaml.safe_dump(doc))
     with pytest.raises(ProblemError) as e:
