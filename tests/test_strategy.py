@@ -88,37 +88,44 @@ def test_an_objective_falling_while_the_infeasibility_wanders_is_progress():
 
 
 # ------------------------------------------------------------- the one ordering rule
-def candidate(fit, limits_ok=True, end=0.001, status="converged"):
+def candidate(fit, limits_ok=True, end=0.001, status="converged", met=True):
     """A verified candidate as the policy reads it."""
     return SimpleNamespace(
-        status=status, verified_nrmse=fit, verified_limits_ok=limits_ok, verified_end=end
+        status=status,
+        verified_nrmse=fit,
+        verified_limits_ok=limits_ok,
+        verified_end=end,
+        verified_criteria_met=met,
     )
 
 
 @given(
     fits=st.lists(st.floats(0.01, 0.5), min_size=2, max_size=6),
     ok=st.lists(st.booleans(), min_size=6, max_size=6),
+    met=st.lists(st.sampled_from([True, False, None]), min_size=6, max_size=6),
     ends=st.lists(st.sampled_from([None, 0.001, 0.05]), min_size=6, max_size=6),
 )
-def test_candidates_are_ranked_limits_then_end_condition_then_fit(fits, ok, ends):
-    """The best of any candidates holds every limit if one does, meets the end
-    condition if one of those does, and fits best among those."""
-    cs = [candidate(f, k, e) for f, k, e in zip(fits, ok, ends, strict=False)]
+def test_candidates_are_ranked_by_the_verdict_then_end_condition_then_fit(fits, ok, met, ends):
+    """The best of any candidates holds every limit if one does, meets every acceptance
+    criterion if one of those does (not judged counts as met), meets the end condition
+    if one of those does, and fits best among those."""
+    cs = [candidate(f, k, e, met=m) for f, k, m, e in zip(fits, ok, met, ends, strict=False)]
     best = min(cs, key=DEFAULT.rank)
     held = [c for c in cs if c.verified_limits_ok] or cs
-    ended = [c for c in held if DEFAULT.meets_end(c)] or held
+    meeting = [c for c in held if c.verified_criteria_met is not False] or held
+    ended = [c for c in meeting if DEFAULT.meets_end(c)] or meeting
     assert best.verified_nrmse == min(c.verified_nrmse for c in ended)
-    assert (best.verified_limits_ok, DEFAULT.meets_end(best)) == (
-        ended[0].verified_limits_ok,
-        DEFAULT.meets_end(ended[0]),
-    )
+    assert best.verified_limits_ok == ended[0].verified_limits_ok
+    assert DEFAULT.meets_criteria(best) == DEFAULT.meets_criteria(ended[0])
+    assert DEFAULT.meets_end(best) == DEFAULT.meets_end(ended[0])
 
 
 @given(df=st.floats(-0.05, 0.05), slack=st.sampled_from([0.0, 1e-3, 1e-2]))
 def test_a_candidate_is_worse_by_the_policy_margin_only(df, slack):
     """``worse_reason``: a fit worse by more than ``worse_than_coarse`` is worse; a part
-    that breaks a limit the other held, or misses an end condition it met, is worse
-    whatever its fit; coming nearer an end condition both miss is better."""
+    that breaks a limit the other held, misses an acceptance criterion or an end
+    condition it met, is worse whatever its fit; coming nearer an end condition both
+    miss, or meeting the criteria the other missed, is better."""
     p = DEFAULT.replace(worse_than_coarse=slack)
     old = candidate(0.1)
     fit = 0.1 + df  # as the candidate holds it
@@ -127,6 +134,10 @@ def test_a_candidate_is_worse_by_the_policy_margin_only(df, slack):
     assert p.worse_reason(candidate(0.01, end=0.5), old) is not None
     missed = candidate(0.1, end=0.5)
     assert p.worse_reason(candidate(0.3, end=0.2), missed) is None
+    # the verdict before the fit: a better fit that misses a criterion is worse, a worse
+    # fit that meets the criteria the other missed is better
+    assert "criterion" in p.worse_reason(candidate(0.01, met=False), old)
+    assert p.worse_reason(candidate(0.3), candidate(0.1, met=False)) is None
     assert p.good_enough(candidate(fit), old) == (fit <= 0.1 + slack)
     assert p.good_enough(candidate(0.9), None) and p.good_enough(candidate(0.9), missed)
 

@@ -81,6 +81,7 @@ def stage_of(at: At, r: OcpResult, restarts: int = 0, scenarios: int = 1) -> Sta
         fit_nrmse=r.fit_nrmse,
         verified_nrmse=r.verified_nrmse,
         verified_limits_ok=r.verified_limits_ok,
+        verified_criteria_met=r.verified_criteria_met,
         predicted_vs_verified=r.verified_pv,
         verified_end_force=r.verified_end,
         trend=r.trend,

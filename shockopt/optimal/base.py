@@ -86,6 +86,9 @@ class Verification:
     # stopped, formulation.END_FORCE) as the part meets it; None: the NLP has none
     end: float | None
     limits: dict = field(repr=False)  # simulation.limits.check_limits rows (SI), by name
+    # every acceptance criterion the part's run can be judged on holds (the verdict's, the
+    # SRS band aside: its spectra are computed by the reports); None: not judged
+    criteria_met: bool | None = None
 
 
 @dataclass
@@ -146,6 +149,10 @@ class OcpResult:
     @property
     def verified_limits(self) -> dict | None:
         return None if self.verification is None else self.verification.limits
+
+    @property
+    def verified_criteria_met(self) -> bool | None:
+        return None if self.verification is None else self.verification.criteria_met
 
 
 @dataclass(frozen=True)

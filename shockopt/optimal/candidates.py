@@ -86,5 +86,15 @@ def verify(problem: DesignProblem, res: OcpResult) -> Profile | None:
         pv=prediction_difference(problem.curve, res.t, res.F_n, sim),
         end=end_force(problem, res, sim),
         limits=sim.summary["limits"],
+        criteria_met=criteria_met(problem, sim.metrics),
     )
     return part
+
+
+def criteria_met(problem: DesignProblem, metrics: dict) -> bool:
+    """Whether a run's metrics meet every acceptance criterion of the problem (its
+    corridor included), the SRS band aside: the run's spectra are the reports' (the
+    output layer), not the solve's."""
+    from shockopt.criteria import met
+
+    return met({k: v for k, v in problem.acceptance.items() if k != "srs"}, metrics)

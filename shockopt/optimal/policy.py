@@ -125,10 +125,21 @@ class SolvePolicy:
     def fit(res) -> float:
         return np.inf if res.verified_nrmse is None else res.verified_nrmse
 
+    @staticmethod
+    def meets_criteria(res) -> bool:
+        """The part's run meets every acceptance criterion (None: not judged, as met)."""
+        return res.verified_criteria_met is not False
+
     def rank(self, res) -> tuple:
-        """The order of candidates: every limit held first, then the end condition met
-        by the simulated part, then the verified fit (smaller is better)."""
-        return (not res.verified_limits_ok, not self.meets_end(res), self.fit(res))
+        """The order of candidates: the verdict first (every limit held, then every
+        acceptance criterion met by the simulated part), then the end condition, then
+        the verified fit (smaller is better)."""
+        return (
+            not res.verified_limits_ok,
+            not self.meets_criteria(res),
+            not self.meets_end(res),
+            self.fit(res),
+        )
 
     def nearer_end(self, new, old) -> bool:
         """Neither meets the end condition and ``new`` comes nearer it."""
@@ -141,10 +152,16 @@ class SolvePolicy:
 
     def worse_reason(self, new, old) -> str | None:
         """Why the candidate ``new`` does not replace ``old`` (None: it does): it breaks
-        a limit ``old`` held, misses the end condition ``old`` met, or fits worse by more
-        than ``worse_than_coarse`` (unless it comes nearer an end condition both miss)."""
+        a limit ``old`` held, misses an acceptance criterion ``old`` met, misses the end
+        condition ``old`` met, or fits worse by more than ``worse_than_coarse`` (unless
+        it comes nearer an end condition both miss, or meets the criteria ``old``
+        missed)."""
         if old.verified_limits_ok and not new.verified_limits_ok:
             return "breaks a limit the previous part held"
+        if self.meets_criteria(old) and not self.meets_criteria(new):
+            return "misses an acceptance criterion the previous part met"
+        if self.meets_criteria(new) and not self.meets_criteria(old):
+            return None  # the verdict before the fit
         if self.meets_end(old) and not self.meets_end(new):
             return "misses the end condition the previous part met"
         if self.nearer_end(new, old):

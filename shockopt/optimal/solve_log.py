@@ -34,6 +34,7 @@ class Stage:
     fit_nrmse: float | None
     verified_nrmse: float | None
     verified_limits_ok: bool | None
+    verified_criteria_met: bool | None  # every acceptance criterion (the SRS band aside)
     predicted_vs_verified: float | None
     verified_end_force: float | None
     trend: dict = field(default_factory=dict)
