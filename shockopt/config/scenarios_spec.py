@@ -14,7 +14,7 @@ from shockopt.config.basics import Real
 from shockopt.config.fields import StrictModel as _Strict
 from shockopt.config.model_spec import ModelSpec
 from shockopt.config.target_spec import TargetSpec
-from shockopt.domain.problem import NO_ERROR, Case  # noqa: F401 (the scenarios' cases)
+from shockopt.domain.problem import scenario_changes
 from shockopt.physics.parameters import BY_KEY, PARAMETERS
 
 # ----------------------------------------------------------------------- scenarios
@@ -76,6 +76,6 @@ class ScenariosSpec(_Strict):
     def expand(self, model: ModelSpec) -> list[tuple[str, float, dict, Any]]:
         """(name, weight, model changes, target or None) of every scenario."""
         return [
-            (name, weight, {k: getattr(model, k) * f for k, f in factors.items()} | values, target)
+            (name, weight, scenario_changes(model, factors, values), target)
             for name, weight, factors, values, target in self.recipes()
         ]

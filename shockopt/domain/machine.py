@@ -89,9 +89,6 @@ class MachineValues:
         )
 
 
-#: the machine's fields beside the parameter table's rows
-OTHER_FIELDS = ("damping_law", "oil_temperature", "oil")
-
 Machine = make_dataclass(
     "Machine",
     [(p.key, float | None) for p in PARAMETERS]

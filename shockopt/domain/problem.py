@@ -49,6 +49,12 @@ class Case(NamedTuple):
     error: tuple = NO_ERROR
 
 
+def scenario_changes(model, factors: dict, values: dict) -> dict:
+    """A scenario's model values (SI) that differ from ``model``'s: ``factors`` on its
+    values (a grid's), ``values`` set outright (a case's, a sample's)."""
+    return {k: getattr(model, k) * f for k, f in factors.items()} | values
+
+
 def as_domain(problem) -> DesignProblem:
     """The design problem of a validated problem file (``Problem.to_domain()``), or the
     design problem itself: what ``api`` and ``jobs`` hand to the inner layers."""
@@ -103,7 +109,7 @@ class DesignProblem:
 
     def changes_of(self, sc: Scenario) -> dict:
         """A scenario's model values (SI) that differ from this problem's."""
-        return {k: getattr(self.model, k) * f for k, f in sc.factors.items()} | sc.values
+        return scenario_changes(self.model, sc.factors, sc.values)
 
     def nominal(self) -> DesignProblem:
         """The problem with its own values alone (without its scenarios)."""

@@ -150,7 +150,8 @@ def run_tolerance(
     chart = spec.operating_chart
     with dask_client(workers, scheduler) as client:
         # the sensitivities (about 30 runs) and the chart's temperatures as more tasks
-        sens = client.submit(sensitivities, problem, part, spec.inputs, pure=False)
+        inputs = sorted(spec.inputs)
+        sens = client.submit(sensitivities, problem, part, inputs, spec.inputs, pure=False)
         temps = (
             []
             if chart is None
@@ -179,8 +180,9 @@ def run_tolerance(
 def failed_by(spec: TolerancesSpec, rows: list[dict]) -> dict[str, int]:
     """Per criterion (:func:`shockopt.criteria.judge`), the rows that miss it."""
     out: dict[str, int] = {}
+    acceptance = spec.acceptance.model_dump()
     for row in rows:
-        for j in judge(spec.acceptance.model_dump(), row):
+        for j in judge(acceptance, row):
             out[j.key] = out.get(j.key, 0) + (not j.ok)
     return out
 
@@ -229,10 +231,10 @@ def tolerance_summary(r: ToleranceResult) -> dict:
 SENSITIVE = ("nrmse", "peak_error", "time_to_peak_error_s", "impulse_error", "duration_error_s")
 
 
-def sensitivities(problem: DesignProblem, part: Profile, spreads) -> list[dict]:
-    """The nominal part's sensitivities to each input of ``spreads`` (model values of the
-    parameter vector and the gap offset: ``tolerances.inputs``, or their names), ranked
-    by the nrmse's.
+def sensitivities(problem: DesignProblem, part: Profile, keys, spreads=None) -> list[dict]:
+    """The nominal part's sensitivities to each input of ``keys`` (model values of the
+    parameter vector and the gap offset), ranked by the nrmse's; ``spreads``: their
+    ``tolerances.inputs``, for the change at each input's spread.
 
     Per step of the input (1 % of its nominal value, 1 um of the gap offset): central
     secants of whole simulations at +- one step, so that the end of the event, where
@@ -246,7 +248,7 @@ def sensitivities(problem: DesignProblem, part: Profile, spreads) -> list[dict]:
     from shockopt.simulation.sensitivity import peak_slopes
 
     cols = []  # (input, its column of q or None, step, step's name)
-    for key in sorted(spreads):
+    for key in keys:
         if key == "gap_offset":
             cols.append((key, NP, 1e-6, "1 um"))
         elif key == "oil_temperature":
@@ -277,7 +279,7 @@ def sensitivities(problem: DesignProblem, part: Profile, spreads) -> list[dict]:
             abs(half[m] - full[m]) / max(abs(full[m]), 1e-12) for m in ("nrmse", "peak_error")
         )
         row["peak_error_local_slope_per_step"] = None if col is None else float(next(slopes) * step)
-        s = spreads.get(key) if isinstance(spreads, dict) else None
+        s = (spreads or {}).get(key)
         if s is not None:
             width = s.width * (getattr(problem.model, key) if s.relative else 1.0)
             row.update({f"d_{m}_at_spread": full[m] * width / step for m in SENSITIVE})

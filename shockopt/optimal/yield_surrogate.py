@@ -1,7 +1,7 @@
 """``design.robust: yield``: a smooth estimate of the share of a scatter that meets.
 
 The scatter is the nominal values and ``design.yield_samples`` samples of the problem's
-``tolerances:`` block (:meth:`~shockopt.config.schema.Problem.scenario_list`).  For each
+``tolerances:`` block (:meth:`~shockopt.domain.problem.DesignProblem.scenario_list`).  For each
 sample i and criterion k of ``tolerances.acceptance`` the surrogate holds (see
 :data:`AIMED`), its margin m_ik = (bound - value) / bound is a smooth function of the
 sample's event (one CVODES run, :mod:`shockopt.optimal.shooting`):

@@ -35,10 +35,6 @@ def _img(path: Path) -> str | None:
     return "data:image/png;base64," + base64.b64encode(path.read_bytes()).decode()
 
 
-def _fmt(v, f=1.0, spec=".3g") -> str:
-    return "-" if v is None else format(v * f, spec)
-
-
 def verdict(summary: dict) -> tuple[bool, list[dict]]:
     """Whether the verified run meets every acceptance criterion and design limit (and,
     for a part designed for several scenarios, in every scenario): summary.json's
@@ -256,6 +252,7 @@ def build_document(folder: Path, pdf: bool = True) -> dict:
     part = _part_documents(folder, summary, problem, profile, part_hash, machining)
     ok, criteria = verdict(summary)
     from shockopt.output.advice import advice
+    from shockopt.output.templating import render
     from shockopt.simulation.limits import describe_land
 
     context = {
@@ -277,7 +274,6 @@ def build_document(folder: Path, pdf: bool = True) -> dict:
         "adequacy_rows": adequacy_rows(summary.get("adequacy")),
         **part,
         "provenance": prov,
-        "fmt": _fmt,
         "land": describe_land(summary.get("stroke_end_land")),
         "files": {
             "profile.csv": part_hash,
@@ -285,7 +281,7 @@ def build_document(folder: Path, pdf: bool = True) -> dict:
             "summary.json": sha256(folder / "summary.json"),
         },
     }
-    html = _render(context)
+    html = render("report.html", **context)
     (folder / "report.html").write_text(html)
     _machining_into_markdown(folder / "report.md", part["machining_rows"], part["land_text"])
     written = {"html": folder / "report.html", "pdf": None, "pdf_note": "not asked for"}
@@ -325,9 +321,3 @@ def adequacy_rows(adequacy: dict | None) -> list | None:
     from shockopt.simulation.adequacy import table_rows
 
     return None if adequacy is None else table_rows(adequacy)
-
-
-def _render(context: dict) -> str:
-    from shockopt.output.templating import render
-
-    return render("report.html", **context)

@@ -242,13 +242,13 @@ def report_for(r, summary: dict | None = None) -> str:
     summary = r.summary() if summary is None else summary
     p = r.problem
     if r.status in ("failed", "unattainable"):
-        return render("failed_report.md", s=summary, p=p, text={})
+        return _render_report("failed_report.md", s=summary, p=p, text={})
     text = {
         "completion": completion_note(p, r.verified.profile),
         "machining": machining_table(p, r.verified.profile),
     }
     if r.method == "reverse":
-        return render("reverse_report.md", s=summary, p=p, text=text)
+        return _render_report("reverse_report.md", s=summary, p=p, text=text)
     res, sim = r.ocp, r.verified.trajectory
     text |= {
         "problem": describe_problem(p),
@@ -259,10 +259,10 @@ def report_for(r, summary: dict | None = None) -> str:
         "active": active_constraints(p, res),
         "rise": rise_limit_note(p, res.params, sim.t, sim.F_n),
     }
-    return render("report.md", s=summary, p=p, text=text)
+    return _render_report("report.md", s=summary, p=p, text=text)
 
 
-def render(template: str, /, **context) -> str:
+def _render_report(template: str, /, **context) -> str:
     """A Markdown report of ``output/templates`` with the helpers its blocks call."""
     from shockopt.output.document import criterion_rows, yield_sentence
     from shockopt.output.templating import render

@@ -33,6 +33,6 @@ def render(template: str, /, **context) -> str:
 
 
 def fmt(value, spec: str, factor: float = 1.0) -> str:
-    """``value * factor`` formatted by ``spec``: the templates' ``fmt`` filter, e.g.
-    ``{{ s.verified.min_gap_m | fmt(".3f", 1e3) }}`` for millimetres."""
-    return format(value * factor, spec)
+    """``value * factor`` formatted by ``spec``, "-" for None: the templates' ``fmt``
+    filter, e.g. ``{{ s.verified.min_gap_m | fmt(".3f", 1e3) }}`` for millimetres."""
+    return "-" if value is None else format(value * factor, spec)
