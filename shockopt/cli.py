@@ -254,6 +254,14 @@ def _print_design(r, where: Path) -> int:
             print(f"fallback: {r.log.fallback}")
         if r.log.explored:
             print(f"another start: {r.log.explored}")
+        if r.log.aim:
+            a = r.log.aim
+            after = "" if a.peak_after is None else f" -> {a.peak_after * 100:+.2f} %"
+            kept = "kept" if a.kept else "not kept"
+            print(
+                f"aimed at the acceptance: peak error {a.peak_before * 100:+.2f} %{after} "
+                f"(band +-{a.band * 100:.3g} %), {kept}: {a.ended}"
+            )
         from shockopt.output.summaries import end_condition
 
         end = end_condition(r.problem, res, ver)

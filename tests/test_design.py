@@ -50,6 +50,8 @@ def test_reference_design_meets_acceptance(reference_design):
     assert s["verified_event"]["end_time_s"] >= 10e-3
     assert s["verified_event"]["final_muzzle_force_N"] <= 0.01 * 9.5e6
     assert s["limit_violations"] == [] and all(r["ok"] for r in s["limits"].values())
+    # its peak (-8.4 %) is inside the band less design.margin (+-9 %): no acceptance aim
+    assert s["acceptance_aim"] is None and {st["phase"] for st in s["stages"]} <= {"coarse", "full"}
     for name in (
         "profile.csv",
         "schedule.csv",
@@ -245,6 +247,54 @@ def test_cut_short_solve_fails_and_looks_like_no_success(tmp_path, run_cli):
     assert s["dual_infeasibility"] > 0 and "dual infeasibility" in stdout
     assert not (failed / "profile.csv").exists() and not (failed / "schedule.csv").exists()
     assert json.loads((out / "summary.json").read_text())["earlier"] is True  # untouched
+
+
+def test_a_part_whose_peak_misses_its_band_is_designed_again_to_meet_it(tmp_path, run_cli):
+    """The reference with a peak band of 5 %: the fit's optimum (the reference part) is
+    8.4 % low. The acceptance aim holds the band less design.margin (+-4.5 %) as rows;
+    its part meets every criterion at a fit no better than the optimum's, and the design
+    exits 0 with the verdict met and says what the aim did."""
+    import yaml
+
+    f = tmp_path / "peak5.yaml"
+    f.write_text(
+        yaml.safe_dump({"name": "peak5", "tolerances": {"acceptance": {"peak_error": "5 %"}}})
+    )
+    code, stdout, _ = run_cli("design", f, "--out", tmp_path / "out", "--no-pdf")
+    s = json.loads((tmp_path / "out" / "summary.json").read_text())
+    aim, stages = s["acceptance_aim"], s["stages"]
+    assert code == 0 and s["verdict"]["met"], stdout
+    assert aim["kept"] and aim["band"] == pytest.approx(0.045)
+    assert abs(aim["peak_before"]) > 0.05  # the fit's part misses the band
+    assert (
+        abs(s["verified"]["peak_error"]) <= 0.05
+        and aim["peak_after"] == s["verified"]["peak_error"]
+    )
+    fit, aimed = stages[-2], stages[-1]
+    assert aimed["phase"] == "aimed" and aimed["status"] == "converged"
+    assert aimed["verified_nrmse"] == pytest.approx(s["verified"]["nrmse"])
+    assert aimed["verified_nrmse"] >= fit["verified_nrmse"] - 1e-4  # more rows, no better fit
+    assert "aimed at the acceptance" in stdout and "kept" in stdout
+    assert "Aimed at the acceptance" in (tmp_path / "out" / "report.md").read_text()
+
+
+def test_the_acceptance_aim_leaves_a_part_that_misses_the_nrmse_alone(ref):
+    """A part that misses the nrmse bound is not aimed at the peak band: the aimed NLP's
+    fit can only be worse, so it would miss the nrmse again (a wasted solve)."""
+    from dataclasses import replace
+
+    from shockopt.optimal.passes import AcceptanceAim
+    from shockopt.optimal.policy import SolvePolicy
+
+    res, _ = solve_optimal(ref)
+    tr = transcribe(ref).on_mesh(res.mesh)
+    aim = AcceptanceAim(SolvePolicy.of(ref.solver))
+    tight_peak = replace(ref, acceptance={**ref.acceptance, "peak_error": 0.05})
+    tight_both = replace(tight_peak, acceptance={**tight_peak.acceptance, "nrmse": 0.04})
+    assert res.verified_nrmse > 0.04 and abs(res.verified_peak_error) > 0.045
+    assert aim.applies(transcribe(tight_peak).on_mesh(res.mesh), res)
+    assert not aim.applies(transcribe(tight_both).on_mesh(res.mesh), res)
+    assert not aim.applies(tr, res)  # the reference's own band: its peak is inside
 
 
 @pytest.fixture(scope="module")

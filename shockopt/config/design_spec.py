@@ -56,9 +56,10 @@ class DesignSpec(_Strict):
     # the tolerances: block (optimal/yield_surrogate.py)
     robust: Literal["worst", "mean", "yield"] = "worst"
     yield_samples: Annotated[int, Strict(), Field(ge=4, le=49)] = 24
-    # the part shared by scenarios meets the acceptance criteria in each (their peak
-    # band and nrmse bound are rows of its NLP) with this fraction of each band kept in
-    # reserve: 0.1 aims at |peak error| <= 9 % for a bound of 10 %
+    # the fraction of each acceptance band kept in reserve where the design holds it as
+    # rows: the peak band of every scenario of a shared part, and of a one-scenario
+    # design whose fit's part misses it (the acceptance aim); 0.1 aims at |peak error|
+    # <= 9 % for a bound of 10 %
     margin: Q("", ge=0, lt=1) = 0.1
     end_time: Literal["target", "free"] = "target"
     end_time_bounds: tuple[Q("s", gt=0), Q("s", gt=0)] | None = None

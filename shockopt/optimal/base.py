@@ -48,7 +48,9 @@ Capabilities (class attributes)
 refinement; ``tightenable``: has ``tighten(factors)`` (the limits back-off);
 ``curvature_retry``: a failed start from a coarse solution is retried with
 ``near_solution``; ``aimed``: the acceptance bounds its NLP holds as rows (None: none),
-``unaimed()`` the same transcription without them (a fallback when they cannot hold).
+``unaimed()`` the same transcription without them (a fallback when they cannot hold);
+``aimable``: has ``aiming(bounds)``, the same transcription on the same mesh with the
+acceptance rows (the acceptance pass of a one-scenario design).
 """
 
 from __future__ import annotations
@@ -89,6 +91,7 @@ class Verification:
     # every acceptance criterion the part's run can be judged on holds (the verdict's, the
     # SRS band aside: its spectra are computed by the reports); None: not judged
     criteria_met: bool | None = None
+    peak_error: float | None = None  # the run's peak / the target's - 1
 
 
 @dataclass
@@ -154,6 +157,10 @@ class OcpResult:
     def verified_criteria_met(self) -> bool | None:
         return None if self.verification is None else self.verification.criteria_met
 
+    @property
+    def verified_peak_error(self) -> float | None:
+        return None if self.verification is None else self.verification.peak_error
+
 
 @dataclass(frozen=True)
 class Start:
@@ -177,11 +184,15 @@ class Transcription:
     tightenable: bool = False
     curvature_retry: bool = False
     aimed: dict | None = None
+    aimable: bool = False
     mesh: np.ndarray | None = None
     pad_text: str = ""
 
     def unaimed(self) -> Transcription:
         return self
+
+    def aiming(self, bounds: dict) -> Transcription:
+        raise NotImplementedError
 
     def __init__(self, formulation: Formulation, solver) -> None:
         raise NotImplementedError

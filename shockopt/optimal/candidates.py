@@ -87,6 +87,7 @@ def verify(problem: DesignProblem, res: OcpResult) -> Profile | None:
         end=end_force(problem, res, sim),
         limits=sim.summary["limits"],
         criteria_met=criteria_met(problem, sim.metrics),
+        peak_error=float(sim.metrics["peak_error"]),
     )
     return part
 

@@ -91,12 +91,14 @@ class TimeCollocation(Transcription):
     """The collocation NLP for one formulation; build once, solve from any guess."""
 
     kind = kind_of("time")
-    refinable, tightenable = True, True
+    refinable, tightenable, aimable = True, True, True
     pad_text = "In the optimizer the pad stays in contact (its force is constrained >= 0)"
 
-    def __init__(self, formulation: Formulation, solver, mesh=None):
+    def __init__(self, formulation: Formulation, solver, mesh=None, aim: dict | None = None):
         """``mesh``: the interval bounds in t / T, from 0 to 1 (default: ``solver.intervals``
-        equal intervals; :mod:`shockopt.optimal.mesh` refines it)."""
+        equal intervals; :mod:`shockopt.optimal.mesh` refines it).  ``aim``: the acceptance
+        bounds (:meth:`Formulation.aimed_bounds`) whose peak band the NLP then holds as
+        rows (:meth:`_aim_rows`)."""
         if len(formulation.scenarios) != 1:
             raise NotImplementedError("the time-domain transcription handles one scenario")
         self.formulation, self.solver = formulation, solver
@@ -108,6 +110,7 @@ class TimeCollocation(Transcription):
         # equal intervals: exactly 1 / N (the solve is sensitive to the last bit, see below)
         self.dtau = np.full(N, 1.0 / N) if mesh is None else np.diff(self.mesh)
         self.N, self.deg, self.refined = N, solver.degree, mesh is not None
+        self.aimed = aim
         tau = ca.collocation_points(self.deg, solver.scheme)
         self.tau = np.array([0.0, *tau])
         self.C, self.D, self.B = collocation_coefficients(self.tau)
@@ -134,7 +137,7 @@ class TimeCollocation(Transcription):
         taper_factor = ca.SX.sym("taper_factor")  # the back-off's factor on the taper limit
         p = f.params(P)
         Z = ca.horzcat(Xk, Xc)
-        eqs, paths, tapers, recuts, fit, reg = [], [], [], [], 0, 0
+        eqs, paths, tapers, recuts, tracked, fit, reg = [], [], [], [], [], 0, 0
         for j in range(deg):
             xj = Xc[: self.nx, j] * self.scales
             hj = ca.exp(Xc[self.nx, j]) * H_SCALE
@@ -142,6 +145,7 @@ class TimeCollocation(Transcription):
             out = {"F_n": F_n, "F_DM": F_DM, "dp": dp, "V": V}
             rhs = ca.vertcat(xdot * T / self.scales, LN_RATE * U)
             eqs.append(ca.mtimes(Z, ca.DM(self.C[:, j])) / dtau - rhs)
+            tracked.append(out[f.tracked])
             fit += self.B[j] * dtau * ((out[f.tracked] - Ft[j]) / f.F_ref) ** 2
             reg += self.B[j] * dtau * (LN_RATE * U) ** 2  # (d ln h / d tau)^2
             values = f.path_values(xj, hj * LN_RATE * U, T, out)
@@ -168,6 +172,7 @@ class TimeCollocation(Transcription):
                 rate_start,
                 ca.vertcat(*tapers) if tapers else ca.DM.zeros(0, 1),
                 ca.vertcat(*recuts) if recuts else ca.DM.zeros(0, 1),
+                ca.vertcat(*tracked),
             ],
         )
 
@@ -195,7 +200,7 @@ class TimeCollocation(Transcription):
         U, XN, P = ca.MX.sym("U", 1, N), ca.MX.sym("XN", self.nz), ca.MX.sym("P", nf)
         Tm, Ts, p_sym, Ft_all, tail = self._target()
         taper_factor = ca.MX.sym("taper_factor")
-        eqs, x_end, fit, reg, path, rate0, taper, recut = self._interval().map(N)(
+        eqs, x_end, fit, reg, path, rate0, taper, recut, tracked = self._interval().map(N)(
             Xk, Xc, U, P, Ft_all, Tm, ca.DM(self.dtau).T, taper_factor
         )
         # nrmse^2 over the target's duration D: the event's [0, T] and the tail after T
@@ -220,6 +225,8 @@ class TimeCollocation(Transcription):
             rows.append(("taper", ca.vec(taper), -ca.inf, 0.0))
         if f.problem.design.recut_table is not None:  # the second cut: only removes material
             rows.append(("recut", ca.vec(recut), 0.0, ca.inf))
+        if self.aimed:
+            rows += self._aim_rows(ca.vec(tracked))
         self.g, self.g_names, self.lbg, self.ubg = stack_rows(rows)
         self._bounds0 = (self.lbg.copy(), self.ubg.copy())
         w = ca.vertcat(ca.vec(Xk), ca.vec(Xc), ca.vec(U), XN, P, Ts)
@@ -229,6 +236,25 @@ class TimeCollocation(Transcription):
         self.fit_fun = ca.Function("fit", [w, ca.vec(p_sym), taper_factor], [fit_total])
         self.sizes = (self.nz * N, self.nz * deg * N, N, self.nz, nf, int(f.free_end_time))
         self._variable_bounds()
+
+    def _aim_rows(self, tracked) -> list:
+        """The peak band less ``design.margin`` (issue 31), two row groups on the tracked
+        force at the collocation points (``tracked``, interval by interval): at most
+        (1 + band) x the target's peak at every point, and at least (1 - band) x it at the
+        point nearest ``aimed["at_s"]`` (the pass's choice: the target's peak time, or
+        the part's own within the time-to-peak bound), a lower bound on the run's peak.
+        Both linear in the force, so as smooth as the dynamics.  Not the nrmse (the
+        objective) nor the time to peak (docs/solver-decisions.md: no smooth row held
+        on the breech curve's flat peak)."""
+        curve, band = self.formulation.problem.curve, self.aimed["peak_error"]
+        points = self.points()[:, 1:].ravel()  # the collocation points, interval by interval
+        T = self.aimed.get("end_s", self.formulation.T_guess)
+        k = int(np.argmin(np.abs(points * T - self.aimed["at_s"])))
+        low = tracked[k] / ((1.0 - band) * curve.peak)
+        return [
+            ("peak band", tracked / ((1.0 + band) * curve.peak), -ca.inf, 1.0),
+            ("peak at its time", low, 1.0, ca.inf),
+        ]
 
     def tighten(self, factors: dict) -> None:
         """Scale the bounds of the named path constraints (``PATH_CONSTRAINTS`` names:
@@ -301,7 +327,17 @@ class TimeCollocation(Transcription):
     # ------------------------------------------------------------ the contract
     def on_mesh(self, mesh) -> TimeCollocation:
         """The same formulation on another mesh (t / T bounds: the refinement)."""
-        return TimeCollocation(self.formulation, self.solver, mesh)
+        return TimeCollocation(self.formulation, self.solver, mesh, self.aimed)
+
+    def aiming(self, bounds: dict) -> TimeCollocation:
+        """The same formulation and mesh, with the peak band as rows."""
+        return TimeCollocation(self.formulation, self.solver, self._own_mesh(), bounds)
+
+    def unaimed(self) -> TimeCollocation:
+        return TimeCollocation(self.formulation, self.solver, self._own_mesh())
+
+    def _own_mesh(self):
+        return self.mesh if self.refined else None
 
     def guess_from(self, problem, start: Start) -> Guess:
         """The start's gap simulated: a dynamically consistent h(t) and its states."""

@@ -1,15 +1,19 @@
 """The passes that improve a converged candidate on its own transcription: the
-error-controlled mesh refinement and the limits back-off, behind one interface.
+error-controlled mesh refinement, the acceptance aim and the limits back-off, behind
+one interface.
 
 A pass ``applies(tr, res)`` when the transcription has the capability it needs
-(``refinable``, ``tightenable``) and the candidate asks for it; ``run(problem, tr,
-res, log, name)`` returns the (transcription, candidate) it ends with and logs how it
-ended (``log.mesh``, ``log.backoff``).  Each pass's solve is a stage of the log.
+(``refinable``, ``aimable``, ``tightenable``) and the candidate asks for it;
+``run(problem, tr, res, log, name)`` returns the (transcription, candidate) it ends with
+and logs how it ended (``log.mesh``, ``log.aim``, ``log.backoff``).  Each pass's
+solve is a stage of the log.
 """
 
 from __future__ import annotations
 
 from dataclasses import dataclass
+
+import numpy as np
 
 from shockopt.optimal.attempts import At, attempt
 from shockopt.optimal.backoff import describe, tightened
@@ -17,7 +21,7 @@ from shockopt.optimal.base import OcpResult, Transcription
 from shockopt.optimal.candidates import part_of
 from shockopt.optimal.mesh import interval_errors, refined_mesh
 from shockopt.optimal.policy import SolvePolicy
-from shockopt.optimal.solve_log import BackoffLog, MeshLog, SolveLog
+from shockopt.optimal.solve_log import AimLog, BackoffLog, MeshLog, SolveLog
 
 
 @dataclass(frozen=True)
@@ -86,6 +90,81 @@ class MeshRefinement:
         if why or self.policy.nearer_end(new, old):
             return why
         return "did not predict better" if new.verified_pv >= old.verified_pv else None
+
+
+@dataclass(frozen=True)
+class AcceptanceAim:
+    """A one-scenario design whose verified part has its peak outside the acceptance band
+    less ``design.margin`` (the fit's optimum need not meet the verdict: machine.yaml's
+    was 18.6 % low against +-10 %) is solved again on the same mesh with that band as
+    rows (``Transcription.aiming``), from its own solution.  The aimed part replaces it
+    only when the policy ranks it better (:meth:`SolvePolicy.rank`: the limits, then the
+    criteria): a part that still misses a criterion keeps the better fit.  One solve, not
+    a plan: when the band cannot hold, IPOPT says so (infeasible) and the fit's part
+    stays, the log saying why."""
+
+    policy: SolvePolicy
+    verbose: bool = False
+
+    def band(self, tr: Transcription) -> dict:
+        return tr.formulation.aimed_bounds()
+
+    def aim_of(self, tr: Transcription, res: OcpResult) -> dict:
+        """The aimed bounds, and where the peak's lower bound sits (``at_s``): at the
+        part's own peak time, moved into the target's peak time +- the aimed
+        time-to-peak bound when the acceptance has one (anywhere without: the peak's
+        criterion has no time), and the end time that time is of (``end_s``)."""
+        bounds = self.band(tr)
+        forces = res.F_n if tr.formulation.tracked == "F_n" else res.F_DM
+        t_peak = tr.formulation.problem.curve.time_to_peak
+        window = bounds.get("time_to_peak_error", np.inf)
+        at = float(np.clip(res.t[int(np.argmax(forces))], t_peak - window, t_peak + window))
+        return {**bounds, "at_s": at, "end_s": float(res.t[-1])}
+
+    def applies(self, tr: Transcription, res: OcpResult) -> bool:
+        """A converged part whose peak is outside the aimed band, and whose fit meets the
+        nrmse bound: the aimed NLP is the same objective under more rows, so its fit is
+        no better, and a part that misses the nrmse already would miss it again (the half
+        sine at 32 %: the aim was a wasted solve)."""
+        peak, nrmse = res.verified_peak_error, res.verified_nrmse
+        bound = tr.formulation.acceptance_bounds().get("nrmse", np.inf)
+        return (
+            tr.aimable
+            and tr.aimed is None
+            and res.status == "converged"
+            and peak is not None
+            and abs(peak) > self.band(tr)["peak_error"]
+            and nrmse is not None
+            and nrmse <= bound
+        )
+
+    def run(self, problem, tr, res: OcpResult, log: SolveLog, name: str):
+        if not self.applies(tr, res):
+            return tr, res
+        bounds, before = self.aim_of(tr, res), res.verified_peak_error
+        tra, band = tr.aiming(bounds), bounds["peak_error"] * 100
+        at = At(
+            f"{name}, the peak held within +-{band:.3g} % ({tra.N} intervals)",
+            name,
+            "aimed",
+            "previous solution",
+        )
+        ra = attempt(problem, tra, tra.continue_from(res), log, at, self.policy, self.verbose)
+        kept = ra.status == "converged" and self.policy.rank(ra) < self.policy.rank(res)
+        if ra.status != "converged":
+            why = f"did not converge ({ra.return_status})"
+        elif kept:
+            why = "meets more of the verdict"
+        else:
+            why = self.policy.worse_reason(ra, res) or "the fit's part ranks first"
+        log.aim = AimLog(
+            band=bounds["peak_error"],
+            peak_before=before,
+            peak_after=ra.verified_peak_error,
+            kept=kept,
+            ended=why,
+        )
+        return (tra, ra) if kept else (tr, res)
 
 
 @dataclass(frozen=True)

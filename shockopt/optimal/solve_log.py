@@ -12,7 +12,7 @@ from dataclasses import dataclass, field
 from typing import Literal
 
 #: which part of the strategy a stage belongs to
-Phase = Literal["coarse", "full", "refined", "backoff", "shooting"]
+Phase = Literal["coarse", "full", "refined", "aimed", "backoff", "shooting"]
 #: what a stage started from
 StartKind = Literal["guess", "reverse", "coarse solution", "previous solution", "nominal part"]
 
@@ -67,6 +67,19 @@ class MeshLog:
 
 
 @dataclass(frozen=True)
+class AimLog:
+    """The acceptance pass (:class:`~shockopt.optimal.passes.AcceptanceAim`): the peak band
+    it held (fraction), the verified peak error before and after, whether its part is
+    the design, and why."""
+
+    band: float
+    peak_before: float | None
+    peak_after: float | None
+    kept: bool
+    ended: str
+
+
+@dataclass(frozen=True)
 class BackoffLog:
     """The path-limit factors the design was backed off by, and why the passes ended."""
 
@@ -84,6 +97,7 @@ class SolveLog:
     explored: str | None = None  # a poor fit alone asked for another start
     mesh: MeshLog | None = None
     backoff: BackoffLog | None = None
+    aim: AimLog | None = None
     nominal_only: object | None = None  # scenarios: the nominal values' part (OcpResult)
 
     @property
@@ -106,4 +120,5 @@ class SolveLog:
             "explored": self.explored,
             "refinement": None if self.mesh is None else dataclasses.asdict(self.mesh),
             "limits_backoff": None if self.backoff is None else dataclasses.asdict(self.backoff),
+            "acceptance_aim": None if self.aim is None else dataclasses.asdict(self.aim),
         }

@@ -21,10 +21,11 @@ contract (:mod:`shockopt.optimal.base`) and its capabilities only.
    IPOPT runs at most ``restart_iter`` iterations at a time and goes on warm while
    progressing (:mod:`shockopt.optimal.attempts`).
 3. Passes (:mod:`shockopt.optimal.passes`): the best full-mesh candidate is refined
-   (``refinable``), then backed off where its part breaks a path limit
-   (``tightenable``).  When it is worse than the coarse one, or none converged, the
-   converged coarse candidate is the design (``log.fallback``), backed off too; never a
-   failure when a stage converged.
+   (``refinable``), solved again with the peak band as rows when its part's peak is
+   outside it (``aimable``, the design's last step), then backed off where its part
+   breaks a path limit (``tightenable``).  When it is worse than the coarse one, or
+   none converged, the converged coarse candidate is the design (``log.fallback``),
+   backed off too; never a failure when a stage converged.
 4. Staging: with free static parameters, first with them fixed at the problem's
    values (clipped into their bounds), then free from that solution.
 5. Scenarios: the part for the problem's own values alone (1.-4., the free static
@@ -49,7 +50,7 @@ from shockopt.optimal.attempts import At, attempt, record, stage_of
 from shockopt.optimal.base import Guess, OcpResult, Transcription
 from shockopt.optimal.base import Start as GuessStart
 from shockopt.optimal.candidates import with_params
-from shockopt.optimal.passes import LimitsBackoff, MeshRefinement
+from shockopt.optimal.passes import AcceptanceAim, LimitsBackoff, MeshRefinement
 from shockopt.optimal.policy import SolvePolicy
 from shockopt.optimal.solve_log import SolveLog
 from shockopt.optimal.solve_log import StartKind as Start
@@ -146,14 +147,14 @@ def solve_optimal(
         label = " from the reverse method's start"
         starts.append(Planned("reverse", label, _guess_from(reverse)))
     step = "gap only" if free else "gap"
-    res = solve_on_mesh(staged, starts, log, step, policy, verbose, limits_backoff=not free)
+    res = solve_on_mesh(staged, starts, log, step, policy, verbose, not free, aim=not free)
     log.initial_guess = first.how[kind_of(staged.solver.transcription).designs]
     if free and res.status == "converged":
         prev = res
         again = [Planned("previous solution", "", lambda tr: tr.continue_from(prev, start))]
         staged = with_params(problem, start)
         step = "gap and static parameters"
-        res = solve_on_mesh(staged, again, log, step, policy, verbose, limits_backoff=True)
+        res = solve_on_mesh(staged, again, log, step, policy, verbose, True, aim=True)
     return _with_totals(res, log)
 
 
@@ -164,10 +165,18 @@ def _with_totals(res: OcpResult, log: SolveLog) -> tuple[OcpResult, SolveLog]:
 
 
 def solve_on_mesh(
-    problem: DesignProblem, starts, log, step, policy, verbose=False, limits_backoff=False
+    problem: DesignProblem,
+    starts,
+    log,
+    step,
+    policy,
+    verbose=False,
+    limits_backoff=False,
+    aim=False,
 ) -> OcpResult:
     """Solve on the problem's mesh, first on a coarser one (mesh continuation), keeping
-    the best candidate (see the module docstring, 2.-3.).  ``starts``: [Planned]."""
+    the best candidate (see the module docstring, 2.-3.).  ``starts``: [Planned];
+    ``aim``: the acceptance pass too (the design's last step)."""
     s, tr, rc, trc = problem.solver, transcribe(problem), None, None
     coarse_n = max(10, round(policy.coarse_fraction * s.intervals))
     coarse = problem.with_solver(intervals=coarse_n)
@@ -183,6 +192,8 @@ def solve_on_mesh(
     refine, backoff = MeshRefinement(policy, verbose), LimitsBackoff(policy, verbose)
     tr, best = (tr, None) if best is None else refine.run(problem, tr, best, log, step)
     if best is not None and policy.good_enough(best, rc):
+        if aim:
+            tr, best = AcceptanceAim(policy, verbose).run(problem, tr, best, log, step)
         return backoff.run(problem, tr, best, log, step)[1] if limits_backoff else best
     if best is not None and limits_backoff and best.verified_limits_ok is False:
         # a fine part above a path limit may hold it backed off and still fit better: the
