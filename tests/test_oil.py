@@ -10,7 +10,7 @@ import pytest
 
 from shockopt.config.schema import Problem
 from shockopt.jobs.tolerance import best_velocity
-from shockopt.optimal.candidates import simulate_part
+from shockopt.optimal.candidates import criteria_met, simulate_part
 from shockopt.physics.oil import kinematic_viscosity
 from shockopt.physics.parameters import PARAM_NAMES
 from shockopt.physics.shaft import Profile
@@ -68,21 +68,58 @@ def test_a_temperature_spread_needs_the_nominal_temperature(tmp_path, run_cli):
     assert code == 2 and "needs model.oil_temperature" in err, err
 
 
-def test_the_best_velocity_is_a_minimum_of_the_fit():
-    """At 36 degC (K about 1.2 x): the chart's velocity fits no worse than the problem's
-    own and than 50 mm/s either side of it (independent simulations)."""
+def _reference_part() -> Profile:
     rows = list(csv.DictReader(PART.read_text().splitlines()))
     s = np.array([float(r["stroke_m"]) for r in rows])
-    part = Profile(s, np.array([float(r["gap_m"]) for r in rows]), reached_m=float(s[-1]))
-    pr = Problem().to_domain()
-    row = best_velocity(pr, part, 309.15, 10.0, 20.0)
+    return Profile(s, np.array([float(r["gap_m"]) for r in rows]), reached_m=float(s[-1]))
+
+
+def _run(problem, part, T, v):
+    """The part's run at T [K] and v [m/s], simulated as the chart does: (metrics, met)."""
+    pr = problem.with_model(oil_temperature=T, impact_velocity=float(v))
+    m = simulate_part(pr, part, balance=False, limits=False).metrics
+    return m, criteria_met(pr, m)
+
+
+def test_where_the_least_nrmse_velocity_meets_the_chart_takes_it():
+    """At 42 degC the reference part's least-nrmse run meets the default acceptance: the
+    chart's velocity is that minimum of the fit (no worse than the problem's own
+    velocity and than 50 mm/s either side, independent simulations)."""
+    part, pr = _reference_part(), Problem().to_domain()
+    row = best_velocity(pr, part, 315.15, 10.0, 20.0)
     v = row["impact_velocity"]
-    assert 10 < v < 15 and not row["at_range_end"]  # thicker oil: a slower shot
-    warm = pr.with_model(oil_temperature=309.15)
-
-    def fit(x):
-        pr = warm.with_model(impact_velocity=x)  # simulated as the chart does
-        return simulate_part(pr, part, balance=False).metrics["nrmse"]
-
+    assert row["met"] and row["least_nrmse_velocity"] is None and not row["at_range_end"]
+    fit = lambda x: _run(pr, part, 315.15, x)[0]["nrmse"]  # noqa: E731
     assert row["nrmse"] == pytest.approx(fit(v), abs=1e-12)
     assert row["nrmse"] <= min(fit(v - 0.05), fit(v + 0.05), row["nrmse_at_own_velocity"])
+
+
+def test_where_it_misses_the_chart_takes_the_nearest_velocity_that_meets():
+    """At 36 degC (K about 1.2 x) the least-nrmse run of the reference part is more than
+    10 % low: the chart's velocity is where the run starts to meet the acceptance, on the
+    side of the least-nrmse one. Its run meets, 5 mm/s nearer the least-nrmse velocity it
+    does not (the boundary, to the chart's 1 mm/s), and it fits better than 50 mm/s
+    further into the velocities that meet; the least-nrmse velocity fits better still."""
+    part, pr, T = _reference_part(), Problem().to_domain(), 309.15
+    row = best_velocity(pr, part, T, 10.0, 20.0)
+    v, fitted = row["impact_velocity"], row["least_nrmse_velocity"]
+    assert row["met"] and fitted is not None and 10 < fitted < v < 15  # thicker oil: slower
+    toward = np.sign(fitted - v)
+    (m, met), (m_in, _) = _run(pr, part, T, v), _run(pr, part, T, v - 0.05 * toward)
+    assert met and m["nrmse"] == pytest.approx(row["nrmse"], abs=1e-12)
+    assert not _run(pr, part, T, v + 0.005 * toward)[1]
+    assert not _run(pr, part, T, fitted)[1]
+    assert _run(pr, part, T, fitted)[0]["nrmse"] <= m["nrmse"] < m_in["nrmse"]
+
+
+def test_where_no_velocity_meets_the_chart_says_so():
+    """At 35 degC under tolerance.yaml's acceptance (nrmse 6 %, time to peak 0.2 ms) no
+    velocity of 12.5-16.5 m/s meets (an independent scan every 0.1 m/s): the chart says
+    'not met' and gives the least-nrmse velocity."""
+    from shockopt.config.schema import load_problem
+
+    part = _reference_part()
+    pr = load_problem(PART.parents[3] / "problems" / "tolerance.yaml").to_domain()
+    row = best_velocity(pr, part, 308.15, 10.0, 20.0)
+    assert not row["met"] and row["least_nrmse_velocity"] is None
+    assert not any(_run(pr, part, 308.15, v)[1] for v in np.arange(12.5, 16.5, 0.1))

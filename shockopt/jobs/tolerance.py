@@ -14,6 +14,7 @@ whose run bottoms out or does not end is simulated and fails the acceptance.
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from functools import cache
 
 import numpy as np
 
@@ -219,7 +220,8 @@ def tolerance_summary(r: ToleranceResult) -> dict:
         # d metric (fraction) per 1 % of the input (1 um of the gap offset), and at its
         # spread; ranked by the nrmse's (simulation.sensitivity)
         "sensitivities": r.sensitivities,
-        # per oil temperature: the impact velocity that fits best with this part (SI)
+        # per oil temperature: the impact velocity at which this part meets the
+        # acceptance with the least nrmse (SI; met False: no velocity meets)
         "operating_chart": r.chart,
         # the uniform gap offsets (each way) with which the nominal run is still accepted
         "machining": r.machining,
@@ -288,20 +290,32 @@ def sensitivities(problem: DesignProblem, part: Profile, keys, spreads=None) -> 
 
 
 #: the operating chart's search: a scan of the velocity range, then golden sections
-#: around the best scanned point down to this width [m/s]
+#: around the best scanned point (and a bisection to where the run meets) down to this
+#: width [m/s]
 SCAN_POINTS, VELOCITY_TOLERANCE = 9, 1e-3
+#: where the least-nrmse velocity's run misses the acceptance: the scan's two intervals
+#: around it sampled again at this many points (50 mm/s apart over 10-20 m/s), so that a
+#: narrow band of velocities that meet is found between the scan's points
+FINE_POINTS = 51
 
 
 def best_velocity(problem: DesignProblem, part: Profile, T: float, lo: float, hi: float) -> dict:
-    """At oil temperature T [K]: the impact velocity in [lo, hi] whose verified run fits
-    the target best (least nrmse) with ``part``, the fit it reaches, and the fit at the
-    problem's own velocity.  A run that cannot be simulated or bottoms out counts as no
-    fit (inf)."""
-    from shockopt.optimal.candidates import simulate_part
+    """At oil temperature T [K]: the impact velocity in [lo, hi] at which the part's
+    verified run meets the acceptance (:func:`~shockopt.optimal.candidates.criteria_met`,
+    the problem's; the SRS band aside) with the least nrmse, the verdict first as the
+    solve policy orders parts.  The least-nrmse velocity (a scan, then golden sections
+    to VELOCITY_TOLERANCE) when its run meets; else the velocity nearest it at which
+    the run still meets (the scanned velocity that meets nearest it, the scan refined
+    around the least-nrmse one by FINE_POINTS, then a bisection between the two); else,
+    no scanned velocity meeting, the least-nrmse one (``met`` False).
+    The fit at the problem's own velocity beside it.  A run that cannot be simulated or
+    bottoms out counts as no fit (inf) and as not meeting."""
+    from shockopt.optimal.candidates import criteria_met, simulate_part
     from shockopt.simulation.simulate import SimulationError
 
     pr = problem.with_model(oil_temperature=T)
 
+    @cache  # the scan's velocities are asked again for the acceptance
     def metrics(v):
         try:
             m = simulate_part(
@@ -315,9 +329,37 @@ def best_velocity(problem: DesignProblem, part: Profile, T: float, lo: float, hi
         m = metrics(v)
         return np.inf if m is None else m["nrmse"]
 
+    def meets(v):
+        m = metrics(v)
+        return m is not None and criteria_met(pr, m)
+
     grid = np.linspace(lo, hi, SCAN_POINTS)
+    fitted, (a, b) = _least(fit, grid)
+    v, met = fitted, meets(fitted)
+    if not met:  # the range scanned again, finely around the least-nrmse velocity
+        ok = [x for x in (*grid, *np.linspace(a, b, FINE_POINTS)) if meets(x)]
+        if ok:
+            v, met = _boundary(meets, min(ok, key=lambda x: abs(x - fitted)), fitted), True
+    best, own = metrics(v), metrics(problem.model.impact_velocity)
+    return {
+        "oil_temperature_K": T,
+        "consistency": pr.model.effective_consistency,
+        "impact_velocity": v if best else None,
+        "nrmse": best["nrmse"] if best else None,
+        "peak_error": best["peak_error"] if best else None,
+        "met": met,
+        # the least-nrmse velocity, when the chart's is another (the acceptance moved it)
+        "least_nrmse_velocity": None if v == fitted else fitted,
+        "nrmse_at_own_velocity": own["nrmse"] if own else None,
+        "at_range_end": bool(best) and min(v - lo, hi - v) < 2 * VELOCITY_TOLERANCE,
+    }
+
+
+def _least(fit, grid) -> tuple[float, tuple[float, float]]:
+    """The least of ``fit`` over a scan ``grid`` then golden sections to
+    VELOCITY_TOLERANCE around its best point; and that point's two scan intervals."""
     i = int(np.argmin([fit(v) for v in grid]))
-    a, b = grid[max(i - 1, 0)], grid[min(i + 1, SCAN_POINTS - 1)]
+    bracket = a, b = grid[max(i - 1, 0)], grid[min(i + 1, len(grid) - 1)]
     g = (np.sqrt(5) - 1) / 2
     c, d = b - g * (b - a), a + g * (b - a)
     fc, fd = fit(c), fit(d)
@@ -330,17 +372,16 @@ def best_velocity(problem: DesignProblem, part: Profile, T: float, lo: float, hi
             a, c, fc = c, d, fd
             d = a + g * (b - a)
             fd = fit(d)
-    v = 0.5 * (a + b)
-    best, own = metrics(v), metrics(problem.model.impact_velocity)
-    return {
-        "oil_temperature_K": T,
-        "consistency": pr.model.effective_consistency,
-        "impact_velocity": v if best else None,
-        "nrmse": best["nrmse"] if best else None,
-        "peak_error": best["peak_error"] if best else None,
-        "nrmse_at_own_velocity": own["nrmse"] if own else None,
-        "at_range_end": bool(best) and min(v - lo, hi - v) < 2 * VELOCITY_TOLERANCE,
-    }
+    return 0.5 * (a + b), bracket
+
+
+def _boundary(meets, inside: float, outside: float) -> float:
+    """Between a velocity whose run meets and one whose run does not: the one that meets
+    nearest the other, by bisection to VELOCITY_TOLERANCE."""
+    while abs(inside - outside) > VELOCITY_TOLERANCE:
+        mid = 0.5 * (inside + outside)
+        inside, outside = (mid, outside) if meets(mid) else (inside, mid)
+    return inside
 
 
 #: the uniform gap offset searched for the machining tolerance, each way, and the

@@ -100,7 +100,7 @@ def _histograms(path: Path, r) -> None:
                 lo = -limit * f if c.two_sided else 0
                 for x in {lo, limit * f} - {0}:
                     ax.axvline(x, color="r", ls="--", lw=1.2)
-                ax.plot([], [], "r--", label="acceptance")
+                ax.plot([], [], "r--", label="the acceptance's nrmse bound")
             ax.set_xlabel(label)
             ax.set_ylabel("samples")
             ax.grid(alpha=0.3)
@@ -233,6 +233,7 @@ def _chart_csv(path: Path, rows) -> None:
         "impact_velocity_m_per_s",
         "nrmse_percent",
         "peak_error_percent",
+        "meets_acceptance",
         "nrmse_at_own_velocity_percent",
         "at_range_end",
     ]
@@ -240,12 +241,12 @@ def _chart_csv(path: Path, rows) -> None:
         w = csv.writer(fh)
         w.writerow(cols)
         for r in rows:
-            pct = [
-                None if r[k] is None else r[k] * 100
-                for k in ("nrmse", "peak_error", "nrmse_at_own_velocity")
-            ]
+            pct = [None if r[k] is None else r[k] * 100 for k in ("nrmse", "peak_error")]
+            own = r["nrmse_at_own_velocity"]
             vals = [r["oil_temperature_K"] - 273.15, r["consistency"], r["impact_velocity"], *pct]
-            w.writerow(["" if v is None else f"{v:.5g}" for v in vals] + [r["at_range_end"]])
+            cells = ["" if v is None else f"{v:.5g}" for v in vals]
+            cells += [r["met"], "" if own is None else f"{own * 100:.5g}", r["at_range_end"]]
+            w.writerow(cells)
 
 
 def _chart_plot(path: Path, r) -> None:
@@ -263,7 +264,10 @@ def _chart_plot(path: Path, r) -> None:
     )
     with figure(path, 2, 1, figsize=(7, 6), squeeze=False) as (fig, axes):
         ax = axes[0, 0]
-        ax.plot(T, v, "o-", label="best impact velocity")
+        ax.plot(T, v, "o-", label="the chart's impact velocity")
+        missed = np.array([not x["met"] for x in rows])
+        if missed.any():
+            ax.plot(T[missed], v[missed], "rx", ms=9, label="no velocity meets the acceptance")
         ax.axhline(
             r.problem.model.impact_velocity,
             color="k",
@@ -276,9 +280,15 @@ def _chart_plot(path: Path, r) -> None:
         ax.grid(alpha=0.3)
         ax.legend(fontsize=8)
         ax = axes[1, 0]
-        ax.plot(T, best, "o-", label="at the best impact velocity")
+        ax.plot(T, best, "o-", label="at the chart's impact velocity")
         ax.plot(T, own, "s--", label="at the problem's impact velocity")
-        ax.axhline(r.spec.acceptance.nrmse * 100, color="r", ls="--", lw=1, label="acceptance")
+        ax.axhline(
+            r.spec.acceptance.nrmse * 100,
+            color="r",
+            ls="--",
+            lw=1,
+            label="the acceptance's nrmse bound",
+        )
         ax.set_xlabel("Oil temperature [degC]")
         ax.set_ylabel("nrmse [% of target peak]")
         ax.grid(alpha=0.3)
@@ -294,12 +304,16 @@ def chart_report(r) -> list[str]:
         "",
         "## Operating chart",
         "",
-        "For each oil temperature, the impact velocity that fits the target best with "
-        "this part (a scan of the range, then golden sections to 1 mm/s).",
+        "For each oil temperature, the impact velocity at which this part's run meets the "
+        "acceptance with the least nrmse (the least-nrmse velocity when its run meets; else "
+        "the nearest velocity at which it still does; a scan of the range, golden sections "
+        "and bisections to 1 mm/s). 'no' where no velocity of the range meets: the "
+        "velocity is then the least-nrmse one.",
         "",
         "| oil temperature [degC] | K [Pa s^n] | impact velocity [m/s] | nrmse [%] | "
-        "peak error [%] | nrmse at the problem's velocity [%] |",
-        "|---:|---:|---:|---:|---:|---:|",
+        "peak error [%] | meets | least-nrmse velocity [m/s] | nrmse at the problem's "
+        "velocity [%] |",
+        "|---:|---:|---:|---:|---:|---|---:|---:|",
     ]
     for x in r.chart:
         f = [
@@ -309,8 +323,10 @@ def chart_report(r) -> list[str]:
         v = "-" if x["impact_velocity"] is None else f"{x['impact_velocity']:.3f}"
         if x["at_range_end"]:
             v += " (range end)"
+        fitted = x["least_nrmse_velocity"]
+        moved = "-" if fitted is None else f"{fitted:.3f}"
         lines.append(
             f"| {x['oil_temperature_K'] - 273.15:.1f} | {x['consistency']:.4g} | "
-            f"{v} | {f[0]} | {f[1]} | {f[2]} |"
+            f"{v} | {f[0]} | {f[1]} | {'yes' if x['met'] else 'no'} | {moved} | {f[2]} |"
         )
     return lines
