@@ -11,6 +11,7 @@ solve is a stage of the log.
 
 from __future__ import annotations
 
+import dataclasses
 from dataclasses import dataclass
 
 import numpy as np
@@ -99,9 +100,9 @@ class AcceptanceAim:
     was 18.6 % low against +-10 %) is solved again on the same mesh with that band as
     rows (``Transcription.aiming``), from its own solution.  The aimed part replaces it
     only when the policy ranks it better (:meth:`SolvePolicy.rank`: the limits, then the
-    criteria): a part that still misses a criterion keeps the better fit.  One solve, not
-    a plan: when the band cannot hold, IPOPT says so (infeasible) and the fit's part
-    stays, the log saying why."""
+    criteria): a part that still misses a criterion keeps the better fit.  One solve of
+    at most ``policy.restart_iter`` iterations, not a plan: when the band cannot hold,
+    the fit's part stays, the log saying why."""
 
     policy: SolvePolicy
     verbose: bool = False
@@ -149,7 +150,12 @@ class AcceptanceAim:
             "aimed",
             "previous solution",
         )
-        ra = attempt(problem, tra, tra.continue_from(res), log, at, self.policy, self.verbose)
+        # one restart's iterations (policy.restart_iter), not a start's budget: from the
+        # fit's optimum a band that holds took 22-26 (the reference at 5 %, the noisy
+        # CSV); one that does not ran the whole 500 while "progressing" (the calibrated
+        # machine's design in tests/test_calibrate.py: 36 s instead of 5)
+        budget = dataclasses.replace(self.policy, max_iter=self.policy.restart_iter)
+        ra = attempt(problem, tra, tra.continue_from(res), log, at, budget, self.verbose)
         kept = ra.status == "converged" and self.policy.rank(ra) < self.policy.rank(res)
         if ra.status != "converged":
             why = f"did not converge ({ra.return_status})"
