@@ -241,8 +241,9 @@ class TimeCollocation(Transcription):
         """The peak band less ``design.margin`` (issue 31), two row groups on the tracked
         force at the collocation points (``tracked``, interval by interval): at most
         (1 + band) x the target's peak at every point, and at least (1 - band) x it at the
-        point nearest ``aimed["at_s"]`` (the pass's choice: the target's peak time, or
-        the part's own within the time-to-peak bound), a lower bound on the run's peak.
+        point nearest ``aimed["at_s"]`` of the end time ``aimed["end_s"]`` (the pass's
+        choice: the part's own peak time, moved into the target's peak time +- the
+        time-to-peak bound when there is one), a lower bound on the run's peak.
         Both linear in the force, so as smooth as the dynamics.  Not the nrmse (the
         objective) nor the time to peak (docs/solver-decisions.md: no smooth row held
         on the breech curve's flat peak)."""

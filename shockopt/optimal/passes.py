@@ -107,15 +107,12 @@ class AcceptanceAim:
     policy: SolvePolicy
     verbose: bool = False
 
-    def band(self, tr: Transcription) -> dict:
-        return tr.formulation.aimed_bounds()
-
     def aim_of(self, tr: Transcription, res: OcpResult) -> dict:
         """The aimed bounds, and where the peak's lower bound sits (``at_s``): at the
         part's own peak time, moved into the target's peak time +- the aimed
         time-to-peak bound when the acceptance has one (anywhere without: the peak's
         criterion has no time), and the end time that time is of (``end_s``)."""
-        bounds = self.band(tr)
+        bounds = tr.formulation.aimed_bounds()
         forces = res.F_n if tr.formulation.tracked == "F_n" else res.F_DM
         t_peak = tr.formulation.problem.curve.time_to_peak
         window = bounds.get("time_to_peak_error", np.inf)
@@ -134,7 +131,7 @@ class AcceptanceAim:
             and tr.aimed is None
             and res.status == "converged"
             and peak is not None
-            and abs(peak) > self.band(tr)["peak_error"]
+            and abs(peak) > tr.formulation.aimed_bounds()["peak_error"]
             and nrmse is not None
             and nrmse <= bound
         )
