@@ -139,6 +139,7 @@ class Shot:
     def __init__(self, spec: ShotSpec, label: str, t, channels: dict, part):
         self.spec, self.label, self.t, self.channels, self.part = spec, label, t, channels, part
         self.filtered = None  # the CFC class the channels were filtered by
+        self.raw = channels  # the channels as recorded (before the filter)
 
     def __repr__(self) -> str:
         return f"Shot({self.label}, {len(self.t)} samples, {', '.join(self.channels)})"
@@ -195,6 +196,7 @@ def _read_shot(base: Path, s: ShotSpec, where: str, filt: str | None) -> Shot:
         raise ValueError(f"{file}: time_s must increase (row {row + 2})")
     if "muzzle_force_N" not in columns:
         raise ValueError(f"{file}: no muzzle_force_N channel (map it with channels:)")
+    raw = dict(columns)
     if filt is not None:
         from shockopt.physics.filters import cfc_filter
 
@@ -209,7 +211,7 @@ def _read_shot(base: Path, s: ShotSpec, where: str, filt: str | None) -> Shot:
         raise ValueError(f"{where}.part: {e}") from None
     part = Profile(data[:, 0], data[:, 1], reached_m=float(data[-1, 0]))
     shot = Shot(s, Path(s.file).name, t - t[0], columns, part)
-    shot.filtered = filt
+    shot.filtered, shot.raw = filt, raw
     return shot
 
 
@@ -232,6 +234,7 @@ def _read_csv(file: Path, s: ShotSpec) -> dict[str, np.ndarray]:
 
     src = _source_columns(s)
     header = _csv_header(file)
+    _mapped_present(file, s, header, "column")
     wanted = [k for k in CHANNELS if src[k][0] in header]
     if "time_s" not in wanted:
         raise ValueError(
@@ -245,6 +248,16 @@ def _read_csv(file: Path, s: ShotSpec) -> dict[str, np.ndarray]:
     data, extra = read_table(file, names[:2], (*names[2:], *others))
     cols = {names[0]: data[:, 0], names[1]: data[:, 1], **extra}
     return {k: np.asarray(cols[src[k][0]], float) * src[k][1] for k in wanted}
+
+
+def _mapped_present(file: Path, s: ShotSpec, present: list[str], what: str) -> None:
+    """A channel the shot maps must be in the file: a fit without it would be silent."""
+    for key, ch in s.channels.items():
+        if ch.column not in present:
+            raise ValueError(
+                f"{file}: no {what} {ch.column!r}, which channels.{key} maps; the file has "
+                f"{present}"
+            )
 
 
 def _csv_header(file: Path) -> list[str]:
@@ -268,9 +281,12 @@ def _read_tdms(file: Path, s: ShotSpec, where: str) -> dict[str, np.ndarray]:
         raise ValueError(f"{where}.group: give one of the file's groups {groups}")
     group = tdms[s.group]
     present = [c.name for c in group.channels()]
+    _mapped_present(file, s, present, f"channel in group {s.group!r}")
     out = {}
     for key, (column, factor) in _source_columns(s).items():
         if column not in present:
+            if key == "time_s" and "time_s" not in s.channels:
+                continue  # the waveform's own timing, below
             if key in ("time_s", "muzzle_force_N"):
                 raise ValueError(
                     f"{file}: group {s.group!r} has no channel {column!r} for {key}; it has "
@@ -285,4 +301,23 @@ def _read_tdms(file: Path, s: ShotSpec, where: str) -> dict[str, np.ndarray]:
     n = {len(v) for v in out.values()}
     if len(n) != 1:
         raise ValueError(f"{file}: the channels have different lengths {sorted(n)}")
+    if "time_s" not in out:
+        out = {
+            "time_s": _waveform_time(file, group[_source_columns(s)["muzzle_force_N"][0]]),
+            **out,
+        }
     return out
+
+
+def _waveform_time(file: Path, channel) -> np.ndarray:
+    """A channel's time from LabVIEW's waveform timing (wf_start_offset, wf_increment),
+    for a shot that maps no time channel."""
+    if "wf_increment" not in channel.properties:
+        raise ValueError(
+            f"{file}: no time channel 'time_s' and no waveform timing (wf_increment) on "
+            f"{channel.name!r} (map one with channels: {{time_s: {{column: ..., unit: ...}}}})"
+        )
+    t = np.asarray(channel.time_track(), dtype=float)
+    if not np.isfinite(t).all() or len(t) > 1 and float(np.diff(t[:2])[0]) <= 0:
+        raise ValueError(f"{file}: {channel.name!r}: wf_increment must be > 0")
+    return t

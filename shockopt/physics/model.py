@@ -111,11 +111,12 @@ PAPER = ShockModel()
 
 
 def state(x, name: str):
-    """One named state of x: a column of an (N, nx) array, or an entry of a vector."""
+    """One named state of x: a column of an (N, nx) array, an entry of a CasADi vector,
+    or a row of a CasADi (nx, N) matrix (the states of a chunk's samples)."""
     i = INDEX[name]
     if isinstance(x, np.ndarray):
         return x[..., i]
-    return x[i]
+    return x[i, :]
 
 
 def stroke(x):
