@@ -443,6 +443,10 @@ def cmd_calibrate(args) -> int:
         print(f"  {key}: {p['initial']:.5g} -> {p['value']:.5g} ({interval}) {p['unit']}{flag}")
     for line in s["not_identified"]:
         print(f"warning: {line}")
+    if s["power_law"] is not None:
+        print(f"  {s['identifiability'][0]}")
+    if s["misfit"]["flagged"]:
+        print(f"warning: {s['misfit']['sentence']}")
     worst = max(max(sh["nrmse_after"].values()) for sh in s["shots"])
     fit = f"residual rms {s['residual_rms'] * 100:.3g} %, worst channel nrmse {worst * 100:.2f} %"
     print(

@@ -8,6 +8,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+import yaml
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
@@ -150,17 +151,141 @@ def test_the_command_writes_a_calibrated_problem_that_designs(three_shots, tmp_p
 
 def test_one_shot_of_one_part_cannot_separate_k_and_n_and_the_report_says_so(tmp_path, run_cli):
     """The power law's K and n move together at the shear rates of one shot: the fit
-    reports them as not identified, with their correlation, instead of their digits."""
+    reports the consistency as not identified (its interval wider than half the prior's),
+    with the value it moves with, and the combination the shot does determine."""
     path = write_shots(tmp_path, [(15.0, "a")], fit=["consistency", "flow_index"])
     out = tmp_path / "cal"
     code, text, err = run_cli("calibrate", path, "--out", out)
     assert code == 0, err
     s = json.loads((out / "summary.json").read_text())
-    assert not s["parameters"]["consistency"]["identified"]
-    assert not s["parameters"]["flow_index"]["identified"]
+    k = s["parameters"]["consistency"]
+    half = (k["ci95"][1] - k["ci95"][0]) / 2 / k["value"]
+    assert not k["identified"] and half > 0.5 * k["prior_rel_half_width"]
     assert abs(s["correlation"]["matrix"][0][1]) > 0.95
+    assert s["power_law"]["rel_half_width"] < 0.1 * s["power_law"]["open_rel_half_width"]
     html = (out / "report.html").read_text()
-    assert "correlates with flow_index" in html and "not identified" in text
+    assert "move it with flow_index" in html and "not identified" in text
+    assert "consistency * shear_rate^flow_index" in text
+
+
+def test_the_worked_examples_k_and_n_are_one_combination_and_one_open_direction(three_shots):
+    """The three shots determine K gamma*^n to well under 1 % (the truth inside), and
+    leave the direction along which K and n trade open, several times wider; on white
+    noise the intervals are the Gauss-Newton ones of independent errors, within 10 %."""
+    _, _, cal = three_shots
+    pl = cal.power_law
+    assert pl["rel_half_width"] < 0.01 and pl["open_rel_half_width"] > 5 * pl["rel_half_width"]
+    i, j = cal.fit.index("consistency"), cal.fit.index("flow_index")
+    gamma = pl["shear_rate_per_s"]
+    fitted = np.log(cal.values[i]) + cal.values[j] * np.log(gamma)
+    truth = np.log(TRUE["consistency"]) + TRUE["flow_index"] * np.log(gamma)
+    assert abs(fitted - truth) < pl["rel_half_width"]
+    assert any("shear_rate^flow_index" in line for line in cal.identifiability)
+    ratio = cal.std[: len(FIT)] / cal.std_white[: len(FIT)]
+    assert np.all(np.abs(ratio - 1) < 0.1), dict(zip(FIT, ratio, strict=True))
+    assert cal.misfit_ratio is None and all(n["ar_order"] <= 3 for n in cal.noise)
+
+
+def test_a_value_held_fixed_off_its_truth_is_reported_as_a_misfit(tmp_path, run_cli):
+    """The worked example's shots with only the pad's stiffness and damping free (the
+    others at the textbook's): the residual is more than the noise, and the terminal, the
+    summary and the report say that the intervals hold only given the fixed values."""
+    path = write_shots(tmp_path, [(12.0, "a"), (15.0, "a"), (14.0, "b")])
+    path.write_text(
+        path.read_text().replace(f"fit: [{', '.join(FIT)}]", "fit: [pad_stiffness, pad_damping]")
+    )
+    out = tmp_path / "cal"
+    code, text, err = run_cli("calibrate", path, "--out", out)
+    assert code == 0, err
+    s = json.loads((out / "summary.json").read_text())
+    assert s["misfit"]["flagged"] and s["misfit"]["ratio"] > 2
+    assert all(p["conditional"] for p in s["parameters"].values())
+    assert "times the noise" in text and "value not fitted is off" in text
+    assert "Misfit:" in (out / "report.html").read_text()
+
+
+# ------------------------------------------------------------------------ channels
+def synthetic_shot(folder, name, v, part, rng, rate=100e3, channels=("muzzle_force_N",)):
+    from shockopt.jobs.synthetic import record, write_csv
+
+    pr = load_problem(MACHINE).to_domain().with_model(**TRUE, impact_velocity=v)
+    rec = record(pr, PARTS[part], rng, rate=rate, channels=channels)
+    write_csv(folder / name, rec)
+    return rec
+
+
+def test_force_pressure_and_stroke_channels_calibrate_at_their_own_rates(tmp_path):
+    """Two shots with all three channels, at 100 and 50 kHz: the stroke channel is fitted
+    (it crashed the signal graph), each shot on its own sample step, and the values come
+    back inside their intervals."""
+    rng = np.random.default_rng(4)
+    every = ("muzzle_force_N", "pressure_Pa", "stroke_m")
+    synthetic_shot(tmp_path, "s1.csv", 12.0, "a", rng, 100e3, every)
+    synthetic_shot(tmp_path, "s2.csv", 15.0, "b", rng, 50e3, every)
+    fit = ["pad_stiffness", "kinetic_loss", "bulk_modulus"]
+    held = {k: v for k, v in TRUE.items() if k not in fit}  # the others at the truth
+    raw = yaml.safe_load(MACHINE.read_text())
+    raw["model"].update(held)
+    (tmp_path / "machine.yaml").write_text(yaml.safe_dump(raw))
+    (tmp_path / "shots.yaml").write_text(
+        f"problem: machine.yaml\nfit: [{', '.join(fit)}]\nstarts: 1\nshots:\n"
+        f"  - {{file: s1.csv, impact_velocity: 12 m/s, part: {PARTS['a']}}}\n"
+        f"  - {{file: s2.csv, impact_velocity: 15 m/s, part: {PARTS['b']}}}\n"
+    )
+    spec, problem, shots = load_shots(tmp_path / "shots.yaml")
+    assert [s.t[1] for s in shots] == pytest.approx([1e-5, 2e-5], rel=1e-9)
+    cal = calibrate(spec, problem, shots)
+    assert {n["channel"] for n in cal.noise} == set(every) and cal.misfit_ratio is None
+    for i, key in enumerate(fit):
+        lo, hi = cal.ci95[i]
+        assert lo <= TRUE[key] <= hi, (key, cal.values[i], (lo, hi))
+
+
+def test_a_tdms_shot_with_waveform_timing_calibrates_as_its_csv_twin(tmp_path):
+    """The same record as CSV (a time column) and as TDMS (LabVIEW's wf_increment and
+    wf_start_offset, no time channel): the same samples, the same fit (to the fit's own
+    convergence, a few % of the standard error)."""
+    from shockopt.jobs.synthetic import write_tdms
+
+    rng = np.random.default_rng(5)
+    rec = synthetic_shot(
+        tmp_path, "s1.csv", 14.0, "a", rng, channels=("muzzle_force_N", "pressure_Pa")
+    )
+    write_tdms(tmp_path / "s1.tdms", rec)
+    head = f"problem: {MACHINE}\nfit: [pad_stiffness, pad_damping]\nstarts: 1\nshots:\n"
+    (tmp_path / "csv.yaml").write_text(
+        head + f"  - {{file: s1.csv, impact_velocity: 14 m/s, part: {PARTS['a']}}}\n"
+    )
+    (tmp_path / "tdms.yaml").write_text(
+        head + f"  - {{file: s1.tdms, group: shock, impact_velocity: 14 m/s, part: {PARTS['a']}}}\n"
+    )
+    fits = []
+    for name in ("csv.yaml", "tdms.yaml"):
+        spec, problem, (shot,) = load_shots(tmp_path / name)
+        assert np.allclose(shot.t, rec["time_s"], rtol=0, atol=1e-12)
+        fits.append(calibrate(spec, problem, [shot]))
+    a, b = fits
+    assert np.all(np.abs(a.values - b.values) < 0.05 * a.std)  # the fit's own tolerance
+    assert np.allclose(a.std, b.std, rtol=0.02)
+
+
+@pytest.mark.parametrize("kind", ["csv", "tdms"])
+def test_a_mapped_channel_the_file_lacks_is_named(tmp_path, run_cli, kind):
+    from shockopt.jobs.synthetic import write_tdms
+
+    rng = np.random.default_rng(6)
+    rec = synthetic_shot(tmp_path, "s1.csv", 14.0, "a", rng)
+    if kind == "tdms":
+        write_tdms(tmp_path / "s1.tdms", rec)
+    group = ", group: shock" if kind == "tdms" else ""
+    (tmp_path / "shots.yaml").write_text(
+        f"problem: {MACHINE}\nfit: [pad_stiffness]\nshots:\n  - {{file: s1.{kind}{group}, "
+        f"impact_velocity: 14 m/s, part: {PARTS['a']}, channels: {{pressure_Pa: {{column: "
+        "p_chamber, unit: bar}}}\n"
+    )
+    code, _, err = run_cli("calibrate", tmp_path / "shots.yaml", "--out", tmp_path / "out")
+    assert code == 2 and f"s1.{kind}" in err and "p_chamber" in err and "pressure_Pa" in err, err
+    assert "Traceback" not in err and len(err.strip().splitlines()) == 1
 
 
 # ------------------------------------------------------------------------ readers
@@ -249,3 +374,22 @@ def test_ctrl_c_during_the_fit_stops_within_a_second(three_shots, tmp_path):
     assert proc.returncode == 130 and elapsed < 1.0, (elapsed, err)
     assert "interrupted" in err and "Traceback" not in err
     assert not out.exists() and [p.name for p in tmp_path.iterdir()] == []
+
+
+@pytest.mark.slow
+def test_intervals_hold_on_filtered_coloured_records():
+    """20 synthetic three-shot sets of one machine, AR(1) sensor noise 0.9 at the 10 us
+    step, filtered by CFC1000 (benchmarks/calibration_coverage.py): the true value inside
+    its 95 % interval in 85-99 % of the (set, value) cases, each value's estimates spread
+    as their mean reported standard error within a factor of 1.5, and no set flagged as
+    a misfit (the model is right)."""
+    import sys
+
+    sys.path.insert(0, str(ROOT / "benchmarks"))
+    from calibration_coverage import coverage
+
+    out = coverage(sets=20, phi=0.9, filt="CFC1000", workers=2)
+    assert 0.85 <= out["coverage"] <= 0.99, out["coverage_per_value"]
+    ratios = np.array(out["spread_over_se"])
+    assert np.all((ratios > 1 / 1.5) & (ratios < 1.5)), dict(zip(out["names"], ratios, strict=True))
+    assert out["misfit_flagged"] == 0

@@ -27,13 +27,12 @@ from dataclasses import dataclass, field
 import casadi as ca
 import numpy as np
 
+from shockopt.jobs import calibration_statistics as stats
+from shockopt.jobs.calibration_statistics import Block
 from shockopt.physics.parameters import BY_KEY, NP, PARAM_NAMES
 from shockopt.simulation.sensitivity import signal_graph
 from shockopt.simulation.simulate import NHP, Gap
 
-#: a value is not identified beyond these (see the module docstring)
-IDENTIFIED_HALF_WIDTH = 0.5
-IDENTIFIED_CORRELATION = 0.95
 #: a fitted trigger delay stays within this of the given one, scaled by OFFSET_SCALE [s]
 OFFSET_RANGE, OFFSET_SCALE = 1e-3, 1e-4
 #: residual evaluations of one start (each with its Jacobian)
@@ -58,16 +57,17 @@ class ShotModel:
     function: ca.Function  # (values) -> (grid values, Jacobian)
     grid: np.ndarray
 
-    def evaluate(self, values: np.ndarray, offset: float = 0.0):
+    def evaluate(self, values: np.ndarray, offset: float = 0.0, filtered: bool = True):
         """(model channels at the shot's samples (n, c), their Jacobian in the values
-        (n, c, k) and in the offset (n, c)), filtered as the measured channels were.
+        (n, c, k) and in the offset (n, c)), filtered as the measured channels were
+        (``filtered``: else as the model gives them).
 
         ``offset``: the impact's time on the record's clock (the trigger delay): the
         sample at t is the model at t - offset, at rest (its impact state) before it."""
         Y, J = self.function(values)
         Y = np.asarray(Y)
         J = np.asarray(J).reshape(Y.shape[0], Y.shape[1], len(values), order="F")
-        t, filt = self.shot.t - offset, self.shot.filtered
+        t, filt = self.shot.t - offset, self.shot.filtered if filtered else None
         rate = np.gradient(Y, self.grid, axis=0)  # d/dt of each channel on the grid
         columns = [Y[:, c] for c in range(Y.shape[1])]
         columns += [J[:, c, k] for c in range(Y.shape[1]) for k in range(len(values))]
@@ -126,18 +126,41 @@ class Calibration:
     names: list[str]
     initial: np.ndarray
     values: np.ndarray
-    std: np.ndarray
-    ci95: np.ndarray  # (k, 2)
-    correlation: np.ndarray
-    condition_number: float
-    identified: list[bool]
     shots: list[dict]  # per shot: label, nrmse per channel before and after, curves
     starts: list[dict]
-    reasons: list[str]  # a sentence for each value the shots do not identify
     cost: float
     dof: int
     elapsed_s: float
+    std: np.ndarray
+    std_white: np.ndarray  # what independent errors of one pooled variance would give
+    ci95: np.ndarray  # (names, 2)
+    correlation: np.ndarray
+    condition_number: float
+    identified: list[bool]  # of the model values (fit)
+    prior_rel_half_width: np.ndarray  # of the model values: the prior's 95 % half-width
+    directions: list[dict]  # the principal directions, narrowest first
+    power_law: dict | None  # K V*^n and its open direction, when both are fitted
+    noise: list[dict]  # each block's noise model
+    misfit: list[dict]  # each block's misfit test
+    reasons: list[str] = field(default_factory=list)  # why each value is not identified
     notes: list[str] = field(default_factory=list)
+    interval_method: str = stats.INTERVAL_METHOD
+    identified_rule: str = stats.IDENTIFIED_RULE
+
+    @property
+    def identifiability(self) -> list[str]:
+        """What the shots determine, in sentences (calibration_statistics)."""
+        return stats.identifiability_lines(self.power_law, self.directions)
+
+    @property
+    def misfit_text(self) -> str | None:
+        return misfit_sentence(self)
+
+    @property
+    def misfit_ratio(self) -> float | None:
+        """The largest flagged block's residual over its noise, None when none is."""
+        flagged = [m["ratio"] for m in self.misfit if m["flagged"]]
+        return max(flagged) if flagged else None
 
 
 def _residuals(models, spec, theta):
@@ -187,28 +210,44 @@ def calibrate(spec, problem, shots) -> Calibration:
     r, J, fitted = _residuals(models, spec, values)
     _, _, before = _residuals(models, spec, x0)
     dof = max(len(r) - len(values), 1)
-    std, half, corr, cond, identified = _statistics(r, J, values, typical, dof)
+    blocks = _blocks(models, spec, values)
+    st = _statistics(r, J, blocks, values, typical, dof, problem, spec)
     records = [_shot_record(mo, b, a) for mo, b, a in zip(models, before, fitted, strict=True)]
     cal = Calibration(
         fit=list(spec.fit),
         names=names,
         initial=x0,
         values=values,
-        std=std,
-        ci95=np.column_stack([values - half, values + half]),
-        correlation=corr,
-        condition_number=cond,
-        identified=identified,
         shots=records,
         starts=runs,
-        reasons=[],
         cost=float(r @ r),
         dof=dof,
         elapsed_s=time.perf_counter() - t0,
+        **st,
     )
     cal.reasons = not_identified(cal)
     _offsets(cal, spec, records)
     return cal
+
+
+def _blocks(models, spec, values) -> list[Block]:
+    """Each channel of each shot at the solution, for the noise models and the misfit
+    test: its rows of the residual vector and its raw (unfiltered) residual."""
+    k = len(spec.fit)
+    offsets = values[k:] if spec.fit_offset else [s.t_offset for s in spec.shots]
+    out, row = [], 0
+    for m, s, offset in zip(models, spec.shots, offsets, strict=True):
+        Y, _, _ = m.evaluate(values[:k], offset, filtered=False)
+        for c, name in enumerate(m.channels):
+            meas, raw = m.shot.channels[name], m.shot.raw[name]
+            w = np.sqrt(s.weight / len(meas)) / max(np.max(np.abs(meas)), 1e-30)
+            rows = slice(row, row + len(meas))
+            residual = w * (Y[:, c] - raw)
+            out.append(
+                Block(m.shot.label, name, rows, m.shot.t, residual, Y[:, c], m.shot.filtered)
+            )
+            row += len(meas)
+    return out
 
 
 def _unknowns(spec, problem, shots):
@@ -265,26 +304,41 @@ def _fit_from_starts(models, spec, x0, typical, lo, hi) -> list[dict]:
     return runs
 
 
-def _statistics(r, J, values, typical, dof):
-    """(standard errors, 95 % half-widths, correlation, condition number, identified) of
-    the fitted values from the Gauss-Newton covariance scaled by the residual variance."""
+def _statistics(r, J, blocks, values, typical, dof, problem, spec) -> dict:
+    """The Calibration's statistics fields: the sandwich covariance over the blocks'
+    noise models, the intervals (Student's t), the correlations, the principal
+    directions, identifiability against the prior and the misfit test."""
     from scipy.stats import t as student
 
-    s2 = float(r @ r) / dof
-    Ju = J * typical[None, :]  # in the scaled values: J^T J of one conditioning
-    cov = s2 * np.linalg.pinv(Ju.T @ Ju) * np.outer(typical, typical)
+    cov, noise = stats.sandwich(J, blocks, typical)
     std = np.sqrt(np.maximum(np.diag(cov), 0.0))
+    Ju = J * typical[None, :]  # the Gauss-Newton covariance of independent errors
+    white = float(r @ r) / dof * np.diag(np.linalg.pinv(Ju.T @ Ju)) * typical**2
     half = student.ppf(0.975, dof) * std
     with np.errstate(invalid="ignore", divide="ignore"):
         corr = cov / np.outer(std, std)
     corr = np.where(np.isfinite(corr), corr, 0.0)
     Js = J * np.maximum(np.abs(values), typical)[None, :]  # relative changes of each value
     cond = float(np.linalg.cond(Js.T @ Js))
-    offdiag = np.abs(corr - np.diag(np.diag(corr)))
-    narrow = half <= IDENTIFIED_HALF_WIDTH * np.maximum(np.abs(values), 1e-30)
-    separate = offdiag.max(axis=1, initial=0.0) <= IDENTIFIED_CORRELATION
-    identified = [bool(a and b) for a, b in zip(narrow, separate, strict=True)]
-    return std, half, corr, cond, identified
+    k = len(spec.fit)
+    size = np.maximum(np.abs(values[:k]), 1e-30)
+    cov_rel = cov[:k, :k] / np.outer(size, size)
+    prior = stats.prior_half_widths(problem, list(spec.fit), values[:k])
+    bound = stats.PRIOR_SHARE * prior * size
+    identified = [bool(h <= b) for h, b in zip(half[:k], bound, strict=True)]
+    return {
+        "std": std,
+        "std_white": np.sqrt(np.maximum(white, 0.0)),
+        "ci95": np.column_stack([values - half, values + half]),
+        "correlation": corr,
+        "condition_number": cond,
+        "identified": identified,
+        "prior_rel_half_width": prior,
+        "directions": stats.directions(cov_rel, list(spec.fit), prior),
+        "power_law": stats.power_law_pair(cov_rel, list(spec.fit), values[:k]),
+        "noise": noise,
+        "misfit": [stats.misfit(b) for b in blocks],
+    }
 
 
 def _offsets(cal, spec, records) -> None:
@@ -302,30 +356,46 @@ def _offsets(cal, spec, records) -> None:
 
 
 def not_identified(cal) -> list[str]:
-    """A sentence for each value the shots do not identify: why, with the figures."""
+    """A sentence for each value the shots do not identify: why, with the figures, and
+    the value it moves with most."""
     out = []
+    share = stats.PRIOR_SHARE
     for i, key in enumerate(cal.fit):
         if cal.identified[i]:
             continue
-        why = []
-        half = (cal.ci95[i, 1] - cal.ci95[i, 0]) / 2
-        size = max(abs(cal.values[i]), 1e-30)
-        if half > IDENTIFIED_HALF_WIDTH * size:
-            limit = IDENTIFIED_HALF_WIDTH * 100
-            why.append(
-                f"its 95 % interval is +-{half / size * 100:.0f} % of its value (more "
-                f"than {limit:g} %)"
+        half = (cal.ci95[i, 1] - cal.ci95[i, 0]) / 2 / max(abs(cal.values[i]), 1e-30)
+        prior = cal.prior_rel_half_width[i]
+        why = (
+            f"its 95 % interval is +-{half * 100:.3g} % of its value, more than {share:g} "
+            f"of the +-{prior * 100:.3g} % known before the shots"
+        )
+        corr = [(abs(cal.correlation[i, j]), j) for j in range(len(cal.fit)) if j != i]
+        if corr and max(corr)[0] > 0.9:
+            j = max(corr)[1]
+            why += (
+                f"; the shots move it with {cal.fit[j]} (correlation {cal.correlation[i, j]:+.3f})"
             )
-        for j, other in enumerate(cal.names):
-            r = cal.correlation[i, j]
-            if j != i and abs(r) > IDENTIFIED_CORRELATION:
-                limit = IDENTIFIED_CORRELATION
-                why.append(
-                    f"it correlates with {other} at {r:+.3f} (beyond +-{limit:g}): "
-                    "the shots move both together"
-                )
-        out.append(f"{key}: not identified by these shots: {'; '.join(why)}")
+        out.append(f"{key}: not identified by these shots: {why}")
     return out
+
+
+def misfit_sentence(cal) -> str | None:
+    """The misfit warning, or None: the residual against the records' noise."""
+    flagged = [m for m in cal.misfit if m["flagged"]]
+    if not flagged:
+        return None
+    worst = max(flagged, key=lambda m: m["ratio"])
+    every = len(flagged) == len(cal.misfit) and len(flagged) > 1
+    where = (
+        "every channel of every shot"
+        if every
+        else ", ".join(f"{m['shot']} {m['channel']}" for m in flagged)
+    )
+    return (
+        f"the residual is {worst['rms_ratio']:.2g} times the noise ({worst['ratio']:.2g} times "
+        f"in the signal's band; {where}): the model or a value not fitted is off, and the "
+        "intervals hold only if the values held fixed are right"
+    )
 
 
 def _shot_record(model: ShotModel, before, after) -> dict:

@@ -31,10 +31,15 @@ def summary(cal, spec, problem, shots_file: str, files=()) -> dict:
             "value": float(cal.values[i]),
             "initial": float(cal.initial[i]),
             "std_error": float(cal.std[i]),
+            # the Gauss-Newton standard error of independent errors, for comparison
+            "std_error_independent": float(cal.std_white[i]),
             "ci95": [float(v) for v in cal.ci95[i]],
             "unit": BY_KEY[key].si,
             "bounds": list(spec.bounds_of(key)),
             "identified": cal.identified[i],
+            "prior_rel_half_width": float(cal.prior_rel_half_width[i]),
+            # the interval holds only if the values held fixed are right (misfit below)
+            "conditional": cal.misfit_ratio is not None,
         }
     curves = ("t", "measured", "fitted")
     shots = [{k: v for k, v in rec.items() if k not in curves} for rec in cal.shots]
@@ -45,7 +50,19 @@ def summary(cal, spec, problem, shots_file: str, files=()) -> dict:
         "parameters": params,
         "correlation": {"names": cal.names, "matrix": cal.correlation.tolist()},
         "condition_number": cal.condition_number,
+        "interval_method": cal.interval_method,
+        "identified_rule": cal.identified_rule,
         "not_identified": cal.reasons,
+        "directions": cal.directions,
+        "power_law": cal.power_law,
+        "identifiability": cal.identifiability,
+        "noise": cal.noise,
+        "misfit": {
+            "flagged": cal.misfit_ratio is not None,
+            "ratio": cal.misfit_ratio,
+            "sentence": cal.misfit_text,
+            "blocks": cal.misfit,
+        },
         "shots": shots,
         # the rms over every shot's channels of their nrmse after the fit
         "residual_rms": _rms([v for sh in shots for v in sh["nrmse_after"].values()]),
@@ -156,6 +173,9 @@ def report_md(s: dict) -> str:
     lacking = "\n".join(f"- **{w}**" for w in s["not_identified"]) or "- none: every value is"
     if not s["not_identified"]:
         lacking += " identified by these shots"
+    misfit = s["misfit"]["sentence"]
+    misfit = f"**Misfit: {misfit}.**" if misfit else "The residual is the records' noise."
+    determined = "\n".join(f"- {line}" for line in s["identifiability"])
     return (
         f"""# Calibration from measured shots: {s["shots_file"]}
 
@@ -171,6 +191,14 @@ normalized by its own peak; residual rms {s["residual_rms"] * 100:.3g} % of the 
 ## What the shots could not separate
 
 {lacking}
+
+Intervals: {s["interval_method"]}. Identified: {s["identified_rule"]}.
+
+{misfit}
+
+### What the shots determine
+
+{determined}
 
 ## Shots
 
