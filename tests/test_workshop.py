@@ -60,30 +60,111 @@ def test_report_md_and_html_show_one_machining_table(rebuilt):
         assert float(r[2]) == pytest.approx(d, abs=1e-3)
 
 
-def test_the_drawing_has_the_tables_dimensions_tolerance_and_title(rebuilt):
+def dimension_texts(msp) -> list[tuple[object, str]]:
+    """(dimension, the text a CAD viewer draws for it: its block's MTEXT, plain)."""
+    out = []
+    for dim in msp.query("DIMENSION"):
+        texts = [e.plain_text() for e in dim.get_geometry_block() if e.dxftype() == "MTEXT"]
+        assert len(texts) == 1, texts
+        out.append((dim, texts[0]))
+    return out
+
+
+def test_every_dimension_reads_as_the_machining_table(rebuilt):
+    """The text drawn for every dimension is its measurement (DIMLFAC 1, or 1/k in the
+    detail view) and the machining table's value to its decimals: a station's position
+    from datum A, or a diameter (with the tolerance band); every key station is
+    dimensioned, and the station table on the sheet is the machining table."""
+    from shockopt.output.machining import key_stations
+
     doc = ezdxf.readfile(rebuilt / "shaft.dxf")
     assert doc.header["$INSUNITS"] == 4  # mm
     msp = doc.modelspace()
-    dims = msp.query("DIMENSION")
-    linear = [d for d in dims if d.dimtype == 0]  # rotated linear: the diameters
-    ordinate = [d for d in dims if d.dimtype & 6 == 6]
     md = md_rows((rebuilt / "report.md").read_text())
-    assert len(linear) == len(md) == len(ordinate)
-    shown = sorted(round(d.get_measurement(), 3) for d in linear)
-    assert shown == sorted(float(r[2]) for r in md)  # the table's diameters
+    stations_mm, diameters = {r[0] for r in md}, {r[2] for r in md}
     tol = json.loads((rebuilt.parent / "tolerance/summary.json").read_text())["machining"]
     lo, hi = tol["diameter_m"]
-    for d in linear:
-        ov = d.override()
-        assert ov.get("dimtol") == 1
-        assert ov.get("dimtp") == pytest.approx(hi * 1e3) and ov.get("dimtm") == pytest.approx(
-            -lo * 1e3
-        )
-    texts = " ".join(t.dxf.text for t in msp.query("TEXT"))
+    shown_positions = []
+    for dim, text in dimension_texts(msp):
+        factor = dim.override().get("dimlfac") or dim.get_dim_style().dxf.dimlfac
+        measured = dim.get_measurement()
+        if dim.dimtype == 6 and dim.dxf.dimtype & 64:  # an ordinate in x: a position
+            value = f"{abs(measured[0]) * factor:.3f}"
+            assert text == value and value in stations_mm, (text, value)
+            shown_positions.append(value)
+            continue
+        if dim.dimtype == 6:  # an ordinate in y: a diameter (DIMLFAC 2/k)
+            measured = measured[1]
+        value = f"{abs(measured) * factor:.3f}"
+        number = re.match(r"Ø(\d+\.\d+)", text)
+        assert number and number.group(1) == value and value in diameters, (text, value)
+        if dim.dimtype == 0:  # the main view's diameters carry the tolerance band
+            assert text.endswith(f"{hi * 1e3:+.3f}^{lo * 1e3:+.3f}"), text
+    prof = np.loadtxt(rebuilt / "profile.csv", delimiter=",", skiprows=1)
+    summary = json.loads((rebuilt / "summary.json").read_text())
+    key = key_stations(prof[:, 0], prof[:, 1], summary["profile_reached_stroke_m"])
+    assert {f"{k * 1e3:.3f}" for k in key} <= set(shown_positions)
+    texts = [t.dxf.text for t in msp.query("TEXT")]
+    table = list(zip(texts, texts[1:], strict=False))
+    for r in md:  # each row drawn as (station, diameter)
+        assert (r[0], r[2]) in table, r
     sha = __import__("hashlib").sha256((rebuilt / "profile.csv").read_bytes()).hexdigest()
-    for word in ("DATUM A", "CORE SHAFT: reference", "shockopt", sha, "UNITS: mm",
+    joined = " ".join(texts)
+    for word in ("DATUM A", "CORE SHAFT: reference", "shockopt", sha, "UNITS: mm", "DETAIL B",
                  f"{lo * 1e3:+.3f} / {hi * 1e3:+.3f} mm", "date: 20"):  # fmt: skip
-        assert word in texts, word
+        assert word in joined, word
+
+
+@pytest.fixture(scope="module", params=["reference", "robust", "codesign"])
+def drawn(request, tmp_path_factory) -> Path:
+    """A shipped design's drawing, made again by its report."""
+    base = tmp_path_factory.mktemp("drawn") / "design"
+    shutil.copytree(ROOT / f"results/{request.param}/design", base)
+    assert main(["report", str(base), "--no-pdf"]) == 0
+    return base
+
+
+def test_no_two_texts_of_the_drawing_overlap(drawn):
+    """The drawing rendered as a CAD viewer does (ezdxf.addons.drawing): the box of every
+    text drawn, those in the dimensions included, overlaps no other's (the reference,
+    the robust part with its 0.6 mm collar at the entry, the co-design)."""
+    from ezdxf.addons.drawing import Frontend, RenderContext
+    from ezdxf.addons.drawing.recorder import Recorder
+
+    recorder = Recorder()
+
+    class TextBoxes(Frontend):
+        boxes: list = []
+
+        def _boxed(self, draw, entity, properties):
+            n = len(recorder.records)
+            draw(entity, properties)
+            new = recorder.records[n:]
+            if new:
+                box = new[0].bbox()
+                for rec in new[1:]:
+                    box.extend(rec.bbox())
+                self.boxes.append((entity.dxftype(), box))
+
+        def draw_text_entity(self, entity, properties):
+            self._boxed(super().draw_text_entity, entity, properties)
+
+        def draw_mtext_entity(self, entity, properties):
+            self._boxed(super().draw_mtext_entity, entity, properties)
+
+    doc = ezdxf.readfile(drawn / "shaft.dxf")
+    front = TextBoxes(RenderContext(doc), recorder)
+    front.boxes = []
+    front.draw_layout(doc.modelspace())
+    boxes = front.boxes
+    assert len(boxes) > 60  # the table, the dimensions, the notes, the title
+    for i, (_, a) in enumerate(boxes):
+        for _, b in boxes[i + 1 :]:
+            overlap = (
+                min(a.extmax.x, b.extmax.x) - max(a.extmin.x, b.extmin.x),
+                min(a.extmax.y, b.extmax.y) - max(a.extmin.y, b.extmin.y),
+            )
+            assert min(overlap) <= 0, (a, b)
 
 
 def test_stations_are_each_once_to_a_micrometre():

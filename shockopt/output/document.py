@@ -170,14 +170,13 @@ def _part_documents(folder, summary, problem, profile, part_hash, machining) -> 
     """The workshop's documents of the part: the drawing (shaft.dxf) written, and the
     machining table's rows and the land's sentence for the reports (output/machining.py)."""
     from shockopt.output.drawing import shaft_dxf
-    from shockopt.output.machining import HEADER, land_sentence, machining_rows, stations
+    from shockopt.output.machining import HEADER, key_stations, land_sentence, machining_rows
 
     prov, name = summary.get("provenance", {}), problem["name"]
     reached = summary.get("profile_reached_stroke_m") or float(profile["stroke_m"][-1])
     radius = float(problem["model"]["gap_radius"]["value"])
     band = machining.get("diameter_m") if machining else None
     s, h, d = profile["stroke_m"], profile["gap_m"], profile["shaft_diameter_m"]
-    at = stations(s, h, min(reached, float(s[-1])))
     title = [
         f"CORE SHAFT: {name}",
         f"problem: {problem.get('source', name)}",
@@ -185,12 +184,12 @@ def _part_documents(folder, summary, problem, profile, part_hash, machining) -> 
         f"shockopt {prov.get('shockopt_version', '?')}, commit {prov.get('git_commit') or '-'}",
         f"profile.csv SHA-256: {part_hash}",
     ]
-    dimensioned = list(zip(at, np.interp(at, s, d), strict=True))
-    shaft_dxf(folder / "shaft.dxf", s, d, title, dimensioned, band)
+    rows = machining_rows(s, h, radius, reached, band, problem["design"].get("recut_table"))
+    table = [(float(r[0]) * 1e-3, float(r[2]) * 1e-3) for r in rows]  # the rows' digits
+    key = key_stations(s, h, min(reached, float(s[-1])))
+    shaft_dxf(folder / "shaft.dxf", s, d, title, table, key, band)
     return {
-        "machining_rows": machining_rows(
-            s, h, radius, reached, band, problem["design"].get("recut_table")
-        ),
+        "machining_rows": rows,
         "machining_header": HEADER,
         "land_text": land_sentence(s, h, radius, reached),
     }

@@ -26,6 +26,25 @@ def stations(s, h, reached: float, step: float = STATION) -> np.ndarray:
     return np.unique(np.round(pos / SHOP) * SHOP)
 
 
+#: a turn of the diameter a lathe program needs is at least this deep (its prominence):
+#: set by the robust part, whose gap rests on its lower bound over 1.7-6 mm with wiggles
+#: of at most 5 um (the shipped parts' diameter tolerances are -63 to +138 um)
+TURN_DEPTH = 10e-6
+
+
+def key_stations(s, h, reached: float) -> np.ndarray:
+    """The stations [m] a lathe program needs, to 1 um: the entry, every turn of the
+    diameter at least TURN_DEPTH deep, the start of the land, the stroke limit."""
+    from scipy.signal import find_peaks
+
+    s, h = np.asarray(s, dtype=float), np.asarray(h, dtype=float)
+    d = 2 * h  # the diameter's turns are the gap's (d = 2 (R_p - h))
+    peaks = [find_peaks(sign * d, prominence=TURN_DEPTH)[0] for sign in (1, -1)]
+    turns = s[np.sort(np.concatenate(peaks))]
+    pos = np.concatenate([[s[0]], turns[turns < reached], [reached, s[-1]]])
+    return np.unique(np.round(pos / SHOP) * SHOP)
+
+
 def machining_rows(s, h, gap_radius: float, reached: float, band=None, old=None) -> list[list[str]]:
     """The table's rows (strings, in HEADER's order).  ``band``: the diameter's tolerance
     (lower, upper) [m], or None.  ``old``: a second cut's shot part ((stroke, gap) rows),
