@@ -187,13 +187,18 @@ def test_the_worked_examples_k_and_n_are_one_combination_and_one_open_direction(
 
 
 def test_a_value_held_fixed_off_its_truth_is_reported_as_a_misfit(tmp_path, run_cli):
-    """The worked example's shots with only the pad's stiffness and damping free (the
-    others at the textbook's): the residual is more than the noise, and the terminal, the
-    summary and the report say that the intervals hold only given the fixed values."""
-    path = write_shots(tmp_path, [(12.0, "a"), (15.0, "a"), (14.0, "b")])
-    path.write_text(
-        path.read_text().replace(f"fit: [{', '.join(FIT)}]", "fit: [pad_stiffness, pad_damping]")
-    )
+    """The worked example's shots (results/calibration/shots) with only the pad's
+    stiffness and damping free (the others at the textbook's): the residual is more than
+    the noise, and the terminal, the summary and the report say that the intervals hold
+    only given the fixed values."""
+    folder = ROOT / "results/calibration/shots"
+    raw = yaml.safe_load((folder / "shots.yaml").read_text())
+    raw["problem"] = str((folder / raw["problem"]).resolve())
+    raw["fit"] = ["pad_stiffness", "pad_damping"]
+    for shot in raw["shots"]:
+        shot["file"], shot["part"] = (str((folder / shot[k]).resolve()) for k in ("file", "part"))
+    path = tmp_path / "shots.yaml"
+    path.write_text(yaml.safe_dump(raw))
     out = tmp_path / "cal"
     code, text, err = run_cli("calibrate", path, "--out", out)
     assert code == 0, err
@@ -243,14 +248,13 @@ def test_force_pressure_and_stroke_channels_calibrate_at_their_own_rates(tmp_pat
 
 def test_a_tdms_shot_with_waveform_timing_calibrates_as_its_csv_twin(tmp_path):
     """The same record as CSV (a time column) and as TDMS (LabVIEW's wf_increment and
-    wf_start_offset, no time channel): the same samples, the same fit (to the fit's own
-    convergence, a few % of the standard error)."""
+    wf_start_offset, no time channel), force, pressure and stroke: the same samples, the
+    same fit (to the fit's own convergence, a few % of the standard error)."""
     from shockopt.jobs.synthetic import write_tdms
 
     rng = np.random.default_rng(5)
-    rec = synthetic_shot(
-        tmp_path, "s1.csv", 14.0, "a", rng, channels=("muzzle_force_N", "pressure_Pa")
-    )
+    every = ("muzzle_force_N", "pressure_Pa", "stroke_m")
+    rec = synthetic_shot(tmp_path, "s1.csv", 14.0, "a", rng, channels=every)
     write_tdms(tmp_path / "s1.tdms", rec)
     head = f"problem: {MACHINE}\nfit: [pad_stiffness, pad_damping]\nstarts: 1\nshots:\n"
     (tmp_path / "csv.yaml").write_text(
@@ -263,6 +267,7 @@ def test_a_tdms_shot_with_waveform_timing_calibrates_as_its_csv_twin(tmp_path):
     for name in ("csv.yaml", "tdms.yaml"):
         spec, problem, (shot,) = load_shots(tmp_path / name)
         assert np.allclose(shot.t, rec["time_s"], rtol=0, atol=1e-12)
+        assert set(shot.channels) == set(every)
         fits.append(calibrate(spec, problem, [shot]))
     a, b = fits
     assert np.all(np.abs(a.values - b.values) < 0.05 * a.std)  # the fit's own tolerance

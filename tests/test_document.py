@@ -62,7 +62,7 @@ def test_the_srs_free_vibration_in_closed_form_is_the_filter_run_on_zeros():
     assert srs(t, y, f[:1], residual_periods=0.0)[0] < 0.6 * srs(t, y, f[:1])[0]
 
 
-def test_the_drawing_is_the_profile_in_millimetres():
+def test_the_drawing_is_the_profile_in_millimetres(tmp_path):
     """shaft.dxf read back: both flanks are (s, +-d/2) of the profile in mm, units mm,
     the datum and the stroke direction are marked."""
     ezdxf = pytest.importorskip("ezdxf")
@@ -70,8 +70,8 @@ def test_the_drawing_is_the_profile_in_millimetres():
 
     s = np.linspace(0, 0.05, 11)
     d = 0.3 + 0.002 * np.sin(60 * s)
-    path = "/tmp/shockopt-test-shaft.dxf"
-    shaft_dxf(path, s, d, ["CORE SHAFT: test"])
+    path = tmp_path / "shaft.dxf"
+    shaft_dxf(path, s, d, ["CORE SHAFT: test"], list(zip(s, d, strict=True)), [s[0], s[-1]])
     doc = ezdxf.readfile(path)
     assert doc.header["$INSUNITS"] == 4
     flanks = [

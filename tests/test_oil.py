@@ -123,3 +123,19 @@ def test_where_no_velocity_meets_the_chart_says_so():
     row = best_velocity(pr, part, 308.15, 10.0, 20.0)
     assert not row["met"] and row["least_nrmse_velocity"] is None
     assert not any(_run(pr, part, 308.15, v)[1] for v in np.arange(12.5, 16.5, 0.1))
+
+
+def test_the_chart_judges_the_limits_on_the_continuous_run():
+    """At 50 degC under tolerance.yaml every velocity that brings the reference part near
+    the target makes the gap change faster than its 5 mm/ms limit: the chart does not
+    call its velocity meeting, and names the broken limit; an independent simulation at
+    that velocity, limits judged, breaks it too."""
+    from shockopt.config.schema import load_problem
+
+    part = _reference_part()
+    pr = load_problem(PART.parents[3] / "problems" / "tolerance.yaml").to_domain()
+    row = best_velocity(pr, part, 323.15, 10.0, 20.0)
+    assert not row["met"] and any("gap rate" in v for v in row["limit_violations"])
+    run = pr.with_model(oil_temperature=323.15, impact_velocity=row["impact_velocity"])
+    sim = simulate_part(run, part, balance=False)
+    assert not sim.summary["limits"]["gap_rate"]["ok"]

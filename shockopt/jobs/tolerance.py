@@ -302,7 +302,8 @@ FINE_POINTS = 51
 def best_velocity(problem: DesignProblem, part: Profile, T: float, lo: float, hi: float) -> dict:
     """At oil temperature T [K]: the impact velocity in [lo, hi] at which the part's
     verified run meets the acceptance (:func:`~shockopt.optimal.candidates.criteria_met`,
-    the problem's; the SRS band aside) with the least nrmse, the verdict first as the
+    the problem's; the SRS band aside) and holds every limit on the continuous run,
+    with the least nrmse, the verdict first as the
     solve policy orders parts.  The least-nrmse velocity (a scan, then golden sections
     to VELOCITY_TOLERANCE) when its run meets; else the velocity nearest it at which
     the run still meets (the scanned velocity that meets nearest it, the scan refined
@@ -317,21 +318,20 @@ def best_velocity(problem: DesignProblem, part: Profile, T: float, lo: float, hi
 
     @cache  # the scan's velocities are asked again for the acceptance
     def metrics(v):
-        try:
-            m = simulate_part(
-                pr.with_model(impact_velocity=float(v)), part, balance=False, limits=False
-            ).metrics
+        try:  # the limits on the continuous run, as a design's verdict judges them
+            sim = simulate_part(pr.with_model(impact_velocity=float(v)), part, balance=False)
         except (SimulationError, ValueError):
             return None
+        m = {**sim.metrics, "limit_violations": sim.summary["limit_violations"]}
         return m if m["ended_by"] in ENDED_OK else None
 
     def fit(v):
         m = metrics(v)
         return np.inf if m is None else m["nrmse"]
 
-    def meets(v):
+    def meets(v):  # every criterion met and every limit held
         m = metrics(v)
-        return m is not None and criteria_met(pr, m)
+        return m is not None and criteria_met(pr, m) and not m["limit_violations"]
 
     grid = np.linspace(lo, hi, SCAN_POINTS)
     fitted, (a, b) = _least(fit, grid)
@@ -348,6 +348,8 @@ def best_velocity(problem: DesignProblem, part: Profile, T: float, lo: float, hi
         "nrmse": best["nrmse"] if best else None,
         "peak_error": best["peak_error"] if best else None,
         "met": met,
+        # the limits the chosen velocity's run breaks (a run that meets breaks none)
+        "limit_violations": best["limit_violations"] if best else [],
         # the least-nrmse velocity, when the chart's is another (the acceptance moved it)
         "least_nrmse_velocity": None if v == fitted else fitted,
         "nrmse_at_own_velocity": own["nrmse"] if own else None,

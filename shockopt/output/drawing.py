@@ -175,7 +175,7 @@ class Sheet:
             [(tip - p(3), y + p(1.2)), (tip, y), (tip - p(3), y - p(1.2))],
             dxfattribs={"layer": "NOTES"},
         )
-        self._text(msp, "STROKE +s", tip + p(2), y - p(NOTE / 2))
+        self._text(msp, "STROKE DIRECTION +s", tip + p(2), y - p(NOTE / 2))
         self._text(
             msp,
             f"DATUM A: s = 0, the station in the orifice at impact (1:{self.N:g})",

@@ -236,6 +236,7 @@ def _chart_csv(path: Path, rows) -> None:
         "meets_acceptance",
         "nrmse_at_own_velocity_percent",
         "at_range_end",
+        "limits_broken",
     ]
     with open(path, "w", newline="") as fh:
         w = csv.writer(fh)
@@ -246,6 +247,7 @@ def _chart_csv(path: Path, rows) -> None:
             vals = [r["oil_temperature_K"] - 273.15, r["consistency"], r["impact_velocity"], *pct]
             cells = ["" if v is None else f"{v:.5g}" for v in vals]
             cells += [r["met"], "" if own is None else f"{own * 100:.5g}", r["at_range_end"]]
+            cells.append("; ".join(r.get("limit_violations", [])))
             w.writerow(cells)
 
 
@@ -307,13 +309,14 @@ def chart_report(r) -> list[str]:
         "For each oil temperature, the impact velocity at which this part's run meets the "
         "acceptance with the least nrmse (the least-nrmse velocity when its run meets; else "
         "the nearest velocity at which it still does; a scan of the range, golden sections "
-        "and bisections to 1 mm/s). 'no' where no velocity of the range meets: the "
-        "velocity is then the least-nrmse one.",
+        "and bisections to 1 mm/s), every limit held on the continuous run. 'no' where no "
+        "velocity of the range meets: the velocity is then the least-nrmse one, and the "
+        "limits its run breaks are named.",
         "",
         "| oil temperature [degC] | K [Pa s^n] | impact velocity [m/s] | nrmse [%] | "
-        "peak error [%] | meets | least-nrmse velocity [m/s] | nrmse at the problem's "
-        "velocity [%] |",
-        "|---:|---:|---:|---:|---:|---|---:|---:|",
+        "peak error [%] | meets | limits | least-nrmse velocity [m/s] | nrmse at the "
+        "problem's velocity [%] |",
+        "|---:|---:|---:|---:|---:|---|---|---:|---:|",
     ]
     for x in r.chart:
         f = [
@@ -325,8 +328,10 @@ def chart_report(r) -> list[str]:
             v += " (range end)"
         fitted = x["least_nrmse_velocity"]
         moved = "-" if fitted is None else f"{fitted:.3f}"
+        broken = "; ".join(x.get("limit_violations", [])).replace("|", "\\|") or "hold"
         lines.append(
             f"| {x['oil_temperature_K'] - 273.15:.1f} | {x['consistency']:.4g} | "
-            f"{v} | {f[0]} | {f[1]} | {'yes' if x['met'] else 'no'} | {moved} | {f[2]} |"
+            f"{v} | {f[0]} | {f[1]} | {'yes' if x['met'] else 'no'} | {broken} | {moved} | "
+            f"{f[2]} |"
         )
     return lines

@@ -137,12 +137,16 @@ class TargetCurve:
 
     def corridor_excursion(self, t, F) -> float | None:
         """How far the force history (t, F) leaves the corridor: the largest distance
-        outside it at the history's samples, as a fraction of the peak (0: inside; None:
-        the target has no corridor)."""
+        outside it at the history's samples and at the corridor's own knots between them
+        (the history linear there), as a fraction of the peak (0: inside; None: the
+        target has no corridor)."""
         if self.corridor is None:
             return None
-        lo, hi = self.corridor_at(t)
-        F = np.asarray(F, float)
+        t, F = np.asarray(t, float), np.asarray(F, float)
+        tc = self.corridor_bounds[0]
+        at = np.union1d(t, tc[(tc > t[0]) & (tc < t[-1])])
+        F = np.interp(at, t, F)
+        lo, hi = self.corridor_at(at)
         return float(max(0.0, (F - hi).max(), (lo - F).max()) / self.peak)
 
     def rise_rate(self, window: float) -> tuple[float, float, float]:
