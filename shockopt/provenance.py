@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import datetime as dt
 import hashlib
+import os
 import subprocess
 from importlib import metadata
 from pathlib import Path
@@ -18,8 +19,21 @@ def version() -> str:
 
 
 def git_commit() -> str | None:
-    """The commit of the source checkout this package runs from (None when installed
-    from a wheel or git is absent); ``+modified`` when its files differ from it."""
+    """The commit of the source checkout this package runs from, ``+modified`` when its
+    files differ from it; installed (pip install .), the commit its build recorded
+    (setup.py writes shockopt/_build.py); None when neither knows."""
+    return _checkout_commit() or _built_commit()
+
+
+def _built_commit() -> str | None:
+    try:
+        from shockopt._build import COMMIT
+    except ImportError:
+        return None
+    return COMMIT
+
+
+def _checkout_commit() -> str | None:
     here = Path(__file__).resolve().parent
     try:
         head = subprocess.run(
@@ -52,9 +66,18 @@ def sha256(path: Path) -> str:
     return h.hexdigest()
 
 
+def shown_path(path) -> str:
+    """A file's path as a result records it: relative to the working folder, so that
+    a result names no machine's folders (a file's identity is its hash); a name that is
+    no file (the built-in reference problem) as it is."""
+    if not Path(path).exists():
+        return str(path)
+    return Path(os.path.relpath(Path(path).resolve(), Path.cwd())).as_posix()
+
+
 def file_entry(path: Path) -> dict:
-    """A file as the provenance lists it: its absolute path, SHA-256 and size."""
-    return {"path": str(path.resolve()), "sha256": sha256(path), "bytes": path.stat().st_size}
+    """A file as the provenance lists it: its path (shown_path), SHA-256 and size."""
+    return {"path": shown_path(path), "sha256": sha256(path), "bytes": Path(path).stat().st_size}
 
 
 def input_files(problem) -> list[dict]:

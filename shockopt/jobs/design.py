@@ -40,6 +40,7 @@ from shockopt.optimal.solve_log import SolveLog
 from shockopt.optimal.strategy import solve_optimal
 from shockopt.physics.parameters import free_key
 from shockopt.physics.shaft import Profile, machined_profile
+from shockopt.provenance import shown_path
 from shockopt.reverse import ReverseDesign, reverse_design
 from shockopt.simulation.simulate import SimulationError
 from shockopt.simulation.trajectory import Trajectory
@@ -149,7 +150,7 @@ class DesignResult:
             self.compared = {"file": str(path), "error": str(e)}
             return
         self.compared = {
-            "file": str(Path(path).resolve()),
+            "file": shown_path(path),
             "sha256": sha256(Path(path)),
             "label": f"{path}, verified",
             "verified": sim.metrics,

@@ -37,6 +37,7 @@ from shockopt.config.schema import (
 from shockopt.config.units import short, to_si
 from shockopt.folders import atomic_dir, write_json
 from shockopt.plotting import MN, MS
+from shockopt.provenance import shown_path
 from shockopt.simulation.simulate import Gap, SimulationError, simulate
 
 #: duration_s is the pulse at simulation.pulse_threshold of the peak; closing_speed_zero_s
@@ -182,7 +183,7 @@ class SweepResult:
         return {
             "study": s.name,
             "description": s.description,
-            "base": str(self.base.source),
+            "base": shown_path(self.base.source),
             "points": len(self.rows),
             "failed": self.failed,
             "rows": self.rows,
