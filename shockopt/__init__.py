@@ -8,7 +8,7 @@ line starts fast)::
     result = shockopt.design(problem)          # DesignResult
     result.verified.metrics["nrmse"], result.profile.stroke_m
     traj = shockopt.simulate(problem, profile=result.profile)   # Trajectory
-    result.save("my-design")
+    result.save("shockopt-runs/my-design")
 
 Packages by role: ``physics`` (the model, once, in CasADi; the parameter table;
 target kinds; the machined part), ``domain`` (the design problem the inner layers
@@ -22,18 +22,22 @@ report, result folders), ``jobs`` (``design`` and ``sweep``), ``api`` and ``cli`
 __version__ = "0.1.0"
 
 _API = (
+    "CalibrationResult",
     "DesignProblem",
     "DesignResult",
     "Problem",
     "ProblemError",
     "Profile",
     "SweepResult",
+    "ToleranceResult",
     "Trajectory",
+    "calibrate",
     "design",
     "load_problem",
     "reference_problem",
     "simulate",
     "sweep",
+    "tolerance",
 )
 __all__ = [*_API, "__version__"]
 

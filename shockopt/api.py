@@ -12,7 +12,7 @@ Example
 >>> traj = shockopt.simulate(problem, profile=result.profile)
 >>> traj.metrics["nrmse"] == result.verified.metrics["nrmse"]
 True
->>> result.save("my-design")               # the folder the command line writes
+>>> result.save("shockopt-runs/my-design")  # the folder the command line writes
 
 Everything is SI.  Bad input raises :class:`shockopt.ProblemError` (its text names
 the file, the key and what is allowed); the optimizer not converging is a result
@@ -36,6 +36,7 @@ from shockopt.jobs.design import DesignResult as DesignResult
 from shockopt.jobs.design import design as design
 from shockopt.jobs.sweep import SweepResult as SweepResult
 from shockopt.jobs.sweep import load_study, run_sweep
+from shockopt.jobs.tolerance import ToleranceResult as ToleranceResult
 from shockopt.physics.shaft import Profile as Profile
 from shockopt.simulation.metrics import simulation_metrics
 from shockopt.simulation.simulate import Gap
@@ -62,6 +63,18 @@ def _length(value, name: str) -> float:
         except Exception:  # noqa: BLE001 - pint's dimensionality error, of any registry
             raise ProblemError(f"{name}: {value} is not a length; {hint}") from None
     raise ProblemError(f"{name}: {value!r} has no unit (it would be metres); {hint}")
+
+
+def _within_gap_bounds(problem: DesignProblem, h: float, name: str) -> float:
+    """A constant gap [m] inside the problem's gap bounds (design.gap_min, gap_max), as
+    the command line's --gap; else ProblemError naming them."""
+    lo, hi = problem.design.gap_min, problem.design.gap_max
+    if not lo <= h <= hi:
+        raise ProblemError(
+            f"{name}: {h * 1e3:.6g} mm is outside the problem's gap bounds "
+            f"{lo * 1e3:g}-{hi * 1e3:g} mm (design.gap_min, design.gap_max)"
+        )
+    return h
 
 
 def simulate(
@@ -103,9 +116,13 @@ def simulate(
     if len(given) > 1:
         raise ValueError("give at most one of gap, gap_m, profile, schedule")
     if gap_m is not None:
-        g = Gap.constant(float(gap_m))
+        g = Gap.constant(_within_gap_bounds(problem, float(gap_m), "gap_m"))
     elif gap is not None:
-        g = gap if isinstance(gap, Gap) else Gap.constant(_length(gap, "gap"))
+        g = (
+            gap
+            if isinstance(gap, Gap)
+            else Gap.constant(_within_gap_bounds(problem, _length(gap, "gap"), "gap"))
+        )
     elif profile is not None:
         table = profile.as_table() if isinstance(profile, Profile) else profile
         g = Gap.profile(*map(np.asarray, table))
@@ -143,6 +160,105 @@ def sweep(study: str | Path, jobs: int = 1) -> SweepResult:
     """
     spec, base = load_study(study)
     return run_sweep(spec, base, study, jobs=jobs)
+
+
+def _profile(part) -> Profile:
+    """A Profile from a Profile, a (stroke_m, gap_m) pair or a profile CSV's path."""
+    if isinstance(part, Profile):
+        return part
+    if isinstance(part, str | Path):
+        from shockopt.config.schema import read_table
+
+        data, _ = read_table(Path(part), ("stroke_m", "gap_m"), "gap", ("shaft_diameter_m",))
+        s, h = data[:, 0], data[:, 1]
+    else:
+        s, h = (np.asarray(v, dtype=float) for v in part)
+    return Profile(s, h, reached_m=float(s[-1]))
+
+
+def tolerance(problem: Problem, profile, *, samples=None, seed=None, workers=None):
+    """The tolerance analysis of a machined part under the problem's ``tolerances:``
+    (the command ``shockopt tolerance``).
+
+    Parameters
+    ----------
+    problem : Problem
+        With a ``tolerances:`` block (inputs, acceptance, samples, seed).
+    profile : Profile, (stroke_m, gap_m) or path
+        The part: a design's ``result.profile``, arrays, or a profile.csv.
+    samples, seed : int, optional
+        Replace the file's.
+    workers : int, optional
+        Dask workers of the local cluster (default: the machine's cores).
+
+    Returns
+    -------
+    ToleranceResult
+        ``yield_fraction``, ``rows`` (one per sample, SI), ``summary()``, ``save(folder)``.
+    """
+    from shockopt.config.tolerances import TolerancesSpec
+    from shockopt.jobs.tolerance import run_tolerance
+
+    if problem.tolerances is None:
+        raise ProblemError(f"{problem.source}: tolerances: no tolerances: block")
+    update = {k: v for k, v in (("samples", samples), ("seed", seed)) if v is not None}
+    if update:
+        from pydantic import ValidationError
+
+        try:
+            spec = TolerancesSpec.model_validate({**problem.tolerances.model_dump(), **update})
+        except ValidationError as e:
+            err = e.errors()[0]
+            raise ProblemError(f"{err['loc'][0]}: {err['msg']}") from None
+        problem = problem.model_copy(update={"tolerances": spec})
+    return run_tolerance(problem, _profile(profile), workers)
+
+
+class CalibrationResult:
+    """A calibration (``shockopt.calibrate``): ``values`` and ``ci95`` by name (SI),
+    ``fit`` (the full :class:`~shockopt.jobs.calibrate.Calibration`), ``summary()``,
+    ``save(folder)`` (the folder the command line writes, written whole)."""
+
+    def __init__(self, fit, spec, problem, shots_file: Path):
+        self.fit, self.spec, self.problem, self.shots_file = fit, spec, problem, shots_file
+        self.values = dict(zip(fit.fit, (float(v) for v in fit.values), strict=False))
+        self.ci95 = {k: tuple(map(float, fit.ci95[i])) for i, k in enumerate(fit.fit)}
+        self.identified = dict(zip(fit.fit, fit.identified, strict=True))
+
+    def __repr__(self) -> str:
+        return f"CalibrationResult({', '.join(f'{k}={v:.5g}' for k, v in self.values.items())})"
+
+    def summary(self) -> dict:
+        from shockopt.output.calibration import summary
+
+        base = self.shots_file.parent
+        files = sorted({str(base / f) for sh in self.spec.shots for f in (sh.file, sh.part)})
+        return summary(self.fit, self.spec, self.problem.to_domain(), str(self.shots_file), files)
+
+    def save(self, folder) -> Path:
+        from shockopt.folders import atomic_dir
+        from shockopt.output import calibration
+
+        with atomic_dir(Path(folder)) as tmp:
+            problem_path = self.shots_file.parent / self.spec.problem
+            dom = self.problem.to_domain()
+            calibration.write(tmp, self.fit, self.spec, dom, str(self.shots_file), problem_path)
+        return Path(folder)
+
+
+def calibrate(shots: str | Path) -> CalibrationResult:
+    """Fit model values to measured shots of known parts (the command ``shockopt
+    calibrate``; docs/calibrate.md): the values, their intervals on filtered, coloured
+    records, what the shots determine and whether the residual is the noise.
+
+    >>> cal = shockopt.calibrate("results/calibration/shots/shots.yaml")   # doctest: +SKIP
+    >>> cal.values["pad_stiffness"], cal.ci95["pad_stiffness"]              # doctest: +SKIP
+    """
+    from shockopt.config.shots import load_shots
+    from shockopt.jobs.calibrate import calibrate as fit
+
+    spec, problem, records = load_shots(shots)
+    return CalibrationResult(fit(spec, problem, records), spec, problem, Path(shots))
 
 
 __all__ = list(_API)  # the names the package exports (shockopt/__init__.py)

@@ -145,7 +145,7 @@ def test_readme_python_example_runs(tmp_path, monkeypatch):
     block = re.search(r"<!-- test: python example -->\n```python\n(.*?)```", text, re.S)
     assert block, "README.md has no python example marked for this test"
     monkeypatch.chdir(PKG.parent)
-    code = block.group(1).replace('"my-design"', repr(str(tmp_path / "my-design")))
+    code = block.group(1).replace('"shockopt-runs/my-design"', repr(str(tmp_path / "my-design")))
     scope = {}
     exec(compile(code, "README.md", "exec"), scope)  # noqa: S102 - our own README
     assert (tmp_path / "my-design" / "profile.csv").exists()

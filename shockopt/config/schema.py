@@ -272,8 +272,21 @@ class Problem(_Strict):
         return domain_of(self)
 
     def with_model(self, **changes) -> Problem:
-        """A copy with some model values replaced (SI), re-validated."""
-        model = ModelSpec(**{**self.model.model_dump(), **changes})
+        """A copy with some model values replaced (SI), re-validated; a bad value raises
+        ProblemError naming the problem, the key (model.<name>) and what is allowed, as
+        the file's own errors do."""
+        unknown = sorted(set(changes) - set(ModelSpec.model_fields))
+        if unknown:
+            raise ProblemError(
+                f"{self.source}: model.{unknown[0]}: not a model value; allowed: "
+                f"{', '.join(ModelSpec.model_fields)}"
+            )
+        try:
+            model = ModelSpec(**{**self.model.model_dump(), **changes})
+        except ValidationError as e:
+            first = e.errors()[0]
+            where = ".".join(["model", *(_key(p) for p in first["loc"])])
+            raise ProblemError(f"{self.source}: {where}: {first['msg']}") from None
         return self.model_copy(update={"model": model})
 
 

@@ -21,6 +21,26 @@ def _column(name: str, unit: str) -> str:
     return f"{name}_{unit.replace('/', '_')}" if unit else name
 
 
+#: a column's SI suffix -> (engineering unit, factor): what a plot's axis shows
+_DISPLAY = (
+    ("_m_s", "m/s", 1.0),
+    ("_Pa", "MPa", 1e-6),
+    ("_N", "MN", 1e-6),
+    ("_m", "mm", 1e3),
+    ("_K", "K", 1.0),
+    ("_s", "ms", 1e3),
+    ("_kg", "kg", 1.0),
+)
+
+
+def _display(name: str) -> tuple[str, str, float]:
+    """(label, engineering unit, factor from SI) of a column name."""
+    for suffix, unit, factor in _DISPLAY:
+        if name.endswith(suffix):
+            return name[: -len(suffix)].replace("_", " "), unit, factor
+    return name.replace("_", " "), "-", 1.0
+
+
 @dataclass
 class Trajectory:
     """One event: states x (N, nx) and the forces on the times t (all SI).
@@ -90,7 +110,33 @@ class Trajectory:
         write_csv(path, self.columns())
 
     def plot(self, path, curve=None, label: str | None = None, title: str = "") -> None:
-        """The muzzle force against time as PNG; the target ``curve`` dashed."""
+        """As PNG: the muzzle force against time, the target ``curve`` dashed; or, with
+        ``curve`` a channel's name (``"pressure_Pa"``) or a list of names of one unit,
+        those channels against time in engineering units (``self.columns()``'s names)."""
         from shockopt.plotting import force_plot
 
-        force_plot(path, curve, [(label or self.kind, self.t, self.F_n)], title)
+        if curve is None or not isinstance(curve, str | list | tuple):
+            force_plot(path, curve, [(label or self.kind, self.t, self.F_n)], title)
+        else:
+            self._plot_channels(
+                path, [curve] if isinstance(curve, str) else list(curve), label, title
+            )
+
+    def _plot_channels(self, path, names: list[str], label, title) -> None:
+        from shockopt.plotting import panels_plot
+
+        cols = self.columns()
+        unknown = [n for n in names if n not in cols]
+        if unknown:
+            raise ValueError(f"{unknown[0]}: not a channel; allowed: {', '.join(cols)}")
+        shown = [_display(n) for n in names]
+        units = {unit for _, unit, _ in shown}
+        if len(units) > 1:
+            raise ValueError(f"channels of one unit on one plot, got {sorted(units)}")
+        lines = [
+            (label if label and len(names) == 1 else what, self.t * 1e3, cols[n] * f, "-")
+            for n, (what, _, f) in zip(names, shown, strict=True)
+        ]
+        ylabel = f"{' / '.join(what for what, _, _ in shown)} [{units.pop()}]"
+        panel = {"xlabel": "Time [ms]", "ylabel": ylabel, "lines": lines, "legend": True}
+        panels_plot(path, [panel], title or f"{self.kind}: {', '.join(names)}")
