@@ -464,3 +464,60 @@ def test_mutated_simulate_command_lines_keep_the_contract(args):
                 assert code == 2 and "error:" in err.getvalue()
     assert code in (0, 2, 3, 4), err.getvalue()
     assert "Traceback" not in err.getvalue()
+
+
+# ------------------------------------------------------------- physical ranges (generated)
+@settings(max_examples=25, deadline=None)
+@given(
+    value=st.floats(min_value=100.001, max_value=1e300, allow_nan=False),
+    unit=st.sampled_from(["m/s", "km/s", "km/h"]),
+)
+def test_an_impact_velocity_beyond_any_launcher_is_refused(value, unit):
+    """Any impact velocity above 100 m/s (in any unit): one message naming the key and
+    the bound, exit 2, before anything is simulated."""
+    factor = {"m/s": 1.0, "km/s": 1e3, "km/h": 1 / 3.6}[unit]
+    with tempfile.TemporaryDirectory() as tmp:
+        f = Path(tmp) / "fast.yaml"
+        f.write_text(f"name: fast\nmodel:\n  impact_velocity: {value / factor!r} {unit}\n")
+        for cmd in ("check", "simulate"):
+            code, _, err = run(cmd, f, *(["--gap", "1 mm"] if cmd == "simulate" else []))
+            assert_contract(code, err, str(f))
+            assert code == 2 and "model.impact_velocity" in err and "100" in err, err
+
+
+@settings(max_examples=25, deadline=None)
+@given(
+    value=st.floats(min_value=1e-15, max_value=0.999e-6),
+    unit=st.sampled_from(["m", "mm", "um", "nm"]),
+)
+def test_a_gap_below_a_micrometre_is_refused_at_once(value, unit):
+    """A constant gap under 1 um, in the file or on the command line: exit 2 naming the
+    key, instead of a simulation of a locked damper that runs for minutes."""
+    factor = {"m": 1.0, "mm": 1e-3, "um": 1e-6, "nm": 1e-9}[unit]
+    text = f"{value / factor!r} {unit}"
+    with tempfile.TemporaryDirectory() as tmp:
+        f = Path(tmp) / "tight.yaml"
+        f.write_text(f"name: tight\ngap: {text}\n")
+        code, _, err = run("simulate", f)
+        assert_contract(code, err, str(f))
+        assert code == 2 and "gap.constant" in err, err
+        code, _, err = run("simulate", ROOT / "problems/reference.yaml", "--gap", text)
+        assert code == 2 and "--gap" in err, err
+
+
+@settings(max_examples=15, deadline=None)
+@given(depth=st.integers(4, 9), fan=st.integers(6, 12))
+def test_an_alias_bomb_of_any_shape_is_refused_naming_the_file(depth, fan):
+    """Nested anchors that expand to more than 100000 values, of any depth and fan-out:
+    refused, the file named, at once."""
+    if fan**depth <= 100_000:
+        depth = 8
+    lines = [f"a0: &a0 [{', '.join(['1'] * fan)}]"]
+    for i in range(1, depth):
+        lines.append(f"a{i}: &a{i} [{', '.join([f'*a{i - 1}'] * fan)}]")
+    with tempfile.TemporaryDirectory() as tmp:
+        f = Path(tmp) / "bomb.yaml"
+        f.write_text("\n".join(lines) + f"\nmodel: {{friction: *a{depth - 1}}}\n")
+        code, _, err = run("check", f)
+        assert_contract(code, err, str(f))
+        assert code == 2 and "refused" in err and "aliases" in err, err

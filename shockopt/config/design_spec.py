@@ -13,7 +13,7 @@ from pydantic import (
 )
 
 from shockopt.config.basics import _short, _table
-from shockopt.config.fields import Q
+from shockopt.config.fields import MIN_GAP, Q
 from shockopt.config.fields import StrictModel as _Strict
 from shockopt.config.target_spec import _wrap
 from shockopt.config.units import to_si
@@ -29,7 +29,7 @@ class Bounds(_Strict):
 class DesignSpec(_Strict):
     """What the design must satisfy (bounds and constraints) and what it may change."""
 
-    gap_min: Q("m", gt=0) = 0.2e-3
+    gap_min: Q("m", ge=MIN_GAP) = 0.2e-3
     gap_max: Q("m", gt=0) = 12e-3
     gap_rate_limit: Q("m/s", gt=0) = 5.0  # |dh/dt|; 5 m/s = 5 mm/ms
     stroke_limit: Q("m", gt=0) = 0.1  # 120 mm fixed block - 80 mm moving block... assumed

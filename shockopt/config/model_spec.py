@@ -11,7 +11,7 @@ from pydantic import (
 )
 
 from shockopt.config.basics import _short
-from shockopt.config.fields import Q, Temperature
+from shockopt.config.fields import MAX_IMPACT_VELOCITY, Q, Temperature
 from shockopt.config.fields import StrictModel as _Strict
 from shockopt.config.units import to_si
 from shockopt.domain.machine import MachineValues
@@ -45,7 +45,8 @@ class OilSpec(_Strict):
 class ModelSpec(MachineValues, _Strict):
     """Physical parameters; defaults are the reference values of model.md."""
 
-    impact_velocity: Q("m/s", gt=0) = 15.0  # V0, paper 5.1
+    # V0, paper 5.1; at most MAX_IMPACT_VELOCITY: beyond any launcher of a shock simulator
+    impact_velocity: Q("m/s", gt=0, le=MAX_IMPACT_VELOCITY) = 15.0
     recoil_mass: Q("kg", gt=0) = 2500.0  # m_C, assumption
     moving_mass: Q("kg", gt=0) = 500.0  # m_v, assumption (split of 6900 kg)
     fixed_mass: Q("kg", gt=0) = 6400.0  # m_f, assumption

@@ -16,7 +16,7 @@ from pydantic import (
 )
 
 from shockopt.config.basics import _table
-from shockopt.config.fields import Q
+from shockopt.config.fields import MIN_GAP, Q
 from shockopt.config.fields import StrictModel as _Strict
 from shockopt.physics import targets
 
@@ -180,7 +180,7 @@ TARGET_KINDS = tuple(TARGET_CLASSES)
 class GapSpec(_Strict):
     """Exactly one of: a constant gap, a schedule h(t), a core-shaft profile h(s)."""
 
-    constant: Q("m", gt=0) | None = None
+    constant: Q("m", ge=MIN_GAP) | None = None
     schedule: str | None = None  # CSV: time_s, gap_m
     profile: str | None = None  # CSV: stroke_m, gap_m (and shaft_diameter_m, checked)
     table: Any = None  # filled on load

@@ -56,6 +56,10 @@ def read_text(path: Path, what: str = "file") -> str:
     return text
 
 
+class _Refused(yaml.YAMLError):
+    """Valid YAML that shockopt refuses to expand (its aliases would be too many values)."""
+
+
 class _StrictLoader(yaml.SafeLoader):
     """SafeLoader without duplicate keys, with a depth limit and a limit on the size
     its aliases expand to."""
@@ -65,10 +69,9 @@ class _StrictLoader(yaml.SafeLoader):
     def get_single_node(self):
         node = super().get_single_node()
         if node is not None and _expanded_size(node, {}) > MAX_VALUES:
-            raise yaml.MarkedYAMLError(
-                problem=f"its anchors and aliases (&name, *name) expand to more than "
-                f"{MAX_VALUES} values (an alias bomb?); share fewer or smaller blocks",
-                problem_mark=node.start_mark,
+            raise _Refused(
+                f"its anchors and aliases (&name, *name) expand to more than {MAX_VALUES} "
+                "values (an alias bomb?); share fewer or smaller blocks"
             )
         return node
 
@@ -130,6 +133,8 @@ def read_yaml_mapping(path: Path, keys: str) -> dict:
     text = read_text(path, "file")
     try:
         raw = yaml.load(text, Loader=_StrictLoader)  # noqa: S506 (a SafeLoader subclass)
+    except _Refused as e:
+        raise InputFileError(f"{label}: refused: {e}") from None
     except yaml.YAMLError as e:
         mark = getattr(e, "problem_mark", None)
         where = f" (line {mark.line + 1}, column {mark.column + 1})" if mark else ""
