@@ -2,11 +2,15 @@
 
 from __future__ import annotations
 
+import contextlib
+import io
 import json
 from pathlib import Path
 
 import numpy as np
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 from shockopt.config.schema import load_problem, validate
 from shockopt.domain.problem import as_domain
@@ -453,3 +457,42 @@ def test_collocation_coefficients_equal_casadis(scheme, degree):
     mine = collocation_coefficients(np.array([0.0, *tau]))
     for a, b in zip(mine, ca.collocation_coeff(tau), strict=True):
         np.testing.assert_allclose(a.reshape(np.array(b).shape), np.array(b), rtol=0, atol=1e-13)
+
+
+def test_the_damper_energy_estimate_is_the_verified_runs_dissipation():
+    """The stroke check's E_d from the target alone (momentum, the cannon's work, the
+    pad's damping) against the energy the reference part's verified run dissipates in
+    its damper (summary.json's adequacy, an independent quadrature of F_DM V): within
+    5 %."""
+    from shockopt.config.schema import Problem
+    from shockopt.optimal.attainability import damper_energy
+
+    pr = Problem().to_domain()
+    m = pr.model
+    vals = {k: getattr(m, k) for k in ("impact_velocity", "pad_stiffness", "pad_damping")}
+    verified = json.loads((ROOT / "results/reference/design/summary.json").read_text())
+    dissipated = verified["adequacy"]["dissipated_energy_J"]
+    assert damper_energy(pr, vals) == pytest.approx(dissipated, rel=0.05)
+
+
+@settings(max_examples=10, deadline=None)
+@given(limit=st.floats(0.1, 10.0))
+def test_a_stroke_limit_below_what_the_energy_needs_exits_3_before_any_solve(limit):
+    """Any stroke limit under the ~11 mm the reference's 201 kJ need at the 250 MPa
+    limit's force: check names the stroke, its estimate and the fix, exit 3, in about a
+    second (no solve)."""
+    import tempfile
+    import time
+
+    from shockopt.cli import main
+
+    with tempfile.TemporaryDirectory() as tmp:
+        f = Path(tmp) / "short.yaml"
+        f.write_text(f"name: short\ndesign:\n  stroke_limit: {limit!r} mm\n")
+        t0 = time.perf_counter()
+        out = io.StringIO()
+        with contextlib.redirect_stdout(out):
+            code = main(["check", str(f)])
+        assert code == 3 and time.perf_counter() - t0 < 10
+        text = out.getvalue()
+        assert "stroke: FAILS" in text and "mm of stroke" in text and "design.stroke_limit" in text

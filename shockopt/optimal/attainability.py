@@ -9,7 +9,12 @@ rise      the pad force rises at most at about k_p V0 (+ the c_p V0 step):
           by the target's time to peak the pad must be able to reach
           ``RISE_FRACTION`` of the target's peak;
 pressure  the damper carries about m_f / M of the peak force: its chamber
-          pressure must stay under ``design.pressure_limit``.
+          pressure must stay under ``design.pressure_limit``;
+stroke    the damper dissipates about E_d = M V0^2 / 2 - M V_f^2 / 2 - W_C - E_pad
+          (V_f = V0 - I / M the shock mass's speed after the target's impulse I, W_C the
+          work the target force does on the cannon, E_pad the pad damping's share); at
+          most at the pressure limit's force p_max A_p, that takes a stroke of at least
+          E_d / (p_max A_p), which must fit ``design.stroke_limit``.
 """
 
 from __future__ import annotations
@@ -44,7 +49,8 @@ def check_target(problem: DesignProblem, params: dict | None = None) -> list[Che
     vals = {k: getattr(m, k) for k in ("impact_velocity", "moving_mass")}
     vals.update({k: getattr(m, k) for k in ("pad_stiffness", "pad_damping")})
     vals.update(params or {})
-    return [check_impulse(problem, vals), check_rise(problem, vals), check_pressure(problem, vals)]
+    checks = (check_impulse, check_rise, check_pressure, check_stroke)
+    return [check(problem, vals) for check in checks]
 
 
 def check_impulse(problem: DesignProblem, vals: dict) -> Check:
@@ -103,4 +109,46 @@ def check_pressure(problem: DesignProblem, vals: dict) -> Check:
         f"{p_need * 1e-6:.4g} MPa; the limit is {d.pressure_limit * 1e-6:.4g} MPa",
         "raise design.pressure_limit, enlarge the piston area (cylinder_radius, rod_radius) "
         "or lower the target peak",
+    )
+
+
+def damper_energy(problem: DesignProblem, vals: dict) -> float:
+    """E_d [J]: what the damper must dissipate for the muzzle force to follow the target
+    (the stroke check of the module docstring).  The cannon under the target force
+    against its resistance at rest (the recuperator's and friction's; the resistance
+    grows as it recoils, so W_C is if anything overestimated and E_d under-), the pad's
+    damping from the pad's rate F'/k_p."""
+    m, c = problem.model, problem.curve
+    V0, M, m_C = vals["impact_velocity"], m.shock_mass, m.recoil_mass
+    t = c.fine_grid(4000)
+    F = c.force(t)
+    rest = m.recuperator_force + m.friction
+    v1, work = 0.0, 0.0
+    for k in range(1, len(t)):  # the cannon: m_C v1' = F - rest while it moves or is pushed
+        dt, f = t[k] - t[k - 1], 0.5 * (F[k] + F[k - 1])
+        v_new = max(0.0, v1 + (f - rest) * dt / m_C) if (v1 > 0 or f > rest) else 0.0
+        work += f * 0.5 * (v1 + v_new) * dt
+        v1 = v_new
+    V_f = V0 - c.impulse / M
+    pad = vals["pad_damping"] * float(
+        np.trapezoid((np.gradient(F, t) / vals["pad_stiffness"]) ** 2, t)
+    )
+    return 0.5 * M * (V0**2 - V_f**2) - work - pad
+
+
+def check_stroke(problem: DesignProblem, vals: dict) -> Check:
+    """The least stroke the damper needs to dissipate E_d at the pressure limit's force."""
+    m, d = problem.model, problem.design
+    A = np.pi * annulus_area({"R_c": m.cylinder_radius, "r_rod": m.rod_radius})
+    force = d.pressure_limit * A
+    E_d = max(damper_energy(problem, vals), 0.0)
+    need = E_d / force
+    return Check(
+        "stroke",
+        need <= d.stroke_limit,
+        f"the damper must dissipate about {E_d * 1e-3:.4g} kJ; at the pressure limit's "
+        f"{force * 1e-6:.4g} MN that takes at least {need * 1e3:.3g} mm of stroke; the stroke "
+        f"limit is {d.stroke_limit * 1e3:.4g} mm",
+        f"allow a stroke of at least {need * 1e3:.3g} mm (design.stroke_limit), raise "
+        "design.pressure_limit or enlarge the piston area, or lower the impact energy",
     )
