@@ -6,13 +6,13 @@ description: machine with consistency, flow_index, pad_stiffness, pad_damping, k
   + exit ~1.0) and a compressible 120 mm oil column of a mineral hydraulic oil (1.6
   GPa at 0 bar, d beta / d p = 7).
 model:
-  kinetic_loss: 1.2002674953559536
-  bulk_modulus: 1900520971.2410166
+  kinetic_loss: 1.200236290007873
+  bulk_modulus: 1900564850.5524473
   bulk_modulus_slope: 7
   oil_column: 120 mm
   oil_density: 870 kg/m^3
   oil_specific_heat: 1.9 kJ/(kg*K)
-  consistency: 0.582972837631307
-  flow_index: 0.8822249757311198
-  pad_stiffness: 560006391.8347223
-  pad_damping: 15048.344158373744
+  consistency: 0.5810744603879877
+  flow_index: 0.8824661896630219
+  pad_stiffness: 559999959.896133
+  pad_damping: 15050.387820321064
