@@ -192,7 +192,7 @@ def cmd_design(args) -> int:
     line = _progress_line() if not args.quiet else None
     with progress.shown_by(line):
         result = design(problem, args.method, allow_violations=args.allow_limit_violations)
-    if line is not None:
+    if line is not None and sys.stderr.isatty():
         print("\r\033[K", end="", file=sys.stderr, flush=True)  # the line gives way
     if compare is not None and result.verified is not None:
         result.compare_profile(args.compare, compare)
@@ -419,6 +419,7 @@ def cmd_tolerance(args) -> int:
 
 
 def cmd_calibrate(args) -> int:
+    from shockopt import progress
     from shockopt.config.shots import load_shots
     from shockopt.folders import atomic_dir
     from shockopt.jobs.calibrate import calibrate
@@ -430,7 +431,10 @@ def cmd_calibrate(args) -> int:
     starts = f"{spec.starts} start{'s' * (spec.starts > 1)}"
     print(f"{path}: fitting {', '.join(spec.fit)} to {len(shots)} shots ({starts})...", flush=True)
     try:
-        cal = calibrate(spec, problem, shots)
+        with progress.shown_by(_progress_line()):
+            cal = calibrate(spec, problem, shots)
+        if sys.stderr.isatty():
+            print("\r\033[K", end="", file=sys.stderr, flush=True)  # the line gives way
     except RuntimeError as e:
         raise Failure(f"{path}: the fit failed: {e}") from None
     with atomic_dir(out) as tmp:
@@ -456,15 +460,19 @@ def cmd_calibrate(args) -> int:
     return EXIT_OK
 
 
+#: a plain progress line at most this often when stderr is no terminal (a log) [s]
+LOG_EVERY = 2.0
+
+
 def _progress_line():
-    """The solve's progress on one line of stderr when it is a terminal (the stage, its
-    iterations, the best verified fit so far), else None."""
+    """The solve's progress on stderr: on a terminal one updating line (the stage, its
+    iterations with the objective and the infeasibility, the best verified fit so far);
+    else a plain line at most every LOG_EVERY seconds, and every finished stage."""
     import os
     import re
+    import time
 
-    if not sys.stderr.isatty():
-        return None
-    best = [None]
+    tty, best, last = sys.stderr.isatty(), [None], [-LOG_EVERY]
 
     def show(text):
         m = re.search(r"verified ([0-9.]+) %", text)
@@ -472,6 +480,12 @@ def _progress_line():
             fit = float(m.group(1))
             best[0] = fit if best[0] is None else min(best[0], fit)
         head = f"best so far {best[0]:.2f} % | " if best[0] is not None else ""
+        if not tty:
+            now = time.monotonic()
+            if m or now - last[0] >= LOG_EVERY:
+                last[0] = now
+                print(f"progress: {head}{text}", file=sys.stderr, flush=True)
+            return
         try:  # the terminal it is printed on
             width = os.get_terminal_size(sys.stderr.fileno()).columns - 1
         except OSError:

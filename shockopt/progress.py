@@ -26,6 +26,16 @@ def say(text: str) -> None:
         _sink(text)
 
 
+def active() -> bool:
+    """Whether anyone listens (a solver's callback skips its work when not)."""
+    return _sink is not None
+
+
+def iteration(label: str, k: int, objective: float, infeasibility: float) -> None:
+    """A solver's iteration: its count, objective and largest constraint violation."""
+    say(f"{label}: iteration {k}, objective {objective:.4g}, infeasibility {infeasibility:.2g}")
+
+
 def stage(entry: dict) -> None:
     """A finished solve stage (strategy's stage record)."""
     if _sink is None:

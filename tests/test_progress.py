@@ -1,6 +1,7 @@
-"""A long design shows its progress on a terminal (the stage, its iterations, the best
-verified fit so far), and nothing of it when the output is not a terminal or with
---quiet.  A real pseudo-terminal, a real process."""
+"""A long design shows its progress: on a terminal one updating line (the stage, each
+solver iteration with its objective and infeasibility, the best verified fit so far);
+into a log plain lines at most every 2 s and every finished stage; nothing with --quiet.
+A real pseudo-terminal, a real process."""
 
 from __future__ import annotations
 
@@ -45,11 +46,38 @@ def test_the_design_shows_its_progress_on_a_terminal_only(tmp_path, quiet):
     args = ["design", "small.yaml", "--out", "d", "--no-pdf"] + (["--quiet"] if quiet else [])
     text = _on_a_terminal(args, tmp_path)
     shown = "best so far" in text and "iterations, verified" in text
-    assert shown != quiet, text
+    iterations = "iteration 3, objective" in text and "infeasibility" in text
+    assert shown != quiet and iterations != quiet, text
 
 
-def test_no_progress_when_the_output_is_not_a_terminal(tmp_path, run_cli):
+def test_into_a_log_the_progress_is_plain_lines_at_most_every_two_seconds(tmp_path, run_cli):
+    """stderr no terminal: 'progress:' lines, no carriage return or escape, each either a
+    finished stage or at least 2 s after the one before; with --quiet none."""
+    import re
+    import time
+
+    from shockopt import cli
+
     (tmp_path / "small.yaml").write_text(SMALL)
-    code, out, err = run_cli("design", tmp_path / "small.yaml", "--out", tmp_path / "d",
-                             "--no-pdf")  # fmt: skip
-    assert code == 0 and "best so far" not in out + err and "\r" not in err
+    stamps = []
+    real_print = print
+
+    def stamped(*args, **kwargs):
+        if kwargs.get("file") is sys.stderr and args and str(args[0]).startswith("progress:"):
+            stamps.append((time.monotonic(), str(args[0])))
+        real_print(*args, **kwargs)
+
+    cli.print = stamped  # the module's own print, timed
+    try:
+        code, out, err = run_cli("design", tmp_path / "small.yaml", "--out", tmp_path / "d",
+                                 "--no-pdf")  # fmt: skip
+    finally:
+        del cli.print
+    assert code == 0 and "\r" not in err and "\033" not in err
+    lines = [ln for ln in err.splitlines() if ln.startswith("progress:")]
+    assert lines and len(lines) == len(stamps)
+    for (t0, _), (t1, text) in zip(stamps, stamps[1:], strict=False):
+        assert re.search(r"verified [0-9.]+ %", text) or t1 - t0 >= cli.LOG_EVERY - 0.01
+    code, out, err = run_cli("design", tmp_path / "small.yaml", "--out", tmp_path / "q",
+                             "--no-pdf", "--quiet")  # fmt: skip
+    assert code == 0 and "progress:" not in err

@@ -27,6 +27,7 @@ from dataclasses import dataclass, field
 import casadi as ca
 import numpy as np
 
+from shockopt import progress
 from shockopt.jobs import calibration_statistics as stats
 from shockopt.jobs.calibration_statistics import Block
 from shockopt.physics.parameters import BY_KEY, NP, PARAM_NAMES
@@ -270,7 +271,9 @@ def _fit_from_starts(models, spec, x0, typical, lo, hi) -> list[dict]:
     start (its cost, evaluations, status and solution, or why CVODES failed)."""
     from scipy.optimize import least_squares
 
-    cache = {}
+    cache, where = {}, {"start": 0, "evaluations": 0}
+    channels = sum(len(m.channels) for m in models)
+    starts = _starts(spec, x0, lo, hi)
 
     def both(u):
         key = u.tobytes()
@@ -278,10 +281,17 @@ def _fit_from_starts(models, spec, x0, typical, lo, hi) -> list[dict]:
             cache.clear()
             r, J, _ = _residuals(models, spec, u * typical)
             cache[key] = (r, J * typical[None, :])
+            where["evaluations"] += 1
+            rms = np.sqrt(float(r @ r) / max(channels, 1)) * 100
+            progress.say(
+                f"calibrate: start {where['start']}/{len(starts)}, evaluation "
+                f"{where['evaluations']}, residual rms {rms:.3g} % of the peaks"
+            )
         return cache[key]
 
     runs = []
-    for start in _starts(spec, x0, lo, hi):
+    for k, start in enumerate(starts, 1):
+        where.update(start=k, evaluations=0)
         try:
             sol = least_squares(
                 lambda u: both(u)[0],

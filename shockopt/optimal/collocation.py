@@ -50,6 +50,7 @@ from shockopt.optimal.base import (
 )
 from shockopt.optimal.candidates import with_params
 from shockopt.optimal.formulation import PATH_CONSTRAINTS, Formulation
+from shockopt.optimal.iterations import IterationReport
 from shockopt.physics.model import (
     INDEX,
     closing_speed,
@@ -474,6 +475,10 @@ def run_ipopt(
         **warm_options(warm),
     }
     opts.update({f"ipopt.{k}": v for k, v in spec.ipopt.items()})
+    if "iterations" not in cache:  # one per NLP, as its solvers
+        cache["iterations"] = IterationReport(nlp, name)
+    report = cache["iterations"]
+    opts["iteration_callback"] = report  # each iteration as progress (optimal/iterations)
     if warm is not None:
         solver = ca.nlpsol(name, "ipopt", nlp, opts)
         args = {**args, "x0": warm["x"], "lam_x0": warm["lam_x"], "lam_g0": warm["lam_g"]}
@@ -482,6 +487,7 @@ def run_ipopt(
         if key not in cache:
             cache[key] = ca.nlpsol(name, "ipopt", nlp, opts)
         solver = cache[key]
+    report.start(name, args.get("lbg", []), args.get("ubg", []))
     t0 = time.perf_counter()
     sol = solver(**args)
     elapsed = time.perf_counter() - t0

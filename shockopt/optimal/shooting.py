@@ -50,6 +50,7 @@ from shockopt.optimal.base import (
     violations_by_name,
 )
 from shockopt.optimal.formulation import Formulation
+from shockopt.optimal.iterations import IterationReport
 from shockopt.optimal.profile import PATHS, SMOOTHING, part_rows, roughness
 from shockopt.optimal.spline import H_SCALE, StrokeSpline
 from shockopt.optimal.yield_surrogate import YIELD_TIEBREAK, YIELD_TOL_DU, YieldSurrogate
@@ -418,6 +419,8 @@ class ProfileShooting(Transcription):
             "print_header": bool(verbose),
             "print_status": bool(verbose),
         }
+        report = IterationReport(nlp, "shared SQP").start("shared SQP", lbg, ubg)
+        opts["iteration_callback"] = report  # each iteration as progress (optimal/iterations)
         t0 = time.perf_counter()
         solver = ca.nlpsol("shock_shooting", "sqpmethod", nlp, opts)
         try:
