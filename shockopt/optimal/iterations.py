@@ -21,7 +21,7 @@ class IterationReport(ca.Callback):
         self.sizes = {"x": size["x"], "lam_x": size["x"], "g": size["g"], "lam_g": size["g"]}
         self.sizes.update({"p": size["p"], "lam_p": size["p"]})
         self.label, self.count, self.bounds = label, 0, None
-        self.construct(f"iterations_{label}", {})
+        self.construct("iterations", {})
 
     def get_n_in(self):
         return ca.nlpsol_n_out()
