@@ -184,3 +184,29 @@ def test_cos_range_against_a_dense_evaluation(a, width):
     # and tight: within the dense grid's resolution
     step = width / 20000
     assert lo[0] >= c.min() - step**2 and hi[0] <= c.max() + step**2
+
+
+def test_the_verdicts_figures_are_those_of_the_continuous_run():
+    """The reference part simulated again at a 1 us output step, 20 times finer than the
+    verification's: its nrmse equals the shipped summary's within 1e-4 and its peak time
+    within 1 us (the quadrature and the parabola through the peak's samples already read
+    the continuous force)."""
+    import json
+    from pathlib import Path
+
+    from shockopt.config.schema import load_problem
+    from shockopt.jobs.synthetic import part_gap
+    from shockopt.simulation.metrics import simulation_metrics
+    from shockopt.simulation.simulate import simulate
+
+    root = Path(__file__).parent.parent
+    shipped = json.loads((root / "results/reference/design/summary.json").read_text())["verified"]
+    pr = load_problem(root / "problems/reference.yaml").to_domain()
+    sim = simulate(
+        pr.with_simulation(output_step=1e-6),
+        part_gap(root / "results/reference/design/profile.csv"),
+    )
+    fine = simulation_metrics(pr, sim)
+    assert abs(fine["nrmse"] - shipped["nrmse"]) < 1e-4
+    assert abs(fine["time_to_peak_s"] - shipped["time_to_peak_s"]) < 1e-6
+    assert abs(fine["peak_error"] - shipped["peak_error"]) < 1e-4
