@@ -151,7 +151,7 @@ def judge(acceptance: Mapping, metrics: Mapping, corridor: str | None = None) ->
     return rows
 
 
-#: the run's SRS metrics (shockopt.output.srs.band_metrics) the SRS criterion reads
+#: the run's SRS metrics (shockopt.simulation.srs.band_metrics) the SRS criterion reads
 SRS_METRICS = ("srs_inner_share", "srs_share_margin", "srs_outer_margin_db", "srs_worst_db")
 
 

@@ -111,7 +111,7 @@ def test_the_srs_criterion_reads_a_scaled_history_exactly():
     (share 0) but inside the outer one; x2.5 (+7.96 dB) is outside both."""
     from shockopt.config.schema import Problem
     from shockopt.config.tolerances import SrsBand
-    from shockopt.output.srs import criterion_metrics
+    from shockopt.simulation.srs import criterion_metrics
 
     pr, band = Problem().to_domain(), SrsBand().model_dump()
     t = np.arange(0.0, pr.curve.duration, 1e-5)

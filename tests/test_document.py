@@ -16,7 +16,7 @@ from scipy.integrate import solve_ivp
 from shockopt.config.schema import Problem
 from shockopt.output.document import verdict
 from shockopt.output.pdf import browser, headless
-from shockopt.output.srs import frequencies, srs
+from shockopt.simulation.srs import frequencies, srs
 
 ROOT = Path(__file__).resolve().parent.parent
 

@@ -139,3 +139,22 @@ def test_the_chart_judges_the_limits_on_the_continuous_run():
     run = pr.with_model(oil_temperature=323.15, impact_velocity=row["impact_velocity"])
     sim = simulate_part(run, part, balance=False)
     assert not sim.summary["limits"]["gap_rate"]["ok"]
+
+
+def test_the_chart_judges_the_srs_band_too():
+    """At 42 degC the reference part's least-nrmse run meets the default acceptance (the
+    test above); with an SRS band that no run of it holds (+-0.05 dB on every point, its
+    spectrum's own misfit is larger) the chart calls no velocity meeting, as the design's
+    verdict would."""
+    from shockopt.config.schema import validate
+    from shockopt.simulation.srs import history_metrics
+
+    tight = {"inner_db": [-0.05, 0.05], "outer_db": [-0.05, 0.05], "inner_share": 1.0}
+    raw = {"name": "reference", "tolerances": {"acceptance": {"srs": tight}}}
+    pr = validate(raw, "srs.yaml", PART.parent).to_domain()
+    part = _reference_part()
+    row = best_velocity(pr, part, 315.15, 10.0, 20.0)
+    assert not row["met"]
+    v = row["impact_velocity"]
+    run = simulate_part(pr.with_model(oil_temperature=315.15, impact_velocity=v), part)
+    assert not criteria_met(pr, {**run.metrics, **history_metrics(pr, run)}, srs=True)

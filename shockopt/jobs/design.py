@@ -115,7 +115,7 @@ class DesignResult:
         samples = self.problem.design.robust == "yield"  # their share is the yield's
         scenarios = [] if samples else judged_rows(self.scenarios)
         limits = self.verified.trajectory.summary["limits"]
-        from shockopt.output.srs import history_metrics
+        from shockopt.simulation.srs import history_metrics
 
         metrics = {
             **self.verified.metrics,

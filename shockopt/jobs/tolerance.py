@@ -22,9 +22,9 @@ from shockopt.config.schema import Problem
 from shockopt.config.tolerances import TolerancesSpec
 from shockopt.criteria import judge, rules
 from shockopt.domain.problem import DesignProblem
-from shockopt.output.srs import history_metrics
 from shockopt.physics.shaft import Profile
 from shockopt.simulation.simulate import Gap
+from shockopt.simulation.srs import history_metrics
 
 #: the metrics of a sample (simulation_metrics keys) kept in samples.csv
 METRICS = (
@@ -302,7 +302,7 @@ FINE_POINTS = 51
 def best_velocity(problem: DesignProblem, part: Profile, T: float, lo: float, hi: float) -> dict:
     """At oil temperature T [K]: the impact velocity in [lo, hi] at which the part's
     verified run meets the acceptance (:func:`~shockopt.optimal.candidates.criteria_met`,
-    the problem's; the SRS band aside) and holds every limit on the continuous run,
+    the problem's, its SRS band included) and holds every limit on the continuous run,
     with the least nrmse, the verdict first as the
     solve policy orders parts.  The least-nrmse velocity (a scan, then golden sections
     to VELOCITY_TOLERANCE) when its run meets; else the velocity nearest it at which
@@ -322,16 +322,17 @@ def best_velocity(problem: DesignProblem, part: Profile, T: float, lo: float, hi
             sim = simulate_part(pr.with_model(impact_velocity=float(v)), part, balance=False)
         except (SimulationError, ValueError):
             return None
-        m = {**sim.metrics, "limit_violations": sim.summary["limit_violations"]}
+        m = {**sim.metrics, **history_metrics(pr, sim)}  # the SRS band's, when given
+        m["limit_violations"] = sim.summary["limit_violations"]
         return m if m["ended_by"] in ENDED_OK else None
 
     def fit(v):
         m = metrics(v)
         return np.inf if m is None else m["nrmse"]
 
-    def meets(v):  # every criterion met and every limit held
+    def meets(v):  # every criterion met, the SRS band's too, and every limit held
         m = metrics(v)
-        return m is not None and criteria_met(pr, m) and not m["limit_violations"]
+        return m is not None and criteria_met(pr, m, srs=True) and not m["limit_violations"]
 
     grid = np.linspace(lo, hi, SCAN_POINTS)
     fitted, (a, b) = _least(fit, grid)

@@ -17,6 +17,7 @@ from shockopt.physics.parameters import apply_free
 from shockopt.physics.shaft import Profile, machined_profile, recut
 from shockopt.simulation.metrics import prediction_difference, simulation_metrics
 from shockopt.simulation.simulate import Gap, SimulationError, simulate
+from shockopt.simulation.srs import history_metrics
 
 
 def end_force(problem: DesignProblem, res: OcpResult, sim) -> float | None:
@@ -86,16 +87,19 @@ def verify(problem: DesignProblem, res: OcpResult) -> Profile | None:
         pv=prediction_difference(problem.curve, res.t, res.F_n, sim),
         end=end_force(problem, res, sim),
         limits=sim.summary["limits"],
-        criteria_met=criteria_met(problem, sim.metrics),
+        # the one verdict's criteria, the SRS band's included (the run's spectra)
+        criteria_met=criteria_met(problem, {**sim.metrics, **history_metrics(problem, sim)}, True),
         peak_error=float(sim.metrics["peak_error"]),
     )
     return part
 
 
-def criteria_met(problem: DesignProblem, metrics: dict) -> bool:
+def criteria_met(problem: DesignProblem, metrics: dict, srs: bool = False) -> bool:
     """Whether a run's metrics meet every acceptance criterion of the problem (its
-    corridor included), the SRS band aside: the run's spectra are the reports' (the
-    output layer), not the solve's."""
+    corridor included); the SRS band only with ``srs`` (the metrics then carry the run's
+    spectra, :func:`shockopt.simulation.srs.history_metrics`)."""
     from shockopt.criteria import met
 
-    return met({k: v for k, v in problem.acceptance.items() if k != "srs"}, metrics)
+    acceptance = problem.acceptance
+    judged = acceptance if srs else {k: v for k, v in acceptance.items() if k != "srs"}
+    return met(judged, metrics)

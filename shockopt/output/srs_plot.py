@@ -1,4 +1,4 @@
-"""srs.png and srs.csv of a design folder: the SRS (output/srs.py, Q = 10) of the
+"""srs.png and srs.csv of a design folder: the SRS (simulation/srs.py, Q = 10) of the
 target, the verified and the predicted muzzle force, 10 Hz - 10 kHz."""
 
 from __future__ import annotations
@@ -8,7 +8,7 @@ from pathlib import Path
 import numpy as np
 
 from shockopt.folders import write_csv
-from shockopt.output.srs import frequencies, srs
+from shockopt.simulation.srs import frequencies, srs
 
 Q = 10.0
 DT = 1e-5  # every history resampled to this step [s] (Nyquist 50 kHz)
