@@ -167,6 +167,10 @@ def calibration_lines(root: Path) -> list[str]:
         f"Every channel of every shot: nrmse {before * 100:.1f} % at the textbook values, "
         f"{worst * 100:.2f} % fitted (the noise is 1 %).",
         *(f"Not identified: {w}." for w in cal["not_identified"]),
+        *([f"What the shots determine: {cal['identifiability'][0]}."] if cal["power_law"] else []),
+        f"Intervals: {cal['interval_method']}; on these white-noise records they are the "
+        "Gauss-Newton ones of independent errors (docs/calibrate.md gives their coverage on "
+        "filtered, coloured records).",
         "",
         *recut_lines(root),
     ]

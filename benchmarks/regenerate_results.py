@@ -1,6 +1,6 @@
 """Regenerate everything under results/ that the README shows.
 
-    python benchmarks/regenerate_results.py
+    python benchmarks/regenerate_results.py [--only designs calibration studies tolerance report]
 
 Runs, through the command line exactly as a user would (user runs without
 ``--out`` go to ``shockopt-runs/``; only this script writes the tracked ``results/``):
@@ -52,10 +52,7 @@ def run(*args):
         sys.exit(f"shockopt {' '.join(args)} failed with exit code {code}")
 
 
-if __name__ == "__main__":
-    import os
-
-    os.chdir(ROOT)
+def designs() -> None:
     run("design", "--quiet", "--out", "results/reference/design")
     # the reverse method ignores the gap-rate limit: shown as the paper's baseline, flagged
     rev = ("--method", "reverse", "--allow-limit-violations", "--out", "results/reference/reverse")
@@ -66,11 +63,14 @@ if __name__ == "__main__":
     run("design", "problems/machine.yaml", "--quiet", *ref_part, "--out", "results/machine/design")
     run("design", "problems/robust.yaml", "--quiet", "--out", "results/robust/design")
     run("design", "problems/yield.yaml", "--quiet", "--out", "results/yield/design")
-    # from test shots to the machine: the worked example's shots, then their calibration
+
+
+def calibration() -> None:
+    """From test shots to the machine: the worked example's shots, their calibration, and
+    the corrected part (the shot part, the reference's, cut again for the calibrated
+    machine; profile transcription, its own default: no taper limit)."""
     subprocess.run([sys.executable, "benchmarks/example_shots.py"], check=True)
     run("calibrate", "results/calibration/shots/shots.yaml", "--out", "results/calibration/fit")
-    # ... and the corrected part: the shot part (the reference's) cut again for the
-    # calibrated machine, profile transcription (its own default: no taper limit)
     recut = Path("results/calibration/recut.yaml")
     problem = yaml.safe_load(Path("results/calibration/fit/calibrated.yaml").read_text())
     problem["name"] = "recut"
@@ -81,15 +81,24 @@ if __name__ == "__main__":
         "# second cut of the part its shots were made with\n" + yaml.safe_dump(problem)
     )
     run("design", str(recut), "--quiet", "--out", "results/calibration/recut")
+
+
+def studies() -> None:
     for study in sorted((ROOT / "problems" / "studies").glob("*.yaml")):
         out = f"results/studies/{study.stem}"
         run("sweep", str(study.relative_to(ROOT)), "--jobs", "2", "--out", out)
+
+
+def tolerance() -> None:
     part = ("--profile", "results/reference/design/profile.csv")
     run("tolerance", "problems/tolerance.yaml", *part, "--out", "results/reference/tolerance")
     # the robust and the yield parts under the same scatter (the README's yield table)
     for name in ("robust", "yield"):
         part = ("--profile", f"results/{name}/design/profile.csv")
         run("tolerance", "problems/tolerance.yaml", *part, "--out", f"results/{name}/tolerance")
+
+
+def report() -> None:
     run("report", "results/reference/design")
     if shutil.which("pdftoppm") and Path("results/reference/design/report.pdf").is_file():
         page = ["pdftoppm", "-png", "-r", "70", "-f", "1", "-l", "1", "-singlefile"]
@@ -97,5 +106,32 @@ if __name__ == "__main__":
                         "results/reference/report-page1"], check=True)  # fmt: skip
     else:
         sys.exit("no report.pdf or no pdftoppm: install chromium and poppler-utils")
+
+
+#: in the order they build on each other (a later group reads an earlier one's results)
+GROUPS = {
+    "designs": designs,
+    "calibration": calibration,
+    "studies": studies,
+    "tolerance": tolerance,
+    "report": report,
+}
+
+if __name__ == "__main__":
+    import argparse
+    import os
+
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument(
+        "--only",
+        nargs="+",
+        choices=list(GROUPS),
+        help="regenerate these groups alone (default: all); the README block is always rewritten",
+    )
+    args = ap.parse_args()
+    os.chdir(ROOT)
+    for name, group in GROUPS.items():
+        if args.only is None or name in args.only:
+            group()
     # the README's figures of these results, written from them (tests check the block)
     subprocess.run([sys.executable, "benchmarks/readme_figures.py"], check=True)
