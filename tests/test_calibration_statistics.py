@@ -41,7 +41,7 @@ def test_burg_recovers_an_ar1_process():
 
 
 @pytest.mark.parametrize("filt", [None, "CFC1000"])
-def test_the_meat_is_the_explicit_covariance_of_ar1_errors(filt):
+def test_the_meat_is_the_explicit_covariance_of_ar1_errors(filt, monkeypatch):
     """J' F S F' J with S = sigma^2 phi^|i-j| / (1 - phi^2) and F the filter as a matrix
     (each unit vector filtered), against block_meat with the true AR(1)."""
     J, phi = pulse_columns(), 0.9
@@ -54,15 +54,9 @@ def test_the_meat_is_the_explicit_covariance_of_ar1_errors(filt):
     Jf = F @ J  # the filtered model's Jacobian, as the fit sees it
     explicit = Jf.T @ F @ S @ F.T @ Jf
 
-    class Known:  # the block's noise model fixed at the truth
-        pass
-
-    original = stats.noise_model
-    stats.noise_model = lambda u, max_order=0: (np.array([1.0, -phi]), 1.0)
-    try:
-        meat, info = stats.block_meat(Jf, block(np.zeros(n), filt=filt))
-    finally:
-        stats.noise_model = original
+    # the block's noise model fixed at the truth
+    monkeypatch.setattr(stats, "noise_model", lambda u, max_order=0: (np.array([1.0, -phi]), 1.0))
+    meat, info = stats.block_meat(Jf, block(np.zeros(n), filt=filt))
     assert info["ar_order"] == 1
     assert np.allclose(meat, explicit, rtol=2e-3, atol=1e-6 * np.abs(explicit).max())
 

@@ -98,8 +98,7 @@ def burg(x: np.ndarray, order: int) -> list[tuple[np.ndarray, float]]:
         den = ff @ ff + bb @ bb
         k = -2.0 * (ff @ bb) / den if den > 0 else 0.0
         f[m + 1 :], b[m + 1 :] = ff + k * bb, bb + k * ff
-        a = np.append(a, 0.0)
-        a = a + k * a[::-1]
+        a = _lengthened(a, k)
         E *= 1.0 - k * k
         out.append((a.copy(), E))
     return out
@@ -222,18 +221,30 @@ def _ar_spectrum(a: np.ndarray, s2: float, w: np.ndarray) -> np.ndarray:
     return s2 / np.abs(z @ a) ** 2
 
 
+def _lengthened(a: np.ndarray, k: float) -> np.ndarray:
+    """A's coefficients one order up with the reflection coefficient k (Levinson's step,
+    Burg's and Whittle's fits alike)."""
+    a = np.append(a, 0.0)
+    return a + k * a[::-1]
+
+
 def _from_reflections(k: np.ndarray) -> np.ndarray:
     a = np.array([1.0])
     for kk in k:
-        a = np.append(a, 0.0)
-        a = a + kk * a[::-1]
+        a = _lengthened(a, kk)
     return a
 
 
+def _theta_spectrum(theta, w) -> np.ndarray:
+    """The spectrum at w of the AR model (log innovation variance, atanh of the
+    reflection coefficients) theta."""
+    return _ar_spectrum(_from_reflections(np.tanh(theta[1:])), np.exp(theta[0]), w)
+
+
 def _whittle_nll(theta, P, w):
-    """Whittle's negative log-likelihood of the periodogram P at w for the AR model of
-    (log innovation variance, atanh of the reflection coefficients) theta."""
-    S = _ar_spectrum(_from_reflections(np.tanh(theta[1:])), np.exp(theta[0]), w)
+    """Whittle's negative log-likelihood of the periodogram P at w for the AR model
+    theta (_theta_spectrum)."""
+    S = _theta_spectrum(theta, w)
     return float(np.sum(np.log(S) + P / S))
 
 
@@ -286,10 +297,9 @@ def misfit(block: Block) -> dict:
     theta = whittle_noise(P[above], w[above])
 
     def level(th):  # ln of the model's mean spectrum in the band
-        S = _ar_spectrum(_from_reflections(np.tanh(th[1:])), np.exp(th[0]), w[band])
-        return float(np.log(np.mean(S)))
+        return float(np.log(np.mean(_theta_spectrum(th, w[band]))))
 
-    S = _ar_spectrum(_from_reflections(np.tanh(theta[1:])), np.exp(theta[0]), w)
+    S = _theta_spectrum(theta, w)
     H = _hessian(lambda th: _whittle_nll(th, P[above], w[above]), theta)
     grad = np.array(
         [(level(theta + e) - level(theta - e)) / 2e-4 for e in np.eye(len(theta)) * 1e-4]
