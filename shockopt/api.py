@@ -196,21 +196,11 @@ def tolerance(problem: Problem, profile, *, samples=None, seed=None, workers=Non
     ToleranceResult
         ``yield_fraction``, ``rows`` (one per sample, SI), ``summary()``, ``save(folder)``.
     """
-    from shockopt.config.tolerances import TolerancesSpec
     from shockopt.jobs.tolerance import run_tolerance
 
     if problem.tolerances is None:
         raise ProblemError(f"{problem.source}: tolerances: no tolerances: block")
-    update = {k: v for k, v in (("samples", samples), ("seed", seed)) if v is not None}
-    if update:
-        from pydantic import ValidationError
-
-        try:
-            spec = TolerancesSpec.model_validate({**problem.tolerances.model_dump(), **update})
-        except ValidationError as e:
-            err = e.errors()[0]
-            raise ProblemError(f"{err['loc'][0]}: {err['msg']}") from None
-        problem = problem.model_copy(update={"tolerances": spec})
+    problem = problem.with_tolerances(samples=samples, seed=seed)
     return run_tolerance(problem, _profile(profile), workers)
 
 

@@ -367,7 +367,6 @@ def _part_file(path, problem, option: str):
 
 def cmd_tolerance(args) -> int:
     from shockopt.config.schema import ProblemError
-    from shockopt.config.tolerances import TolerancesSpec
     from shockopt.jobs.tolerance import run_tolerance
 
     problem = _load(args.problem)
@@ -383,17 +382,7 @@ def cmd_tolerance(args) -> int:
             "shockopt design first, or pass --profile FILE)"
         )
     part = _part_file(path, problem, "--profile")
-    spec = problem.tolerances
-    update = {k: getattr(args, k) for k in ("samples", "seed") if getattr(args, k) is not None}
-    if update:
-        from pydantic import ValidationError
-
-        try:
-            spec = TolerancesSpec.model_validate({**spec.model_dump(), **update})
-        except ValidationError as e:
-            err = e.errors()[0]
-            raise ProblemError(f"--{err['loc'][0]}: {err['msg']}") from None
-        problem = problem.model_copy(update={"tolerances": spec})
+    problem = problem.with_tolerances("--", samples=args.samples, seed=args.seed)
     out = _out(args, Path("shockopt-runs") / problem.name / "tolerance")
     bar = _progress_bar()
     result = run_tolerance(problem, part, args.workers, args.scheduler, progress=bar)

@@ -271,6 +271,20 @@ class Problem(_Strict):
 
         return domain_of(self)
 
+    def with_tolerances(self, prefix: str = "", **changes) -> Problem:
+        """A copy with some of ``tolerances:`` replaced (``samples``, ``seed``: those
+        given, not None), re-validated; a bad value raises ProblemError naming
+        ``prefix`` + the key (``--samples`` on the command line)."""
+        changes = {k: v for k, v in changes.items() if v is not None}
+        if not changes:
+            return self
+        try:
+            spec = TolerancesSpec.model_validate({**self.tolerances.model_dump(), **changes})
+        except ValidationError as e:
+            err = e.errors()[0]
+            raise ProblemError(f"{prefix}{err['loc'][0]}: {err['msg']}") from None
+        return self.model_copy(update={"tolerances": spec})
+
     def with_model(self, **changes) -> Problem:
         """A copy with some model values replaced (SI), re-validated; a bad value raises
         ProblemError naming the problem, the key (model.<name>) and what is allowed, as
