@@ -37,6 +37,11 @@ class Check:
     fix: str
 
 
+def piston_area(m) -> float:
+    """A_p = pi (R_c^2 - r_rod^2) [m^2] of the machine ``m``: its chamber pressure's area."""
+    return float(np.pi * annulus_area({"R_c": m.cylinder_radius, "r_rod": m.rod_radius}))
+
+
 def recoil_impulse_estimate(problem: DesignProblem) -> float:
     """R ~ (F_rec + F_fr) T: the resistance at rest over the target's duration [N s]."""
     m = problem.model
@@ -100,8 +105,7 @@ def check_pressure(problem: DesignProblem, vals: dict) -> Check:
     M = m.shock_mass
     m_v = d.free["moving_mass"].min if "moving_mass" in d.free else vals["moving_mass"]
     share = (M - m_v) / M
-    A = annulus_area({"R_c": m.cylinder_radius, "r_rod": m.rod_radius})
-    p_need = share * c.peak / (np.pi * A)
+    p_need = share * c.peak / piston_area(m)
     return Check(
         "pressure",
         p_need <= d.pressure_limit,
@@ -139,8 +143,7 @@ def damper_energy(problem: DesignProblem, vals: dict) -> float:
 def check_stroke(problem: DesignProblem, vals: dict) -> Check:
     """The least stroke the damper needs to dissipate E_d at the pressure limit's force."""
     m, d = problem.model, problem.design
-    A = np.pi * annulus_area({"R_c": m.cylinder_radius, "r_rod": m.rod_radius})
-    force = d.pressure_limit * A
+    force = d.pressure_limit * piston_area(m)
     E_d = max(damper_energy(problem, vals), 0.0)
     need = E_d / force
     return Check(
