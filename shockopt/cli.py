@@ -10,6 +10,7 @@ terminated: the earlier result is then unchanged (:mod:`shockopt.supervise`).
 from __future__ import annotations
 
 import argparse
+import contextlib
 import sys
 from pathlib import Path
 
@@ -187,13 +188,8 @@ def cmd_design(args) -> int:
             f"({s.intervals} intervals, degree {s.degree})...",
             flush=True,
         )
-    from shockopt import progress
-
-    line = _progress_line() if not args.quiet else None
-    with progress.shown_by(line):
+    with _progress_shown(quiet=args.quiet):
         result = design(problem, args.method, allow_violations=args.allow_limit_violations)
-    if line is not None and sys.stderr.isatty():
-        print("\r\033[K", end="", file=sys.stderr, flush=True)  # the line gives way
     if compare is not None and result.verified is not None:
         result.compare_profile(args.compare, compare)
     where = result.save(out, pdf=not args.no_pdf)
@@ -408,7 +404,6 @@ def cmd_tolerance(args) -> int:
 
 
 def cmd_calibrate(args) -> int:
-    from shockopt import progress
     from shockopt.config.shots import load_shots
     from shockopt.folders import atomic_dir
     from shockopt.jobs.calibrate import calibrate
@@ -420,10 +415,8 @@ def cmd_calibrate(args) -> int:
     starts = f"{spec.starts} start{'s' * (spec.starts > 1)}"
     print(f"{path}: fitting {', '.join(spec.fit)} to {len(shots)} shots ({starts})...", flush=True)
     try:
-        with progress.shown_by(_progress_line()):
+        with _progress_shown():
             cal = calibrate(spec, problem, shots)
-        if sys.stderr.isatty():
-            print("\r\033[K", end="", file=sys.stderr, flush=True)  # the line gives way
     except RuntimeError as e:
         raise Failure(f"{path}: the fit failed: {e}") from None
     with atomic_dir(out) as tmp:
@@ -482,6 +475,18 @@ def _progress_line():
         print(f"\r\033[K{(head + text)[:width]}", end="", file=sys.stderr, flush=True)
 
     return show
+
+
+@contextlib.contextmanager
+def _progress_shown(quiet: bool = False):
+    """The job's progress (:func:`_progress_line`) within the block, nothing when
+    ``quiet``; on a terminal the line gives way when the block ends."""
+    from shockopt import progress
+
+    with progress.shown_by(None if quiet else _progress_line()):
+        yield
+    if not quiet and sys.stderr.isatty():
+        print("\r\033[K", end="", file=sys.stderr, flush=True)
 
 
 def _progress_bar():
