@@ -454,6 +454,8 @@ def _progress_line():
     import re
     import time
 
+    from shockopt.supervise import report_status
+
     tty, best, last = sys.stderr.isatty(), [None], [-LOG_EVERY]
 
     def show(text):
@@ -462,6 +464,7 @@ def _progress_line():
             fit = float(m.group(1))
             best[0] = fit if best[0] is None else min(best[0], fit)
         head = f"best so far {best[0]:.2f} % | " if best[0] is not None else ""
+        report_status(head + text)  # the supervising parent's heartbeat (supervise.py)
         if not tty:
             now = time.monotonic()
             if m or now - last[0] >= LOG_EVERY:
@@ -482,9 +485,13 @@ def _progress_shown(quiet: bool = False):
     """The job's progress (:func:`_progress_line`) within the block, nothing when
     ``quiet``; on a terminal the line gives way when the block ends."""
     from shockopt import progress
+    from shockopt.supervise import report_status
 
-    with progress.shown_by(None if quiet else _progress_line()):
-        yield
+    try:
+        with progress.shown_by(None if quiet else _progress_line()):
+            yield
+    finally:
+        report_status("")  # the phase is over: no heartbeat for it
     if not quiet and sys.stderr.isatty():
         print("\r\033[K", end="", file=sys.stderr, flush=True)
 

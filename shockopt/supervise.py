@@ -12,6 +12,14 @@ Results are only ever moved into place by one atomic exchange
 (:func:`shockopt.folders.atomic_dir`), so the earlier result stays as it was,
 whatever the moment.  If the parent itself is killed, the child dies with it
 (``PR_SET_PDEATHSIG``).
+
+The parent also keeps a long phase from going silent.  A solver may sit several
+seconds inside one C++ call (an SQP iteration of a nine-scenario robust design
+takes about 5 s) where the child cannot print; the child sends each progress line
+it shows to the parent (:func:`report_status`), and the parent, which only waits,
+says the phase is still running when the child has shown nothing for HEARTBEAT
+seconds: on a terminal as the same updating line, else as a plain ``progress:``
+line.
 """
 
 from __future__ import annotations
@@ -19,13 +27,31 @@ from __future__ import annotations
 import contextlib
 import ctypes
 import os
+import select
 import shutil
 import signal
 import sys
+import time
 
 from shockopt import folders
 
 EXIT_SIGINT, EXIT_SIGTERM = 130, 143
+
+#: the parent says "still running" after this long without a progress line [s]
+HEARTBEAT = 2.0
+#: how often the parent looks at the child (a signal ends the wait at once) [s]
+POLL = 0.25
+
+_status_fd = None
+
+
+def report_status(text: str) -> None:
+    """The child's progress line as shown ("" when the phase ends and it is cleared),
+    for the parent's heartbeat; nothing when not supervised."""
+    if _status_fd is None:
+        return
+    with contextlib.suppress(OSError):  # a full pipe: the parent is behind, skip
+        os.write(_status_fd, (" ".join(text.split()) + "\n").encode()[:4000])
 
 
 def run_supervised(fn) -> int:
@@ -45,6 +71,7 @@ def run_supervised(fn) -> int:
         handled.append(signal.SIGINT)
     old = {s: signal.signal(s, stop) for s in handled}
     read_fd, write_fd = os.pipe()
+    status_read, status_write = os.pipe()
     sys.stdout.flush()
     sys.stderr.flush()
     pid = os.fork()
@@ -54,6 +81,10 @@ def run_supervised(fn) -> int:
             signal.signal(signal.SIGINT, signal.SIG_IGN)
             signal.signal(signal.SIGTERM, signal.SIG_DFL)
             os.close(read_fd)
+            os.close(status_read)
+            global _status_fd
+            os.set_blocking(status_write, False)
+            _status_fd = status_write
             os.setpgid(0, 0)  # own group: the parent can kill it with its workers
             _die_with_parent()
             folders.report_temp_dirs_to(write_fd)
@@ -73,9 +104,11 @@ def run_supervised(fn) -> int:
     if state["signal"] is not None:  # it came during the fork
         _kill(pid)
     os.close(write_fd)
+    os.close(status_write)
     try:
-        _, status = os.waitpid(pid, 0)
+        status = _wait(pid, status_read)
     finally:
+        os.close(status_read)
         for s, h in old.items():
             signal.signal(s, h)
     temp_dirs = _drain(read_fd)
@@ -86,6 +119,45 @@ def run_supervised(fn) -> int:
         print("interrupted: stopped; the earlier result, if any, is unchanged", file=sys.stderr)
         return EXIT_SIGINT if state["signal"] == signal.SIGINT else EXIT_SIGTERM
     return os.waitstatus_to_exitcode(status) if os.WIFEXITED(status) else 1
+
+
+def _wait(pid, status_fd) -> int:
+    """Wait for the child, reading its progress lines; when it has shown none for
+    HEARTBEAT seconds in a phase that shows progress, say that the phase still runs."""
+    tty = sys.stderr.isatty()
+    text, since, said = "", time.monotonic(), 0.0
+    buffer = b""
+    while True:
+        done, status = os.waitpid(pid, os.WNOHANG)
+        if done:
+            return status
+        readable, _, _ = select.select([status_fd], [], [], POLL)
+        now = time.monotonic()
+        if readable:
+            data = os.read(status_fd, 65536)
+            if not data:  # the child (and its workers) closed it: just wait
+                _, status = os.waitpid(pid, 0)
+                return status
+            buffer += data
+            *lines, buffer = buffer.split(b"\n")
+            if lines:
+                text, since, said = lines[-1].decode(errors="replace"), now, now
+        if text and now - said >= HEARTBEAT:
+            said = now
+            _say_still(text, now - since, tty)
+
+
+def _say_still(text: str, quiet_s: float, tty: bool) -> None:
+    line = f"{text} (still running, {quiet_s:.0f} s since)"
+    with contextlib.suppress(OSError, ValueError):
+        if tty:
+            try:
+                width = os.get_terminal_size(sys.stderr.fileno()).columns - 1
+            except OSError:
+                width = 99
+            print(f"\r\033[K{line[:width]}", end="", file=sys.stderr, flush=True)
+        else:
+            print(f"progress: {line}", file=sys.stderr, flush=True)
 
 
 def _kill(pid) -> None:

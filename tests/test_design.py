@@ -496,3 +496,46 @@ def test_a_stroke_limit_below_what_the_energy_needs_exits_3_before_any_solve(lim
         assert code == 3 and time.perf_counter() - t0 < 10
         text = out.getvalue()
         assert "stroke: FAILS" in text and "mm of stroke" in text and "design.stroke_limit" in text
+
+
+@settings(max_examples=8, deadline=None)
+@given(gap_min=st.floats(1.6, 11.0))
+def test_a_tightest_gap_too_wide_to_hold_the_peak_exits_3_before_any_solve(gap_min):
+    """Any design.gap_min above the ~1.42 mm whose chamber pressure at V0 is the damper's
+    share of the peak: check names the gap, the limit's key and a gap that would do, exit
+    3, before any solve."""
+    import tempfile
+
+    from shockopt.cli import main
+
+    with tempfile.TemporaryDirectory() as tmp:
+        f = Path(tmp) / "wide.yaml"
+        f.write_text(f"name: wide\ndesign:\n  gap_min: {gap_min!r} mm\n")
+        out = io.StringIO()
+        with contextlib.redirect_stdout(out):
+            code = main(["check", str(f)])
+        text = out.getvalue()
+        assert code == 3 and "gap: FAILS" in text and "design.gap_min to at most" in text
+
+
+def test_the_gap_the_check_names_cannot_hold_the_peak_in_a_simulation():
+    """The check's bound against the forward model: through a constant gap at the bound
+    the check names, the simulated chamber pressure stays under the damper's share of
+    the peak (the closing speed never exceeds V0) and the muzzle force under the
+    target's peak; a gap 30 % tighter reaches the share."""
+    import re
+
+    import shockopt
+    from shockopt.config.schema import Problem
+    from shockopt.optimal.attainability import check_gap
+
+    wide = Problem.model_validate({"design": {"gap_min": 0.005}})
+    pr = wide.to_domain()
+    vals = {k: getattr(pr.model, k) for k in ("impact_velocity", "moving_mass")}
+    c = check_gap(pr, vals)
+    need = float(re.search(r"needs about ([\d.]+) MPa", c.detail).group(1)) * 1e6
+    bound = float(re.search(r"at most ([\d.]+) mm", c.fix).group(1)) * 1e-3
+    at_bound = shockopt.simulate(Problem(), gap_m=bound)
+    assert not c.ok and at_bound.dp.max() < need
+    assert at_bound.F_n.max() < pr.curve.peak
+    assert shockopt.simulate(Problem(), gap_m=0.7 * bound).dp.max() > need

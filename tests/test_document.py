@@ -106,7 +106,7 @@ def test_a_part_for_several_scenarios_must_meet_the_criteria_in_each():
                                         "time_to_peak_error_s": 0.0}, "limit_violations": []},
     ]  # fmt: skip
     ok, rows = verdict(s)
-    assert not ok and [r["what"] for r in rows if not r["ok"]] == ["scenario K x0.9"]
+    assert not ok and [r["what"] for r in rows if r["ok"] is False] == ["scenario K x0.9"]
 
 
 @pytest.mark.parametrize(
@@ -119,8 +119,29 @@ def test_a_part_for_several_scenarios_must_meet_the_criteria_in_each():
 def test_the_verdict_names_every_criterion_that_fails(kw, failing):
     ok, rows = verdict(_summary(**kw))
     assert ok == (not failing)
-    assert [r["what"] for r in rows if not r["ok"]] == failing
-    assert "taper" not in [r["what"] for r in rows]  # no limit set: not a criterion
+    assert [r["what"] for r in rows if r["ok"] is False] == failing
+    taper = [r for r in rows if "taper" in r["what"]]  # no limit set: shown, not judged
+    assert [r["ok"] for r in taper] == [None] and "not held" in taper[0]["required"]
+
+
+def test_page_one_shows_the_profile_parts_taper_as_not_held(tmp_path, run_cli):
+    """The robust part (profile transcription, no taper limit) MEETS, and page one says
+    its taper is not held, with the part's true maximum |dh/ds|: summary.json's value is
+    within 1 % of the steepest chord of profile.csv, read here independently."""
+    folder = tmp_path / "robust"
+    shutil.copytree(ROOT / "results" / "robust" / "design", folder)
+    code, _, _ = run_cli("report", folder, "--no-pdf")
+    assert code == 0
+    html = (folder / "report.html").read_text()
+    page = re.sub(r"<[^>]+>", " ", html[html.find('id="verdict"') : html.find("Criteria:")])
+    assert "MEETS" in page and "DOES NOT MEET" not in page
+    row = re.search(r"maximum taper \|dh/ds\|\s+not held[^\n]*\s+([\d.]+) mm/mm\s+-\s+not held", page)
+    assert row, page
+    s, h = np.loadtxt(folder / "profile.csv", delimiter=",", skiprows=1, usecols=(0, 1)).T
+    steepest = np.max(np.abs(np.diff(h) / np.diff(s)))
+    taper = json.loads((folder / "summary.json").read_text())["limits"]["taper"]["value"]
+    assert taper == pytest.approx(steepest, rel=0.01)
+    assert float(row.group(1)) == pytest.approx(steepest, rel=0.01)
 
 
 @pytest.fixture(scope="module")

@@ -10,6 +10,7 @@ import pty
 import subprocess
 import sys
 
+import numpy as np
 import pytest
 
 SMALL = "name: small\nsolver: {intervals: 40}\n"
@@ -81,3 +82,43 @@ def test_into_a_log_the_progress_is_plain_lines_at_most_every_two_seconds(tmp_pa
     code, out, err = run_cli("design", tmp_path / "small.yaml", "--out", tmp_path / "q",
                              "--no-pdf", "--quiet")  # fmt: skip
     assert code == 0 and "progress:" not in err
+
+
+SILENT_PHASE = """
+import sys, time
+from shockopt import progress
+from shockopt.cli import _progress_shown
+from shockopt.supervise import run_supervised
+
+def work():
+    with _progress_shown():
+        progress.say("robust stage: iteration 1, objective 0.1, infeasibility 0.01")
+        time.sleep({busy})  # one long solver call: the child prints nothing
+    time.sleep({after})  # no phase showing progress: no heartbeat
+    return 0
+
+sys.exit(run_supervised(work))
+"""
+
+
+def test_a_phase_silent_inside_one_call_still_shows_progress_every_two_seconds(tmp_path):
+    """The child sits 7 s in one call after its last progress line: the supervising
+    parent says, at most HEARTBEAT (2 s) apart, that the same phase still runs; once the
+    phase is over (3 s more of work without progress) it says nothing.  A real fork, a
+    real process, lines timed as they arrive."""
+    import time
+
+    from shockopt.supervise import HEARTBEAT
+
+    script = tmp_path / "silent.py"
+    script.write_text(SILENT_PHASE.format(busy=7.0, after=3.0))
+    start = time.monotonic()
+    with subprocess.Popen([sys.executable, str(script)], stderr=subprocess.PIPE, text=True) as proc:
+        arrived = [(time.monotonic() - start, line.rstrip()) for line in proc.stderr]
+    assert proc.returncode == 0
+    times = [t for t, line in arrived]
+    assert all(line.startswith("progress: robust stage: iteration 1") for _, line in arrived)
+    assert any("still running" in line for _, line in arrived), arrived
+    gaps = np.diff([0.0, *times])
+    assert gaps.max() <= HEARTBEAT + 0.6, arrived  # the poll's 0.25 s, a loaded machine
+    assert times[-1] < 7.0 + 1.0 and len(arrived) >= 3, arrived  # none after the phase

@@ -14,7 +14,13 @@ stroke    the damper dissipates about E_d = M V0^2 / 2 - M V_f^2 / 2 - W_C - E_p
           (V_f = V0 - I / M the shock mass's speed after the target's impulse I, W_C the
           work the target force does on the cannon, E_pad the pad damping's share); at
           most at the pressure limit's force p_max A_p, that takes a stroke of at least
-          E_d / (p_max A_p), which must fit ``design.stroke_limit``.
+          E_d / (p_max A_p), which must fit ``design.stroke_limit``;
+gap       the tightest gap must hold the damper's share of the peak at the highest
+          closing speed there is, V0: the chamber pressure of V0 through
+          ``design.gap_min`` (the gap law, kinetic loss included) must reach the
+          pressure check's.  The widest gap has no such bound of its own: a gap that
+          is too wide where the force must be low is no loss (the other checks and the
+          solve decide).
 """
 
 from __future__ import annotations
@@ -54,7 +60,7 @@ def check_target(problem: DesignProblem, params: dict | None = None) -> list[Che
     vals = {k: getattr(m, k) for k in ("impact_velocity", "moving_mass")}
     vals.update({k: getattr(m, k) for k in ("pad_stiffness", "pad_damping")})
     vals.update(params or {})
-    checks = (check_impulse, check_rise, check_pressure, check_stroke)
+    checks = (check_impulse, check_rise, check_pressure, check_stroke, check_gap)
     return [check(problem, vals) for check in checks]
 
 
@@ -99,12 +105,19 @@ def check_rise(problem: DesignProblem, vals: dict) -> Check:
     )
 
 
+def damper_share(problem: DesignProblem, vals: dict, bound: str = "min") -> float:
+    """(M - m_v) / M: the damper's share of the peak force, the moving mass m_v at its
+    ``bound`` when the design frees it ("min" the largest share, "max" the least)."""
+    m, d = problem.model, problem.design
+    free = d.free.get("moving_mass")
+    m_v = getattr(free, bound) if free is not None else vals["moving_mass"]
+    return (m.shock_mass - m_v) / m.shock_mass
+
+
 def check_pressure(problem: DesignProblem, vals: dict) -> Check:
     """The damper's share of the peak force as chamber pressure, against the limit."""
     m, d, c = problem.model, problem.design, problem.curve
-    M = m.shock_mass
-    m_v = d.free["moving_mass"].min if "moving_mass" in d.free else vals["moving_mass"]
-    share = (M - m_v) / M
+    share = damper_share(problem, vals)
     p_need = share * c.peak / piston_area(m)
     return Check(
         "pressure",
@@ -154,4 +167,36 @@ def check_stroke(problem: DesignProblem, vals: dict) -> Check:
         f"limit is {d.stroke_limit * 1e3:.4g} mm",
         f"allow a stroke of at least {need * 1e3:.3g} mm (design.stroke_limit), raise "
         "design.pressure_limit or enlarge the piston area, or lower the impact energy",
+    )
+
+
+def check_gap(problem: DesignProblem, vals: dict) -> Check:
+    """The tightest gap at the highest closing speed against the damper's least share of
+    the peak, as chamber pressures (the module docstring's "gap")."""
+    from shockopt.physics.model import quasi_static_pressure
+
+    m, d, c = problem.model, problem.design, problem.curve
+    free_v = d.free.get("impact_velocity")
+    V0 = free_v.max if free_v is not None else vals["impact_velocity"]
+    p_vec = m.param_vector()  # the gap law's values: the oil's, the throttle's geometry
+    p_need = damper_share(problem, vals, "max") * c.peak / piston_area(m)
+
+    def held(h):
+        return quasi_static_pressure(V0, h, p_vec, m.damping_law)
+
+    p_tight = held(d.gap_min)
+    fix = "lower design.gap_min"
+    if p_tight < p_need:
+        lo, hi = np.log(1e-7), np.log(d.gap_min)  # the gap that would hold it
+        for _ in range(60):
+            mid = 0.5 * (lo + hi)
+            lo, hi = (mid, hi) if held(np.exp(mid)) > p_need else (lo, mid)
+        fix += f" to at most {np.exp(lo) * 1e3:.3g} mm, or raise the impact velocity"
+    return Check(
+        "gap",
+        p_tight >= p_need,
+        f"the tightest gap {d.gap_min * 1e3:.4g} mm (design.gap_min) holds at most "
+        f"{p_tight * 1e-6:.4g} MPa at the impact velocity {V0:.4g} m/s; the damper's share of "
+        f"the peak needs about {p_need * 1e-6:.4g} MPa",
+        fix,
     )

@@ -40,7 +40,7 @@ def _peak(rows: list[dict], limit: float) -> str:
 def advice(summary: dict, criteria: list[dict]) -> list[str]:
     """One sentence per failing criterion (empty when the verdict passes)."""
     a, v = summary["acceptance"], summary["verified"]
-    failing = {c["what"] for c in criteria if not c["ok"]}
+    failing = {c["what"] for c in criteria if c["ok"] is False}
     out = []
     if "nrmse" in failing:
         out.append(

@@ -97,13 +97,29 @@ def _judged_again(summary: dict) -> dict:
     return judged.as_dict()
 
 
+#: limits shown on page one even when the design holds none: their row says so (ok None,
+#: kept out of the verdict); a profile part's taper has no default limit (schema.py)
+SHOWN_UNHELD = {"taper": "not held: no design.taper_limit (the profile transcription's default)"}
+
+
 def _limit_rows(limits: dict) -> list[dict]:
     rows = []
     for key, lim in limits.items():
-        if lim["limit"] is None:
-            continue
         q = BY_KEY[key]
         label, f, unit = q.label, q.factor, q.unit
+        if lim["limit"] is None:
+            if key in SHOWN_UNHELD:
+                value = f"{lim['value'] * f:.4g} {unit}"
+                rows.append(
+                    {
+                        "what": label,
+                        "required": SHOWN_UNHELD[key],
+                        "value": value,
+                        "margin": "-",
+                        "ok": None,
+                    }
+                )
+            continue
         sign = "<=" if lim["kind"] == "max" else ">="
         rows.append(
             {
