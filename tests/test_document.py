@@ -135,7 +135,8 @@ def test_page_one_shows_the_profile_parts_taper_as_not_held(tmp_path, run_cli):
     html = (folder / "report.html").read_text()
     page = re.sub(r"<[^>]+>", " ", html[html.find('id="verdict"') : html.find("Criteria:")])
     assert "MEETS" in page and "DOES NOT MEET" not in page
-    row = re.search(r"maximum taper \|dh/ds\|\s+not held[^\n]*\s+([\d.]+) mm/mm\s+-\s+not held", page)
+    shown = r"maximum taper \|dh/ds\|\s+not held[^\n]*\s+([\d.]+) mm/mm\s+-\s+not held"
+    row = re.search(shown, page)
     assert row, page
     s, h = np.loadtxt(folder / "profile.csv", delimiter=",", skiprows=1, usecols=(0, 1)).T
     steepest = np.max(np.abs(np.diff(h) / np.diff(s)))
