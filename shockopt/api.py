@@ -162,15 +162,16 @@ def sweep(study: str | Path, jobs: int = 1) -> SweepResult:
     return run_sweep(spec, base, study, jobs=jobs)
 
 
-def _profile(part) -> Profile:
-    """A Profile from a Profile, a (stroke_m, gap_m) pair or a profile CSV's path."""
+def _profile(part, problem: Problem) -> Profile:
+    """A Profile from a Profile, a (stroke_m, gap_m) pair or a profile CSV's path (read
+    and checked against the problem's bore as the command line's --profile is)."""
     if isinstance(part, Profile):
         return part
     if isinstance(part, str | Path):
-        from shockopt.config.schema import read_table
+        from shockopt.config.schema import checked_gap
 
-        data, _ = read_table(Path(part), ("stroke_m", "gap_m"), "gap", ("shaft_diameter_m",))
-        s, h = data[:, 0], data[:, 1]
+        spec = checked_gap({"profile": str(part)}, problem.model.gap_radius, "profile")
+        s, h = spec.table[:, 0], spec.table[:, 1]
     else:
         s, h = (np.asarray(v, dtype=float) for v in part)
     return Profile(s, h, reached_m=float(s[-1]))
@@ -201,7 +202,7 @@ def tolerance(problem: Problem, profile, *, samples=None, seed=None, workers=Non
     if problem.tolerances is None:
         raise ProblemError(f"{problem.source}: tolerances: no tolerances: block")
     problem = problem.with_tolerances(samples=samples, seed=seed)
-    return run_tolerance(problem, _profile(profile), workers)
+    return run_tolerance(problem, _profile(profile, problem), workers)
 
 
 class CalibrationResult:

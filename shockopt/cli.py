@@ -30,9 +30,7 @@ def _load(path: str | None):
 def _gap_from_args(args, problem, option=None):
     """The gap of ``simulate``: from --gap/--schedule/--profile, else the file's; errors
     name ``option`` when given (another command's option that reads a profile)."""
-    from pydantic import ValidationError
-
-    from shockopt.config.schema import GapSpec, ProblemError, format_error
+    from shockopt.config.schema import ProblemError, checked_gap
     from shockopt.config.units import NUMBER
     from shockopt.simulation.simulate import Gap
 
@@ -54,19 +52,8 @@ def _gap_from_args(args, problem, option=None):
             raise ProblemError(
                 f"--gap: {args.gap!r} has no unit; give a length with its unit, e.g. 1.5mm"
             )
-        raw = {"constant": args.gap}
-    else:
-        name = getattr(args, key)
-        if "\0" in name:  # no file has that name (Path.resolve would raise)
-            raise ProblemError(f"{option or f'--{key}'}: {name!r} is not a file name")
-        raw = {key: str(Path(name).resolve())}
-    try:
-        spec = GapSpec.model_validate(raw, context={"base_dir": Path(".")})
-        spec.check_geometry(problem.model.gap_radius)
-    except ValidationError as e:
-        raise ProblemError(format_error(option or f"--{key}", e)) from None
-    except ValueError as e:
-        raise ProblemError(f"{option or f'--{key}'}: {str(e).split(': ', 1)[-1]}") from None
+    raw = {"constant" if key == "gap" else key: getattr(args, key)}
+    spec = checked_gap(raw, problem.model.gap_radius, option or f"--{key}")
     return Gap.from_spec(spec)
 
 

@@ -85,3 +85,24 @@ def test_calibrate_returns_a_result_like_design(tmp_path):
     cal.save(tmp_path / "cal")
     assert (tmp_path / "cal" / "calibrated.yaml").is_file()
     assert json.loads((tmp_path / "cal" / "summary.json").read_text())["parameters"]
+
+
+@settings(max_examples=10, deadline=None)
+@given(row=st.integers(0, 50), shift=st.floats(2e-6, 1e-3))
+def test_a_part_file_is_checked_as_the_command_lines_profile_is(tmp_path_factory, row, shift):
+    """tolerance(problem, 'part.csv') reads the part as --profile does: a shaft diameter
+    that disagrees with 2 (R_p - h) at any row is refused naming 'profile', the file, the
+    row and the column, before any sample is drawn."""
+    import numpy as np
+
+    lines = PART.read_text().splitlines()
+    s, h, d = (float(v) for v in lines[row + 1].split(","))
+    lines[row + 1] = f"{s!r},{h!r},{d + shift!r}"
+    bad = tmp_path_factory.mktemp("part") / "part.csv"
+    bad.write_text("\n".join(lines) + "\n")
+    problem = shockopt.load_problem(ROOT / "problems/tolerance.yaml")
+    with pytest.raises(shockopt.ProblemError) as e:
+        shockopt.tolerance(problem, bad, samples=4, workers=1)
+    text = str(e.value)
+    assert text.startswith("profile:") and "part.csv" in text and f"data row {row + 2}" in text
+    assert "shaft_diameter_m" in text and np.isfinite(d)

@@ -398,3 +398,22 @@ def _allowed(loc: list[str], kind: str | None = None) -> list[str]:
         else:
             return ["see docs/problem-files.md"]
     return [k for k in cls.model_fields if k not in ("source", "data", "table", "diameter")]
+
+
+def checked_gap(raw: dict, gap_radius: float, key: str) -> GapSpec:
+    """A gap given outside a problem file (a command's --gap/--schedule/--profile, the
+    API's part file) checked as the file's ``gap:`` is: its table read, every gap inside
+    the orifice bore, a diameter column agreeing; errors name ``key``."""
+    ((kind, value),) = raw.items()
+    if kind in ("schedule", "profile"):
+        if "\0" in str(value):  # no file has that name (Path.resolve would raise)
+            raise ProblemError(f"{key}: {str(value)!r} is not a file name")
+        raw = {kind: str(Path(value).resolve())}
+    try:
+        spec = GapSpec.model_validate(raw, context={"base_dir": Path(".")})
+        spec.check_geometry(gap_radius)
+    except ValidationError as e:
+        raise ProblemError(format_error(key, e)) from None
+    except ValueError as e:
+        raise ProblemError(f"{key}: {str(e).split(': ', 1)[-1]}") from None
+    return spec
