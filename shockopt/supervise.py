@@ -76,30 +76,7 @@ def run_supervised(fn) -> int:
     sys.stderr.flush()
     pid = os.fork()
     if pid == 0:  # the child: do the work
-        code = 1
-        try:
-            signal.signal(signal.SIGINT, signal.SIG_IGN)
-            signal.signal(signal.SIGTERM, signal.SIG_DFL)
-            os.close(read_fd)
-            os.close(status_read)
-            global _status_fd
-            os.set_blocking(status_write, False)
-            _status_fd = status_write
-            os.setpgid(0, 0)  # own group: the parent can kill it with its workers
-            _die_with_parent()
-            folders.report_temp_dirs_to(write_fd)
-            code = fn()
-        except SystemExit as e:  # argparse's usage errors (exit 2), sys.exit(...)
-            code = e.code if isinstance(e.code, int) else 1
-        except BaseException:  # noqa: BLE001 - a bug: show it, then leave with 1
-            import traceback
-
-            traceback.print_exc()
-        finally:
-            with contextlib.suppress(Exception):
-                sys.stdout.flush()
-                sys.stderr.flush()
-            os._exit(code)
+        _child(fn, (read_fd, status_read), write_fd, status_write)
     state["pid"] = pid
     if state["signal"] is not None:  # it came during the fork
         _kill(pid)
@@ -119,6 +96,35 @@ def run_supervised(fn) -> int:
         print("interrupted: stopped; the earlier result, if any, is unchanged", file=sys.stderr)
         return EXIT_SIGINT if state["signal"] == signal.SIGINT else EXIT_SIGTERM
     return os.waitstatus_to_exitcode(status) if os.WIFEXITED(status) else 1
+
+
+def _child(fn, unused, write_fd, status_write) -> None:
+    """The child: ignore SIGINT, its own process group, report its temporary folders
+    and its progress to the parent, run ``fn``, and leave with its exit code."""
+    code = 1
+    try:
+        signal.signal(signal.SIGINT, signal.SIG_IGN)
+        signal.signal(signal.SIGTERM, signal.SIG_DFL)
+        for fd in unused:
+            os.close(fd)
+        global _status_fd
+        os.set_blocking(status_write, False)
+        _status_fd = status_write
+        os.setpgid(0, 0)  # own group: the parent can kill it with its workers
+        _die_with_parent()
+        folders.report_temp_dirs_to(write_fd)
+        code = fn()
+    except SystemExit as e:  # argparse's usage errors (exit 2), sys.exit(...)
+        code = e.code if isinstance(e.code, int) else 1
+    except BaseException:  # noqa: BLE001 - a bug: show it, then leave with 1
+        import traceback
+
+        traceback.print_exc()
+    finally:
+        with contextlib.suppress(Exception):
+            sys.stdout.flush()
+            sys.stderr.flush()
+        os._exit(code)
 
 
 def _wait(pid, status_fd) -> int:
