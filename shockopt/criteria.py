@@ -303,3 +303,12 @@ def scenario_verdicts(
         ScenarioVerdict(name, tuple(judge(per_scenario, m, corridor)), tuple(broken))
         for name, m, broken in scenarios
     )
+
+
+def criteria_met(problem, metrics: dict, srs: bool = False) -> bool:
+    """Whether a run's metrics meet every acceptance criterion of the problem (its
+    corridor included); the SRS band only with ``srs`` (the metrics then carry the run's
+    spectra, :func:`shockopt.simulation.srs.history_metrics`)."""
+    acceptance = problem.acceptance
+    judged = acceptance if srs else {k: v for k, v in acceptance.items() if k != "srs"}
+    return met(judged, metrics)

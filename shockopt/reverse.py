@@ -70,11 +70,12 @@ def reverse_design(problem: DesignProblem, min_moving_mass: float = 10.0) -> Rev
     notes = []
     x, p, m_v, m_f, R, ok_split = _motion_and_split(problem, t, F, min_moving_mass)
     impulse = curve.impulse
-    if m.kinetic_loss > 0 or m.shock.column:
+    if not m.idealized:
+        beyond = [s.describe(m) for s in m.shock.submodels if not s.idealized(m)]
         notes.append(
             "the reverse method inverts the paper's idealized damper (laminar, viscous, "
-            "incompressible): the problem's kinetic loss and compressible oil column are "
-            "left out of it (the verification simulates them)"
+            f"incompressible): the problem's {', '.join(beyond)} are left out of it (the "
+            "verification simulates them)"
         )
     V_t = m.shock_mass * m.impact_velocity / (m.recoil_mass + m.shock_mass)
     if not ok_split:
@@ -145,7 +146,7 @@ def rigid_start(p) -> np.ndarray:
     """The state just after impact on a rigid pad: the moving block's momentum is
     shared with the cannon at once (v1 = v2 = m_v V0 / (m_C + m_v))."""
     par = unpack(p)
-    x = PAPER.initial_state(par["V0"])
+    x = PAPER.initial_state(p)
     v = par["m_v"] * par["V0"] / (par["m_C"] + par["m_v"])
     x[INDEX["v1"]] = x[INDEX["v2"]] = v
     return x

@@ -13,10 +13,8 @@ from hypothesis import strategies as st
 
 from shockopt.config.schema import reference_problem
 from shockopt.domain.problem import as_domain
-from shockopt.physics import column
 from shockopt.physics.model import (
     INDEX,
-    ShockModel,
     coefficient,
     gap_law_function,
     unpack,
@@ -72,21 +70,23 @@ def test_kinetic_loss_adds_its_closed_form_to_the_damper_force(ref, h_mm):
     law=st.sampled_from(["paper", "annular"]),
 )
 def test_gap_flow_inverts_the_pressure_drop_and_meets_the_newtonian_root(h, P, zeta, law):
-    """q(P) is the inverse of dp(q); for n = 1 it is the root of a q + b q^2 = P."""
+    """For n = 1, by hand: the flow is the root of a q + b q^2 = Ps at the rounded
+    pressure Ps = sqrt(P^2 + P_eps^2), P_eps = a v_eps (the rounding through P = 0),
+    scaled by P / Ps; the drop at a flow q is a q + b q sqrt(q^2 + v_eps^2) (the smooth
+    odd jet loss).  Both to 1e-10, at every flow: no tolerance grows with the rounding."""
     problem = reference_problem().with_model(kinetic_loss=zeta, flow_index=1.0, consistency=0.05)
     p = problem.model.param_vector()
     f = gap_law_function(law)
     q = float(f(0.0, P, h, p)[1])
     par = unpack(p)
-    # both directions round the law near 0 over v_eps (V^n, and P at a v_eps^n): they
-    # differ from each other by O((v_eps / q)^2)
-    rounding = (par["v_eps"] / q) ** 2
-    assert float(f(q, 0.0, h, p)[0]) == pytest.approx(P, rel=max(1e-9, rounding))
     A_p = np.pi * (par["R_c"] ** 2 - par["r_rod"] ** 2)
     a = coefficient(h, p, law)[0] / A_p
     b = zeta * par["rho0"] / 2 * (A_p / (2 * np.pi * (par["R_p"] - h / 2) * h)) ** 2
-    root = 2 * P / (a + np.sqrt(a * a + 4 * b * P))  # of a q + b q^2 = P, stable form
-    assert q == pytest.approx(root, rel=max(1e-9, rounding))
+    Ps = np.hypot(P, a * par["v_eps"])
+    root = 2 * Ps / (a + np.sqrt(a * a + 4 * b * Ps))  # of a q + b q^2 = Ps, stable form
+    assert q == pytest.approx(P / Ps * root, rel=1e-10)
+    drop = a * q + b * q * np.sqrt(q * q + par["v_eps"] ** 2)
+    assert float(f(q, 0.0, h, p)[0]) == pytest.approx(drop, rel=1e-10)
 
 
 # ---------------------------------------------------------- the compressible column
@@ -96,7 +96,8 @@ def _closed_gap_oscillation(pad: str, m_f=6400.0, u0=1e-3):
     problem = reference_problem().with_model(
         **COLUMN, fixed_mass=m_f, moving_mass=1e12, recoil_mass=1e12
     )
-    model = ShockModel("paper", column=True)
+    model = problem.model.shock
+    assert model.has("compressible_column")
     p = problem.model.param_vector()
     x = ca.SX.sym("x", model.nx)
     xdot = model.function(pad)(x, 1e-6, p)[0]  # a 1 um gap: no flow to speak of
@@ -125,16 +126,27 @@ def test_a_block_on_the_oil_column_oscillates_at_its_closed_form_frequency():
 
 
 def test_the_oil_column_conserves_the_oil_mass(ref):
-    """The oil that left through the gap, the integral of rho / rho0 q, is z."""
-    problem = with_settings(ref, {**COLUMN, "kinetic_loss": 1.5}, output_step=1e-6)
+    """The oil that left the chamber, by an independent balance: a Newtonian oil (n = 1),
+    so that the gap passes the closed-form flow q = 2P / (a + sqrt(a^2 + 4 b P)) of the
+    recorded pressure (a = C(h) / A_p, b the jet loss), at Murnaghan's density of that
+    pressure rho / rho0 = (1 + k P / beta0)^(1/k); its integral over the run is the
+    model's state z, which no part of this computation reads."""
+    problem = with_settings(
+        ref, {**COLUMN, "kinetic_loss": 1.5, "flow_index": 1.0, "consistency": 0.05},
+        output_step=1e-6,
+    )  # fmt: skip
     sim = simulate(problem, reference_part())
-    flow = flow_along(problem, sim.x, sim.h, problem.model.param_vector())
-    z, s = sim.x[:, INDEX["z"]], sim.stroke
-    par = unpack(problem.model.param_vector())
-    r = np.asarray(column.density_ratio(ca.DM(z), ca.DM(s), par)).ravel()
-    rate = r * flow["q"]
+    p_vec = problem.model.param_vector()
+    par = unpack(p_vec)
+    A_p = np.pi * (par["R_c"] ** 2 - par["r_rod"] ** 2)
+    h, P = sim.h, np.maximum(sim.dp, 0.0)
+    a = coefficient(h, p_vec, "paper") / A_p
+    b = par["zeta"] * par["rho0"] / 2 * (A_p / (2 * np.pi * (par["R_p"] - h / 2) * h)) ** 2
+    q = 2 * P / (a + np.sqrt(a * a + 4 * b * P))
+    rate = (1 + par["k_beta"] * P / par["beta0"]) ** (1 / par["k_beta"]) * q
     left = np.concatenate([[0], np.cumsum(np.diff(sim.t) * (rate[1:] + rate[:-1]) / 2)])
-    assert np.max(np.abs(left - z)) < 1e-4 * z.max()
+    z, s = problem.model.shock.state(sim.x, "z"), sim.stroke
+    assert np.max(np.abs(left - z)) < 1e-5 * z.max()  # 4e-7: the trapezoids on 1 us
     assert (s - z).max() > 1e-3  # the column took up millimetres of stroke
 
 

@@ -97,9 +97,12 @@ def test_no_function_is_longer_than_a_screen(f):
 def test_parameter_table_and_schema_agree():
     from shockopt.config.schema import ModelSpec
     from shockopt.physics.parameters import PARAMETERS
+    from shockopt.physics.submodels import switches
 
-    # not in the table: the law's name, and the oil law's inputs, which set K in p
+    # not in the table: the law's name, the oil law's inputs, which set K in p, and the
+    # submodels' switches (model.heating, model.turbulent_gap)
     fields = set(ModelSpec.model_fields) - {"damping_law", "oil_temperature", "oil"}
+    fields -= set(switches())
     assert fields == {p.key for p in PARAMETERS}
 
 

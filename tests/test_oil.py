@@ -9,11 +9,12 @@ import numpy as np
 import pytest
 
 from shockopt.config.schema import Problem
+from shockopt.criteria import criteria_met
 from shockopt.jobs.tolerance import best_velocity
-from shockopt.optimal.candidates import criteria_met, simulate_part
 from shockopt.physics.oil import kinematic_viscosity
 from shockopt.physics.parameters import PARAM_NAMES
 from shockopt.physics.shaft import Profile
+from shockopt.simulation.part import simulate_part
 from shockopt.simulation.simulate import Gap, simulate
 
 PART = Path(__file__).resolve().parent.parent / "results" / "reference" / "design" / "profile.csv"

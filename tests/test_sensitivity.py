@@ -10,9 +10,9 @@ import numpy as np
 import pytest
 
 from shockopt.jobs.tolerance import sensitivities
-from shockopt.optimal.candidates import simulate_part
 from shockopt.physics.parameters import NP, PARAM_NAMES
 from shockopt.physics.shaft import Profile
+from shockopt.simulation.part import simulate_part
 from shockopt.simulation.sensitivity import force_jacobian, force_samples, peak_slopes
 from shockopt.simulation.simulate import Gap
 

@@ -16,7 +16,7 @@ from hypothesis import strategies as st
 
 from shockopt.config.schema import Problem, SolverSpec, load_problem
 from shockopt.jobs.design import design, diagnosis
-from shockopt.optimal.attempts import At, attempt
+from shockopt.optimal.attempts import At, Run, attempt
 from shockopt.optimal.backoff import tightened
 from shockopt.optimal.policy import DEFAULT, SolvePolicy
 from shockopt.optimal.solve_log import SolveLog
@@ -206,10 +206,10 @@ def test_a_solve_stopped_while_progressing_goes_on_from_where_it_stopped():
     tr = transcribe(pr)
     guess = tr.guess_from(pr, first_start(pr))
     at = At("a start", "gap", "full", "guess")
-    uncut = attempt(pr, tr, guess, SolveLog(), at, DEFAULT)
+    uncut = attempt(Run(pr, DEFAULT, SolveLog()), tr, guess, at)
     assert uncut.status == "converged" and uncut.iterations > 20
     log = SolveLog()
-    cut = attempt(pr, tr, guess, log, at, DEFAULT.replace(restart_iter=uncut.iterations - 5))
+    cut = attempt(Run(pr, DEFAULT.replace(restart_iter=uncut.iterations - 5), log), tr, guess, at)
     assert log.stages[0].restarts == 1 and cut.status == "converged"
     assert abs(cut.iterations - uncut.iterations) <= 2
     assert cut.objective == pytest.approx(uncut.objective, rel=1e-6)

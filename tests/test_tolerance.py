@@ -177,7 +177,7 @@ def test_a_target_corridor_is_an_acceptance_criterion(part):
     """With a corridor (10 %, 0.2 ms) and loose nrmse and peak criteria, a sample is
     accepted exactly when it stays inside the corridor; some do, some do not; a rejected
     sample's excursion is that of its own independent simulation."""
-    from shockopt.optimal.candidates import simulate_part
+    from shockopt.simulation.part import simulate_part
 
     corridor = {"band": "10 %", "time_tolerance": "0.2 ms"}
     inputs = {"impact_velocity": {"std": "0.5 m/s"}}
@@ -200,7 +200,7 @@ def test_the_machining_tolerance_is_the_last_accepted_offset_each_way(part):
     resolution step beyond it is not (independent simulations); the diameter's band is
     the offsets' (gap = bore radius - shaft radius: a gap +x is a diameter -2x)."""
     from shockopt.jobs.tolerance import OFFSET_RESOLUTION, acceptable, offset_limits
-    from shockopt.optimal.candidates import simulate_part
+    from shockopt.simulation.part import simulate_part
 
     pr = problem(1, {}, nrmse=0.06, peak_error=0.10)
     spec, pr = pr.tolerances, pr.to_domain()

@@ -6,6 +6,7 @@ from __future__ import annotations
 from typing import Any, Literal
 
 from pydantic import (
+    StrictBool,
     field_validator,
     model_validator,
 )
@@ -79,6 +80,10 @@ class ModelSpec(MachineValues, _Strict):
     # consistency at oil.reference_temperature; without it, K is consistency
     oil_temperature: Temperature | None = None
     oil: OilSpec = OilSpec()
+    # the submodels' switches (physics/submodels.py, docs/model.md): the oil's heating
+    # within the shot, Blasius' turbulent friction in the gap
+    heating: StrictBool = False
+    turbulent_gap: StrictBool = False
 
     @field_validator("consistency", mode="before")
     @classmethod

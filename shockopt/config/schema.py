@@ -55,6 +55,7 @@ from shockopt.config.textfiles import read_yaml_mapping as _read_yaml
 from shockopt.config.tolerances import TolerancesSpec
 from shockopt.config.transcription_kinds import TRANSCRIPTION_KINDS, kind_of
 from shockopt.physics.parameters import FREEABLE, PARAMETERS, apply_free
+from shockopt.physics.submodels import registered
 
 #: a problem's name becomes its folder name: letters of any script, digits, '_', '.', '-'
 #: (no path separator, no space), starting with a letter or digit; NFC-normalized
@@ -153,7 +154,8 @@ class Problem(_Strict):
 
     def _check_column(self):
         """The compressible column's values: a column longer than the stroke, and no
-        scenario, tolerance or free parameter on a column the model does not have."""
+        scenario, tolerance or free parameter on a value the model does not read (a
+        submodel it does not have)."""
         m = self.model
         if m.bulk_modulus is not None and m.oil_column <= self.design.stroke_limit:
             raise ValueError(
@@ -161,9 +163,8 @@ class Problem(_Strict):
                 f"design.stroke_limit ({self.design.stroke_limit * 1e3:g} mm): the piston "
                 "would reach the end of the chamber"
             )
-        if m.bulk_modulus is not None:
-            return
-        column = [p.key for p in PARAMETERS if p.submodel == "column"]
+        shock = m.shock
+        unused = {p.key for p in PARAMETERS if not p.used_by(shock)}
         uses = [("design.free", self.design.free)]
         if self.scenarios is not None:
             uses.append(("scenarios.grid", self.scenarios.grid))
@@ -172,10 +173,11 @@ class Problem(_Strict):
         if self.tolerances is not None:
             uses.append(("tolerances.inputs", self.tolerances.inputs))
         for where, keys in uses:
-            for key in set(keys) & set(column):
+            for key in sorted(set(keys) & unused):
+                owner = next(s for s in registered() if key in s.keys)
                 raise ValueError(
-                    f"{where}.{key}: the model's oil is incompressible (no "
-                    "model.bulk_modulus); give model.bulk_modulus to model the oil column"
+                    f"{where}.{key}: the model does not read it ({owner.name} is off); "
+                    f"{owner.how()}"
                 )
 
     def _check_scenarios(self):

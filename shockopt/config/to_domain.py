@@ -11,6 +11,7 @@ from shockopt.domain.machine import Machine, Oil
 from shockopt.domain.problem import DesignProblem, GivenGap, Scenario
 from shockopt.domain.settings import Bounds, DesignSettings, SimulationSettings, SolverSettings
 from shockopt.physics.parameters import PARAMETERS
+from shockopt.physics.submodels import switches
 
 
 def machine_of(m) -> Machine:
@@ -20,6 +21,7 @@ def machine_of(m) -> Machine:
         damping_law=m.damping_law,
         oil_temperature=m.oil_temperature,
         oil=Oil(**m.oil.model_dump()),
+        **{name: getattr(m, name) for name in switches()},
         given=frozenset(m.model_fields_set),
     )
 

@@ -8,6 +8,7 @@ from dataclasses import dataclass, field, make_dataclass
 import numpy as np
 
 from shockopt.physics.parameters import PARAM_NAMES, PARAMETERS
+from shockopt.physics.submodels import registered, switches
 
 
 @dataclass(frozen=True)
@@ -30,6 +31,8 @@ class MachineValues:
         v = {p.symbol: getattr(self, p.key) for p in PARAMETERS if p.symbol is not None}
         v["K"] = self.effective_consistency
         v["beta0"] = self.bulk_modulus or 0.0  # unused by an incompressible model
+        for sub in registered():  # what the submodels derive (the oil's Walther law)
+            v.update(sub.derived(self))
         unknown = set(override) - set(v)
         if unknown:
             raise KeyError(f"not parameter symbols: {sorted(unknown)}; see PARAM_NAMES")
@@ -41,29 +44,24 @@ class MachineValues:
         """The submodels (:class:`shockopt.physics.model.ShockModel`) these values use."""
         from shockopt.physics.model import ShockModel
 
-        return ShockModel(self.damping_law, self.bulk_modulus is not None)
+        return ShockModel.of(self)
 
     @property
-    def is_paper(self) -> bool:
-        """The paper's idealized damper: no kinetic loss, incompressible oil."""
-        return self.kinetic_loss == 0 and self.bulk_modulus is None
+    def idealized(self) -> bool:
+        """The paper's idealized damper: each active submodel is the paper's with these
+        values (no kinetic loss, incompressible oil, no heating, laminar)."""
+        return all(s.idealized(self) for s in self.shock.submodels)
 
     def describe_submodels(self) -> str:
         """One line: which effects beyond the paper the model has, with their values."""
-        if self.is_paper:
+        if self.idealized:
             return (
                 "the paper's idealized damper (laminar, viscous, incompressible oil; no "
                 "kinetic loss)"
             )
-        zeta = self.kinetic_loss
-        parts = [f"kinetic loss zeta = {zeta:g}" if zeta else "no kinetic loss"]
-        if self.bulk_modulus is None:
+        parts = [s.describe(self) for s in self.shock.submodels]
+        if not self.shock.pressure_source:
             parts.append("incompressible oil")
-        else:
-            parts.append(
-                f"compressible oil column (beta0 = {self.bulk_modulus * 1e-9:.4g} GPa, slope "
-                f"{self.bulk_modulus_slope:g}, {self.oil_column * 1e3:.4g} mm at stroke 0)"
-            )
         return "beyond the paper: " + ", ".join(parts)
 
     @property
@@ -93,6 +91,8 @@ Machine = make_dataclass(
     "Machine",
     [(p.key, float | None) for p in PARAMETERS]
     + [("damping_law", str), ("oil_temperature", float | None), ("oil", Oil)]
+    # the submodels' switches (model.heating, model.turbulent_gap)
+    + [(name, bool, field(default=False)) for name in switches()]
     # the keys the problem file gave (problem.json marks them), not a value of the machine
     + [("given", frozenset, field(default=frozenset(), compare=False, repr=False))],
     bases=(MachineValues,),
@@ -101,4 +101,5 @@ Machine = make_dataclass(
 Machine.__module__ = __name__
 Machine.__doc__ = """The machine's values, SI: one field per parameter-table row (``None``:
 the bulk modulus of an incompressible oil), the damping law, the oil's temperature [K]
-(``None``: the consistency as given) and its datasheet (:class:`Oil`)."""
+(``None``: the consistency as given) and its datasheet (:class:`Oil`), and the submodels'
+switches (:func:`shockopt.physics.submodels.switches`)."""

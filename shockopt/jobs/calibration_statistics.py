@@ -45,25 +45,20 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from shockopt.physics.parameters import PARAMETERS
+
 #: the largest autoregressive order of a block's noise model (Akaike chooses below it):
 #: set on AR(1) sensor noise (Akaike picks 1-3) and white noise (0-2) at 100 kHz
 AR_MAX_ORDER = 20
 #: a value is identified when its 95 % interval is at most this share of its prior's
 PRIOR_SHARE = 0.5
 #: the 95 % half-width, relative, of what a test hall knows of each value before its
-#: shots, where the problem declares no spread (tolerances.inputs): an oil's data sheet
+#: shots, where the problem declares no spread (tolerances.inputs; the parameter table's
+#: ``prior``): an oil's data sheet
 #: (consistency, flow index), the pad's hardness band (+-5 Shore A: -25 to +41 %), the
 #: gap jet's loss (entrance ~0.5 + exit ~1.0), entrained air in the oil (bulk modulus),
 #: the light gate (impact velocity)
-PRIOR_HALF_WIDTH = {
-    "consistency": 0.3,
-    "flow_index": 0.1,
-    "pad_stiffness": 0.3,
-    "pad_damping": 0.5,
-    "kinetic_loss": 0.5,
-    "bulk_modulus": 0.3,
-    "impact_velocity": 0.02,
-}
+PRIOR_HALF_WIDTH = {p.key: p.prior for p in PARAMETERS if p.prior is not None}
 #: the misfit test's noise model: the largest AR order of its fit above the band (AR(1)
 #: sensor noise at 100 kHz takes 1-3, white noise 0)
 WHITTLE_MAX_ORDER = 4

@@ -34,7 +34,7 @@ from shockopt.domain.problem import NO_ERROR, DesignProblem, as_domain
 from shockopt.errors import Failure
 from shockopt.optimal.attainability import Check, check_target
 from shockopt.optimal.base import OcpResult
-from shockopt.optimal.candidates import part_of, simulate_part, with_params
+from shockopt.optimal.candidates import part_of, with_params
 from shockopt.optimal.policy import SolvePolicy
 from shockopt.optimal.solve_log import SolveLog
 from shockopt.optimal.strategy import solve_optimal
@@ -42,6 +42,7 @@ from shockopt.physics.parameters import free_key
 from shockopt.physics.shaft import Profile, machined_profile
 from shockopt.provenance import shown_path
 from shockopt.reverse import ReverseDesign, reverse_design
+from shockopt.simulation.part import simulate_part
 from shockopt.simulation.simulate import SimulationError
 from shockopt.simulation.trajectory import Trajectory
 
@@ -139,8 +140,9 @@ class DesignResult:
     def compare_profile(self, path, part) -> None:
         """Verify a user's part (a Profile read from ``path``) with the same values as the
         design's verified run (its free parameters included), for the report."""
-        from shockopt.optimal.candidates import simulate_part, with_params
+        from shockopt.optimal.candidates import with_params
         from shockopt.provenance import sha256
+        from shockopt.simulation.part import simulate_part
         from shockopt.simulation.simulate import SimulationError
 
         params = self.ocp.params if self.ocp is not None else {}
@@ -179,7 +181,10 @@ class DesignResult:
         r = self.ocp
         if r is None:
             return None
-        return Trajectory(r.t, r.x, r.h, r.F_n, r.F_DM, r.dp, r.F_res, kind="predicted")
+        states = self.problem.model.shock.states
+        return Trajectory(
+            r.t, r.x, r.h, r.F_n, r.F_DM, r.dp, r.F_res, kind="predicted", states=states
+        )
 
     def verify(self) -> Verified:
         """Simulate the machined profile h(s) (not h(t)) with the full model."""

@@ -3,7 +3,7 @@
 The samples are drawn in this process, input by input in the order of their names,
 from ``numpy.random.default_rng(tolerances.seed)``: the same seed gives the same
 samples whatever the number of workers.  Each sample is the part simulated with its
-values (:func:`shockopt.optimal.candidates.simulate_part`, the verification's own
+values (:func:`shockopt.simulation.part.simulate_part`, the verification's own
 simulation, without the momentum and energy balance: they need only the force) on a
 Dask cluster (:mod:`shockopt.jobs.executor`).  A sample that cannot
 be simulated (a value out of its physical range, a gap closed by the machining error,
@@ -61,7 +61,7 @@ def machining_error(part: Profile, error: tuple) -> tuple:
 def _run_chunk(job) -> list[dict]:
     """Simulate the samples of one chunk: (problem, part, wavelength, [(index, values)],
     the metrics to keep)."""
-    from shockopt.optimal.candidates import simulate_part
+    from shockopt.simulation.part import simulate_part
     from shockopt.simulation.simulate import SimulationError
 
     grammar, problem, part, spec, items, metrics = job
@@ -136,7 +136,7 @@ def run_tolerance(
 ) -> ToleranceResult:
     """Draw the samples of ``problem.tolerances`` and simulate every one with ``part``."""
     from shockopt.jobs.executor import dask_client, map_chunks
-    from shockopt.optimal.candidates import simulate_part
+    from shockopt.simulation.part import simulate_part
 
     spec = problem.tolerances or TolerancesSpec()
     values = draw_samples(problem, spec)
@@ -245,8 +245,8 @@ def sensitivities(problem: DesignProblem, part: Profile, keys, spreads=None) -> 
     over the metrics, relative).  The peak error's local slope from CVODES' forward
     sensitivities beside it.  ``*_at_spread``: the secant times the input's own spread
     (one standard deviation or half width)."""
-    from shockopt.optimal.candidates import simulate_part
     from shockopt.physics.parameters import BY_KEY, NP, PARAM_NAMES
+    from shockopt.simulation.part import simulate_part
     from shockopt.simulation.sensitivity import peak_slopes
 
     cols = []  # (input, its column of q or None, step, step's name)
@@ -301,7 +301,7 @@ FINE_POINTS = 51
 
 def best_velocity(problem: DesignProblem, part: Profile, T: float, lo: float, hi: float) -> dict:
     """At oil temperature T [K]: the impact velocity in [lo, hi] at which the part's
-    verified run meets the acceptance (:func:`~shockopt.optimal.candidates.criteria_met`,
+    verified run meets the acceptance (:func:`~shockopt.criteria.criteria_met`,
     the problem's, its SRS band included) and holds every limit on the continuous run,
     with the least nrmse, the verdict first as the
     solve policy orders parts.  The least-nrmse velocity (a scan, then golden sections
@@ -311,7 +311,8 @@ def best_velocity(problem: DesignProblem, part: Profile, T: float, lo: float, hi
     no scanned velocity meeting, the least-nrmse one (``met`` False).
     The fit at the problem's own velocity beside it.  A run that cannot be simulated or
     bottoms out counts as no fit (inf) and as not meeting."""
-    from shockopt.optimal.candidates import criteria_met, simulate_part
+    from shockopt.criteria import criteria_met
+    from shockopt.simulation.part import simulate_part
     from shockopt.simulation.simulate import SimulationError
 
     pr = problem.with_model(oil_temperature=T)
@@ -399,7 +400,7 @@ def offset_limits(problem: DesignProblem, part: Profile, spec: TolerancesSpec) -
     minus the shaft's, so a gap offset +x is a diameter -2x: ``diameter_m`` is the
     diameter's allowed deviation (lower, upper).  None where the nominal part itself is
     not accepted."""
-    from shockopt.optimal.candidates import simulate_part
+    from shockopt.simulation.part import simulate_part
     from shockopt.simulation.simulate import SimulationError
 
     def ok(offset):

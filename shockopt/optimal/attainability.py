@@ -182,7 +182,7 @@ def check_gap(problem: DesignProblem, vals: dict) -> Check:
     p_need = damper_share(problem, vals, "max") * c.peak / piston_area(m)
 
     def held(h):
-        return quasi_static_pressure(V0, h, p_vec, m.damping_law)
+        return quasi_static_pressure(V0, h, p_vec, m.shock)
 
     p_tight = held(d.gap_min)
     fix = "lower design.gap_min"

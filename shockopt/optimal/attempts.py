@@ -1,9 +1,11 @@
 """One start of a transcription, as the strategy runs it: IPOPT in runs of at most
 ``policy.restart_iter`` iterations, going on warm while it progresses, the converged
-part verified, one :class:`~shockopt.optimal.solve_log.Stage` logged."""
+part verified, one :class:`~shockopt.optimal.solve_log.Stage` logged; and the
+:class:`Run` that the strategy, its passes and its attempts share."""
 
 from __future__ import annotations
 
+import dataclasses
 from dataclasses import dataclass, field
 
 from shockopt import progress
@@ -11,6 +13,23 @@ from shockopt.optimal.base import Guess, OcpResult, Transcription
 from shockopt.optimal.candidates import verify
 from shockopt.optimal.policy import SolvePolicy
 from shockopt.optimal.solve_log import Phase, SolveLog, Stage, StartKind
+
+
+@dataclass(frozen=True)
+class Run:
+    """What every solve of one design shares: the problem (of the stage at hand: its
+    parameters held or freed, its mesh), the solve policy, the log its stages go to,
+    whether IPOPT prints, and the step's name (the stages' label)."""
+
+    problem: object
+    policy: SolvePolicy
+    log: SolveLog
+    verbose: bool = False
+    step: str = ""
+
+    def but(self, **changes) -> Run:
+        """The run with some of its parts changed (another problem, step or policy)."""
+        return dataclasses.replace(self, **changes)
 
 
 @dataclass(frozen=True)
@@ -26,19 +45,13 @@ class At:
 
 
 def attempt(
-    problem,
-    tr: Transcription,
-    guess: Guess | None,
-    log: SolveLog,
-    at: At,
-    policy: SolvePolicy,
-    verbose: bool = False,
-    warm: dict | None = None,
+    run: Run, tr: Transcription, guess: Guess | None, at: At, warm: dict | None = None
 ) -> OcpResult:
-    """One start, one stage of ``log``.  ``at.curvature_test``: the guess is a converged
-    solution of another mesh (``Transcription.solve(near_solution=True)``); ``warm``: a
-    solution's ``warm`` to start from (the guess is then not read).  A converged result
-    is verified (its part simulated)."""
+    """One start, one stage of ``run.log``.  ``at.curvature_test``: the guess is a
+    converged solution of another mesh (``Transcription.solve(near_solution=True)``);
+    ``warm``: a solution's ``warm`` to start from (the guess is then not read).  A
+    converged result is verified (its part simulated with ``run.problem``'s values)."""
+    policy, verbose = run.policy, run.verbose
     budget, near = policy.max_iter, at.curvature_test
     first = min(budget, policy.restart_iter)
     res = tr.solve(guess, verbose=verbose, max_iter=first, near_solution=near, warm=warm)
@@ -55,8 +68,8 @@ def attempt(
     res.iterations, res.solve_time_s = used, elapsed
     res.mesh = tr.mesh
     if res.status == "converged":
-        verify(problem, res)
-    record(log, stage_of(at, res, restarts, len(tr.formulation.scenarios)))
+        verify(run.problem, res)
+    record(run.log, stage_of(at, res, restarts, len(tr.formulation.scenarios)))
     return res
 
 

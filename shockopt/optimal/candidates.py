@@ -10,13 +10,15 @@ from __future__ import annotations
 
 import numpy as np
 
+from shockopt.criteria import criteria_met
 from shockopt.domain.problem import DesignProblem
 from shockopt.optimal.base import OcpResult, Verification
 from shockopt.physics.model import stroke
 from shockopt.physics.parameters import apply_free
 from shockopt.physics.shaft import Profile, machined_profile, recut
-from shockopt.simulation.metrics import prediction_difference, simulation_metrics
-from shockopt.simulation.simulate import Gap, SimulationError, simulate
+from shockopt.simulation.metrics import prediction_difference
+from shockopt.simulation.part import simulate_part
+from shockopt.simulation.simulate import SimulationError
 from shockopt.simulation.srs import history_metrics
 
 
@@ -56,20 +58,6 @@ def with_params(problem: DesignProblem, params: dict) -> DesignProblem:
     return problem.with_model(**apply_free(params, problem.model.shock_mass))
 
 
-def simulate_part(
-    problem: DesignProblem, prof: Profile, error=(0.0, 0.0, 0.0, 0.0), balance=True, limits=True
-):
-    """The part h(s) simulated with the problem's values, the whole pulse until the
-    muzzle is unloaded; ``sim.metrics`` its match with the target.  ``error``: a
-    machining error of the part (:class:`~shockopt.simulation.simulate.Gap`);
-    ``balance``, ``limits``: with the momentum and energy balance, with the limits
-    checked on the continuous run (see ``simulate``)."""
-    gap = Gap.profile(*prof.as_table(), error=error)
-    sim = simulate(problem, gap, balance=balance, limits=limits)
-    sim.metrics = simulation_metrics(problem, sim)
-    return sim
-
-
 def verify(problem: DesignProblem, res: OcpResult) -> Profile | None:
     """Simulate the solution's part with the problem's values and the solution's free
     parameters, and set its frozen :class:`Verification`: the fit, whether every limit
@@ -92,14 +80,3 @@ def verify(problem: DesignProblem, res: OcpResult) -> Profile | None:
         peak_error=float(sim.metrics["peak_error"]),
     )
     return part
-
-
-def criteria_met(problem: DesignProblem, metrics: dict, srs: bool = False) -> bool:
-    """Whether a run's metrics meet every acceptance criterion of the problem (its
-    corridor included); the SRS band only with ``srs`` (the metrics then carry the run's
-    spectra, :func:`shockopt.simulation.srs.history_metrics`)."""
-    from shockopt.criteria import met
-
-    acceptance = problem.acceptance
-    judged = acceptance if srs else {k: v for k, v in acceptance.items() if k != "srs"}
-    return met(judged, metrics)

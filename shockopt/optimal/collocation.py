@@ -55,7 +55,6 @@ from shockopt.physics.model import (
     INDEX,
     closing_speed,
 )
-from shockopt.physics.parameters import PARAM_NAMES
 from shockopt.physics.shaft import strictly_increasing
 from shockopt.simulation.simulate import Gap, SimulationError, simulate
 
@@ -209,7 +208,7 @@ class TimeCollocation(Transcription):
         fit_total = ca.sum2(fit) * Tm / D + tail
         Psx = ca.SX.sym("Ps", nf)
         self.pfun = ca.Function("params", [Psx], [f.params(Psx)])
-        x0 = self.model.initial_state(self.pfun(P)[PARAM_NAMES.index("V0")])
+        x0 = self.model.initial_state(self.pfun(P))
         xN, hN = XN[: self.nx] * self.scales, ca.exp(XN[self.nx]) * H_SCALE
         F_DM_end = self.model.function("contact")(xN, hN, self.pfun(P))[2]
         end_speed, *terminal = f.terminal(xN, damper_force=F_DM_end)

@@ -4,7 +4,8 @@ one interface.
 
 A pass ``applies(tr, res)`` when the transcription has the capability it needs
 (``refinable``, ``aimable``, ``tightenable``) and the candidate asks for it;
-``run(problem, tr, res, log, name)`` returns the (transcription, candidate) it ends with
+``run(run, tr, res)`` (a :class:`~shockopt.optimal.attempts.Run`: the problem, the
+log, the step's name) returns the (transcription, candidate) it ends with
 and logs how it ended (``log.mesh``, ``log.aim``, ``log.backoff``).  Each pass's
 solve is a stage of the log.
 """
@@ -16,17 +17,28 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from shockopt.optimal.attempts import At, attempt
+from shockopt.optimal.attempts import At, Run, attempt
 from shockopt.optimal.backoff import describe, tightened
 from shockopt.optimal.base import OcpResult, Transcription
 from shockopt.optimal.candidates import part_of
 from shockopt.optimal.mesh import interval_errors, refined_mesh
 from shockopt.optimal.policy import SolvePolicy
-from shockopt.optimal.solve_log import AimLog, BackoffLog, MeshLog, SolveLog
+from shockopt.optimal.solve_log import AimLog, BackoffLog, MeshLog
 
 
 @dataclass(frozen=True)
-class MeshRefinement:
+class _Pass:
+    """A pass with its own policy (and whether IPOPT prints), for the run it is given."""
+
+    policy: SolvePolicy
+    verbose: bool = False
+
+    def _run(self, run: Run) -> Run:
+        return run.but(policy=self.policy, verbose=self.verbose)
+
+
+@dataclass(frozen=True)
+class MeshRefinement(_Pass):
     """Error-controlled mesh refinement (:mod:`shockopt.optimal.mesh`) of a converged
     solution, pass by pass, until its part's predicted-vs-verified difference is within
     ``policy.mesh_tolerance`` and the part meets the end condition.  A pass's solution is
@@ -34,14 +46,11 @@ class MeshRefinement:
     and it predicts better, or comes nearer the end condition the previous one missed;
     else the refinement stops there."""
 
-    policy: SolvePolicy
-    verbose: bool = False
-
     def applies(self, tr: Transcription, res: OcpResult) -> bool:
         return tr.refinable and res.status == "converged"
 
-    def run(self, problem, tr, res: OcpResult, log: SolveLog, name: str):
-        p = self.policy
+    def run(self, run: Run, tr, res: OcpResult):
+        p, problem, log, name = self.policy, run.problem, run.log, run.step
         if not self.applies(tr, res):
             return tr, res
         initial, ended = tr.N, "no refinement"
@@ -64,7 +73,7 @@ class MeshRefinement:
                 "refined",
                 "previous solution",
             )
-            rk = attempt(problem, trk, trk.refine_from(problem, res), log, at, p, self.verbose)
+            rk = attempt(self._run(run), trk, trk.refine_from(problem, res), at)
             why = self.rejected(rk, res)
             if why:
                 ended = f"refinement {k} {why}; the previous mesh's design is kept"
@@ -94,7 +103,7 @@ class MeshRefinement:
 
 
 @dataclass(frozen=True)
-class AcceptanceAim:
+class AcceptanceAim(_Pass):
     """A one-scenario design whose verified part has its peak outside the acceptance band
     less ``design.margin`` (the fit's optimum need not meet the verdict: machine.yaml's
     was 18.6 % low against +-10 %) is solved again on the same mesh with that band as
@@ -103,9 +112,6 @@ class AcceptanceAim:
     criteria): a part that still misses a criterion keeps the better fit.  One solve of
     at most ``policy.restart_iter`` iterations, not a plan: when the band cannot hold,
     the fit's part stays, the log saying why."""
-
-    policy: SolvePolicy
-    verbose: bool = False
 
     def aim_of(self, tr: Transcription, res: OcpResult) -> dict:
         """The aimed bounds, and where the peak's lower bound sits (``at_s``): at the
@@ -136,7 +142,8 @@ class AcceptanceAim:
             and nrmse <= bound
         )
 
-    def run(self, problem, tr, res: OcpResult, log: SolveLog, name: str):
+    def run(self, run: Run, tr, res: OcpResult):
+        log, name = run.log, run.step
         if not self.applies(tr, res):
             return tr, res
         bounds, before = self.aim_of(tr, res), res.verified_peak_error
@@ -152,7 +159,7 @@ class AcceptanceAim:
         # CSV); one that does not ran the whole 500 while "progressing" (the calibrated
         # machine's design in tests/test_calibrate.py: 36 s instead of 5)
         budget = dataclasses.replace(self.policy, max_iter=self.policy.restart_iter)
-        ra = attempt(problem, tra, tra.continue_from(res), log, at, budget, self.verbose)
+        ra = attempt(self._run(run).but(policy=budget), tra, tra.continue_from(res), at)
         kept = ra.status == "converged" and self.policy.rank(ra) < self.policy.rank(res)
         if ra.status != "converged":
             why = f"did not converge ({ra.return_status})"
@@ -171,7 +178,7 @@ class AcceptanceAim:
 
 
 @dataclass(frozen=True)
-class LimitsBackoff:
+class LimitsBackoff(_Pass):
     """Where the verified part of a converged solution breaks a path limit that the
     collocation holds at its points (the excursion between them), solve again on the
     same mesh with that limit tightened by the excursion (:mod:`shockopt.optimal.backoff`),
@@ -183,9 +190,6 @@ class LimitsBackoff:
     breaks them by least (:meth:`SolvePolicy.holds_better`).  A pass that does not
     converge is tried once more with the next of ``policy.backoff_margins``."""
 
-    policy: SolvePolicy
-    verbose: bool = False
-
     def applies(self, tr: Transcription, res: OcpResult) -> bool:
         return (
             tr.tightenable
@@ -194,8 +198,8 @@ class LimitsBackoff:
             and res.verified_limits_ok is False
         )
 
-    def run(self, problem, tr, res: OcpResult, log: SolveLog, name: str, step: str = ""):
-        p, step = self.policy, step or name
+    def run(self, run: Run, tr, res: OcpResult, name: str = ""):
+        p, log, name = self.policy, run.log, name or run.step
         if not self.applies(tr, res):
             return tr, res
         best, kept, factors, previous = res, {}, {}, None
@@ -208,7 +212,7 @@ class LimitsBackoff:
                 ended = "a limit that no back-off moves is broken"
                 break
             for new in tries:
-                rk = self._solve(problem, tr, res, new, log, f"{name}, limits backed off {k}", step)
+                rk = self._solve(run, tr, res, new, f"{name}, limits backed off {k}")
                 if rk.status == "converged" and p.holds_better(rk, res):
                     break  # else the wider margin
             if rk.status != "converged":
@@ -225,14 +229,13 @@ class LimitsBackoff:
         log.backoff = BackoffLog(factors=kept, ended=ended)
         return tr, best
 
-    def _solve(self, problem, tr, res, factors, log, label, step) -> OcpResult:
+    def _solve(self, run: Run, tr, res, factors, label) -> OcpResult:
         """One back-off solve with the path limits x ``factors``, warm from ``res``, going
         on while it progresses.  Most take tens of iterations (at 100 intervals the half
         sine's 19, the trapezoid's 10); the terminal-peak sawtooth's at 100 intervals
         (pressure x0.973, gap rate x0.979) 110, with one warm restart (352 in one run):
         cut at 100 while progressing, it left the part above both limits."""
         tr.tighten(factors)
-        at = At(
-            f"{label} ({describe(factors)})", step, "backoff", "previous solution", factors=factors
-        )
-        return attempt(problem, tr, None, log, at, self.policy, self.verbose, warm=res.warm)
+        what = f"{label} ({describe(factors)})"
+        at = At(what, run.step, "backoff", "previous solution", factors=factors)
+        return attempt(self._run(run), tr, None, at, warm=res.warm)

@@ -233,7 +233,7 @@ class ProfileCollocation(Transcription):
             H,
         )
         fit = fit * H / curve.duration  # nrmse^2 over the target's duration
-        x0 = self.model.initial_state(p[PARAM_NAMES.index("V0")])
+        x0 = self.model.initial_state(p)
         # not V(T) = 0: see the module docstring; nor the pad unloading at the horizon's
         # end (1.2 x the target's duration, after it): it changed the nominal part that
         # robust.yaml's shooting starts from, and that took 53 SQP iterations instead of 14

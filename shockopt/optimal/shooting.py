@@ -55,7 +55,7 @@ from shockopt.optimal.profile import PATHS, SMOOTHING, part_rows, roughness
 from shockopt.optimal.spline import H_SCALE, StrokeSpline
 from shockopt.optimal.yield_surrogate import YIELD_TIEBREAK, YIELD_TOL_DU, YieldSurrogate
 from shockopt.physics.model import stroke
-from shockopt.physics.parameters import NP, PARAM_NAMES
+from shockopt.physics.parameters import NP
 from shockopt.simulation.simulate import NHP, machined
 
 HORIZON = 2.0  # x the longest target duration (1.2 cut a 15 ms event of soft oil)
@@ -191,7 +191,7 @@ class ProfileShooting(Transcription):
         """Scenario i's states (OUTPUT_SAMPLES, nx) and path values (len(paths), ...)
         on the output grid for the coefficients c."""
         F, path, _ = self._integrator(i, True)
-        x0 = np.append(self.model.initial_state(p[PARAM_NAMES.index("V0")]), 0.0)
+        x0 = np.append(self.model.initial_state(p), 0.0)
         hp = self.formulation.scenarios[i].error
         xf = np.asarray(F(x0=x0, p=np.concatenate([c, p, hp, np.zeros(len(self.paths))]))["xf"]).T
         x = np.vstack([x0[None, :-1], xf[:, :-1]])
@@ -287,7 +287,7 @@ class ProfileShooting(Transcription):
         out = [None] * len(ps)
         for members in groups.values():
             F = self._integrator(members[0], False)[0]
-            x0 = [self.model.initial_state(ps[i][PARAM_NAMES.index("V0")]) for i in members]
+            x0 = [self.model.initial_state(ps[i]) for i in members]
             P = [
                 ca.vertcat(c, ps[i], self.formulation.scenarios[i].error, shifts[i])
                 for i in members

@@ -46,7 +46,7 @@ import numpy as np
 from shockopt import progress
 from shockopt.config.transcription_kinds import kind_of
 from shockopt.domain.problem import DesignProblem
-from shockopt.optimal.attempts import At, attempt, record, stage_of
+from shockopt.optimal.attempts import At, Run, attempt, record, stage_of
 from shockopt.optimal.base import Guess, OcpResult, Transcription
 from shockopt.optimal.base import Start as GuessStart
 from shockopt.optimal.candidates import with_params
@@ -147,14 +147,14 @@ def solve_optimal(
         label = " from the reverse method's start"
         starts.append(Planned("reverse", label, _guess_from(reverse)))
     step = "gap only" if free else "gap"
-    res = solve_on_mesh(staged, starts, log, step, policy, verbose, not free, aim=not free)
+    run = Run(staged, policy, log, verbose, step)
+    res = solve_on_mesh(run, starts, not free, aim=not free)
     log.initial_guess = first.how[kind_of(staged.solver.transcription).designs]
     if free and res.status == "converged":
         prev = res
         again = [Planned("previous solution", "", lambda tr: tr.continue_from(prev, start))]
-        staged = with_params(problem, start)
-        step = "gap and static parameters"
-        res = solve_on_mesh(staged, again, log, step, policy, verbose, True, aim=True)
+        run = run.but(problem=with_params(problem, start), step="gap and static parameters")
+        res = solve_on_mesh(run, again, True, aim=True)
     return _with_totals(res, log)
 
 
@@ -164,43 +164,35 @@ def _with_totals(res: OcpResult, log: SolveLog) -> tuple[OcpResult, SolveLog]:
     return res, log
 
 
-def solve_on_mesh(
-    problem: DesignProblem,
-    starts,
-    log,
-    step,
-    policy,
-    verbose=False,
-    limits_backoff=False,
-    aim=False,
-) -> OcpResult:
-    """Solve on the problem's mesh, first on a coarser one (mesh continuation), keeping
-    the best candidate (see the module docstring, 2.-3.).  ``starts``: [Planned];
+def solve_on_mesh(run: Run, starts, limits_backoff=False, aim=False) -> OcpResult:
+    """Solve on the run's problem's mesh, first on a coarser one (mesh continuation),
+    keeping the best candidate (see the module docstring, 2.-3.).  ``starts``: [Planned];
     ``aim``: the acceptance pass too (the design's last step)."""
+    problem, policy, log, step = run.problem, run.policy, run.log, run.step
     s, tr, rc, trc = problem.solver, transcribe(problem), None, None
     coarse_n = max(10, round(policy.coarse_fraction * s.intervals))
     coarse = problem.with_solver(intervals=coarse_n)
     if tr.meshed and policy.continuation and coarse_n < s.intervals:
         if coarse_n > policy.direct_intervals:  # the coarse mesh by continuation too
-            rc = solve_on_mesh(coarse, starts[:1], log, step, policy, verbose, limits_backoff)
+            rc = solve_on_mesh(run.but(problem=coarse), starts[:1], limits_backoff)
         else:
             trc = transcribe(coarse)
             at = At(f"{step}, coarse mesh ({coarse_n} intervals)", step, "coarse", starts[0].start)
-            rc = attempt(problem, trc, starts[0].guess(trc), log, at, policy, verbose)
+            rc = attempt(run, trc, starts[0].guess(trc), at)
     plan = _fine_plan(problem, tr, rc, starts)
-    best, last = _full_mesh(problem, tr, plan, starts[0], rc, log, step, policy, verbose)
-    refine, backoff = MeshRefinement(policy, verbose), LimitsBackoff(policy, verbose)
-    tr, best = (tr, None) if best is None else refine.run(problem, tr, best, log, step)
+    best, last = _full_mesh(run, tr, plan, starts[0], rc)
+    refine, backoff = MeshRefinement(policy, run.verbose), LimitsBackoff(policy, run.verbose)
+    tr, best = (tr, None) if best is None else refine.run(run, tr, best)
     if best is not None and policy.good_enough(best, rc):
         if aim:
-            tr, best = AcceptanceAim(policy, verbose).run(problem, tr, best, log, step)
-        return backoff.run(problem, tr, best, log, step)[1] if limits_backoff else best
+            tr, best = AcceptanceAim(policy, run.verbose).run(run, tr, best)
+        return backoff.run(run, tr, best)[1] if limits_backoff else best
     if best is not None and limits_backoff and best.verified_limits_ok is False:
         # a fine part above a path limit may hold it backed off and still fit better: the
         # co-design's 100-interval part verified at 3.51 % above the gap-rate limit,
         # against the coarse part's 3.59 %; backed off it holds them at 3.52 %
         before = log.backoff
-        best = backoff.run(problem, tr, best, log, step)[1]
+        best = backoff.run(run, tr, best)[1]
         if policy.good_enough(best, rc):
             return best
         log.backoff = before
@@ -209,7 +201,7 @@ def solve_on_mesh(
         why = _why_fallback(s, policy, best, rc)
         log.fallback = f"{step}: the {coarse_n}-interval solution is the design ({why})"
         if limits_backoff and trc is not None:  # (a continued coarse mesh was backed off)
-            return backoff.run(problem, trc, rc, log, f"{step}, {coarse_n} intervals", step)[1]
+            return backoff.run(run, trc, rc, f"{step}, {coarse_n} intervals")[1]
         return rc
     return best or last
 
@@ -241,10 +233,11 @@ def _after(plan, last: OcpResult, best, rc, policy: SolvePolicy, own: Planned) -
     return plan
 
 
-def _full_mesh(problem, tr, plan, own, rc, log, step, policy, verbose) -> tuple:
+def _full_mesh(run: Run, tr, plan, own, rc) -> tuple:
     """The plan run on the full mesh: (the best converged candidate by policy.rank or
     None, the last candidate).  ``own``: the start the coarse solution came from."""
-    best, last, n = None, None, problem.solver.intervals
+    policy, log, step = run.policy, run.log, run.step
+    best, last, n = None, None, run.problem.solver.intervals
     while plan:
         item, plan = plan[0], plan[1:]
         exploring = best is not None and policy.good_enough(best, rc)  # a poor fit asks
@@ -254,7 +247,7 @@ def _full_mesh(problem, tr, plan, own, rc, log, step, policy, verbose) -> tuple:
                 f"solver.explore_above ({policy.explore_above:.0%}), so also{item.label}"
             )
         at = At(f"{step}, {n} intervals{item.label}", step, "full", item.start, item.curvature_test)
-        last = attempt(problem, tr, item.guess(tr), log, at, policy, verbose)
+        last = attempt(run, tr, item.guess(tr), at)
         if last.status == "converged" and (best is None or policy.rank(last) < policy.rank(best)):
             best = last
         plan = _after(plan, last, best, rc, policy, own)

@@ -8,8 +8,9 @@ from shockopt.config.transcription_kinds import kind_of
 from shockopt.domain.problem import DesignProblem
 from shockopt.optimal.backoff import describe
 from shockopt.optimal.transcriptions import transcription_class
+from shockopt.output.summaries import submodel_keys
 from shockopt.physics.model import stroke
-from shockopt.physics.parameters import BY_KEY, PARAMETERS, display
+from shockopt.physics.parameters import PARAMETERS, display
 from shockopt.quantities import BY_KEY as LIMIT_QUANTITIES
 from shockopt.quantities import METRICS
 
@@ -277,16 +278,6 @@ def _render_report(template: str, /, **context) -> str:
         "describe_factors": describe,
         "adequacy_rows": table_rows,
         "limit_quantity": LIMIT_QUANTITIES.get,
-        "parameter": BY_KEY.get,
-        "display": display,
-        "submodel_keys": _submodel_keys,
+        "submodel_keys": lambda m: submodel_keys(m.shock),
     }
     return render(template, **helpers, **context)
-
-
-def _submodel_keys(m) -> list[str]:
-    """The model values of the adequacy section's submodel table."""
-    keys = ["kinetic_loss", "oil_density", "oil_specific_heat"]
-    if m.bulk_modulus is not None:
-        keys[1:1] = ["bulk_modulus", "bulk_modulus_slope", "oil_column"]
-    return keys

@@ -51,7 +51,7 @@ def _verified(r) -> dict:
     ver = r.verified
     s = ver.trajectory.summary
     return {
-        "verified": ver.metrics,
+        "verified": {**ver.metrics, **s.get("submodel_figures", {})},
         "verified_event": {
             k: s[k]
             for k in (
@@ -72,24 +72,27 @@ def _verified(r) -> dict:
 
 
 def model_block(problem) -> dict:
-    """The submodels a result used, with their values (SI): summary.json ``model``."""
+    """The submodels a result used, with their values (SI): summary.json ``model``:
+    the damping law, whether it is the paper's idealization, the active submodels and
+    the values they (and the adequacy figures) read, by model key."""
     m = problem.model
-    out = {
+    shock = m.shock
+    return {
         "damping_law": m.damping_law,
-        "paper_idealization": m.is_paper,
-        "kinetic_loss": m.kinetic_loss,
-        "compressible_column": m.bulk_modulus is not None,
-        "oil_density_kg_m3": m.oil_density,
-        "oil_specific_heat_J_kgK": m.oil_specific_heat,
+        "paper_idealization": m.idealized,
+        "submodels": list(shock.names),
+        "values": {k: getattr(m, k) for k in submodel_keys(shock)},
         "description": m.describe_submodels(),
     }
-    if m.bulk_modulus is not None:
-        out.update(
-            bulk_modulus_Pa=m.bulk_modulus,
-            bulk_modulus_slope=m.bulk_modulus_slope,
-            oil_column_m=m.oil_column,
-        )
-    return out
+
+
+def submodel_keys(shock) -> list[str]:
+    """The model values of the submodel tables: each active submodel's, then those the
+    adequacy figures read on every run, in the parameter table's order."""
+    from shockopt.physics.parameters import PARAMETERS
+
+    own = {k for s in shock.submodels for k in s.keys}
+    return [p.key for p in PARAMETERS if p.key in own or p.figures]
 
 
 def _reverse(r) -> dict:

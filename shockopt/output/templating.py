@@ -24,6 +24,9 @@ def environment(markdown: bool):
         **options,
     )
     env.filters |= {"fmt": fmt, "cell": lambda text: text.replace("|", "\\|")}
+    from shockopt.physics.parameters import BY_KEY, display
+
+    env.globals |= {"parameter": BY_KEY.get, "display": display}  # a model value's row
     return env
 
 

@@ -9,7 +9,7 @@ import numpy as np
 from shockopt.folders import atomic_dir, write_csv, write_json
 from shockopt.physics.model import state, stroke
 from shockopt.physics.shaft import strictly_increasing
-from shockopt.physics.states import ALL_STATES, BODIES
+from shockopt.physics.states import BODIES
 from shockopt.plotting import MM, MN, MPA, MS, force_plot, panels_plot
 
 
@@ -148,11 +148,12 @@ def _states_plot(tmp: Path, problem, res, sim) -> None:
         v_lines.append((f"{body}, verified", sim.t * MS, state(sim.x, b.velocity), "-"))
         v_lines.append((f"{body}, predicted", res.t * MS, state(res.x, b.velocity), "--"))
     # field states measured as a length (the oil column's z) beside the stroke
-    fields = [st for st in ALL_STATES[: sim.x.shape[1]] if st.role == "field" and st.unit == "m"]
+    model = problem.model.shock
+    fields = [st for st in model.field_states if st.unit == "m"]
     z_lines = []
     for st in fields:
         label = f"{st.name}: {st.label}, verified"
-        z_lines.append((label, sim.t * MS, state(sim.x, st.name) * MM, "-."))
+        z_lines.append((label, sim.t * MS, model.state(sim.x, st.name) * MM, "-."))
     panels_plot(
         tmp / "states.png",
         [

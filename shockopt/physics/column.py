@@ -3,7 +3,7 @@
 
 ``model.bulk_modulus`` beta0 (tangent modulus at zero pressure), ``bulk_modulus_slope``
 k (d beta / d p), ``oil_column`` (the column's length at stroke 0) and ``oil_density``
-rho0.  One state z (:data:`shockopt.physics.states.COLUMN_STATE`): the chamber holds the
+rho0.  One state z (:data:`COLUMN_STATE`, the submodel :data:`COLUMN`): the chamber holds the
 oil mass rho0 A_p (column - z) in the volume A_p (column - s), so that
 
     rho / rho0 = (column - z) / (column - s) = (1 + k p / beta0)^(1/k)
@@ -22,9 +22,23 @@ F_DM V = d/dt (stored) + dissipated: the energy balance of the simulator holds b
 
 from __future__ import annotations
 
+from dataclasses import dataclass
+
 import casadi as ca
 
 from shockopt.physics.damper import piston_area
+from shockopt.physics.states import State
+from shockopt.physics.submodel import Submodel
+
+#: the oil column's state z: the oil that has left the chamber, as a column length
+#: (the chamber holds the mass rho0 A_p (column - z)); model.md, "Compressible oil column"
+COLUMN_STATE = State("z", "oil drained from the chamber (column length)", "m", 0.1)
+
+#: the bulk modulus the adequacy figures take for an incompressible model: a mineral
+#: hydraulic oil's tangent modulus near 0 bar, 1.4-1.8 GPa (model.md)
+TEXTBOOK_BULK_MODULUS = 1.6e9
+#: the column's time constant over the target's rise time that matters
+TIME_CONSTANT = 0.1
 
 #: the smallest chamber length [m] the pressure law is evaluated at (an optimizer's
 #: iterate may pass the column's end; a design's stroke limit keeps it far away)
@@ -84,3 +98,71 @@ def quasi_static_compression(P, s, p: dict):
     k = p["k_beta"]
     r = (1 + k * ca.fmax(P, 0) / p["beta0"]) ** (1 / k)
     return (p["l_oil"] - s) * (r - 1)
+
+
+@dataclass(frozen=True)
+class Column(Submodel):
+    """The compressible oil column (``model.bulk_modulus`` given): the chamber pressure
+    from its state z and the stroke; the gap passes the flow that pressure drives."""
+
+    name: str = "compressible_column"
+    states: tuple = (COLUMN_STATE,)
+    keys: tuple = ("bulk_modulus", "bulk_modulus_slope", "oil_column")
+
+    def active(self, machine) -> bool:
+        return machine.bulk_modulus is not None
+
+    def describe(self, machine) -> str:
+        return (
+            f"compressible oil column (beta0 = {machine.bulk_modulus * 1e-9:.4g} GPa, slope "
+            f"{machine.bulk_modulus_slope:g}, {machine.oil_column * 1e3:.4g} mm at stroke 0)"
+        )
+
+    def how(self) -> str:
+        return "give model.bulk_modulus to model the oil column"
+
+    def pressure(self, v: dict, p: dict, unilateral: bool):
+        return pressure(v["z"], v["s"], p, unilateral)
+
+    def dissipation(self, v: dict, p: dict):
+        return dissipation(v["q"], v["P"], v["z"], v["s"], p)
+
+    def rates(self, v: dict, p: dict) -> dict:
+        return {"z": drain_rate(v["q"], v["z"], v["s"], p)}
+
+    def outputs(self, v: dict, p: dict) -> dict:
+        z, s = v["z"], v["s"]
+        return {
+            "stored": stored_energy(z, s, p),
+            "stiffness": stiffness(v["P"], s, p),
+            "compression": s - z,
+        }
+
+    def warnings(self, problem, a: dict) -> list[str]:
+        rise = problem.curve.time_to_peak
+        tau = a["compressibility_time_constant_s"]
+        if problem.model.bulk_modulus is not None or tau <= TIME_CONSTANT * rise:
+            return []
+        return [
+            f"the oil column's time constant {tau * 1e3:.3g} ms is {tau / rise * 100:.3g} % of "
+            f"the target's {rise * 1e3:.3g} ms rise (it matters above {TIME_CONSTANT * 100:g} %) "
+            f"and its compression takes up about {a['stroke_taken_by_compression_m'] * 1e3:.3g} "
+            f"mm of stroke (at {TEXTBOOK_BULK_MODULUS * 1e-9:g} GPa): the model's oil is "
+            "incompressible (set model.bulk_modulus and model.oil_column)"
+        ]
+
+
+def incompressible_outputs(v: dict, p: dict) -> dict:
+    """The column's figures for an incompressible model: no stored energy, and the
+    stiffness and compression the problem's modulus (an estimate), else the
+    textbook's, would give."""
+    given = ca.if_else(p["beta0"] > 0, p["beta0"], TEXTBOOK_BULK_MODULUS)
+    textbook = {**p, "beta0": given}
+    return {
+        "stored": 0 * v["q"],
+        "stiffness": stiffness(v["P"], v["s"], textbook),
+        "compression": quasi_static_compression(v["P"], v["s"], textbook),
+    }
+
+
+COLUMN = Column()

@@ -16,7 +16,13 @@ Equations and figures: docs/model.md, "Beyond the paper".
 
 from __future__ import annotations
 
+import functools
+import operator
+from dataclasses import dataclass
+
 import casadi as ca
+
+from shockopt.physics.submodel import Submodel
 
 
 def annulus_area(p: dict):
@@ -113,41 +119,145 @@ def viscous_drop(q, h, p: dict, law: str):
     return damping_coefficient(h, p, law) * speed_power(q, p["n"], p["v_eps"]) / piston_area(p)
 
 
-def pressure_drop(q, h, p: dict, law: str):
-    """dp(q, h) = C(h) q^n / A_p + zeta rho0 / 2 (A_p q / a(h))^2 [Pa] (model.md).
+def kinetic_drop(q, h, p: dict):
+    """The jet's kinetic loss zeta rho0 / 2 (A_p q / a(h))^2 [Pa], smooth and odd in q
+    (as q sqrt(q^2 + v_eps^2))."""
+    return kinetic_coefficient(h, p) * q * ca.sqrt(q**2 + p["v_eps"] ** 2)
 
-    Smooth and odd in q (the kinetic term as q sqrt(q^2 + v_eps^2)), so that the
-    incompressible damper force A_p dp(V, h) is the paper's C(h) V^n when zeta = 0."""
-    kinetic = kinetic_coefficient(h, p) * q * ca.sqrt(q**2 + p["v_eps"] ** 2)
-    return viscous_drop(q, h, p, law) + kinetic
+
+#: kinetic over viscous pressure above which the jet loss matters (the adequacy warning)
+KINETIC_RATIO = 0.1
+
+
+@dataclass(frozen=True)
+class ViscousLaw:
+    """The paper's term of the gap's pressure drop: the damping law's C(h) q^n / A_p
+    (eq. 46); always the first of the gap's terms."""
+
+    law: str = "paper"
+
+    def drop(self, q, v: dict, p: dict):
+        return viscous_drop(q, v["h"], p, self.law)
+
+    def coefficients(self, v: dict, p: dict):
+        return damping_coefficient(v["h"], p, self.law) / piston_area(p)  # a = C(h) / A_p
+
+    def newton(self, w, a, p: dict):
+        visc = a * ca.exp(p["n"] * w)
+        return visc, p["n"] * visc
+
+    def asymptote(self, a, p: dict):
+        return a, p["n"]
+
+
+@dataclass(frozen=True)
+class KineticLoss(Submodel):
+    """The jet's kinetic (entrance and exit) loss, zeta rho0 u^2 / 2 (model.md); in
+    every model, the paper's damper when zeta = 0 (a value, not a structure: a
+    calibration may fit it from 0)."""
+
+    name: str = "kinetic_loss"
+    keys: tuple = ("kinetic_loss",)
+
+    def active(self, machine) -> bool:
+        return True
+
+    def idealized(self, machine) -> bool:
+        return machine.kinetic_loss == 0
+
+    def describe(self, machine) -> str:
+        zeta = machine.kinetic_loss
+        return f"kinetic loss zeta = {zeta:g}" if zeta else "no kinetic loss"
+
+    def drop(self, q, v: dict, p: dict):
+        return kinetic_drop(q, v["h"], p)
+
+    def coefficients(self, v: dict, p: dict):
+        return kinetic_coefficient(v["h"], p)  # b
+
+    def newton(self, w, b, p: dict):
+        kin = b * ca.exp(2 * w)
+        return kin, 2 * kin
+
+    def asymptote(self, b, p: dict):
+        return b, 2
+
+    def warnings(self, problem, a: dict) -> list[str]:
+        ratio, at_peak = a["max_kinetic_pressure_ratio"], a["kinetic_pressure_ratio_at_peak"]
+        if problem.model.kinetic_loss > 0 or ratio <= KINETIC_RATIO:
+            return []
+        return [
+            f"the gap jet's kinetic pressure rho u^2/2 reaches {ratio:.3g} "
+            f"times the viscous pressure drop ({at_peak:.3g} at the "
+            f"damper's peak force; it matters above {KINETIC_RATIO:g}): the model has no "
+            "kinetic loss (set model.kinetic_loss, about 1.5 for entrance and exit)"
+        ]
+
+
+KINETIC_LOSS = KineticLoss()
+
+
+def pressure_drop(q, h, p: dict, law: str):
+    """dp(q, h) = C(h) q^n / A_p + zeta rho0 / 2 (A_p q / a(h))^2 [Pa] (model.md): the
+    viscous law and the kinetic loss, without the submodels' other terms (the model's
+    own drop is :func:`total_drop`).
+
+    Smooth and odd in q, so that the incompressible damper force A_p dp(V, h) is the
+    paper's C(h) V^n when zeta = 0."""
+    return total_drop(q, {"h": h}, p, (ViscousLaw(law), KINETIC_LOSS))
+
+
+def total_drop(q, v: dict, p: dict, terms):
+    """The gap's pressure drop at the flow q [Pa]: the sum of ``terms`` (the viscous law
+    first, then each active submodel's term), at the states and gap of ``v``."""
+    return _sum(term.drop(q, v, p) for term in terms)
+
+
+def _power(x, k):
+    """x^k, x itself for a number k = 1 (the jet loss's square: no pow node)."""
+    return x if isinstance(k, int | float) and k == 1 else x**k
+
+
+def _sum(items):
+    """The sum from the first item on (no 0 + node in a CasADi graph)."""
+    return functools.reduce(operator.add, items)
 
 
 #: Newton steps of :func:`gap_flow`: from its start the residual of ln dp is at most
 #: 0.47, 0.055, 1.3e-3, 8.7e-7 and 3.6e-13 after 0-4 steps over n 0.3-2, a and b over
 #: 15 and 18 decades, P over 13 (2e5 random cases; tests/test_fidelity.py checks the
 #: closed form of n = 1).  Each step costs the NLP's derivatives: 6 made the machine
-#: problem's IPOPT iterations 2.2 times the paper model's
+#: problem's IPOPT iterations 2.2 times the paper model's.  A term may ask for more
+#: (``newton_steps``: turbulent friction's)
 FLOW_NEWTON_STEPS = 4
 
 
-def gap_flow(P, h, p: dict, law: str):
+def gap_flow(P, h, p: dict, law: str, v: dict | None = None, terms=None):
     """The flow q [m/s] (volume flow / A_p) that a pressure P across the gap drives:
-    the inverse of :func:`pressure_drop`, a q^n + b q^2 = P, a = C(h) / A_p.
+    the inverse of the sum of the gap's terms (by default the viscous law and the
+    kinetic loss: a q^n + b q^2 = P, a = C(h) / A_p).
 
-    Newton on ln q, from 1/q0 = sqrt((a/P)^(2/n) + b/P), which lies below both one-term
-    solutions: ln(a q^n + b q^2) is convex in ln q with slope between n and 2.  P is
-    rounded at the viscous drop of the smoothing speed v_eps, P_eps = a v_eps^n, as
-    :func:`speed_power` rounds V^n: q = P / sqrt(P^2 + P_eps^2) q(sqrt(P^2 + P_eps^2)),
-    odd and smooth through P = 0."""
-    n = p["n"]
-    a = damping_coefficient(h, p, law) / piston_area(p)
-    b = kinetic_coefficient(h, p)
-    P_eps = a * p["v_eps"] ** n
+    Each term gives its coefficients at the gap once (``coefficients``), its value and
+    slope d/d ln q at q = e^w from them (``newton``) and a power c q^e it approaches
+    (``asymptote``).  Newton on ln q, from 1/q0 = sqrt(sum_i (c_i / P)^(2 / e_i)), each
+    term's power asymptote c_i q^e_i (a q^n, b q^2), which lies below every one-term
+    solution:
+    ln dp is convex in ln q when each term's logarithm is (slopes between n and 2).
+    P is rounded at the viscous drop of the smoothing speed v_eps, P_eps = a v_eps^n,
+    as :func:`speed_power` rounds V^n: q = P / sqrt(P^2 + P_eps^2) q(sqrt(P^2 +
+    P_eps^2)), odd and smooth through P = 0."""
+    v = {"h": h} if v is None else v
+    terms = (ViscousLaw(law), KINETIC_LOSS) if terms is None else terms
+    coefs = [t.coefficients(v, p) for t in terms]  # once: every step reuses them
+    n, asymptotes = p["n"], [t.asymptote(c, p) for t, c in zip(terms, coefs, strict=True)]
+    P_eps = asymptotes[0][0] * p["v_eps"] ** n  # the viscous law's a v_eps^n
     Ps = ca.sqrt(P**2 + P_eps**2)
-    w = -0.5 * ca.log((a / Ps) ** (2 / n) + b / Ps)
-    for _ in range(FLOW_NEWTON_STEPS):
-        visc, kin = a * ca.exp(n * w), b * ca.exp(2 * w)
-        w = w - (ca.log(visc + kin) - ca.log(Ps)) * (visc + kin) / (n * visc + 2 * kin)
+    w = -0.5 * ca.log(_sum(_power(c / Ps, 2 / e) for c, e in asymptotes))
+    steps = FLOW_NEWTON_STEPS + max(getattr(t, "newton_steps", 0) for t in terms)
+    for _ in range(steps):
+        parts = [t.newton(w, c, p) for t, c in zip(terms, coefs, strict=True)]
+        value, slope = _sum(v for v, _ in parts), _sum(d for _, d in parts)
+        w = w - (ca.log(value) - ca.log(Ps)) * value / slope
     return P / Ps * ca.exp(w)
 
 

@@ -8,23 +8,26 @@ Positive is the direction of impact.
 
 Entry points
 ------------
-:class:`ShockModel` -- which submodels a problem uses (the damping law, whether the
-    oil column is compressible); its ``states`` (each with its role,
-    :mod:`shockopt.physics.states`), ``initial_state(V0)`` and ``function(pad)``, a
-    cached :class:`casadi.Function` ``(x[nx], h, p[NP]) -> (xdot, F_n, F_DM, dp, F_res,
-    V)``, and ``flow_function(pad)`` (the gap flow and the energy terms).
+:class:`ShockModel` -- the damping law and the active submodels
+    (:mod:`shockopt.physics.submodels`: the kinetic loss, turbulent friction, the
+    compressible column, the heating), its ``states`` (the bodies', then each
+    submodel's, :mod:`shockopt.physics.states`) and their ``index``,
+    ``initial_state(p)``, and ``function(pad)``, a cached :class:`casadi.Function`
+    ``(x[nx], h, p[NP]) -> (xdot, F_n, F_DM, dp, F_res, V)``, and ``flow_function(pad)``
+    (the gap flow and the energy terms).
 :func:`state`, :func:`stroke`, :func:`closing_speed`, :func:`pad_compression` read
-    states from any array or CasADi vector.
+    the bodies' states from any array or CasADi vector (a field state:
+    ``ShockModel.state``).
 ``DAMPING_LAWS`` (:mod:`shockopt.physics.damper`) -- name -> C(h, p) of eq. (45) or of
-    the annular law; the gap's pressure drop with the kinetic loss is written there.
+    the annular law; the gap's pressure drop and its inverse are written there.
 ``PAD_MODELS`` -- how the elastic pad is modelled: ``unilateral`` (simulation),
     ``contact`` and ``smooth`` (the two transcriptions), ``rigid`` (the reverse
     method's idealization).
 The parameter vector ``p`` is :data:`shockopt.physics.parameters.PARAM_NAMES`.
 
-Adding a state is a submodel: its module in ``physics/`` (as :mod:`.column`), a
-``field`` state in :mod:`.states`, its rate and outputs in :func:`damper_model`, and its
-parameters in the parameter table.
+A new effect is a submodel: its file in ``physics/`` (as :mod:`.heating`), its entry in
+:func:`shockopt.physics.submodels.registered`, and its keys in the file grammar
+(docs/development.md).
 """
 
 from __future__ import annotations
@@ -35,14 +38,15 @@ from functools import cache
 import casadi as ca
 import numpy as np
 
-from shockopt.physics import column
+from shockopt.physics.column import incompressible_outputs
 from shockopt.physics.damper import (  # noqa: F401  (the model's public names)
     DAMPING_LAWS,
+    KINETIC_LOSS,
+    ViscousLaw,
     annulus_area,
     damping_coefficient,
     gap_flow,
     gap_speed,
-    local_damping,
     mean_gap_radius,
     piston_area,
     pressure_drop,
@@ -50,25 +54,53 @@ from shockopt.physics.damper import (  # noqa: F401  (the model's public names)
     shaft_diameter,
     shaft_radius,
     speed_power,
+    total_drop,
     viscous_drop,
 )
 from shockopt.physics.parameters import NP, PARAM_NAMES
-from shockopt.physics.states import BODIES, BODY_STATES, COLUMN_STATE, INDEX, State  # noqa: F401
+from shockopt.physics.states import BODIES, BODY_STATES, INDEX, State  # noqa: F401
+from shockopt.physics.submodel import Submodel
+from shockopt.physics.submodels import registered
+
+
+def _overrides(sub: Submodel, hook: str) -> bool:
+    return getattr(type(sub), hook) is not getattr(Submodel, hook)
 
 
 @dataclass(frozen=True)
 class ShockModel:
-    """The submodels a problem uses: its damping law, and whether the oil column is
-    compressible (``model.bulk_modulus`` given: one more state, z).  The kinetic loss
-    is a value (``model.kinetic_loss``, 0 = the paper), not a structure.  Hashable: the
-    cache key of every CasADi function built for it."""
+    """The damping law and the active submodels, in the registry's order (``of`` a
+    machine picks them; by default the kinetic loss alone, which every machine has and
+    which is the paper's damper at zeta = 0).  Hashable: the cache key of every CasADi
+    function built for it.  Its state vector is the bodies' states, then each
+    submodel's own."""
 
     law: str = "paper"
-    column: bool = False
+    submodels: tuple[Submodel, ...] = (KINETIC_LOSS,)
+
+    @classmethod
+    def of(cls, machine) -> ShockModel:
+        """The model of a machine's values: every registered submodel it activates."""
+        return cls(machine.damping_law, tuple(s for s in registered() if s.active(machine)))
+
+    @property
+    def names(self) -> tuple[str, ...]:
+        return tuple(s.name for s in self.submodels)
+
+    def has(self, name: str) -> bool:
+        return name in self.names
+
+    @property
+    def field_states(self) -> tuple[State, ...]:
+        return tuple(st for s in self.submodels for st in s.states)
 
     @property
     def states(self) -> tuple[State, ...]:
-        return BODY_STATES + ((COLUMN_STATE,) if self.column else ())
+        return BODY_STATES + self.field_states
+
+    @property
+    def index(self) -> dict[str, int]:
+        return {s.name: i for i, s in enumerate(self.states)}
 
     @property
     def nx(self) -> int:
@@ -78,15 +110,34 @@ class ShockModel:
     def scales(self) -> np.ndarray:
         return np.array([s.scale for s in self.states])
 
-    def initial_state(self, V0):
-        """At impact: the cannon at rest, both blocks at V0, the pad just touching, the
-        oil column at rest (z = 0).  A numpy vector for a number V0, a CasADi vector
-        for a symbolic one."""
+    def state(self, x, name: str):
+        """One named state of x (a body's or a submodel's), as :func:`state` reads."""
+        return _entry(x, self.index[name])
+
+    @property
+    def terms(self) -> tuple:
+        """The gap's pressure-drop terms: the viscous law, then each submodel's."""
+        return (ViscousLaw(self.law), *(s for s in self.submodels if _overrides(s, "drop")))
+
+    @property
+    def pressure_source(self) -> Submodel | None:
+        """The submodel whose states give the chamber pressure (the column), if any."""
+        return next((s for s in self.submodels if _overrides(s, "pressure")), None)
+
+    def initial_state(self, p):
+        """At impact: the cannon at rest, both blocks at V0 (of the parameter vector
+        ``p``), the pad just touching, each submodel's states at their initial values
+        (the column at rest, the oil at its temperature).  A numpy vector for a numeric
+        ``p``, a CasADi vector for a symbolic one."""
+        symbolic = isinstance(p, ca.SX | ca.MX)
+        if not symbolic:
+            p = np.asarray(p, dtype=float).ravel()
+        par = unpack(p)
         moving = {b.velocity for b in BODIES if b.moves_at_impact}
-        values = [V0 if s.name in moving else 0.0 for s in self.states]
-        if isinstance(V0, int | float | np.floating):
-            return np.array(values, dtype=float)
-        return ca.vertcat(*values)
+        start = {k: v for s in self.submodels for k, v in s.initial(par).items()}
+        values = [par["V0"] if st.name in moving else 0.0 for st in BODY_STATES]
+        values += [start.get(st.name, 0.0) for st in self.field_states]
+        return ca.vertcat(*values) if symbolic else np.array(values, dtype=float)
 
     def function(self, pad: str = "unilateral") -> ca.Function:
         """The model as a CasADi Function (x, h, p) -> MODEL_OUTPUTS."""
@@ -101,22 +152,29 @@ class ShockModel:
         the damper alone, not the flow function's every output)."""
         return _dissipation_function(self, pad)
 
+    def gap_law(self) -> ca.Function:
+        """(q, P, h, p) -> (dp, flow): the gap's quasi-static law, incompressible."""
+        return gap_law_function(self)
+
     def describe(self) -> str:
-        oil = "compressible oil column" if self.column else "incompressible oil (the paper)"
-        return f"damping law {self.law}, {oil}"
+        fields = ", ".join(s.name for s in self.submodels if s.states) or "no field states"
+        return f"damping law {self.law}, submodels {', '.join(self.names) or 'none'} ({fields})"
 
 
-#: the paper's model: the three bodies, incompressible oil
+#: the paper's model: the three bodies, incompressible oil, no kinetic loss
 PAPER = ShockModel()
 
 
-def state(x, name: str):
-    """One named state of x: a column of an (N, nx) array, an entry of a CasADi vector,
-    or a row of a CasADi (nx, N) matrix (the states of a chunk's samples)."""
-    i = INDEX[name]
+def _entry(x, i: int):
     if isinstance(x, np.ndarray):
         return x[..., i]
     return x[i, :]
+
+
+def state(x, name: str):
+    """One body state of x: a column of an (N, nx) array, an entry of a CasADi vector,
+    or a row of a CasADi (nx, N) matrix (the states of a chunk's samples)."""
+    return _entry(x, INDEX[name])
 
 
 def stroke(x):
@@ -228,24 +286,39 @@ def forces_and_motion(x, F_DM, p: dict, pad: str):
 
 
 def damper_model(x, h, p: dict, model: ShockModel, pad: str) -> dict:
-    """The damper as a submodel: its force, the chamber pressure, the gap flow q (volume
-    flow over A_p), the rates of its field states and the power the gap dissipates.
+    """The damper assembled from the submodels: its force, the chamber pressure, the
+    gap flow q (volume flow over A_p), the rates of the field states, the power the gap
+    dissipates, and the variables ``v`` and values ``p`` the submodels saw.
 
-    Incompressible (the paper's assumption): q = V and F_DM = A_p dp(V, h), eq. (46) with
-    the kinetic loss.  Compressible column (:mod:`shockopt.physics.column`): the
-    pressure comes from the column's state z and the stroke, the flow from the gap's
-    law dp(q, h) = p, and F_DM = A_p p."""
+    Incompressible (the paper's assumption): q = V and the pressure is the gap's drop
+    dp(V, h), the sum of its terms (eq. 46 and the submodels'); with a pressure source
+    (the compressible column, :mod:`shockopt.physics.column`) the pressure comes from
+    its states and the flow from inverting dp(q, h) = p.  F_DM = A_p p."""
     V = closing_speed(x)
-    if not model.column:
-        P = pressure_drop(V, h, p, model.law)
-        F_DM = piston_area(p) * P
-        return {"F_DM": F_DM, "dp": P, "q": V, "V": V, "rates": [], "dissipation": F_DM * V}
-    z, s = state(x, "z"), stroke(x)
-    P = column.pressure(z, s, p, unilateral=pad == "unilateral")
-    q = gap_flow(P, h, p, model.law)
-    rates = [column.drain_rate(q, z, s, p)]
-    out = {"F_DM": piston_area(p) * P, "dp": P, "q": q, "V": V, "rates": rates}
-    return {**out, "dissipation": column.dissipation(q, P, z, s, p)}
+    v = {st.name: model.state(x, st.name) for st in model.field_states}
+    v.update(h=h, s=stroke(x), V=V, law=model.law)
+    for sub in model.submodels:
+        p = {**p, **sub.properties(v, p)}
+    source = model.pressure_source
+    if source is None:
+        q, P = V, total_drop(V, v, p, model.terms)
+    else:
+        P = source.pressure(v, p, unilateral=pad == "unilateral")
+        q = gap_flow(P, h, p, model.law, v, model.terms)
+    F_DM = piston_area(p) * P
+    v.update(q=q, P=P, F_DM=F_DM)
+    v["dissipation"] = F_DM * V if source is None else source.dissipation(v, p)
+    rates = {k: r for sub in model.submodels for k, r in sub.rates(v, p).items()}
+    return {
+        "F_DM": F_DM,
+        "dp": P,
+        "q": q,
+        "V": V,
+        "rates": [rates.get(st.name, 0 * V) for st in model.field_states],
+        "dissipation": v["dissipation"],
+        "v": v,
+        "p": p,
+    }
 
 
 def dynamics(x, h, p: dict, model: ShockModel, pad: str):
@@ -298,7 +371,7 @@ def _model_function(model: ShockModel, pad: str) -> ca.Function:
     x, h, p = _symbols(model, pad)
     out = dynamics(x, h, unpack(p), model, pad)
     return ca.Function(
-        f"shock_{model.law}_{pad}{'_column' if model.column else ''}",
+        "_".join(("shock", model.law, pad, *model.names)),
         [x, h, p],
         [out[k] for k in MODEL_OUTPUTS],
         ["x", "h", "p"],
@@ -309,7 +382,7 @@ def _model_function(model: ShockModel, pad: str) -> ca.Function:
 def model_function(law: str | ShockModel, pad: str = "unilateral") -> ca.Function:
     """The model as a CasADi Function (x, h, p) -> MODEL_OUTPUTS (given a law's name:
     the paper's incompressible oil)."""
-    return _model_function(law if isinstance(law, ShockModel) else ShockModel(law), pad)
+    return _model_function(_model_of(law), pad)
 
 
 @cache
@@ -319,33 +392,26 @@ def _dissipation_function(model: ShockModel, pad: str) -> ca.Function:
     return ca.Function("dissipation", [x, h, p], [power], ["x", "h", "p"], ["dissipation"])
 
 
-#: the bulk modulus the adequacy figures take for an incompressible model: a mineral
-#: hydraulic oil's tangent modulus near 0 bar, 1.4-1.8 GPa (model.md)
-TEXTBOOK_BULK_MODULUS = 1.6e9
+def _local_damping(q, v: dict, p: dict, model: ShockModel):
+    """d F_DM / d q = A_p d dp / d q [N s/m]: the derivative of the gap's drop."""
+    qs = ca.SX.sym("q")
+    slope = ca.jacobian(total_drop(qs, v, p, model.terms), qs)
+    return piston_area(p) * ca.substitute(slope, qs, q)
 
 
 @cache
 def _flow_function(model: ShockModel, pad: str) -> ca.Function:
     x, h, p = _symbols(model, pad)
-    par = unpack(p)
-    d = damper_model(x, h, par, model, pad)
-    q, P, s = d["q"], d["dp"], stroke(x)
-    if model.column:
-        z = state(x, "z")
-        stored = column.stored_energy(z, s, par)
-        stiff = column.stiffness(P, s, par)
-        compression = s - z
-    else:
-        # the modulus a problem gives (an estimate), else the textbook's
-        given = ca.if_else(par["beta0"] > 0, par["beta0"], TEXTBOOK_BULK_MODULUS)
-        textbook = {**par, "beta0": given}
-        stored = 0 * q
-        stiff = column.stiffness(P, s, textbook)
-        compression = column.quasi_static_compression(P, s, textbook)
+    d = damper_model(x, h, unpack(p), model, pad)
+    q, P, v, par = d["q"], d["dp"], d["v"], d["p"]  # par: as the submodels set it
+    source = model.pressure_source
+    column = incompressible_outputs(v, par) | (source.outputs(v, par) if source else {})
+    friction = tuple(t for t in model.terms if getattr(t, "name", "") != "kinetic_loss")
     u = gap_speed(q, h, par)
-    out = [q, u, reynolds(u, h, par), viscous_drop(q, h, par, model.law)]
-    out += [par["rho0"] * u**2 / 2, local_damping(q, h, par, model.law), d["dissipation"], stored]
-    out += [stiff, compression, ca.fmax(P, 0) / (par["rho0"] * par["c_oil"])]
+    out = [q, u, reynolds(u, h, par), total_drop(q, v, par, friction)]
+    out += [par["rho0"] * u**2 / 2, _local_damping(q, v, par, model), d["dissipation"]]
+    out += [column["stored"], column["stiffness"], column["compression"]]
+    out += [ca.fmax(P, 0) / (par["rho0"] * par["c_oil"])]
     return ca.Function("flow", [x, h, p], out, ["x", "h", "p"], list(FLOW_OUTPUTS))
 
 
@@ -362,25 +428,37 @@ def rigid_pad_function() -> ca.Function:
     )
 
 
+def _model_of(model: str | ShockModel) -> ShockModel:
+    return model if isinstance(model, ShockModel) else ShockModel(model)
+
+
 @cache
-def gap_law_function(law: str) -> ca.Function:
-    """The gap's quasi-static law, incompressible: (q, P, h, p) -> (dp(q, h) [Pa], the
-    flow q(P, h) [m/s] a pressure P drives), with the kinetic loss."""
+def gap_law_function(model: str | ShockModel) -> ca.Function:
+    """The gap's quasi-static law, incompressible, the field states at their initial
+    values: (q, P, h, p) -> (dp(q, h) [Pa], the flow q(P, h) [m/s] a pressure P drives),
+    with the model's terms (a law's name: the viscous law and the kinetic loss)."""
+    model = _model_of(model)
     q, P, h = ca.SX.sym("q"), ca.SX.sym("P"), ca.SX.sym("h")
     p = ca.SX.sym("p", NP)
     par = unpack(p)
-    out = [pressure_drop(q, h, par, law), gap_flow(P, h, par, law)]
-    return ca.Function(f"gap_law_{law}", [q, P, h, p], out, ["q", "P", "h", "p"], ["dp", "flow"])
+    x0 = model.initial_state(p)
+    v = {st.name: model.state(x0, st.name) for st in model.field_states}
+    v.update(h=h, law=model.law)
+    for sub in model.submodels:
+        par = {**par, **sub.properties(v, par)}
+    out = [total_drop(q, v, par, model.terms), gap_flow(P, h, par, model.law, v, model.terms)]
+    name = "_".join(("gap_law", model.law, *model.names))
+    return ca.Function(name, [q, P, h, p], out, ["q", "P", "h", "p"], ["dp", "flow"])
 
 
-def quasi_static_pressure(V, h, p_vec, law: str) -> float:
+def quasi_static_pressure(V, h, p_vec, model: str | ShockModel) -> float:
     """The chamber pressure [Pa] of a closing speed V through the gap h, incompressible."""
-    return float(gap_law_function(law)(V, 0.0, h, p_vec)[0])
+    return float(gap_law_function(model)(V, 0.0, h, p_vec)[0])
 
 
-def pressure_speed(P, h, p_vec, law: str) -> float:
+def pressure_speed(P, h, p_vec, model: str | ShockModel) -> float:
     """The closing speed [m/s] at which the gap h holds the pressure P, incompressible."""
-    return float(gap_law_function(law)(0.0, P, h, p_vec)[1])
+    return float(gap_law_function(model)(0.0, P, h, p_vec)[1])
 
 
 @cache

@@ -15,6 +15,7 @@ Freeing the moving mass keeps the shock mass m_v + m_f fixed
 
 from __future__ import annotations
 
+import dataclasses
 from dataclasses import dataclass
 
 
@@ -27,22 +28,34 @@ class Parameter:
     display: str  # report unit
     factor: float  # SI value * factor = value in the display unit
     freeable: bool = False
-    submodel: str = ""  # 'column': a value of the compressible oil column alone
+    figures: bool = False  # read by the adequacy figures of every run (the oil's heat)
+    #: the 95 % half-width, relative, of what a test hall knows of the value before its
+    #: shots, where the problem declares no spread (the calibration's prior)
+    prior: float | None = None
+
+    def but_figures(self) -> Parameter:
+        """The row, read by the adequacy figures of every run."""
+        return dataclasses.replace(self, figures=True)
 
     def used_by(self, shock) -> bool:
-        """Whether a model of these submodels (a ShockModel) reads this value."""
-        return self.submodel != "column" or shock.column
+        """Whether a model of these submodels (a ShockModel) reads this value: a value
+        of the paper's, of the adequacy figures, or of one of its active submodels
+        (:attr:`Submodel.keys <shockopt.physics.submodel.Submodel.keys>`)."""
+        from shockopt.physics.submodels import registered
+
+        owners = [s.name for s in registered() if self.key in s.keys]
+        return self.figures or not owners or any(n in shock.names for n in owners)
 
 
 PARAMETERS = (
-    Parameter("impact_velocity", "V0", "impact velocity V0", "m/s", "m/s", 1.0, True),
+    Parameter("impact_velocity", "V0", "impact velocity V0", "m/s", "m/s", 1.0, True, prior=0.02),
     Parameter("recoil_mass", "m_C", "recoil mass m_C", "kg", "kg", 1.0),
     Parameter("moving_mass", "m_v", "moving block m_v", "kg", "kg", 1.0, True),
     Parameter("fixed_mass", "m_f", "fixed block m_f", "kg", "kg", 1.0),
-    Parameter("pad_stiffness", "k_p", "pad stiffness k_p", "N/m", "MN/m", 1e-6, True),
-    Parameter("pad_damping", "c_p", "pad damping c_p", "N*s/m", "kN s/m", 1e-3, True),
-    Parameter("consistency", "K", "consistency K (eta)", "Pa*s^n", "Pa s^n", 1.0),
-    Parameter("flow_index", "n", "flow index n", "", "-", 1.0),
+    Parameter("pad_stiffness", "k_p", "pad stiffness k_p", "N/m", "MN/m", 1e-6, True, prior=0.3),
+    Parameter("pad_damping", "c_p", "pad damping c_p", "N*s/m", "kN s/m", 1e-3, True, prior=0.5),
+    Parameter("consistency", "K", "consistency K (eta)", "Pa*s^n", "Pa s^n", 1.0, prior=0.3),
+    Parameter("flow_index", "n", "flow index n", "", "-", 1.0, prior=0.1),
     Parameter("land_length", "L", "land length L", "m", "mm", 1e3, True),
     Parameter("cylinder_radius", "R_c", "cylinder radius R_c", "m", "mm", 1e3),
     Parameter("rod_radius", "r_rod", "rod radius r_rod", "m", "mm", 1e3),
@@ -55,20 +68,33 @@ PARAMETERS = (
     Parameter("recoil_length", None, "admissible recoil travel", "m", "mm", 1e3),
     Parameter("speed_smoothing", "v_eps", "smoothing speed of V^n", "m/s", "m/s", 1.0),
     # beyond the paper (docs/model.md): the gap jet's kinetic loss, the compressible
-    # column (no bulk modulus: incompressible, the paper), the heating figures
-    Parameter("kinetic_loss", "zeta", "kinetic loss coefficient zeta", "", "-", 1.0),
-    Parameter("bulk_modulus", "beta0", "bulk modulus beta0", "Pa", "GPa", 1e-9, False, "column"),
-    Parameter("bulk_modulus_slope", "k_beta", "modulus slope k", "", "-", 1.0, False, "column"),
+    # column (no bulk modulus: incompressible, the paper), the heating; which submodel
+    # reads each: its Submodel.keys
+    Parameter("kinetic_loss", "zeta", "kinetic loss coefficient zeta", "", "-", 1.0, prior=0.5),
+    Parameter("bulk_modulus", "beta0", "bulk modulus beta0", "Pa", "GPa", 1e-9, prior=0.3),
+    Parameter("bulk_modulus_slope", "k_beta", "modulus slope k", "", "-", 1.0),
     # not freeable: the column's compliance only slows the rise, so a design frees it to
     # its shortest (the stroke limit), and the 100-interval stage then stalls at that bound
-    Parameter("oil_column", "l_oil", "oil column at stroke 0", "m", "mm", 1e3, False, "column"),
-    Parameter("oil_density", "rho0", "oil density rho0", "kg/m^3", "kg/m^3", 1.0),
-    Parameter("oil_specific_heat", "c_oil", "oil specific heat c_p", "J/(kg*K)", "kJ/(kg K)", 1e-3),
+    Parameter("oil_column", "l_oil", "oil column at stroke 0", "m", "mm", 1e3),
+    Parameter("oil_density", "rho0", "oil density rho0", "kg/m^3", "kg/m^3", 1.0, figures=True),
+    Parameter(
+        "oil_specific_heat", "c_oil", "oil specific heat c_p", "J/(kg*K)", "kJ/(kg K)", 1e-3
+    ).but_figures(),
 )
 
 BY_KEY = {p.key: p for p in PARAMETERS}
-#: the parameter vector p: its symbols in order (SI values)
-PARAM_NAMES = tuple(p.symbol for p in PARAMETERS if p.symbol is not None)
+
+
+def _derived_symbols() -> tuple[str, ...]:
+    from shockopt.physics.submodels import registered
+
+    return tuple(sym for s in registered() for sym in s.derived_symbols)
+
+
+#: the parameter vector p: the rows' symbols in order, then the values the submodels
+#: derive from the machine (Submodel.derived: the heating's start temperature and the
+#: oil's Walther coefficients), SI
+PARAM_NAMES = tuple(p.symbol for p in PARAMETERS if p.symbol is not None) + _derived_symbols()
 NP = len(PARAM_NAMES)
 #: the values the optimizer may free (``design.free``), with their SI units
 FREEABLE = {p.key: p.si for p in PARAMETERS if p.freeable}

@@ -2,9 +2,11 @@
 body's mass), or a field state with the energy it stores.
 
 The momentum and energy balance, the guesses, the reverse method and the CSV columns
-iterate over these roles instead of naming states.  A submodel that adds a state
-(the compressible oil column, :mod:`shockopt.physics.column`) declares it here with
-the role ``field``; the bodies are the three of the paper (eqs. 12-14).
+iterate over these roles instead of naming states.  The bodies are the three of the
+paper (eqs. 12-14), first in every model's state vector (:data:`INDEX`); a submodel
+that adds a state (the compressible oil column, the oil's heating) declares it in its
+own file with the role ``field`` (:mod:`shockopt.physics.submodels`), and each model
+places the field states of its submodels after the bodies (``ShockModel.index``).
 """
 
 from __future__ import annotations
@@ -48,11 +50,5 @@ BODIES = (
 )
 BODY_STATES = tuple(s for b in BODIES for s in b.states())
 
-#: the oil column's state z: the oil that has left the chamber, as a column length
-#: (the chamber holds the mass rho0 A_p (column - z)); model.md, "Compressible oil column"
-COLUMN_STATE = State("z", "oil drained from the chamber (column length)", "m", 0.1)
-
-#: every state any model has, in the order they stand in x (field states after the
-#: bodies, so that a body's index does not depend on the submodels)
-ALL_STATES = (*BODY_STATES, COLUMN_STATE)
-INDEX = {s.name: i for i, s in enumerate(ALL_STATES)}
+#: the bodies' states' places in every model's state vector (field states follow them)
+INDEX = {s.name: i for i, s in enumerate(BODY_STATES)}

@@ -8,26 +8,24 @@ its compression takes up, and the heating; each quantity is a CasADi expression 
 model (:meth:`shockopt.physics.model.ShockModel.flow_function`).  ``warnings`` says, in
 a sentence with the value and the threshold, which assumption the run leaves.
 
-Thresholds (docs/model.md, "Adequacy"): the kinetic pressure over 10 % of the viscous
+Each submodel says where a run leaves what the model holds (``Submodel.warnings``,
+thresholds in docs/model.md, "Adequacy"): the kinetic pressure over 10 % of the viscous
 one while the damper carries over 5 % of its peak force (when the model has no kinetic
-loss); a gap Reynolds number over 2000 (no turbulent friction law is modelled, so this
-warning stays); the column's time constant over 10 % of the target's rise time (when the
-oil is incompressible); a heating that changes the oil's consistency by over 10 % by
-its Walther law (``model.oil``).
+loss); a gap Reynolds number over 2000 (when the gap has no turbulent friction); the
+column's time constant over 10 % of the target's rise time (when the oil is
+incompressible); a heating that changes the oil's consistency by over 10 % by its
+Walther law (``model.oil``).
 """
 
 from __future__ import annotations
 
 import numpy as np
 
-from shockopt.physics.model import FLOW_OUTPUTS, INDEX, TEXTBOOK_BULK_MODULUS, piston_area, unpack
-from shockopt.physics.oil import kinematic_viscosity
+from shockopt.physics.heating import heat_capacity
+from shockopt.physics.model import FLOW_OUTPUTS, INDEX, piston_area, unpack
+from shockopt.physics.submodels import registered
 
-KINETIC_RATIO = 0.1  # kinetic over viscous pressure above which the jet loss matters
 LOADED = 0.05  # the damper carries over this fraction of its peak force
-REYNOLDS = 2000.0  # laminar below (plane channel flow, ~2000-3000)
-TIME_CONSTANT = 0.1  # fraction of the target's rise time
-CONSISTENCY_CHANGE = 0.1  # fraction of K that heating may change unnoticed
 
 
 #: the block's rows as reports show them: (key, label, unit, factor from SI, format)
@@ -108,8 +106,7 @@ def adequacy(problem, sim, p) -> dict:
 
 def column_heat_capacity(problem, p) -> float:
     """rho0 A_p column c_p [J/K]: the oil column that takes up a shot's heat."""
-    par = unpack(p)
-    return float(par["rho0"] * piston_area(par) * par["l_oil"] * par["c_oil"])
+    return float(heat_capacity(unpack(p)))
 
 
 def estimate(problem) -> dict:
@@ -123,13 +120,15 @@ def estimate(problem) -> dict:
     m, d, curve = problem.model, problem.design, problem.curve
     p = m.param_vector()
     V, P = m.impact_velocity, curve.peak / float(piston_area(unpack(p)))
+    # the model's gap terms, its field states at rest (no column pressure, no heating)
+    stateless = tuple(s for s in m.shock.submodels if not s.states)
+    incompressible = ShockModel(m.damping_law, stateless)
     lo, hi = np.log(d.gap_min), np.log(d.gap_max)
     for _ in range(60):  # the gap whose quasi-static pressure at V is the peak's
         mid = (lo + hi) / 2
-        narrow = quasi_static_pressure(V, np.exp(mid), p, m.damping_law) > P
+        narrow = quasi_static_pressure(V, np.exp(mid), p, incompressible) > P
         lo, hi = (mid, hi) if narrow else (lo, mid)
     h = float(np.exp((lo + hi) / 2))
-    incompressible = ShockModel(m.damping_law)
     x = np.zeros(incompressible.nx)
     x[INDEX["v3"]] = V  # the closing speed V = v3 - v2
     f = incompressible.flow_function("unilateral")
@@ -151,58 +150,8 @@ def estimate(problem) -> dict:
     return out
 
 
-def _consistency_drop(problem, rise: float) -> float:
-    """The fraction by which the oil's consistency falls when it warms by ``rise`` K
-    from its temperature (``model.oil_temperature``, else the oil's reference one)."""
-    m, o = problem.model, problem.model.oil
-    T0 = m.oil_temperature if m.oil_temperature is not None else o.reference_temperature
-    nu = [kinematic_viscosity(T, o.viscosity_40C, o.viscosity_100C) for T in (T0, T0 + rise)]
-    return float(1 - nu[1] / nu[0])
-
-
 def warnings(problem, a: dict) -> list[str]:
-    """The sentences of the adequacy block: each names the assumption, the value and
-    the threshold, and what would model it."""
-    m, out = problem.model, []
-    if m.kinetic_loss == 0 and a["max_kinetic_pressure_ratio"] > KINETIC_RATIO:
-        ratio, at_peak = a["max_kinetic_pressure_ratio"], a["kinetic_pressure_ratio_at_peak"]
-        out.append(
-            f"the gap jet's kinetic pressure rho u^2/2 reaches {ratio:.3g} "
-            f"times the viscous pressure drop ({at_peak:.3g} at the "
-            f"damper's peak force; it matters above {KINETIC_RATIO:g}): the model has no "
-            "kinetic loss (set model.kinetic_loss, about 1.5 for entrance and exit)"
-        )
-    if a["max_reynolds"] > REYNOLDS:
-        out.append(
-            f"the gap flow is not laminar: its Reynolds number reaches {a['max_reynolds']:.4g} "
-            f"(laminar below about {REYNOLDS:g}); the damping laws assume laminar flow and no "
-            "turbulent friction law is modelled (a calibrated consistency and kinetic loss "
-            "take it in only approximately)"
-        )
-    rise = problem.curve.time_to_peak
-    tau = a["compressibility_time_constant_s"]
-    if m.bulk_modulus is None and tau > TIME_CONSTANT * rise:
-        out.append(
-            f"the oil column's time constant {tau * 1e3:.3g} ms is {tau / rise * 100:.3g} % of "
-            f"the target's {rise * 1e3:.3g} ms rise (it matters above {TIME_CONSTANT * 100:g} %) "
-            f"and its compression takes up about {a['stroke_taken_by_compression_m'] * 1e3:.3g} "
-            f"mm of stroke (at {TEXTBOOK_BULK_MODULUS * 1e-9:g} GPa): the model's oil is "
-            "incompressible (set model.bulk_modulus and model.oil_column)"
-        )
-    jet = _consistency_drop(problem, a["max_throttling_temperature_rise_K"] / 2)
-    if jet > CONSISTENCY_CHANGE:
-        out.append(
-            f"throttling heats the oil by up to {a['max_throttling_temperature_rise_K']:.3g} K "
-            f"as it passes the gap (p / rho c_p); halfway along the land its consistency "
-            f"would be {jet * 100:.3g} % lower (over {CONSISTENCY_CHANGE * 100:g} %): the "
-            "model keeps the oil's viscosity at its temperature"
-        )
-    shot = _consistency_drop(problem, a["mean_temperature_rise_K"])
-    if shot > CONSISTENCY_CHANGE:
-        out.append(
-            f"each shot heats the oil column by {a['mean_temperature_rise_K']:.3g} K on average "
-            f"({a['dissipated_energy_J'] * 1e-3:.4g} kJ dissipated): without cooling, the next "
-            f"shot's consistency is {shot * 100:.3g} % lower (over {CONSISTENCY_CHANGE * 100:g} %; "
-            "give each shot's model.oil_temperature)"
-        )
-    return out
+    """The sentences of the adequacy block: each submodel's (active or not) where the
+    run leaves what the model holds, with the value, the threshold and what would
+    model it."""
+    return [w for sub in registered() for w in sub.warnings(problem, a)]

@@ -141,7 +141,7 @@ def stroke_end_land(problem, sim, gap, p) -> dict | None:
     than the lock speed.  None when the profile
     does not end on a land."""
     s, h = gap.table[:, 0], gap.table[:, 1]
-    d, law = problem.design, problem.model.damping_law
+    d, law = problem.design, problem.model.shock  # the gap's law: the model's terms
     flat = np.abs(h - h[-1]) <= 1e-12 * max(abs(h[-1]), 1e-3)
     k = len(h) - 1
     while k > 0 and flat[k - 1]:

@@ -23,7 +23,7 @@ import casadi as ca
 import numpy as np
 
 from shockopt.domain.problem import DesignProblem
-from shockopt.physics.parameters import NP, PARAM_NAMES
+from shockopt.physics.parameters import NP
 from shockopt.simulation.simulate import (
     CHUNK_SAMPLES,
     NHP,
@@ -61,7 +61,7 @@ def signal_graph(
         out = [stroke(x) if SIGNALS[k] is None else y[SIGNALS[k], :] for k in signals]
         return ca.vertcat(*out)
 
-    x = ca.vertcat(model.initial_state(p[PARAM_NAMES.index("V0")]), 0)
+    x = ca.vertcat(model.initial_state(p), 0)
     parts = [rows(x[:-1], out0(x[:-1], x[-1], p, hp))]
     for _ in range(-(-(samples - 1) // CHUNK_SAMPLES)):
         xf = F(x0=x, p=q)["xf"]

@@ -271,7 +271,8 @@ def simulate(
     nq = nb + (len(TV_SIGNALS) if limits else 0)
     rule = EndRule.of(problem)
     X, Q, Y, k, ended_by = _integrate(problem, gap, p, balance, limits, nq, rule)
-    sim = Trajectory(t=X[:, -1], x=X[:, :-1], h=Y[0], F_n=Y[1], F_DM=Y[2], dp=Y[3], F_res=Y[4])
+    states = problem.model.shock.states
+    sim = Trajectory(X[:, -1], X[:, :-1], Y[0], Y[1], Y[2], Y[3], Y[4], states=states)
     ext = None
     if limits:
         stretch = _stretch(X, Q[:, nb:], Y, _gap_table(gap))
@@ -307,7 +308,7 @@ def _integrate(problem, gap, p, balance, limits, nq, rule):
     )
     hp = gap.parameters()
     pv = np.append(p, hp)
-    x0 = np.append(model.initial_state(p[PARAM_NAMES.index("V0")]), 0.0)
+    x0 = np.append(model.initial_state(p), 0.0)
     xs, qs = [x0[None, :]], [np.zeros((1, nq))]
     outs = [_outputs(model, gap, tab, x0[None, :], p, hp)]
     q_acc = np.zeros(nq)
@@ -456,7 +457,8 @@ def _summary(sim: Trajectory, Q, p, ended_by, problem, rule: EndRule, ext=None) 
     (:func:`continuous_extremes`) has them, else on the samples."""
     W_dm, D, W_pad, W_res, I_res, I_n = [np.nan] * 6 if Q is None else Q[-1]
     masses = [p[PARAM_NAMES.index(b.mass)] for b in BODIES]
-    v0 = problem.model.shock.initial_state(p[PARAM_NAMES.index("V0")])
+    model = problem.model.shock
+    v0 = model.initial_state(p)
     v0, v_end = ([state(x, b.velocity) for b in BODIES] for x in (v0, sim.x[-1]))
     P0 = sum(m * v for m, v in zip(masses, v0, strict=True))
     P_end = sum(m * v for m, v in zip(masses, v_end, strict=True))
@@ -499,6 +501,10 @@ def _summary(sim: Trajectory, Q, p, ended_by, problem, rule: EndRule, ext=None) 
         "recoil_work_J": float(W_res),
         "momentum_residual": float((P_end + I_res - P0) / P0),
         "energy_residual": float((KE0 - KE_end - D - E_oil - W_pad - W_res) / KE0),
+        # the submodels' figures of the run (the oil's temperature rise)
+        "submodel_figures": {
+            k: v for sub in model.submodels for k, v in sub.end_figures(sim.x, model, p).items()
+        },
     }
     if Q is None:  # simulated without the balance
         out.update(dict.fromkeys(BALANCE_KEYS))

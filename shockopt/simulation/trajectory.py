@@ -13,8 +13,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from shockopt.physics.model import closing_speed, state, stroke
-from shockopt.physics.states import ALL_STATES
+from shockopt.physics.model import closing_speed, stroke
+from shockopt.physics.states import BODY_STATES
 
 
 def _column(name: str, unit: str) -> str:
@@ -61,6 +61,8 @@ class Trajectory:
     kind: str = "simulated"
     summary: dict = field(default_factory=dict)
     metrics: dict | None = None
+    #: what the columns of x are (the model's ShockModel.states)
+    states: tuple = BODY_STATES
 
     def __repr__(self) -> str:
         ended = self.summary.get("ended_by")
@@ -90,8 +92,8 @@ class Trajectory:
             "gap_m": self.h,
             "recoil_resistance_N": self.F_res,
         }
-        for st in ALL_STATES[: self.x.shape[1]]:  # the bodies, then any field state
-            cols[_column(st.name, st.unit)] = state(self.x, st.name)
+        for i, st in enumerate(self.states):  # the bodies, then the submodels' states
+            cols[_column(st.name, st.unit)] = self.x[:, i]
         return cols
 
     def __getitem__(self, name: str) -> np.ndarray:
