@@ -244,7 +244,7 @@ def machine_lines(root: Path, ref: dict) -> list[str]:
     """Beyond the paper: the reference part on the machine's model, beside the part
     designed with its kinetic loss and compressible column (problems/machine.yaml)."""
     mach = _summary(root, "machine/design")
-    m, a = mach["model"], ref["adequacy"]
+    m, a = mach["model"]["values"], ref["adequacy"]
     on_machine = mach["compared"]["verified"]
 
     def row(label, on, v):
@@ -252,8 +252,8 @@ def machine_lines(root: Path, ref: dict) -> list[str]:
 
     return [
         "Beyond the paper's damper (`problems/machine.yaml`: kinetic loss zeta = "
-        f"{m['kinetic_loss']:g}, a compressible {m['oil_column_m'] * 1e3:.0f} mm oil column of",
-        f"{m['bulk_modulus_Pa'] * 1e-9:g} GPa). The reference design is exact for the paper's "
+        f"{m['kinetic_loss']:g}, a compressible {m['oil_column'] * 1e3:.0f} mm oil column of",
+        f"{m['bulk_modulus'] * 1e-9:g} GPa). The reference design is exact for the paper's "
         "idealized damper, and its report says so: on its",
         f"verified run the gap jet reaches {a['max_gap_flow_speed_m_s']:.0f} m/s (Reynolds "
         f"number {a['max_reynolds']:.0f}), its kinetic pressure is "

@@ -251,3 +251,64 @@ def test_a_submodel_of_this_file_designs(screen, tmp_path):
     assert result.ok and result.verified is not None
     assert result.verified.metrics["nrmse"] < 0.08
     assert "screen" in result.summary()["model"]["submodels"]
+
+
+# ------------------------------------------------------- a heated machine's jobs
+def test_a_heated_machine_designs_and_its_part_verifies():
+    """The reference with model.heating designs; the machined part's verified fit is
+    the prediction's within 0.1 point, the summary gives the oil's rise and the
+    trajectories its temperature."""
+    result = shockopt.design(shockopt.reference_problem().with_model(heating=True))
+    s = result.summary()
+    assert result.ok and result.met
+    assert abs(s["predicted"]["nrmse"] - s["verified"]["nrmse"]) < 1e-3
+    assert 10 < s["verified"]["oil_temperature_rise_K"] < 20
+    assert "heating" in s["model"]["submodels"] and not s["model"]["paper_idealization"]
+    T = result.verified.trajectory["oil_temperature_K"]
+    assert T[-1] - T[0] == pytest.approx(s["verified"]["oil_temperature_rise_K"])
+
+
+def test_a_heated_machine_is_tolerance_analysed(tmp_path):
+    """The Monte Carlo of the reference part on a heated machine with the oil's
+    temperature scattered: every sample simulates with the heating, and the yield is
+    below the unheated machine's for the part designed without it."""
+    base = shockopt.load_problem(ROOT / "problems/tolerance.yaml")
+    base = base.model_copy(
+        update={"tolerances": base.tolerances.model_copy(update={"operating_chart": None})}
+    )
+    part = ROOT / "results/reference/design/profile.csv"
+    cold = shockopt.tolerance(base, part, samples=20, seed=2, workers=1)
+    hot = shockopt.tolerance(base.with_model(heating=True), part, samples=20, seed=2, workers=1)
+    fit = [r["nrmse"] for r in hot.rows]
+    assert len(fit) == 20 and np.all(np.isfinite(fit))
+    assert np.median(fit) > np.median([r["nrmse"] for r in cold.rows]) + 0.02
+    assert hot.yield_fraction <= cold.yield_fraction
+
+
+@pytest.mark.slow
+def test_a_heated_machine_calibrates_its_consistency(tmp_path):
+    """Two synthetic shots of a heated machine whose oil is 25 % thicker than the
+    problem says: calibrated with the heating on, the consistency and the pad come back
+    inside their 95 % intervals."""
+    from shockopt.config.shots import load_shots
+    from shockopt.jobs.calibrate import calibrate
+    from shockopt.jobs.synthetic import record, write_csv
+
+    truth = {"consistency": 0.55 * 1.25, "pad_stiffness": 5.6e8}
+    machine = shockopt.reference_problem().with_model(heating=True)
+    rng = np.random.default_rng(8)
+    for name, v in (("s1.csv", 13.0), ("s2.csv", 15.0)):
+        shot = machine.with_model(**truth, impact_velocity=v).to_domain()
+        write_csv(tmp_path / name, record(shot, ROOT / "results/reference/design/profile.csv", rng))
+    (tmp_path / "heated.yaml").write_text("name: heated\nmodel: {heating: true}\n")
+    part = ROOT / "results/reference/design/profile.csv"
+    (tmp_path / "shots.yaml").write_text(
+        "problem: heated.yaml\nfit: [consistency, pad_stiffness]\nstarts: 1\nshots:\n"
+        f"  - {{file: s1.csv, impact_velocity: 13 m/s, part: {part}}}\n"
+        f"  - {{file: s2.csv, impact_velocity: 15 m/s, part: {part}}}\n"
+    )
+    spec, problem, shots = load_shots(tmp_path / "shots.yaml")
+    cal = calibrate(spec, problem, shots)
+    for i, key in enumerate(spec.fit):
+        lo, hi = cal.ci95[i]
+        assert lo <= truth[key] <= hi, (key, cal.values[i], (lo, hi))
