@@ -8,16 +8,16 @@ description: machine with consistency, flow_index, pad_stiffness, pad_damping, k
 design:
   recut_of: ../reference/design/profile.csv
 model:
-  bulk_modulus: 1900564850.5524473
+  bulk_modulus: 1900565665.7033367
   bulk_modulus_slope: 7
-  consistency: 0.5810744603879877
-  flow_index: 0.8824661896630219
-  kinetic_loss: 1.200236290007873
+  consistency: 0.5815644771027338
+  flow_index: 0.882405034444168
+  kinetic_loss: 1.2002511099175304
   oil_column: 120 mm
   oil_density: 870 kg/m^3
   oil_specific_heat: 1.9 kJ/(kg*K)
-  pad_damping: 15050.387820321064
-  pad_stiffness: 559999959.896133
+  pad_damping: 15051.043940434989
+  pad_stiffness: 560003174.3933637
 name: recut
 solver:
   transcription: profile
