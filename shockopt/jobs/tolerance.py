@@ -73,7 +73,8 @@ def _run_chunk(job) -> list[dict]:
             if model:  # a sample outside the model's range: the file grammar's message
                 grammar.with_model(**model)
             pr = problem.with_model(**model)
-            sim = simulate_part(pr, part, machining_error(part, error), balance=False, limits=False)
+            error = machining_error(part, error)
+            sim = simulate_part(pr, part, error, balance=False, limits=False, compiled=True)
             row.update({k: sim.metrics[k] for k in metrics}, ended_by=sim.metrics["ended_by"])
             row.update(history_metrics(pr, sim))
         except (SimulationError, ValueError) as e:  # pydantic's errors are ValueErrors
@@ -320,7 +321,9 @@ def best_velocity(problem: DesignProblem, part: Profile, T: float, lo: float, hi
     @cache  # the scan's velocities are asked again for the acceptance
     def metrics(v):
         try:  # the limits on the continuous run, as a design's verdict judges them
-            sim = simulate_part(pr.with_model(impact_velocity=float(v)), part, balance=False)
+            sim = simulate_part(
+                pr.with_model(impact_velocity=float(v)), part, balance=False, compiled=True
+            )
         except (SimulationError, ValueError):
             return None
         m = {**sim.metrics, **history_metrics(pr, sim)}  # the SRS band's, when given
@@ -406,7 +409,7 @@ def offset_limits(problem: DesignProblem, part: Profile, spec: TolerancesSpec) -
     def ok(offset):
         try:
             error = machining_error(part, (offset, 0.0, 0.0, 0.0))
-            sim = simulate_part(problem, part, error, balance=False, limits=False)
+            sim = simulate_part(problem, part, error, balance=False, limits=False, compiled=True)
         except (SimulationError, ValueError):
             return False
         return acceptable(spec, {**sim.metrics, **history_metrics(problem, sim), "error": ""})

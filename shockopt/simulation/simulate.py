@@ -48,6 +48,7 @@ from shockopt.physics.model import (
 from shockopt.physics.parameters import NP, PARAM_NAMES
 from shockopt.physics.targets import zero_fraction
 from shockopt.simulation.adequacy import adequacy
+from shockopt.simulation.compiled import options as jit_options
 from shockopt.simulation.extremes import (
     SUBSTEPS,
     TV_SIGNALS,
@@ -186,7 +187,7 @@ _CVODES = {"max_num_steps": 200000, "print_stats": False, "show_eval_warnings": 
 
 @lru_cache(maxsize=32)
 def _integrator(
-    model, gap_mode, samples, dt, rtol, atol, tab, balance=True, extremes=False
+    model, gap_mode, samples, dt, rtol, atol, tab, balance=True, extremes=False, compiled=False
 ) -> ca.Function:
     """CVODES integrator over one chunk, with outputs at ``samples`` times; the
     quadratures of :func:`_quadratures` beside the states.
@@ -206,7 +207,7 @@ def _integrator(
         dae["quad"] = quad
     grid = (dt * np.arange(1, samples + 1)).tolist()
     opts = {"abstol": atol, "reltol": rtol, "quad_err_con": not extremes, **_CVODES}
-    return ca.integrator("shock_sim", "cvodes", dae, 0.0, grid, opts)
+    return ca.integrator("shock_sim", "cvodes", dae, 0.0, grid, opts | jit_options(compiled))
 
 
 @lru_cache(maxsize=32)
@@ -232,7 +233,7 @@ def _sub_integrator(model, gap_mode, substeps, rtol, atol, tab) -> ca.Function:
 
 
 @lru_cache(maxsize=32)
-def _output_function(model: ShockModel, gap_mode: str, tab, n: int) -> ca.Function:
+def _output_function(model: ShockModel, gap_mode: str, tab, n: int, compiled=False):
     """Gap, forces and |dh/dt| at n samples: (x[nx, n], t[n], p, h_param) -> 6 x n."""
     x = ca.SX.sym("x", model.nx)
     tau = ca.SX.sym("t")
@@ -240,21 +241,35 @@ def _output_function(model: ShockModel, gap_mode: str, tab, n: int) -> ca.Functi
     hp = ca.SX.sym("hp", NHP)
     _, h, F_n, F_DM, dp, F_res, _, rates = _event_function(model, gap_mode, tab)(x, tau, p, hp)
     out = ca.vertcat(h, F_n, F_DM, dp, F_res, ca.fabs(rates[len(TV_SIGNALS)]))
-    return ca.Function("outputs", [x, tau, p, hp], [out]).map(n)
+    each = ca.Function("outputs", [x, tau, p, hp], [out]).map(n)
+    if not compiled:
+        return each
+    X, T, P, H = (
+        ca.MX.sym("X", model.nx, n),
+        ca.MX.sym("T", 1, n),
+        ca.MX.sym("p", NP),
+        ca.MX.sym("hp", NHP),
+    )
+    return ca.Function("outputs_map", [X, T, P, H], [each(X, T, P, H)], jit_options(True))
 
 
-def _outputs(model, gap, tab, X, p, hp):
+def _outputs(model, gap, tab, X, p, hp, compiled=False):
     """Forces and gap at every sample, through a map padded to whole chunks (a single
     sample, as at t = 0 or an interpolated end, through a map of one)."""
     n = len(X)
     size = n if n <= SUBSTEPS + 1 else -(-n // CHUNK_SAMPLES) * CHUNK_SAMPLES
     Xp = np.vstack([X, np.repeat(X[-1:], size - n, axis=0)])
-    out = _output_function(model, gap.mode, tab, size)(Xp[:, :-1].T, Xp[:, -1], p, hp)
-    return np.asarray(out)[:, :n]
+    f = _output_function(model, gap.mode, tab, size, compiled and size > SUBSTEPS + 1)
+    return np.asarray(f(Xp[:, :-1].T, Xp[:, -1][None, :], p, hp))[:, :n]
 
 
 def simulate(
-    problem: DesignProblem, gap: Gap, params=None, balance: bool = True, limits: bool = True
+    problem: DesignProblem,
+    gap: Gap,
+    params=None,
+    balance: bool = True,
+    limits: bool = True,
+    compiled: bool = False,
 ) -> Trajectory:
     """Integrate the event until the muzzle is unloaded (see module docstring).
 
@@ -265,12 +280,14 @@ def simulate(
     ``limits=False`` leaves out the limits (summary ``limits`` empty) and with them
     the total variations that find each limit's extreme on the continuous run
     (:mod:`shockopt.simulation.extremes`); the summary's maxima are then the samples'.
+    ``compiled``: the integrator and the outputs JIT-compiled
+    (:mod:`shockopt.simulation.compiled`), for many runs of one part.
     """
     p = problem.model.param_vector() if params is None else np.asarray(params, dtype=float)
     nb = len(BALANCE_QUADRATURES) if balance else 0
     nq = nb + (len(TV_SIGNALS) if limits else 0)
     rule = EndRule.of(problem)
-    X, Q, Y, k, ended_by = _integrate(problem, gap, p, balance, limits, nq, rule)
+    X, Q, Y, k, ended_by = _integrate(problem, gap, p, (balance, limits, compiled), nq, rule)
     states = problem.model.shock.states
     sim = Trajectory(X[:, -1], X[:, :-1], Y[0], Y[1], Y[2], Y[3], Y[4], states=states)
     ext = None
@@ -290,10 +307,11 @@ def simulate(
     return sim
 
 
-def _integrate(problem, gap, p, balance, limits, nq, rule):
+def _integrate(problem, gap, p, what, nq, rule):
     """CVODES chunk by chunk until the end rule finds the event's end (or max_time): the
     states with the time (X), the quadratures (Q), the outputs (Y), cut where it ended
-    between the samples, and how it ended."""
+    between the samples, and how it ended.  ``what``: (balance, limits, compiled)."""
+    balance, limits, compiled = what
     sim_opts, model, tab = problem.simulation, problem.model.shock, gap.key()
     F = _integrator(
         model,
@@ -305,6 +323,7 @@ def _integrate(problem, gap, p, balance, limits, nq, rule):
         tab,
         balance,
         limits,
+        compiled,
     )
     hp = gap.parameters()
     pv = np.append(p, hp)
@@ -323,7 +342,7 @@ def _integrate(problem, gap, p, balance, limits, nq, rule):
             raise SimulationError(f"the integration diverged after t = {x0[-1] * 1e3:.4g} ms")
         xs.append(xc)
         qs.append(qc)
-        outs.append(_outputs(model, gap, tab, xc, p, hp))
+        outs.append(_outputs(model, gap, tab, xc, p, hp, compiled))
         X, Y = np.vstack(xs), np.hstack(outs)
         end = rule.find(X, Y[1])
         if end is not None or X[-1, -1] >= sim_opts.max_time:
