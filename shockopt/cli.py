@@ -323,10 +323,15 @@ def cmd_sweep(args) -> int:
 
     study, base = load_study(args.study)
     out = _out(args, Path("shockopt-runs") / "studies" / study.name)
-    bar = _progress_bar()
-    result = run_sweep(
-        study, base, args.study, jobs=args.jobs, progress=bar, scheduler=args.scheduler
-    )
+    with _progress_shown():
+        result = run_sweep(
+            study,
+            base,
+            args.study,
+            jobs=args.jobs,
+            progress=_counted(study.name, "points"),
+            scheduler=args.scheduler,
+        )
     result.save(out)
     rows = result.rows
     print(f"{study.name}: {len(rows)} points, {result.failed} failed or bottomed out; wrote {out}/")
@@ -349,6 +354,7 @@ def _part_file(path, problem, option: str):
 
 
 def cmd_tolerance(args) -> int:
+    from shockopt import progress
     from shockopt.config.schema import ProblemError
     from shockopt.jobs.tolerance import run_tolerance
 
@@ -367,11 +373,14 @@ def cmd_tolerance(args) -> int:
     part = _part_file(path, problem, "--profile")
     problem = problem.with_tolerances("--", samples=args.samples, seed=args.seed)
     out = _out(args, Path("shockopt-runs") / problem.name / "tolerance")
-    bar = _progress_bar()
-    result = run_tolerance(problem, part, args.workers, args.scheduler, progress=bar)
-    result.part_file = path  # its hash in summary.json ties the analysis to the part
-    summary = result.summary()
-    result.save(out, summary)
+    with _progress_shown():
+        progress.say(f"{problem.name}: starting the workers")
+        counted = _counted(problem.name, "chunks of samples")
+        result = run_tolerance(problem, part, args.workers, args.scheduler, progress=counted)
+        result.part_file = path  # its hash in summary.json ties the analysis to the part
+        summary = result.summary()
+        progress.say(f"{problem.name}: writing {out}")
+        result.save(out, summary)
     m = summary["metrics"].get("nrmse", {})
     print(
         f"{problem.name}: {summary['samples']} samples, yield {summary['yield'] * 100:.1f} % "
@@ -451,13 +460,15 @@ def _progress_line():
             fit = float(m.group(1))
             best[0] = fit if best[0] is None else min(best[0], fit)
         head = f"best so far {best[0]:.2f} % | " if best[0] is not None else ""
-        report_status(head + text)  # the supervising parent's heartbeat (supervise.py)
         if not tty:
             now = time.monotonic()
-            if m or now - last[0] >= LOG_EVERY:
+            shown = bool(m) or now - last[0] >= LOG_EVERY
+            report_status(head + text, shown)  # the supervising parent's heartbeat
+            if shown:
                 last[0] = now
                 print(f"progress: {head}{text}", file=sys.stderr, flush=True)
             return
+        report_status(head + text)
         try:  # the terminal it is printed on
             width = os.get_terminal_size(sys.stderr.fileno()).columns - 1
         except OSError:
@@ -483,16 +494,11 @@ def _progress_shown(quiet: bool = False):
         print("\r\033[K", end="", file=sys.stderr, flush=True)
 
 
-def _progress_bar():
-    """A progress bar on stderr when it is a terminal, else nothing."""
-    show = sys.stderr.isatty()
+def _counted(what: str, of: str):
+    """A job's ``progress(done, total)`` as progress lines (:func:`_progress_shown`)."""
+    from shockopt import progress
 
-    def bar(i, n):
-        if show:
-            done = "#" * int(30 * i / n)
-            print(f"\r[{done:<30}] {i}/{n}", end="" if i < n else "\n", file=sys.stderr, flush=True)
-
-    return bar
+    return lambda i, n: progress.say(f"{what}: {i} of {n} {of} done")
 
 
 def _positive_int(text: str) -> int:

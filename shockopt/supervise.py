@@ -45,13 +45,15 @@ POLL = 0.25
 _status_fd = None
 
 
-def report_status(text: str) -> None:
-    """The child's progress line as shown ("" when the phase ends and it is cleared),
-    for the parent's heartbeat; nothing when not supervised."""
+def report_status(text: str, shown: bool = True) -> None:
+    """The child's progress line ("" when the phase ends and it is cleared), and whether
+    the child printed it (a log gets one line every 2 s), for the parent's heartbeat;
+    nothing when not supervised."""
     if _status_fd is None:
         return
+    line = f"{int(shown)} {' '.join(text.split())}"
     with contextlib.suppress(OSError):  # a full pipe: the parent is behind, skip
-        os.write(_status_fd, (" ".join(text.split()) + "\n").encode()[:4000])
+        os.write(_status_fd, (line + "\n").encode()[:4000])
 
 
 def run_supervised(fn) -> int:
@@ -146,8 +148,9 @@ def _wait(pid, status_fd) -> int:
                 return status
             buffer += data
             *lines, buffer = buffer.split(b"\n")
-            if lines:
-                text, since, said = lines[-1].decode(errors="replace"), now, now
+            for line in (raw.decode(errors="replace") for raw in lines):
+                shown, text, since = line[:1] == "1", line[2:], now
+                said = now if shown else said
         if text and now - said >= HEARTBEAT:
             said = now
             _say_still(text, now - since, tty)

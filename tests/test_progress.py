@@ -9,6 +9,7 @@ import os
 import pty
 import subprocess
 import sys
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -122,3 +123,31 @@ def test_a_phase_silent_inside_one_call_still_shows_progress_every_two_seconds(t
     gaps = np.diff([0.0, *times])
     assert gaps.max() <= HEARTBEAT + 0.6, arrived  # the poll's 0.25 s, a loaded machine
     assert times[-1] < 7.0 + 1.0 and len(arrived) >= 3, arrived  # none after the phase
+
+
+def test_a_tolerance_run_into_a_log_is_never_silent_for_more_than_two_seconds(tmp_path):
+    """``shockopt tolerance`` with stderr into a pipe: 'progress:' lines through the
+    workers' start and the samples (chunks done), at most HEARTBEAT (2 s) apart from the
+    first to the process's end (the supervising parent fills the silences)."""
+    import time
+
+    from shockopt.supervise import HEARTBEAT
+
+    root = Path(__file__).parent.parent
+    text = (root / "problems/tolerance.yaml").read_text()
+    text = text[: text.index("  # the stand operator's chart")]  # no chart: a short run
+    (tmp_path / "tol.yaml").write_text(text.replace("samples: 2000", "samples: 300"))
+    part = root / "results/reference/design/profile.csv"
+    args = ["tolerance", "tol.yaml", "--profile", str(part), "--workers", "1", "--out", "t"]
+    start = time.monotonic()
+    with subprocess.Popen(
+        [sys.executable, "-m", "shockopt", *args], cwd=tmp_path, stderr=subprocess.PIPE,
+        stdout=subprocess.DEVNULL, text=True,
+    ) as proc:  # fmt: skip
+        arrived = [(time.monotonic() - start, line.rstrip()) for line in proc.stderr]
+    end = time.monotonic() - start
+    assert proc.returncode == 0, arrived
+    said = [(t, line) for t, line in arrived if line.startswith("progress:")]
+    assert any("chunks of samples done" in line for _, line in said), arrived
+    gaps = np.diff([t for t, _ in said] + [end])
+    assert gaps.max() <= HEARTBEAT + 0.6, said

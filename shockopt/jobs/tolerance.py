@@ -137,6 +137,7 @@ def run_tolerance(
 ) -> ToleranceResult:
     """Draw the samples of ``problem.tolerances`` and simulate every one with ``part``."""
     from shockopt.jobs.executor import dask_client, map_chunks
+    from shockopt.progress import say
     from shockopt.simulation.part import simulate_part
 
     spec = problem.tolerances or TolerancesSpec()
@@ -172,6 +173,7 @@ def run_tolerance(
         )
         machining = client.submit(offset_limits, problem, part, spec, pure=False)
         chunks = map_chunks(client, _run_chunk, jobs, progress)
+        say("the sensitivities, the operating chart and the machining search")
         sens, rows_chart = sens.result(), [f.result() for f in temps]
         machining = machining.result()
     rows = [r for chunk in chunks for r in chunk]
