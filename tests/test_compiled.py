@@ -1,6 +1,6 @@
 """The compiled path of the Monte Carlo's runs (simulation/compiled.py) against the
-interpreted one, its tolerances against the verification's on parts and machines they
-were not set on, a new compile for a changed model, and a machine without a compiler."""
+interpreted one, a new compile for a changed model and none in the working folder, and
+a machine without a compiler."""
 
 from __future__ import annotations
 
@@ -36,53 +36,51 @@ def test_compiled_and_interpreted_runs_agree_on_the_force():
     assert np.max(np.abs(fast.F_n - plain.F_n)) < 1e-9 * plain.F_n.max()
 
 
-@pytest.mark.parametrize(
-    "problem, part, model",
-    [
-        ("codesign", "codesign", {}),
-        ("yield", "yield", {"pad_stiffness": 4.5e8}),
-        ("reference", "reference", {"heating": True, "turbulent_gap": True}),
-    ],
-)
-def test_a_sample_is_the_verified_run_within_a_thousandth_of_the_bands(problem, part, model):
-    """Parts and machines the sample tolerances were not set on (they were set on the
-    reference, machine and robust parts): a sample's nrmse within 2e-6 and its peak
-    error within 5e-5 of the verification's run, against bands of 8 % and 10 %."""
-    pr = shockopt.load_problem(ROOT / f"problems/{problem}.yaml").to_domain()
-    pr = pr.with_model(**model)
-    verified = simulate_part(pr, _part(part), balance=False, limits=False).metrics
-    sample = simulate_part(pr, _part(part), balance=False, limits=False, compiled=True).metrics
-    assert abs(sample["nrmse"] - verified["nrmse"]) < 2e-6
-    assert abs(sample["peak_error"] - verified["peak_error"]) < 5e-5
-
-
-def test_a_changed_model_is_compiled_anew():
-    """The compiled functions are keyed by the model (its submodels) and the part: the
-    heated machine is a new integrator, with its own result, never the cached one."""
+def test_a_changed_model_is_compiled_anew_and_nothing_lands_in_the_working_folder(
+    tmp_path, monkeypatch
+):
+    """The compiled library is named by the hash of its source: the same model and part
+    again loads it (no new build), the heated machine is a new library with its own
+    result, never the cached one; the working folder stays empty."""
+    cache, work = tmp_path / "cache", tmp_path / "work"
+    work.mkdir()
+    monkeypatch.setenv("SHOCKOPT_CACHE", str(cache))
+    monkeypatch.chdir(work)
+    simulate._output_function.cache_clear()
     part = _part("reference")
     problem = shockopt.reference_problem().to_domain()
-    simulate_part(problem, part, balance=False, limits=False, compiled=True)
-    before = simulate._integrator.cache_info().misses
+    first = simulate_part(problem, part, balance=False, limits=False, compiled=True)
+    built = sorted(cache.iterdir())
+    stamps = [f.stat().st_mtime_ns for f in built]
+    simulate._output_function.cache_clear()  # a new process would look again
     again = simulate_part(problem, part, balance=False, limits=False, compiled=True)
-    assert simulate._integrator.cache_info().misses == before  # the same function
+    assert sorted(cache.iterdir()) == built and [f.stat().st_mtime_ns for f in built] == stamps
+    assert again.metrics["nrmse"] == first.metrics["nrmse"]
     heated = simulate_part(
         problem.with_model(heating=True), part, balance=False, limits=False, compiled=True
     )
-    assert simulate._integrator.cache_info().misses == before + 1
-    assert heated.metrics["nrmse"] != pytest.approx(again.metrics["nrmse"], rel=1e-3)
+    assert len(list(cache.iterdir())) == len(built) + 1
+    assert heated.metrics["nrmse"] != pytest.approx(first.metrics["nrmse"], rel=1e-3)
+    assert list(work.iterdir()) == []
 
 
 def test_without_a_compiler_it_runs_interpreted_and_says_so_once(monkeypatch):
+    import casadi as ca
+
     monkeypatch.setattr(compiled.shutil, "which", lambda name: None)
     compiled.compiler.cache_clear()
+    x = ca.SX.sym("x")
+    f = ca.Function("f", [x], [x**2])
     try:
         with pytest.warns(RuntimeWarning, match="no C compiler"):
-            assert compiled.options(True) == {}
+            assert compiled.library(f) is f
         with warnings.catch_warnings():
             warnings.simplefilter("error")  # once: no second warning
-            assert compiled.options(True) == {}
+            assert compiled.library(f) is f
+        simulate._output_function.cache_clear()
         problem = shockopt.reference_problem().to_domain().with_model(pad_stiffness=5.1e8)
         run = simulate_part(problem, _part("reference"), balance=False, limits=False, compiled=True)
         assert 0 < run.metrics["nrmse"] < 0.1
     finally:
         compiled.compiler.cache_clear()
+        simulate._output_function.cache_clear()

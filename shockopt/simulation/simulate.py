@@ -48,7 +48,7 @@ from shockopt.physics.model import (
 from shockopt.physics.parameters import NP, PARAM_NAMES
 from shockopt.physics.targets import zero_fraction
 from shockopt.simulation.adequacy import adequacy
-from shockopt.simulation.compiled import options as jit_options
+from shockopt.simulation.compiled import library
 from shockopt.simulation.extremes import (
     SUBSTEPS,
     TV_SIGNALS,
@@ -187,7 +187,7 @@ _CVODES = {"max_num_steps": 200000, "print_stats": False, "show_eval_warnings": 
 
 @lru_cache(maxsize=32)
 def _integrator(
-    model, gap_mode, samples, dt, rtol, atol, tab, balance=True, extremes=False, compiled=False
+    model, gap_mode, samples, dt, rtol, atol, tab, balance=True, extremes=False
 ) -> ca.Function:
     """CVODES integrator over one chunk, with outputs at ``samples`` times; the
     quadratures of :func:`_quadratures` beside the states.
@@ -207,7 +207,7 @@ def _integrator(
         dae["quad"] = quad
     grid = (dt * np.arange(1, samples + 1)).tolist()
     opts = {"abstol": atol, "reltol": rtol, "quad_err_con": not extremes, **_CVODES}
-    return ca.integrator("shock_sim", "cvodes", dae, 0.0, grid, opts | jit_options(compiled))
+    return ca.integrator("shock_sim", "cvodes", dae, 0.0, grid, opts)
 
 
 @lru_cache(maxsize=32)
@@ -242,15 +242,7 @@ def _output_function(model: ShockModel, gap_mode: str, tab, n: int, compiled=Fal
     _, h, F_n, F_DM, dp, F_res, _, rates = _event_function(model, gap_mode, tab)(x, tau, p, hp)
     out = ca.vertcat(h, F_n, F_DM, dp, F_res, ca.fabs(rates[len(TV_SIGNALS)]))
     each = ca.Function("outputs", [x, tau, p, hp], [out]).map(n)
-    if not compiled:
-        return each
-    X, T, P, H = (
-        ca.MX.sym("X", model.nx, n),
-        ca.MX.sym("T", 1, n),
-        ca.MX.sym("p", NP),
-        ca.MX.sym("hp", NHP),
-    )
-    return ca.Function("outputs_map", [X, T, P, H], [each(X, T, P, H)], jit_options(True))
+    return library(each) if compiled else each
 
 
 def _outputs(model, gap, tab, X, p, hp, compiled=False):
@@ -280,8 +272,8 @@ def simulate(
     ``limits=False`` leaves out the limits (summary ``limits`` empty) and with them
     the total variations that find each limit's extreme on the continuous run
     (:mod:`shockopt.simulation.extremes`); the summary's maxima are then the samples'.
-    ``compiled``: the integrator and the outputs JIT-compiled
-    (:mod:`shockopt.simulation.compiled`), for many runs of one part.
+    ``compiled``: the output map compiled (:mod:`shockopt.simulation.compiled`), for
+    many runs of one part.
     """
     p = problem.model.param_vector() if params is None else np.asarray(params, dtype=float)
     nb = len(BALANCE_QUADRATURES) if balance else 0
@@ -323,7 +315,6 @@ def _integrate(problem, gap, p, what, nq, rule):
         tab,
         balance,
         limits,
-        compiled,
     )
     hp = gap.parameters()
     pv = np.append(p, hp)
