@@ -320,25 +320,31 @@ def best_velocity(problem: DesignProblem, part: Profile, T: float, lo: float, hi
 
     pr = problem.with_model(oil_temperature=T)
 
-    @cache  # the scan's velocities are asked again for the acceptance
-    def metrics(v):
-        try:  # the limits on the continuous run, as a design's verdict judges them
-            sim = simulate_part(
-                pr.with_model(impact_velocity=float(v)), part, balance=False, compiled=True
-            )
+    def run(v, limits: bool):
+        try:  # with the limits on the continuous run, as a design's verdict judges them
+            at_v = pr.with_model(impact_velocity=float(v))
+            sim = simulate_part(at_v, part, balance=False, limits=limits, compiled=True)
         except (SimulationError, ValueError):
             return None
         m = {**sim.metrics, **history_metrics(pr, sim)}  # the SRS band's, when given
         m["limit_violations"] = sim.summary["limit_violations"]
         return m if m["ended_by"] in ENDED_OK else None
 
+    # the criteria from a run without the limits (the same states and force: the limits'
+    # total variations do not steer the steps; 6 ms a run instead of 44); the limits
+    # only where the criteria are met
+    criteria_run, metrics = cache(lambda v: run(v, False)), cache(lambda v: run(v, True))
+
     def fit(v):
-        m = metrics(v)
+        m = criteria_run(v)
         return np.inf if m is None else m["nrmse"]
 
     def meets(v):  # every criterion met, the SRS band's too, and every limit held
-        m = metrics(v)
-        return m is not None and criteria_met(pr, m, srs=True) and not m["limit_violations"]
+        m = criteria_run(v)
+        if m is None or not criteria_met(pr, m, srs=True):
+            return False
+        full = metrics(v)
+        return full is not None and not full["limit_violations"]
 
     grid = np.linspace(lo, hi, SCAN_POINTS)
     fitted, (a, b) = _least(fit, grid)
@@ -347,7 +353,7 @@ def best_velocity(problem: DesignProblem, part: Profile, T: float, lo: float, hi
         ok = [x for x in (*grid, *np.linspace(a, b, FINE_POINTS)) if meets(x)]
         if ok:
             v, met = _boundary(meets, min(ok, key=lambda x: abs(x - fitted)), fitted), True
-    best, own = metrics(v), metrics(problem.model.impact_velocity)
+    best, own = metrics(v), criteria_run(problem.model.impact_velocity)
     return {
         "oil_temperature_K": T,
         "consistency": pr.model.effective_consistency,
