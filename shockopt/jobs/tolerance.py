@@ -315,25 +315,13 @@ def best_velocity(problem: DesignProblem, part: Profile, T: float, lo: float, hi
     The fit at the problem's own velocity beside it.  A run that cannot be simulated or
     bottoms out counts as no fit (inf) and as not meeting."""
     from shockopt.criteria import criteria_met
-    from shockopt.simulation.part import simulate_part
-    from shockopt.simulation.simulate import SimulationError
 
     pr = problem.with_model(oil_temperature=T)
-
-    def run(v, limits: bool):
-        try:  # with the limits on the continuous run, as a design's verdict judges them
-            at_v = pr.with_model(impact_velocity=float(v))
-            sim = simulate_part(at_v, part, balance=False, limits=limits, compiled=True)
-        except (SimulationError, ValueError):
-            return None
-        m = {**sim.metrics, **history_metrics(pr, sim)}  # the SRS band's, when given
-        m["limit_violations"] = sim.summary["limit_violations"]
-        return m if m["ended_by"] in ENDED_OK else None
-
     # the criteria from a run without the limits (the same states and force: the limits'
     # total variations do not steer the steps; 6 ms a run instead of 44); the limits
     # only where the criteria are met
-    criteria_run, metrics = cache(lambda v: run(v, False)), cache(lambda v: run(v, True))
+    criteria_run = cache(lambda v: _chart_run(pr, part, v, False))
+    metrics = cache(lambda v: _chart_run(pr, part, v, True))
 
     def fit(v):
         m = criteria_run(v)
@@ -368,6 +356,23 @@ def best_velocity(problem: DesignProblem, part: Profile, T: float, lo: float, hi
         "nrmse_at_own_velocity": own["nrmse"] if own else None,
         "at_range_end": bool(best) and min(v - lo, hi - v) < 2 * VELOCITY_TOLERANCE,
     }
+
+
+def _chart_run(pr: DesignProblem, part: Profile, v: float, limits: bool) -> dict | None:
+    """The chart's run at the impact velocity v: its metrics (the SRS band's too) and
+    the limits it breaks (on the continuous run, as a design's verdict judges them, with
+    ``limits``); None when it cannot be simulated or bottoms out."""
+    from shockopt.simulation.part import simulate_part
+    from shockopt.simulation.simulate import SimulationError
+
+    try:
+        at_v = pr.with_model(impact_velocity=float(v))
+        sim = simulate_part(at_v, part, balance=False, limits=limits, compiled=True)
+    except (SimulationError, ValueError):
+        return None
+    m = {**sim.metrics, **history_metrics(pr, sim)}
+    m["limit_violations"] = sim.summary["limit_violations"]
+    return m if m["ended_by"] in ENDED_OK else None
 
 
 def _least(fit, grid) -> tuple[float, tuple[float, float]]:

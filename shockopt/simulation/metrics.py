@@ -111,14 +111,16 @@ def match_metrics(curve: TargetCurve, t, F, threshold: float, max_stroke, min_ga
     t = np.asarray(t, dtype=float)
     F = np.asarray(F, dtype=float)
     t_peak, F_peak = peak_of(t, F)
-    tg = compare_grid(curve, t)
-    impulse = float(np.trapezoid(_on(tg, t, F), tg))
+    tg = compare_grid(curve, t)  # once: the target and the force on it serve every metric
+    Fg, target = _on(tg, t, F), curve.force(tg)
+    impulse = float(np.trapezoid(Fg, tg))
     start, end = pulse_window(t, F, threshold)
     t_start, t_end = curve.pulse_window(threshold)
-    T, D = temporal_moments(tg, _on(tg, t, F))
-    T0, D0 = temporal_moments(tg, curve.force(tg))
+    T, D = temporal_moments(tg, Fg)
+    T0, D0 = temporal_moments(tg, target)
+    fit = float(np.sqrt(np.trapezoid((Fg - target) ** 2, tg) / curve.duration) / curve.peak)
     return {
-        "nrmse": nrmse(curve, t, F),
+        "nrmse": fit,  # as nrmse() computes it
         "peak_force_N": F_peak,
         "peak_error": F_peak / curve.peak - 1.0,
         "time_to_peak_s": t_peak,
