@@ -26,8 +26,8 @@ PART = "results/reference/design/profile.csv"
 
 #: name -> the command's arguments after ``shockopt`` (OUT: a fresh folder)
 JOBS = {
-    "design": ["design", "--no-pdf", "--quiet", "--out", "OUT"],
-    "robust": ["design", "problems/robust.yaml", "--no-pdf", "--quiet", "--out", "OUT"],
+    "design": ["design", "--no-pdf", "--out", "OUT"],
+    "robust": ["design", "problems/robust.yaml", "--no-pdf", "--out", "OUT"],
     "tolerance": [
         "tolerance",
         "problems/tolerance.yaml",
@@ -38,7 +38,7 @@ JOBS = {
         "--out",
         "OUT",
     ],
-    "yield": ["design", "problems/yield.yaml", "--no-pdf", "--quiet", "--out", "OUT"],
+    "yield": ["design", "problems/yield.yaml", "--no-pdf", "--out", "OUT"],
 }
 
 
@@ -47,9 +47,12 @@ def timed(args: list[str]) -> float:
     with tempfile.TemporaryDirectory() as tmp:
         argv = [str(Path(tmp) / "out") if a == "OUT" else a for a in args]
         t0 = time.perf_counter()
-        done = subprocess.run([sys.executable, "-m", "shockopt", *argv], cwd=ROOT, check=False)
+        done = subprocess.run(
+            [sys.executable, "-m", "shockopt", *argv], cwd=ROOT, capture_output=True, text=True
+        )
         elapsed = time.perf_counter() - t0
     if done.returncode not in (0, 5):  # 5: the design does not meet (a result still)
+        sys.stderr.write(done.stderr)
         raise SystemExit(f"shockopt {' '.join(argv)}: exit {done.returncode}")
     return elapsed
 

@@ -157,7 +157,9 @@ def _wait(pid, status_fd) -> int:
 
 
 def _say_still(text: str, quiet_s: float, tty: bool) -> None:
-    line = f"{text} (still running, {quiet_s:.0f} s since)"
+    """The child's last status: as it is when it is new (the child's log skipped it),
+    else with how long the phase has been on it."""
+    line = text if quiet_s < HEARTBEAT else f"{text} (still running, {quiet_s:.0f} s since)"
     with contextlib.suppress(OSError, ValueError):
         if tty:
             try:
