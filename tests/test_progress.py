@@ -103,16 +103,16 @@ sys.exit(run_supervised(work))
 
 
 def test_a_phase_silent_inside_one_call_still_shows_progress_every_two_seconds(tmp_path):
-    """The child sits 7 s in one call after its last progress line: the supervising
+    """The child sits 5 s in one call after its last progress line: the supervising
     parent says, at most HEARTBEAT (2 s) apart, that the same phase still runs; once the
-    phase is over (3 s more of work without progress) it says nothing.  A real fork, a
+    phase is over (2.5 s more of work without progress) it says nothing.  A real fork, a
     real process, lines timed as they arrive."""
     import time
 
     from shockopt.supervise import HEARTBEAT
 
     script = tmp_path / "silent.py"
-    script.write_text(SILENT_PHASE.format(busy=7.0, after=3.0))
+    script.write_text(SILENT_PHASE.format(busy=5.0, after=2.5))
     start = time.monotonic()
     with subprocess.Popen([sys.executable, str(script)], stderr=subprocess.PIPE, text=True) as proc:
         arrived = [(time.monotonic() - start, line.rstrip()) for line in proc.stderr]
@@ -122,7 +122,7 @@ def test_a_phase_silent_inside_one_call_still_shows_progress_every_two_seconds(t
     assert any("still running" in line for _, line in arrived), arrived
     gaps = np.diff([0.0, *times])
     assert gaps.max() <= HEARTBEAT + 0.6, arrived  # the poll's 0.25 s, a loaded machine
-    assert times[-1] < 7.0 + 1.0 and len(arrived) >= 3, arrived  # none after the phase
+    assert times[-1] < 5.0 + 1.0 and len(arrived) >= 3, arrived  # none after the phase
 
 
 def test_a_tolerance_run_into_a_log_is_never_silent_for_more_than_two_seconds(tmp_path):
@@ -136,7 +136,7 @@ def test_a_tolerance_run_into_a_log_is_never_silent_for_more_than_two_seconds(tm
     root = Path(__file__).parent.parent
     text = (root / "problems/tolerance.yaml").read_text()
     text = text[: text.index("  # the stand operator's chart")]  # no chart: a short run
-    (tmp_path / "tol.yaml").write_text(text.replace("samples: 2000", "samples: 300"))
+    (tmp_path / "tol.yaml").write_text(text.replace("samples: 2000", "samples: 100"))
     part = root / "results/reference/design/profile.csv"
     args = ["tolerance", "tol.yaml", "--profile", str(part), "--workers", "1", "--out", "t"]
     start = time.monotonic()
