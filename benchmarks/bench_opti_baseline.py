@@ -55,7 +55,7 @@ def opti_design(problem, limits: bool = True):
     opti = ca.Opti()
     X = opti.variable(NX, N * DEG + 1)  # scaled states at the interval starts and points
     L = opti.variable(1, N)  # ln(h / 1 mm) on each interval
-    opti.subject_to(X[:, 0] == initial_state(m.impact_velocity) / SCALES)
+    opti.subject_to(X[:, 0] == initial_state(m.param_vector()) / SCALES)
     fit = 0
     for k in range(N):
         Z = X[:, k * DEG : k * DEG + DEG + 1]
