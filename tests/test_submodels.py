@@ -312,3 +312,16 @@ def test_a_heated_machine_calibrates_its_consistency(tmp_path):
     for i, key in enumerate(spec.fit):
         lo, hi = cal.ci95[i]
         assert lo <= truth[key] <= hi, (key, cal.values[i], (lo, hi))
+
+
+@pytest.mark.slow
+def test_a_turbulent_gap_designs_and_its_part_verifies():
+    """The reference with the jet loss and turbulent friction designs through the time
+    transcription (the blend is smooth at rest: r^8 as a power of Re^2); the part's
+    verified fit is the prediction's within 0.1 point."""
+    problem = shockopt.reference_problem().with_model(turbulent_gap=True, kinetic_loss=1.5)
+    result = shockopt.design(problem)
+    s = result.summary()
+    assert result.ok and "turbulent_gap" in s["model"]["submodels"]
+    assert abs(s["predicted"]["nrmse"] - s["verified"]["nrmse"]) < 1e-3
+    assert s["verified"]["nrmse"] < 0.08
