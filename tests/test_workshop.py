@@ -225,3 +225,16 @@ def test_the_html_scenario_table_has_each_shots_impact_velocity():
     s = json.loads((ROOT / "results/robust/design/summary.json").read_text())
     for r in s["scenarios"]:
         assert f"{r['per_shot']['impact_velocity']:.4g}" in table
+
+
+def test_one_shots_low_peak_is_said_as_its_value():
+    """machine.yaml's part (one shot, 18.6 % low): the sentence gives its value, not a
+    range of one ("18.6-18.6 %")."""
+    s = json.loads((ROOT / "results/machine/design/summary.json").read_text())
+    from shockopt.output.document import verdict
+
+    ok, criteria = verdict(s)
+    shown = f"{abs(s['verified']['peak_error']) * 100:.1f} % low"
+    lines = advice(s, criteria)
+    assert not ok and any(f"the nominal shot peak {shown}" in a for a in lines), lines
+    assert not any(re.search(r"(\d+\.\d)-\1 %", a) for a in lines), lines

@@ -22,7 +22,8 @@ def _peak(rows: list[dict], limit: float) -> str:
     low = all(e < 0 for e in errs)
     what = f"{len(rows)} scenario{'s' * (len(rows) > 1)}" if len(rows) > 1 else rows[0]["name"]
     shared = _shared([r["name"] for r in rows]) if len(rows) > 1 else None
-    span = f"{min(abs(e) for e in errs) * 100:.1f}-{max(abs(e) for e in errs) * 100:.1f} %"
+    lo, hi = (f"{v * 100:.1f}" for v in (min(map(abs, errs)), max(map(abs, errs))))
+    span = f"{lo} %" if lo == hi else f"{lo}-{hi} %"  # one shot: its value, not a range
     text = f"{what}{f' (all with {shared})' if shared else ''} peak {span} " + (
         "low" if low else "off"
     )
