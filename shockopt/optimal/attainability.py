@@ -30,7 +30,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from shockopt.domain.problem import DesignProblem
-from shockopt.physics.model import annulus_area
+from shockopt.physics.model import piston_area as annular_piston_area
 
 RISE_FRACTION = 0.75
 
@@ -45,7 +45,7 @@ class Check:
 
 def piston_area(m) -> float:
     """A_p = pi (R_c^2 - r_rod^2) [m^2] of the machine ``m``: its chamber pressure's area."""
-    return float(np.pi * annulus_area({"R_c": m.cylinder_radius, "r_rod": m.rod_radius}))
+    return float(annular_piston_area({"R_c": m.cylinder_radius, "r_rod": m.rod_radius}))
 
 
 def recoil_impulse_estimate(problem: DesignProblem) -> float:
@@ -173,7 +173,7 @@ def check_stroke(problem: DesignProblem, vals: dict) -> Check:
 def check_gap(problem: DesignProblem, vals: dict) -> Check:
     """The tightest gap at the highest closing speed against the damper's least share of
     the peak, as chamber pressures (the module docstring's "gap")."""
-    from shockopt.physics.model import quasi_static_pressure
+    from shockopt.physics.model import gap_holding, quasi_static_pressure
 
     m, d, c = problem.model, problem.design, problem.curve
     free_v = d.free.get("impact_velocity")
@@ -181,17 +181,11 @@ def check_gap(problem: DesignProblem, vals: dict) -> Check:
     p_vec = m.param_vector()  # the gap law's values: the oil's, the throttle's geometry
     p_need = damper_share(problem, vals, "max") * c.peak / piston_area(m)
 
-    def held(h):
-        return quasi_static_pressure(V0, h, p_vec, m.shock)
-
-    p_tight = held(d.gap_min)
+    p_tight = quasi_static_pressure(V0, d.gap_min, p_vec, m.shock)
     fix = "lower design.gap_min"
-    if p_tight < p_need:
-        lo, hi = np.log(1e-7), np.log(d.gap_min)  # the gap that would hold it
-        for _ in range(60):
-            mid = 0.5 * (lo + hi)
-            lo, hi = (mid, hi) if held(np.exp(mid)) > p_need else (lo, mid)
-        fix += f" to at most {np.exp(lo) * 1e3:.3g} mm, or raise the impact velocity"
+    if p_tight < p_need:  # the gap that would hold it
+        h = gap_holding(p_need, V0, p_vec, m.shock, 1e-7, d.gap_min)
+        fix += f" to at most {h * 1e3:.3g} mm, or raise the impact velocity"
     return Check(
         "gap",
         p_tight >= p_need,

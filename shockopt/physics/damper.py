@@ -256,7 +256,7 @@ def gap_flow(P, h, p: dict, law: str, v: dict | None = None, terms=None):
     steps = FLOW_NEWTON_STEPS + max(getattr(t, "newton_steps", 0) for t in terms)
     for _ in range(steps):
         parts = [t.newton(w, c, p) for t, c in zip(terms, coefs, strict=True)]
-        value, slope = _sum(v for v, _ in parts), _sum(d for _, d in parts)
+        value, slope = _sum(val for val, _ in parts), _sum(d for _, d in parts)
         w = w - (ca.log(value) - ca.log(Ps)) * value / slope
     return P / Ps * ca.exp(w)
 
@@ -273,10 +273,17 @@ def gap_speed(q, h, p: dict):
     return piston_area(p) * q / flow_area(h, p)
 
 
-def reynolds(u, h, p: dict):
-    """Gap Reynolds number rho0 u h / mu_app with the power law's apparent viscosity
-    mu_app = K gamma_w^(n-1) at the wall shear rate gamma_w = (2n+1)/n 2u/h (model.md)."""
+def reynolds_squared(u, h, p: dict):
+    """Re^2 on the hydraulic diameter 2 h with the power law's apparent viscosity
+    mu_app = K gamma_w^(n-1) at the wall shear rate gamma_w = (2n+1)/n 2u/h (model.md):
+    4 rho0^2 h^2 (u^2)^(2-n) / (K^2 c^(2n-2)), c = (2n+1)/n 2/h; smooth through u = 0
+    for n <= 5/3 (as u^2, not |u|), which turbulent friction needs."""
     n = p["n"]
-    gamma_w = (2 * n + 1) / n * 2 * ca.fabs(u) / h
-    mu = p["K"] * (gamma_w + 1e-30) ** (n - 1)
-    return p["rho0"] * ca.fabs(u) * h / mu
+    c = (2 * n + 1) / n * 2 / h
+    return 4 * p["rho0"] ** 2 * h**2 * (u**2) ** (2 - n) / (p["K"] ** 2 * c ** (2 * n - 2))
+
+
+def reynolds(u, h, p: dict):
+    """Gap Reynolds number rho0 u h / mu_app on the gap h (the adequacy figure): half
+    the square root of :func:`reynolds_squared`."""
+    return ca.sqrt(reynolds_squared(u, h, p)) / 2

@@ -27,7 +27,7 @@ import casadi as ca
 import numpy as np
 
 from shockopt.physics.damper import piston_area
-from shockopt.physics.oil import WALTHER_C, kinematic_viscosity, walther_coefficients
+from shockopt.physics.oil import kinematic_viscosity, walther, walther_coefficients
 from shockopt.physics.states import State
 from shockopt.physics.submodel import Submodel
 
@@ -43,7 +43,7 @@ def heat_capacity(p: dict):
 
 def walther_viscosity(T, p: dict):
     """nu(T) [mm^2/s] by the Walther coefficients of the parameter vector."""
-    return 10.0 ** (10.0 ** (p["W_A"] - p["W_B"] * ca.log10(T))) - WALTHER_C
+    return walther(T, p["W_A"], p["W_B"], ca.log10)
 
 
 def start_temperature(machine) -> float:

@@ -152,10 +152,6 @@ class ShockModel:
         the damper alone, not the flow function's every output)."""
         return _dissipation_function(self, pad)
 
-    def gap_law(self) -> ca.Function:
-        """(q, P, h, p) -> (dp, flow): the gap's quasi-static law, incompressible."""
-        return gap_law_function(self)
-
     def describe(self) -> str:
         fields = ", ".join(s.name for s in self.submodels if s.states) or "no field states"
         return f"damping law {self.law}, submodels {', '.join(self.names) or 'none'} ({fields})"
@@ -285,6 +281,17 @@ def forces_and_motion(x, F_DM, p: dict, pad: str):
     return F_n, F_res, motion(x, F_n, F_DM, F_res, p)
 
 
+def _variables(model: ShockModel, x, h, p: dict) -> tuple[dict, dict]:
+    """What the submodels see at the states x and the gap h: the field states by name,
+    the gap, the stroke, the closing speed and the law (``v``), and the values ``p`` as
+    the submodels' properties change them (the heating's K at the oil's temperature)."""
+    v = {st.name: model.state(x, st.name) for st in model.field_states}
+    v.update(h=h, s=stroke(x), V=closing_speed(x), law=model.law)
+    for sub in model.submodels:
+        p = {**p, **sub.properties(v, p)}
+    return v, p
+
+
 def damper_model(x, h, p: dict, model: ShockModel, pad: str) -> dict:
     """The damper assembled from the submodels: its force, the chamber pressure, the
     gap flow q (volume flow over A_p), the rates of the field states, the power the gap
@@ -295,10 +302,7 @@ def damper_model(x, h, p: dict, model: ShockModel, pad: str) -> dict:
     (the compressible column, :mod:`shockopt.physics.column`) the pressure comes from
     its states and the flow from inverting dp(q, h) = p.  F_DM = A_p p."""
     V = closing_speed(x)
-    v = {st.name: model.state(x, st.name) for st in model.field_states}
-    v.update(h=h, s=stroke(x), V=V, law=model.law)
-    for sub in model.submodels:
-        p = {**p, **sub.properties(v, p)}
+    v, p = _variables(model, x, h, p)
     source = model.pressure_source
     if source is None:
         q, P = V, total_drop(V, v, p, model.terms)
@@ -440,12 +444,7 @@ def gap_law_function(model: str | ShockModel) -> ca.Function:
     model = _model_of(model)
     q, P, h = ca.SX.sym("q"), ca.SX.sym("P"), ca.SX.sym("h")
     p = ca.SX.sym("p", NP)
-    par = unpack(p)
-    x0 = model.initial_state(p)
-    v = {st.name: model.state(x0, st.name) for st in model.field_states}
-    v.update(h=h, law=model.law)
-    for sub in model.submodels:
-        par = {**par, **sub.properties(v, par)}
+    v, par = _variables(model, model.initial_state(p), h, unpack(p))
     out = [total_drop(q, v, par, model.terms), gap_flow(P, h, par, model.law, v, model.terms)]
     name = "_".join(("gap_law", model.law, *model.names))
     return ca.Function(name, [q, P, h, p], out, ["q", "P", "h", "p"], ["dp", "flow"])
@@ -454,6 +453,17 @@ def gap_law_function(model: str | ShockModel) -> ca.Function:
 def quasi_static_pressure(V, h, p_vec, model: str | ShockModel) -> float:
     """The chamber pressure [Pa] of a closing speed V through the gap h, incompressible."""
     return float(gap_law_function(model)(V, 0.0, h, p_vec)[0])
+
+
+def gap_holding(P, V, p_vec, model: str | ShockModel, h_min: float, h_max: float) -> float:
+    """The widest gap [m] in [h_min, h_max] whose quasi-static pressure at the closing
+    speed V is still at least P (the pressure falls as the gap widens): bisection of
+    ln h, 60 steps (to round-off over any range of gaps)."""
+    lo, hi = np.log(h_min), np.log(h_max)
+    for _ in range(60):
+        mid = 0.5 * (lo + hi)
+        lo, hi = (mid, hi) if quasi_static_pressure(V, np.exp(mid), p_vec, model) > P else (lo, mid)
+    return float(np.exp(lo))
 
 
 def pressure_speed(P, h, p_vec, model: str | ShockModel) -> float:

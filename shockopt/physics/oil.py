@@ -33,10 +33,15 @@ def walther_coefficients(nu40: float, nu100: float) -> tuple[float, float]:
     return float(w40 + B * np.log10(T40)), float(B)
 
 
+def walther(T, A, B, log10=np.log10):
+    """nu(T) [mm^2/s] of Walther's equation with the coefficients (A, B); ``log10``:
+    casadi.log10 for a CasADi temperature (the heating submodel's)."""
+    return 10.0 ** (10.0 ** (A - B * log10(T))) - WALTHER_C
+
+
 def kinematic_viscosity(T, nu40: float, nu100: float):
     """nu(T) [m^2/s] by Walther's equation through the two datasheet points."""
-    A, B = walther_coefficients(nu40, nu100)
-    return (10.0 ** (10.0 ** (A - B * np.log10(T))) - WALTHER_C) * 1e-6
+    return walther(T, *walther_coefficients(nu40, nu100)) * 1e-6
 
 
 def consistency_at(T, K_ref: float, T_ref: float, nu40: float, nu100: float):

@@ -15,7 +15,6 @@ Freeing the moving mass keeps the shock mass m_v + m_f fixed
 
 from __future__ import annotations
 
-import dataclasses
 from dataclasses import dataclass
 
 
@@ -32,10 +31,6 @@ class Parameter:
     #: the 95 % half-width, relative, of what a test hall knows of the value before its
     #: shots, where the problem declares no spread (the calibration's prior)
     prior: float | None = None
-
-    def but_figures(self) -> Parameter:
-        """The row, read by the adequacy figures of every run."""
-        return dataclasses.replace(self, figures=True)
 
     def used_by(self, shock) -> bool:
         """Whether a model of these submodels (a ShockModel) reads this value: a value
@@ -78,8 +73,14 @@ PARAMETERS = (
     Parameter("oil_column", "l_oil", "oil column at stroke 0", "m", "mm", 1e3),
     Parameter("oil_density", "rho0", "oil density rho0", "kg/m^3", "kg/m^3", 1.0, figures=True),
     Parameter(
-        "oil_specific_heat", "c_oil", "oil specific heat c_p", "J/(kg*K)", "kJ/(kg K)", 1e-3
-    ).but_figures(),
+        "oil_specific_heat",
+        "c_oil",
+        "oil specific heat c_p",
+        "J/(kg*K)",
+        "kJ/(kg K)",
+        1e-3,
+        figures=True,
+    ),
 )
 
 BY_KEY = {p.key: p for p in PARAMETERS}

@@ -29,7 +29,7 @@ from dataclasses import dataclass
 
 import casadi as ca
 
-from shockopt.physics.damper import damping_coefficient, gap_speed, piston_area
+from shockopt.physics.damper import damping_coefficient, gap_speed, piston_area, reynolds_squared
 from shockopt.physics.submodel import Submodel
 
 BLASIUS = 0.3164
@@ -37,15 +37,6 @@ BLASIUS = 0.3164
 BLEND = 8.0
 #: laminar below (plane channel flow, ~2000-3000): the adequacy warning's threshold
 REYNOLDS = 2000.0
-
-
-def reynolds_squared(u, h, p: dict):
-    """Re^2 on the hydraulic diameter 2 h with the wall viscosity K gamma_w^(n-1) (the
-    adequacy figure's Reynolds number, twice): 4 rho0^2 h^2 (u^2)^(2-n) / (K^2 c^(2n-2)),
-    c = (2n+1)/n 2/h; smooth through u = 0 for n <= 5/3 (as u^2, not |u|)."""
-    n = p["n"]
-    c = (2 * n + 1) / n * 2 / h
-    return 4 * p["rho0"] ** 2 * h**2 * (u**2) ** (2 - n) / (p["K"] ** 2 * c ** (2 * n - 2))
 
 
 def ratio_power(u, h, p: dict):

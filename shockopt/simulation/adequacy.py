@@ -115,7 +115,7 @@ def estimate(problem) -> dict:
     speed of the stroke) through the gap that passes it, at stroke 0, the column at rest
     (its modulus the problem's, else the textbook's).  The energy is what the momentum
     leaves to dissipate when the train ends at its common velocity (eqs. 47-49)."""
-    from shockopt.physics.model import ShockModel, quasi_static_pressure
+    from shockopt.physics.model import ShockModel, gap_holding
 
     m, d, curve = problem.model, problem.design, problem.curve
     p = m.param_vector()
@@ -123,12 +123,7 @@ def estimate(problem) -> dict:
     # the model's gap terms, its field states at rest (no column pressure, no heating)
     stateless = tuple(s for s in m.shock.submodels if not s.states)
     incompressible = ShockModel(m.damping_law, stateless)
-    lo, hi = np.log(d.gap_min), np.log(d.gap_max)
-    for _ in range(60):  # the gap whose quasi-static pressure at V is the peak's
-        mid = (lo + hi) / 2
-        narrow = quasi_static_pressure(V, np.exp(mid), p, incompressible) > P
-        lo, hi = (mid, hi) if narrow else (lo, mid)
-    h = float(np.exp((lo + hi) / 2))
+    h = gap_holding(P, V, p, incompressible, d.gap_min, d.gap_max)  # passes the peak at V
     x = np.zeros(incompressible.nx)
     x[INDEX["v3"]] = V  # the closing speed V = v3 - v2
     f = incompressible.flow_function("unilateral")
