@@ -446,10 +446,10 @@ def _progress_line():
     """The solve's progress on stderr: on a terminal one updating line (the stage, its
     iterations with the objective and the infeasibility, the best verified fit so far);
     else a plain line at most every LOG_EVERY seconds, and every finished stage."""
-    import os
     import re
     import time
 
+    from shockopt.progress import write_line
     from shockopt.supervise import report_status
 
     tty, best, last = sys.stderr.isatty(), [None], [-LOG_EVERY]
@@ -460,20 +460,12 @@ def _progress_line():
             fit = float(m.group(1))
             best[0] = fit if best[0] is None else min(best[0], fit)
         head = f"best so far {best[0]:.2f} % | " if best[0] is not None else ""
-        if not tty:
-            now = time.monotonic()
-            shown = bool(m) or now - last[0] >= LOG_EVERY
-            report_status(head + text, shown)  # the supervising parent's heartbeat
-            if shown:
-                last[0] = now
-                print(f"progress: {head}{text}", file=sys.stderr, flush=True)
-            return
-        report_status(head + text)
-        try:  # the terminal it is printed on
-            width = os.get_terminal_size(sys.stderr.fileno()).columns - 1
-        except OSError:
-            width = 99
-        print(f"\r\033[K{(head + text)[:width]}", end="", file=sys.stderr, flush=True)
+        now = time.monotonic()
+        shown = tty or bool(m) or now - last[0] >= LOG_EVERY  # a log: every 2 s
+        report_status(head + text, shown)  # the supervising parent's heartbeat
+        if shown:
+            last[0] = now
+            write_line(head + text, tty)
 
     return show
 

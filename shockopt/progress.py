@@ -6,8 +6,24 @@ nothing."""
 from __future__ import annotations
 
 import contextlib
+import os
+import sys
 
 _sink = None
+
+
+def write_line(text: str, tty: bool) -> None:
+    """One progress line on stderr: on a terminal the updating line (cut to the
+    terminal's width), else a plain ``progress:`` line (the command line's and the
+    supervising parent's)."""
+    if not tty:
+        print(f"progress: {text}", file=sys.stderr, flush=True)
+        return
+    try:
+        width = os.get_terminal_size(sys.stderr.fileno()).columns - 1
+    except OSError:
+        width = 99
+    print(f"\r\033[K{text[:width]}", end="", file=sys.stderr, flush=True)
 
 
 @contextlib.contextmanager

@@ -34,6 +34,7 @@ import sys
 import time
 
 from shockopt import folders
+from shockopt.progress import write_line
 
 EXIT_SIGINT, EXIT_SIGTERM = 130, 143
 
@@ -161,14 +162,7 @@ def _say_still(text: str, quiet_s: float, tty: bool) -> None:
     else with how long the phase has been on it."""
     line = text if quiet_s < HEARTBEAT else f"{text} (still running, {quiet_s:.0f} s since)"
     with contextlib.suppress(OSError, ValueError):
-        if tty:
-            try:
-                width = os.get_terminal_size(sys.stderr.fileno()).columns - 1
-            except OSError:
-                width = 99
-            print(f"\r\033[K{line[:width]}", end="", file=sys.stderr, flush=True)
-        else:
-            print(f"progress: {line}", file=sys.stderr, flush=True)
+        write_line(line, tty)
 
 
 def _kill(pid) -> None:

@@ -58,7 +58,7 @@ def test_into_a_log_the_progress_is_plain_lines_at_most_every_two_seconds(tmp_pa
     import re
     import time
 
-    from shockopt import cli
+    from shockopt import cli, progress
 
     (tmp_path / "small.yaml").write_text(SMALL)
     stamps = []
@@ -69,12 +69,12 @@ def test_into_a_log_the_progress_is_plain_lines_at_most_every_two_seconds(tmp_pa
             stamps.append((time.monotonic(), str(args[0])))
         real_print(*args, **kwargs)
 
-    cli.print = stamped  # the module's own print, timed
+    progress.print = stamped  # the printing module's own print, timed
     try:
         code, out, err = run_cli("design", tmp_path / "small.yaml", "--out", tmp_path / "d",
                                  "--no-pdf")  # fmt: skip
     finally:
-        del cli.print
+        del progress.print
     assert code == 0 and "\r" not in err and "\033" not in err
     lines = [ln for ln in err.splitlines() if ln.startswith("progress:")]
     assert lines and len(lines) == len(stamps)
