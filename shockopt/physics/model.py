@@ -410,7 +410,7 @@ def _flow_function(model: ShockModel, pad: str) -> ca.Function:
     q, P, v, par = d["q"], d["dp"], d["v"], d["p"]  # par: as the submodels set it
     source = model.pressure_source
     column = incompressible_outputs(v, par) | (source.outputs(v, par) if source else {})
-    friction = tuple(t for t in model.terms if getattr(t, "name", "") != "kinetic_loss")
+    friction = tuple(t for t in model.terms if t is not KINETIC_LOSS)  # the jet's own figure
     u = gap_speed(q, h, par)
     out = [q, u, reynolds(u, h, par), total_drop(q, v, par, friction)]
     out += [par["rho0"] * u**2 / 2, _local_damping(q, v, par, model), d["dissipation"]]

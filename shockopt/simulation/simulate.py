@@ -279,7 +279,7 @@ def simulate(
     nb = len(BALANCE_QUADRATURES) if balance else 0
     nq = nb + (len(TV_SIGNALS) if limits else 0)
     rule = EndRule.of(problem)
-    X, Q, Y, k, ended_by = _integrate(problem, gap, p, (balance, limits, compiled), nq, rule)
+    X, Q, Y, k, ended_by = _integrate(problem, gap, p, nq, rule, balance, limits, compiled)
     states = problem.model.shock.states
     sim = Trajectory(X[:, -1], X[:, :-1], Y[0], Y[1], Y[2], Y[3], Y[4], states=states)
     ext = None
@@ -299,11 +299,10 @@ def simulate(
     return sim
 
 
-def _integrate(problem, gap, p, what, nq, rule):
+def _integrate(problem, gap, p, nq, rule, balance, limits, compiled):
     """CVODES chunk by chunk until the end rule finds the event's end (or max_time): the
     states with the time (X), the quadratures (Q), the outputs (Y), cut where it ended
-    between the samples, and how it ended.  ``what``: (balance, limits, compiled)."""
-    balance, limits, compiled = what
+    between the samples, and how it ended."""
     sim_opts, model, tab = problem.simulation, problem.model.shock, gap.key()
     F = _integrator(
         model,
