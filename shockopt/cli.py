@@ -438,6 +438,52 @@ def cmd_calibrate(args) -> int:
     return EXIT_OK
 
 
+def cmd_campaign(args) -> int:
+    import time
+
+    from shockopt.config.campaign import load_campaign
+    from shockopt.folders import atomic_dir
+    from shockopt.jobs.campaign import FitError, judge_shot, learn
+    from shockopt.jobs.campaign_plan import plan
+    from shockopt.output import campaign as report
+
+    path = Path(args.campaign)
+    c = load_campaign(path)
+    out = _out(args, Path("shockopt-runs") / path.stem / "campaign")
+    dom = c.problem.to_domain()
+    judged = [judge_shot(dom, shot) for shot in c.shots]
+    for i, (m, v) in enumerate(judged):
+        s = c.spec.shots[i]
+        print(
+            f"shot {i + 1} {c.shots[i].label}: {'met' if v.met else 'NOT MET'}: nrmse "
+            f"{m['nrmse'] * 100:.2f} %, peak error {m['peak_error'] * 100:+.2f} %, time-to-peak "
+            f"error {m['time_to_peak_error_s'] * 1e3:+.3f} ms ({s.impact_velocity:.2f} m/s, "
+            f"batch {c.spec.batch_of(i)})" + ("" if v.met else f"; {'; '.join(v.missed)}"),
+            flush=True,
+        )
+    t0 = time.perf_counter()
+    try:
+        with _progress_shown():
+            learned = learn(c)
+            t1 = time.perf_counter()
+            planned = plan(c, learned)
+    except FitError as e:
+        raise Failure(f"{path}: the shots cannot be fitted: {e}") from None
+    elapsed = {"learn": t1 - t0, "plan": time.perf_counter() - t1}
+    with atomic_dir(out) as tmp:
+        s = report.write(tmp, c, learned, judged, planned, elapsed)
+    for name, v in s["machine"]["values"].items():
+        unit = v["unit"]
+        lo, hi = v["ci95"]
+        print(f"  {name}: {v['value']:.5g} {unit} (95 %: {lo:.5g} to {hi:.5g})")
+    for line in report.next_lines(s):
+        print(line)
+    for a in planned["advice"]:
+        print(f"advice: {a}")
+    print(f"wrote {out}/")
+    return EXIT_OK
+
+
 #: a plain progress line at most this often when stderr is no terminal (a log) [s]
 LOG_EVERY = 2.0
 
@@ -574,7 +620,7 @@ def _design_commands(sub) -> None:
 
 
 def _study_commands(sub) -> None:
-    """sweep, tolerance, calibrate."""
+    """sweep, tolerance, calibrate, campaign."""
     p = sub.add_parser("sweep", help="run a parameter study at constant gap")
     p.add_argument("study", help="study YAML file")
     p.add_argument("--out", help="output folder (default shockopt-runs/studies/<study>)")
@@ -601,6 +647,13 @@ def _study_commands(sub) -> None:
     p.add_argument("shots", help="shots YAML file (problem, fit, shots)")
     p.add_argument("--out", help="output folder (default shockopt-runs/<shots>/calibration)")
     p.set_defaults(func=cmd_calibrate)
+
+    p = sub.add_parser(
+        "campaign", help="judge measured shots, learn the machine, plan the next shot"
+    )
+    p.add_argument("campaign", help="campaign YAML file (problem, part, shots, next)")
+    p.add_argument("--out", help="output folder (default shockopt-runs/<campaign>/campaign)")
+    p.set_defaults(func=cmd_campaign)
 
 
 def run(argv) -> int:

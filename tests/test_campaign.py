@@ -1,0 +1,256 @@
+"""shockopt campaign: measured shots judged, the machine learned shot by shot, the next
+shot planned, on synthetic campaigns of a machine whose true values are known
+(shockopt.jobs.campaign_sim)."""
+
+from __future__ import annotations
+
+import json
+import shutil
+from dataclasses import replace
+from pathlib import Path
+
+import numpy as np
+import pytest
+import yaml
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
+
+from shockopt.config.campaign import load_campaign
+from shockopt.config.schema import ProblemError
+from shockopt.jobs import campaign_sim, synthetic
+from shockopt.jobs.campaign import judge_shot, learn
+
+ROOT = Path(__file__).resolve().parent.parent
+
+
+@pytest.fixture(autouse=True)
+def own_cache(tmp_path, monkeypatch):
+    """Each test learns afresh (the campaign's updates are cached by their inputs)."""
+    monkeypatch.setenv("SHOCKOPT_CACHE", str(tmp_path / "cache"))
+
+
+def hall(shots: int, batches=("B1", "B1", "B2"), **changes):
+    h = campaign_sim.reference_hall(ROOT, shots=shots)
+    schedule = tuple((b, 1800.0) for b in batches[:shots])
+    return replace(h, schedule=schedule, **changes)
+
+
+def fire(h, folder: Path, velocities) -> Path:
+    """The hall's shots fired at the given velocities: their records and the campaign
+    file (the next shot at the last one's conditions), 16 plan draws for speed."""
+    folder.mkdir(parents=True, exist_ok=True)
+    rng = np.random.default_rng(h.seed)
+    fired = []
+    for k, ((batch, _), T, v) in enumerate(
+        zip(h.schedule, h.temperatures(), velocities, strict=True)
+    ):
+        true_v, _ = campaign_sim._fire(h, folder, k, batch, T, v, rng)
+        fired.append(campaign_sim.Fired(batch, T, v, true_v, False, {}))
+    path = campaign_sim._write_campaign(h, folder, fired, fired[-1].batch, fired[-1].temperature)
+    raw = yaml.safe_load(path.read_text())
+    raw["plan_samples"] = 16
+    path.write_text(yaml.safe_dump(raw, sort_keys=False))
+    return path
+
+
+@pytest.fixture(scope="module")
+def three(tmp_path_factory) -> Path:
+    """Shots 1-2 on batch B1, shot 3 on a new batch B2."""
+    return fire(hall(3), tmp_path_factory.mktemp("three"), [14.5, 15.0, 14.8])
+
+
+def test_a_campaign_is_judged_learned_and_planned(three, tmp_path, run_cli):
+    code, out, err = run_cli("campaign", three, "--out", tmp_path / "c")
+    assert code == 0, err
+    lines = out.splitlines()
+    assert sum(ln.startswith("shot ") for ln in lines) == 3
+    s = json.loads((tmp_path / "c" / "summary.json").read_text())
+    assert [sh["verdict"]["met"] for sh in s["shots"]] == [
+        ln.split(": ")[1] == "met" for ln in lines if ln.startswith("shot ")
+    ]
+    n = s["next_shot"]
+    lo, hi = 10.0, 20.0
+    assert lo <= n["impact_velocity_m_s"] <= hi and 0 <= n["p_meet"] <= 1
+    assert set(n["predicted"]) >= {"nrmse", "peak_error", "time_to_peak_error_s"}
+    assert (n["advice"] == []) == (n["p_meet"] >= 0.8)
+    card = f"next shot: fire at {n['impact_velocity_m_s']:.2f} m/s"
+    assert any(ln.startswith(card) for ln in lines)
+    html = (tmp_path / "c" / "report.html").read_text()
+    assert card in html and html.count("<img") == 3
+    md = (tmp_path / "c" / "report.md").read_text()
+    assert "| shot | pad batch | oil temperature [degC] |" in md
+
+
+def test_the_learned_values_come_back_inside_their_intervals(three):
+    c = load_campaign(three)
+    h = hall(3)
+    learned = learn(c)
+    u, est = learned.unknowns, learned.final
+    truth = {
+        **h.truth,
+        "pad_stiffness [B1]": h.batches["B1"],
+        "pad_stiffness [B2]": h.batches["B2"],
+    }
+    for name, value in truth.items():
+        j = u.names.index(name)
+        lo, hi = est.ci95()[j]
+        assert lo <= value <= hi, (name, value, lo, hi)
+        # and far narrower than before the shots
+        assert est.std[j] < 0.5 * learned.history[0].std[j], name
+
+
+def test_a_new_batch_learns_its_stiffness_and_keeps_the_others(three):
+    learned = learn(load_campaign(three))
+    u, (before, after) = learned.unknowns, learned.history[2:4]
+    h = hall(3)
+    b1, b2 = u.names.index("pad_stiffness [B1]"), u.names.index("pad_stiffness [B2]")
+    # B2 was its prior until its first shot, then moves to its true rate
+    assert before.mean[b2] == learned.history[0].mean[b2]
+    prior_miss = abs(before.mean[b2] - h.batches["B2"])
+    assert abs(after.mean[b2] - h.batches["B2"]) < 0.2 * prior_miss
+    # B1's rate, learned from two shots, stays within its standard error
+    assert abs(after.mean[b1] - before.mean[b1]) < before.std[b1]
+
+
+def test_zero_shots_plan_from_the_prior(tmp_path, run_cli):
+    h = hall(1)
+    path = fire(h, tmp_path / "z", [15.0])
+    raw = yaml.safe_load(path.read_text())
+    raw["shots"] = []
+    path.write_text(yaml.safe_dump(raw, sort_keys=False))
+    code, out, err = run_cli("campaign", path, "--out", tmp_path / "c")
+    assert code == 0, err
+    s = json.loads((tmp_path / "c" / "summary.json").read_text())
+    assert s["shots"] == [] and len(s["machine"]["history"]) == 1
+    for v in s["machine"]["values"].values():
+        assert v["value"] == v["prior"]["value"] and v["ci95"] == pytest.approx(v["prior"]["ci95"])
+    assert "next shot: fire at" in out
+
+
+def test_a_noise_free_shot_is_judged_as_its_simulation(tmp_path):
+    """The measured shot's metrics are the model's own on the same run."""
+    from shockopt.simulation.part import simulate_part
+
+    h = hall(1, noise=0.0, filter=None)
+    path = fire(h, tmp_path / "n", [14.8])
+    c = load_campaign(path)
+    metrics, verdict = judge_shot(c.problem.to_domain(), c.shots[0])
+    pr = campaign_sim.true_problem(h, "B1", h.temperatures()[0], c.spec.shots[0].impact_velocity)
+    sim = simulate_part(pr, campaign_sim._part(h), balance=False, limits=False)
+    for key, tol in (("nrmse", 2e-4), ("peak_error", 2e-3), ("time_to_peak_error_s", 2e-5)):
+        assert metrics[key] == pytest.approx(sim.metrics[key], abs=tol), key
+    from shockopt.criteria import criteria_met
+
+    assert verdict.criteria_met == criteria_met(pr, sim.metrics)
+
+
+def test_a_second_run_reuses_the_learned_shots_and_a_changed_record_does_not(three, tmp_path):
+    first = learn(load_campaign(three))
+    again = learn(load_campaign(three))
+    assert again.reused == 3 and again.evaluations == 0
+    assert np.array_equal(again.final.mean, first.final.mean)
+    copy = tmp_path / "copy"
+    shutil.copytree(three.parent, copy)
+    rec = copy / "shot2.csv"
+    lines = rec.read_text().splitlines()
+    lines[200] = lines[200].replace(",", ",1", 1)  # one sample of shot 2 changed
+    rec.write_text("\n".join(lines) + "\n")
+    changed = learn(load_campaign(copy / "campaign.yaml"))
+    assert changed.reused == 1 and changed.evaluations > 0
+
+
+def test_tdms_shots_are_learned_as_their_csv_twins(three, tmp_path):
+    copy = tmp_path / "tdms"
+    shutil.copytree(three.parent, copy)
+    raw = yaml.safe_load((copy / "campaign.yaml").read_text())
+    for s in raw["shots"]:
+        d = np.loadtxt(copy / s["file"], delimiter=",", skiprows=1)
+        names = (copy / s["file"]).read_text().splitlines()[0].split(",")
+        tdms = Path(s["file"]).with_suffix(".tdms").name
+        synthetic.write_tdms(copy / tdms, {n: d[:, i] for i, n in enumerate(names)})
+        s.update(file=tdms, group="shock")
+    (copy / "campaign.yaml").write_text(yaml.safe_dump(raw, sort_keys=False))
+    a, b = learn(load_campaign(three)), learn(load_campaign(copy / "campaign.yaml"))
+    # the same within the updates' stopping rule (a step under STEP_SHARE of a standard
+    # error): the TDMS's waveform clock and the CSV's printed times differ in round-off
+    from shockopt.jobs.campaign import STEP_SHARE
+
+    assert np.all(np.abs(a.final.mean - b.final.mean) <= 2 * STEP_SHARE * a.final.std)
+
+
+MUTABLE = {
+    "plan_samples": st.one_of(st.integers(-5, 7), st.integers(4097, 10**6), st.text(max_size=4)),
+    "fit": st.lists(
+        st.sampled_from(["consistency", "viscosity", "impact_velocity", "pad_damping"]), max_size=3
+    ),
+    "next.impact_velocity.min": st.one_of(
+        st.floats(-50, 40), st.sampled_from(["fast", "12 kg", "-3 m/s"])
+    ),
+    "next.oil_temperature": st.one_of(st.floats(-400, 400), st.sampled_from(["hot", "40 m/s"])),
+    "next.pad_batch": st.one_of(st.integers(), st.none()),
+    "pad_batches.B3.rel_std": st.one_of(st.floats(-2, 2), st.sampled_from(["3 %", "120 %", "x"])),
+    "shots.0.impact_velocity": st.one_of(st.floats(-10, 200), st.sampled_from(["14 m/s", "14 s"])),
+    "shots.0.file": st.sampled_from(["missing.csv", "", "shot2.csv"]),
+    "part": st.sampled_from(["nope.csv", "shot1.csv"]),
+}
+
+
+@settings(
+    max_examples=40, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture]
+)
+@given(key=st.sampled_from(sorted(MUTABLE)), data=st.data())
+def test_any_bad_value_is_one_message_naming_the_file_and_key(three, tmp_path_factory, key, data):
+    """A value changed anywhere: the file reads, or one ProblemError names the file and
+    the key (or the file it points to) and what is allowed."""
+    value = data.draw(MUTABLE[key])
+    folder = tmp_path_factory.mktemp("bad")
+    for f in three.parent.iterdir():
+        shutil.copy(f, folder / f.name)
+    path = folder / "campaign.yaml"
+    raw = yaml.safe_load(path.read_text())
+    node, *parts = key.split(".")
+    parents = [raw]
+    target = raw
+    for p in [node, *parts][:-1]:
+        target = target[int(p)] if p.isdigit() else target[p]
+    last = [node, *parts][-1]
+    target[int(last) if last.isdigit() else last] = value
+    path.write_text(yaml.safe_dump(raw, sort_keys=False))
+    del parents
+    try:
+        load_campaign(path)
+    except ProblemError as e:
+        message = str(e)
+        assert "\n" not in message.strip() and str(path) in message, message
+        named = [node, *(p for p in parts if not p.isdigit())][-1]
+        pointed = str(value) if isinstance(value, str) and value else "\0"
+        assert named in message or pointed in message, message
+
+
+def test_a_bad_campaign_file_exits_2_with_one_line_and_keeps_the_earlier_result(
+    three, tmp_path, run_cli
+):
+    out = tmp_path / "c"
+    out.mkdir()
+    (out / "summary.json").write_text("{}")
+    bad = tmp_path / "bad.yaml"
+    raw = yaml.safe_load(three.read_text())
+    raw["next"]["impact_velocity"] = {"min": "17 m/s", "max": "12 m/s"}
+    raw["problem"] = str(Path(raw["problem"]))
+    for s in raw["shots"]:
+        s["file"] = str(three.parent / s["file"])
+    bad.write_text(yaml.safe_dump(raw, sort_keys=False))
+    code, _, err = run_cli("campaign", bad, "--out", out)
+    assert code == 2 and "next.impact_velocity" in err and "min < max" in err, err
+    assert len(err.strip().splitlines()) == 1 and "Traceback" not in err
+    assert (out / "summary.json").read_text() == "{}"
+
+
+def test_ctrl_c_while_learning_stops_within_a_second(three, tmp_path):
+    from test_interrupts import interrupt_after, start
+
+    out = tmp_path / "c"
+    proc = start("campaign", three, "--out", out)
+    elapsed, _, err = interrupt_after(proc, 4.0)
+    assert proc.returncode == 130 and elapsed < 1.0, (elapsed, err)
+    assert "Traceback" not in err and not out.exists()
