@@ -88,8 +88,8 @@ def advise(c, learned, planned: dict) -> list[dict]:
                         **r,
                         "sentence": (
                             f"inspect pad batch {batch}'s spring rate (known to "
-                            f"+-{1.96 * sd / k:.0%} now): at about {k / 1e6:.0f} MN/m, p_meet {r['p_meet']:.0%} at "
-                            f"{r['impact_velocity_m_s']:.2f} m/s"
+                            f"+-{1.96 * sd / k:.0%} now): at about {k / 1e6:.0f} MN/m, "
+                            f"p_meet {r['p_meet']:.0%} at {r['impact_velocity_m_s']:.2f} m/s"
                         ),
                     }
                 )
