@@ -10,6 +10,7 @@ nav:
       - Commands: commands.md
       - The report: report.md
       - From test shots to a corrected part: calibrate.md
+      - "The test campaign: judge, learn, plan": campaign.md
       - Tolerance analysis: tolerance.md
       - Parameter studies and findings: studies.md
       - Python: python.md

@@ -4,7 +4,7 @@ reference_hall: a machine unlike its problem file, three pad batches, the oil he
 at the problem's fixed velocity, at the operating chart's velocity for the shot's oil
 temperature, and by the oracle that knows the true machine.
 
-    python benchmarks/campaign_demo.py [--shots 10] [--seeds 0] [--out results/campaign/demo.json]
+    python benchmarks/campaign_demo.py --seeds 0 1 2 --out results/campaign/demo.json --docs
 
 Judged from the third shot on: the share of shots that met, and the planner's share of
 the oracle's meeting shots.
@@ -31,6 +31,7 @@ def main() -> None:
     ap.add_argument("--seeds", type=int, nargs="+", default=[0])
     ap.add_argument("--policies", nargs="+", default=list(POLICIES))
     ap.add_argument("--out", type=Path)
+    ap.add_argument("--docs", action="store_true", help="write docs/campaign.md's table")
     args = ap.parse_args()
     rows = []
     for seed in args.seeds:
@@ -69,6 +70,42 @@ def main() -> None:
     if args.out:
         args.out.parent.mkdir(parents=True, exist_ok=True)
         args.out.write_text(json.dumps({"from_shot": FROM_SHOT, "rows": rows}, indent=1) + "\n")
+    if args.docs:
+        write_docs_block(rows)
+
+
+BEGIN, END = "<!-- campaign:begin -->", "<!-- campaign:end -->"
+HEADS = {
+    "planner": "planner",
+    "fixed": "fixed 15 m/s",
+    "chart": "operating chart",
+    "oracle": "oracle",
+}
+
+
+def docs_block(rows: list[dict]) -> str:
+    """docs/campaign.md's table: the shots met from FROM_SHOT on, per seed and policy."""
+    seeds = sorted({r["seed"] for r in rows})
+    cell = {(r["seed"], r["policy"]): r for r in rows}
+    lines = ["| seed | " + " | ".join(HEADS.values()) + " |", "|---|" + "---:|" * len(HEADS)]
+    for seed in seeds:
+        cells = [f"{cell[seed, p]['judged_met']}/{cell[seed, p]['judged']}" for p in HEADS]
+        lines.append(f"| {seed} | " + " | ".join(cells) + " |")
+    total = []
+    for p in HEADS:
+        met = sum(cell[s, p]["judged_met"] for s in seeds)
+        n = sum(cell[s, p]["judged"] for s in seeds)
+        total.append(f"{met}/{n} ({met / n:.0%})")
+    lines.append("| all | " + " | ".join(total) + " |")
+    return "\n".join(lines)
+
+
+def write_docs_block(rows: list[dict]) -> None:
+    page = ROOT / "docs" / "campaign.md"
+    text = page.read_text()
+    head, rest = text.split(BEGIN)
+    _, tail = rest.split(END)
+    page.write_text(f"{head}{BEGIN}\n{docs_block(rows)}\n{END}{tail}")
 
 
 if __name__ == "__main__":

@@ -130,6 +130,8 @@ def render(root: Path = ROOT) -> str:
         *machine_lines(root, ref),
         "",
         *calibration_lines(root),
+        "",
+        *campaign_lines(root),
         END,
     ]
     return "\n".join(lines)
@@ -175,6 +177,32 @@ def calibration_lines(root: Path) -> list[str]:
         *recut_lines(root),
     ]
     return lines
+
+
+def campaign_lines(root: Path) -> list[str]:
+    """The test campaign: the worked example's plan and the synthetic hall's shares."""
+    plan = _summary(root, "campaign/plan")
+    demo = json.loads((root / "results/campaign/demo.json").read_text())
+    n = plan["next_shot"]
+    share = {}
+    for r in demo["rows"]:
+        met, judged = share.get(r["policy"], (0, 0))
+        share[r["policy"]] = (met + r["judged_met"], judged + r["judged"])
+    seeds = len({r["seed"] for r in demo["rows"]})
+
+    def of(policy):
+        met, judged = share[policy]
+        return f"{met}/{judged}"
+
+    met = sum(s["verdict"]["met"] for s in plan["shots"])
+    return [
+        f"A test campaign (`results/campaign`, docs/campaign.md): {len(plan['shots'])} shots of a "
+        f"synthetic hall, {met} met; `shockopt campaign` learned the machine from them and plans",
+        f"the next at {n['impact_velocity_m_s']:.2f} m/s (p_meet {n['p_meet']:.0%}). Over "
+        f"{seeds} simulated campaigns of 10 shots (judged from shot {demo['from_shot']}), the "
+        f"planner met {of('planner')}, the oracle that knows the true machine {of('oracle')}, "
+        f"the operating chart {of('chart')} and the fixed 15 m/s {of('fixed')}.",
+    ]
 
 
 def recut_lines(root: Path) -> list[str]:

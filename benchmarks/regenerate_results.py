@@ -1,6 +1,7 @@
 """Regenerate everything under results/ that the README shows.
 
-    python benchmarks/regenerate_results.py [--only designs calibration studies tolerance report]
+    python benchmarks/regenerate_results.py [--only designs calibration studies tolerance report
+                                             campaign]
 
 Runs, through the command line exactly as a user would (user runs without
 ``--out`` go to ``shockopt-runs/``; only this script writes the tracked ``results/``):
@@ -22,6 +23,9 @@ Runs, through the command line exactly as a user would (user runs without
   shockopt tolerance problems/tolerance.yaml --profile results/<robust|yield>/design/profile.csv
       --out results/<robust|yield>/tolerance
   shockopt report results/reference/design   (now with the tolerance analysis of its part)
+  python benchmarks/example_campaign.py   (six shots of the synthetic hall, as planned)
+  shockopt campaign results/campaign/shots/campaign.yaml --out results/campaign/plan
+  python benchmarks/campaign_demo.py --seeds 0 1 2 --out results/campaign/demo.json --docs
 and renders the first page of results/reference/design/report.pdf to
 results/reference/report-page1.png (poppler's pdftoppm) for the README, whose
 results block it then writes from the summaries (benchmarks/readme_figures.py).
@@ -108,6 +112,16 @@ def report() -> None:
         sys.exit("no report.pdf or no pdftoppm: install chromium and poppler-utils")
 
 
+def campaign() -> None:
+    """The test campaign: the worked example's shots and plan, and the synthetic hall fired
+    by the planner, at a fixed velocity, by the chart and by the oracle (docs/campaign.md)."""
+    subprocess.run([sys.executable, "benchmarks/example_campaign.py"], check=True)
+    out = "results/campaign/plan"
+    run("campaign", "results/campaign/shots/campaign.yaml", "--out", out)
+    demo = ["--seeds", "0", "1", "2", "--out", "results/campaign/demo.json", "--docs"]
+    subprocess.run([sys.executable, "benchmarks/campaign_demo.py", *demo], check=True)
+
+
 #: in the order they build on each other (a later group reads an earlier one's results)
 GROUPS = {
     "designs": designs,
@@ -115,6 +129,7 @@ GROUPS = {
     "studies": studies,
     "tolerance": tolerance,
     "report": report,
+    "campaign": campaign,
 }
 
 if __name__ == "__main__":

@@ -25,7 +25,8 @@ def figure(path: Path, *args, dpi: int = 120, margins: tuple | None = None, **kw
     """``subplots(*args, **kwargs)`` of a new figure, saved as PNG at the end of the
     block.  The figure is drawn by the Agg canvas alone, without pyplot (0.4 s of
     imports, and no global figure registry to leak into on an error).  ``margins``
-    (:data:`PANEL_MARGINS`) for a column of panels; else matplotlib's tight layout."""
+    (:data:`PANEL_MARGINS`) for a column of panels, ``()`` when the block sets its own;
+    else matplotlib's tight layout."""
     subplot_args = {k: kwargs.pop(k) for k in ("squeeze", "sharex") if k in kwargs}
     fig = Figure(**kwargs)
     FigureCanvasAgg(fig)
@@ -36,7 +37,7 @@ def figure(path: Path, *args, dpi: int = 120, margins: tuple | None = None, **kw
         yield fig, axes
         if margins is None:
             fig.tight_layout()
-        else:
+        elif margins:  # () : the caller set them
             _set_margins(fig, margins)
         # zlib level 1: a third of the encoding time, files about 10 % larger
         fig.savefig(path, dpi=dpi, pil_kwargs={"compress_level": 1})

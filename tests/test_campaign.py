@@ -254,3 +254,31 @@ def test_ctrl_c_while_learning_stops_within_a_second(three, tmp_path):
     elapsed, _, err = interrupt_after(proc, 4.0)
     assert proc.returncode == 130 and elapsed < 1.0, (elapsed, err)
     assert "Traceback" not in err and not out.exists()
+
+
+def test_the_docs_table_is_the_shipped_demo():
+    """docs/campaign.md's table is written from results/campaign/demo.json."""
+    import importlib.util
+
+    spec = importlib.util.spec_from_file_location("demo", ROOT / "benchmarks" / "campaign_demo.py")
+    demo = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(demo)
+    rows = json.loads((ROOT / "results" / "campaign" / "demo.json").read_text())["rows"]
+    page = (ROOT / "docs" / "campaign.md").read_text()
+    shown = page.split(demo.BEGIN)[1].split(demo.END)[0].strip()
+    assert shown == demo.docs_block(rows), "run benchmarks/campaign_demo.py --docs"
+
+
+@pytest.mark.slow
+def test_the_planner_meets_as_often_as_the_oracle_and_more_than_fixed_or_chart(tmp_path):
+    """The synthetic hall of docs/campaign.md (three seeds of 10 shots, from the third):
+    the planner meets at least 95 % of the oracle's meeting shots, and more than the
+    fixed-velocity and the operating chart's campaigns."""
+    met = {}
+    for seed in (0, 1, 2):
+        h = campaign_sim.reference_hall(ROOT, seed=seed, shots=10)
+        for policy in ("planner", "fixed", "chart", "oracle"):
+            fired = campaign_sim.run(h, policy, tmp_path / f"{seed}{policy}")
+            met[policy] = met.get(policy, 0) + sum(f.met for f in fired[2:])
+    assert met["planner"] >= 0.95 * met["oracle"], met
+    assert met["planner"] > max(met["fixed"], met["chart"]), met

@@ -9,13 +9,15 @@ the oil temperature around the next shot's by its declared spread and the launch
 error of the velocity (``tolerances.inputs.impact_velocity``).  Each draw runs at
 GRID_POINTS velocities placed where the estimate meets (a scan of the estimate first);
 its metrics at the aimed velocity plus its launcher error are interpolated between them
-(cubic, per draw); the velocity with the highest share of draws meeting is chosen, the
-middle of the best plateau.  The probability reported is the direct one: every draw run
-again at the chosen velocity with its error, and judged.
+(cubic, per draw); the velocity chosen is the middle of the widest run of velocities
+whose share of draws meeting is within the Monte Carlo's standard error of the best.  The
+probability reported is the direct one: every draw run again at the chosen velocity with
+its error, and judged.
 
-When no velocity reaches P_TARGET, the advice says what would: the oil cooled (or
-warmed) to a named temperature, the pad batch inspected or another batch mounted (each
-with its probability), a second cut of the part.
+When no velocity reaches P_TARGET, the advice says what would
+(:mod:`shockopt.jobs.campaign_advice`): the oil cooled (or warmed) to a named
+temperature, the pad batch inspected or another batch mounted, each with its
+probability.
 """
 
 from __future__ import annotations
@@ -36,6 +38,8 @@ FINE_STEP = 0.02
 TEMPERATURE_STEPS = (4.0, 8.0, 12.0, 16.0)
 #: the advice's Monte Carlo (fewer draws: a ranking of levers, not the plan itself)
 ADVICE_SAMPLES, ADVICE_GRID = 32, 5
+#: the forked processes the Monte Carlo's draws run on (at most the machine's cores)
+WORKERS = 2
 SHOT_TO_SHOT = ("impact_velocity", "oil_temperature")
 GAP_INPUTS = ("gap_offset", "gap_waviness", "gap_waviness_phase")
 
@@ -178,6 +182,54 @@ def _window(c, pr, lo, hi) -> tuple[float, float, list]:
     return max(a, lo), min(b, hi), list(zip(grid, runs, strict=True))
 
 
+def _draw_base(pr, draws: _Draws, i: int):
+    """The estimate's problem with draw i's values and oil temperature."""
+    base = pr.with_model(**draws.changes[i])
+    if draws.temperature_offset[i] and pr.model.oil_temperature is not None:
+        T = pr.model.oil_temperature + draws.temperature_offset[i]
+        base = base.with_model(oil_temperature=T)
+    return base
+
+
+#: the job the forked workers read (inherited, not pickled)
+_JOB: dict = {}
+
+
+def _draw_row(i: int) -> np.ndarray:
+    """Draw i's judged metrics at each velocity of the job's grid (NaN: no run)."""
+    c, pr, draws, grid, keys = (_JOB[k] for k in ("c", "pr", "draws", "grid", "keys"))
+    base = _draw_base(pr, draws, i)
+    row = np.full((len(grid), len(keys)), np.nan)
+    for j, v in enumerate(grid):
+        m = _run(base.with_model(impact_velocity=float(v)), c.part, draws.errors[i])
+        if m is not None and all(m.get(k) is not None for k in keys):
+            row[j] = [float(m[k]) for k in keys]
+    return row
+
+
+def _over_draws(job: dict, n: int) -> list[np.ndarray]:
+    """_draw_row for every draw: on the machine's cores (at most WORKERS) by forked
+    processes, which inherit the job; in order, the same whatever the number of
+    workers.  The command's supervisor kills their process group with it (Ctrl-C)."""
+    import multiprocessing as mp
+    import os
+
+    _JOB.clear()
+    _JOB.update(job)
+    workers = min(os.cpu_count() or 1, WORKERS, n)
+    try:
+        if workers < 2 or "fork" not in mp.get_all_start_methods():
+            return [_draw_row(i) for i in range(n)]
+        with mp.get_context("fork").Pool(workers) as pool:
+            rows = []
+            for k, row in enumerate(pool.imap(_draw_row, range(n), chunksize=4)):
+                progress.say(f"campaign: planning, draw {k + 1}/{n}")
+                rows.append(row)
+            return rows
+    finally:
+        _JOB.clear()
+
+
 def probability_curve(c, pr, draws: _Draws, a: float, b: float, points: int):
     """(fine velocities, share of draws meeting at each): every draw run at ``points``
     velocities over [a, b], its metrics at the aimed velocity plus its error interpolated."""
@@ -187,61 +239,62 @@ def probability_curve(c, pr, draws: _Draws, a: float, b: float, points: int):
 
     grid = np.linspace(a, b, points)
     keys = _judged_keys(pr)
-    M = np.full((draws.n, points, len(keys)), np.nan)
-    for i in range(draws.n):
-        progress.say(f"campaign: planning, draw {i + 1}/{draws.n}")
-        base = pr.with_model(**draws.changes[i])
-        if draws.temperature_offset[i] and pr.model.oil_temperature is not None:
-            base = base.with_model(
-                oil_temperature=pr.model.oil_temperature + draws.temperature_offset[i]
-            )
-        for j, v in enumerate(grid):
-            m = _run(base.with_model(impact_velocity=float(v)), c.part, draws.errors[i])
-            if m is not None and all(m.get(k) is not None for k in keys):
-                M[i, j] = [float(m[k]) for k in keys]
+    job = {"c": c, "pr": pr, "draws": draws, "grid": grid, "keys": keys}
+    M = np.array(_over_draws(job, draws.n))
     fine = np.arange(a, b + FINE_STEP / 2, FINE_STEP)
     share = np.zeros(len(fine))
     for i in range(draws.n):
         good = np.isfinite(M[i]).all(axis=1)
         if good.sum() < 2:
             continue
-        spline = CubicSpline(grid[good], M[i, good], axis=0) if good.sum() > 3 else None
+        g, Mi = grid[good], M[i, good]
         at = np.array([draws.actual(v, i) for v in fine])
-        inside = (at >= grid[good][0]) & (at <= grid[good][-1])
-        vals = (
-            spline(at)
-            if spline is not None
-            else np.column_stack(
-                [np.interp(at, grid[good], M[i, good, q]) for q in range(len(keys))]
-            )
-        )
-        for f in np.flatnonzero(inside):
+        inside = np.flatnonzero((at >= g[0]) & (at <= g[-1]))
+        if len(g) > 3:
+            vals = CubicSpline(g, Mi, axis=0)(at)
+        else:
+            vals = np.column_stack([np.interp(at, g, Mi[:, q]) for q in range(len(keys))])
+        for f in inside:
             share[f] += criteria_met(pr, dict(zip(keys, vals[f], strict=True)), srs=True)
     return fine, share / draws.n
 
 
-def _plateau_middle(fine, share) -> float:
+def _plateau_middle(fine, share, n: int) -> float:
+    """The middle of the widest run of velocities whose share is within the Monte Carlo's
+    standard error (at least one draw's share) of the best: between them the draws cannot
+    tell, and the middle is the farthest from both edges of the meeting window."""
     best = share.max()
-    top = np.flatnonzero(share >= best - 1e-12)
+    tol = max(np.sqrt(best * (1 - best) / n), 1.0 / n)
+    top = np.flatnonzero(share >= best - tol - 1e-12)
     runs = np.split(top, np.flatnonzero(np.diff(top) > 1) + 1)
     widest = max(runs, key=len)
     return float(fine[widest[len(widest) // 2]])
 
 
+def _direct_row(i: int) -> np.ndarray:
+    """1.0 when draw i meets at the job's aimed velocity plus its error, else 0.0."""
+    c, pr, draws, v = (_JOB[k] for k in ("c", "pr", "draws", "v"))
+    at = _draw_base(pr, draws, i).with_model(impact_velocity=float(draws.actual(v, i)))
+    return np.array(float(_met(pr, _run(at, c.part, draws.errors[i]))))
+
+
 def direct_probability(c, pr, draws: _Draws, v: float) -> float:
     """The share of draws that meet at the aimed velocity v, each run at v plus its error."""
-    met = 0
-    for i in range(draws.n):
-        base = pr.with_model(**draws.changes[i])
-        if draws.temperature_offset[i] and pr.model.oil_temperature is not None:
-            base = base.with_model(
-                oil_temperature=pr.model.oil_temperature + draws.temperature_offset[i]
-            )
-        m = _run(
-            base.with_model(impact_velocity=float(draws.actual(v, i))), c.part, draws.errors[i]
-        )
-        met += _met(pr, m)
-    return met / draws.n
+    import multiprocessing as mp
+    import os
+
+    _JOB.clear()
+    _JOB.update({"c": c, "pr": pr, "draws": draws, "v": v})
+    workers = min(os.cpu_count() or 1, WORKERS, draws.n)
+    try:
+        if workers < 2 or "fork" not in mp.get_all_start_methods():
+            met = [_direct_row(i) for i in range(draws.n)]
+        else:
+            with mp.get_context("fork").Pool(workers) as pool:
+                met = pool.map(_direct_row, range(draws.n), chunksize=4)
+    finally:
+        _JOB.clear()
+    return float(np.sum(met)) / draws.n
 
 
 def best_velocity(c, est, batch, T, n, points, seed, pad=None, values=None) -> dict:
@@ -254,7 +307,7 @@ def best_velocity(c, est, batch, T, n, points, seed, pad=None, values=None) -> d
     a, b, scan = _window(c, pr, lo, hi)
     draws = _Draws(c, est, batch, n, seed, pad)
     fine, share = probability_curve(c, pr, draws, a, b, points)
-    v = _plateau_middle(fine, share)
+    v = _plateau_middle(fine, share, draws.n)
     return {
         "v": v,
         "p_curve": float(share.max()),

@@ -19,6 +19,7 @@ Every shot is judged as a measured one (:func:`shockopt.jobs.campaign.judge_shot
 
 from __future__ import annotations
 
+import os
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -122,8 +123,8 @@ def _write_campaign(hall: Hall, folder: Path, fired: list, batch: str, T: float)
     ]
     lo, hi = hall.velocity_range
     spec = {
-        "problem": str(hall.problem_file.resolve()),
-        "part": str(hall.part_file.resolve()),
+        "problem": os.path.relpath(hall.problem_file.resolve(), folder.resolve()),
+        "part": os.path.relpath(hall.part_file.resolve(), folder.resolve()),
         "fit": list(hall.fit),
         **({"filter": hall.filter} if hall.filter else {}),
         "pad_batches": {b: {"pad_stiffness": f"{v:.6g} N/m"} for b, v in hall.inspected.items()},
@@ -190,10 +191,11 @@ def _part(hall: Hall):
     return Profile(d[:, 0], d[:, 1], reached_m=float(d[-1, 0]))
 
 
-def run(hall: Hall, policy: str, folder: Path, on_shot=None) -> list[Fired]:
+def run(hall: Hall, policy: str, folder: Path, on_shot=None, stop_before_last=False) -> list[Fired]:
     """The campaign fired by ``policy`` into ``folder`` (its records and, for the
     planner, its campaign file before each shot); the same launcher errors and noise
-    whatever the policy (one seed)."""
+    whatever the policy (one seed).  ``stop_before_last``: the last shot not fired, the
+    campaign file left as the one before it (the shots so far, the last one next)."""
     from shockopt.config.campaign import load_campaign
     from shockopt.config.schema import load_problem
     from shockopt.jobs.campaign import judge_shot
@@ -205,6 +207,9 @@ def run(hall: Hall, policy: str, folder: Path, on_shot=None) -> list[Fired]:
     known = load_problem(hall.problem_file)
     fired: list[Fired] = []
     for k, ((batch, _), T) in enumerate(zip(hall.schedule, hall.temperatures(), strict=True)):
+        if stop_before_last and k == len(hall.schedule) - 1:
+            _write_campaign(hall, folder, fired, batch, T)
+            break
         planned = None
         if policy == "planner":
             path = _write_campaign(hall, folder, fired, batch, T)

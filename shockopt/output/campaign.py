@@ -11,7 +11,7 @@ import numpy as np
 
 from shockopt.folders import write_json
 from shockopt.physics.parameters import BY_KEY
-from shockopt.plotting import MN, MS, figure
+from shockopt.plotting import MN, MS, PANEL_MARGINS, figure
 
 SHOT_HEADS = [
     "shot",
@@ -242,7 +242,7 @@ def shots_figure(path: Path, s: dict, curve, records: list) -> None:
 def next_figure(path: Path, s: dict) -> None:
     n = s["next_shot"]
     curve = n["probability_curve"]
-    with figure(path, figsize=(7, 3.2)) as (_, ax):
+    with figure(path, figsize=(7, 3.2), margins=PANEL_MARGINS) as (_, ax):
         ax.plot(
             curve["impact_velocity_m_s"],
             np.array(curve["p_meet"]) * 100,
