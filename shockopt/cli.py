@@ -476,6 +476,8 @@ def cmd_campaign(args) -> int:
         unit = v["unit"]
         lo, hi = v["ci95"]
         print(f"  {name}: {v['value']:.5g} {unit} (95 %: {lo:.5g} to {hi:.5g})")
+    for w in report.warnings(s):
+        print(f"warning: {w}")
     for line in report.next_lines(s):
         print(line)
     for a in planned["advice"]:

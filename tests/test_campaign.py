@@ -53,6 +53,16 @@ def fire(h, folder: Path, velocities) -> Path:
     return path
 
 
+def copied(campaign: Path, folder: Path) -> Path:
+    """The campaign's folder copied, its problem and part referred to where they are."""
+    shutil.copytree(campaign.parent, folder)
+    raw = yaml.safe_load((folder / "campaign.yaml").read_text())
+    for key in ("problem", "part"):
+        raw[key] = str((campaign.parent / raw[key]).resolve())
+    (folder / "campaign.yaml").write_text(yaml.safe_dump(raw, sort_keys=False))
+    return folder / "campaign.yaml"
+
+
 @pytest.fixture(scope="module")
 def three(tmp_path_factory) -> Path:
     """Shots 1-2 on batch B1, shot 3 on a new batch B2."""
@@ -149,8 +159,7 @@ def test_a_second_run_reuses_the_learned_shots_and_a_changed_record_does_not(thr
     again = learn(load_campaign(three))
     assert again.reused == 3 and again.evaluations == 0
     assert np.array_equal(again.final.mean, first.final.mean)
-    copy = tmp_path / "copy"
-    shutil.copytree(three.parent, copy)
+    copy = copied(three, tmp_path / "copy").parent
     rec = copy / "shot2.csv"
     lines = rec.read_text().splitlines()
     lines[200] = lines[200].replace(",", ",1", 1)  # one sample of shot 2 changed
@@ -160,8 +169,7 @@ def test_a_second_run_reuses_the_learned_shots_and_a_changed_record_does_not(thr
 
 
 def test_tdms_shots_are_learned_as_their_csv_twins(three, tmp_path):
-    copy = tmp_path / "tdms"
-    shutil.copytree(three.parent, copy)
+    copy = copied(three, tmp_path / "tdms").parent
     raw = yaml.safe_load((copy / "campaign.yaml").read_text())
     for s in raw["shots"]:
         d = np.loadtxt(copy / s["file"], delimiter=",", skiprows=1)
@@ -203,20 +211,15 @@ def test_any_bad_value_is_one_message_naming_the_file_and_key(three, tmp_path_fa
     """A value changed anywhere: the file reads, or one ProblemError names the file and
     the key (or the file it points to) and what is allowed."""
     value = data.draw(MUTABLE[key])
-    folder = tmp_path_factory.mktemp("bad")
-    for f in three.parent.iterdir():
-        shutil.copy(f, folder / f.name)
-    path = folder / "campaign.yaml"
+    path = copied(three, tmp_path_factory.mktemp("bad") / "c")
     raw = yaml.safe_load(path.read_text())
     node, *parts = key.split(".")
-    parents = [raw]
     target = raw
     for p in [node, *parts][:-1]:
         target = target[int(p)] if p.isdigit() else target[p]
     last = [node, *parts][-1]
     target[int(last) if last.isdigit() else last] = value
     path.write_text(yaml.safe_dump(raw, sort_keys=False))
-    del parents
     try:
         load_campaign(path)
     except ProblemError as e:
@@ -233,12 +236,9 @@ def test_a_bad_campaign_file_exits_2_with_one_line_and_keeps_the_earlier_result(
     out = tmp_path / "c"
     out.mkdir()
     (out / "summary.json").write_text("{}")
-    bad = tmp_path / "bad.yaml"
-    raw = yaml.safe_load(three.read_text())
+    bad = copied(three, tmp_path / "bad")
+    raw = yaml.safe_load(bad.read_text())
     raw["next"]["impact_velocity"] = {"min": "17 m/s", "max": "12 m/s"}
-    raw["problem"] = str(Path(raw["problem"]))
-    for s in raw["shots"]:
-        s["file"] = str(three.parent / s["file"])
     bad.write_text(yaml.safe_dump(raw, sort_keys=False))
     code, _, err = run_cli("campaign", bad, "--out", out)
     assert code == 2 and "next.impact_velocity" in err and "min < max" in err, err
@@ -282,3 +282,21 @@ def test_the_planner_meets_as_often_as_the_oracle_and_more_than_fixed_or_chart(t
             met[policy] = met.get(policy, 0) + sum(f.met for f in fired[2:])
     assert met["planner"] >= 0.95 * met["oracle"], met
     assert met["planner"] > max(met["fixed"], met["chart"]), met
+
+
+def test_a_shot_the_learned_model_cannot_explain_is_named(three, tmp_path, run_cli):
+    """A shot logged with a wrong velocity (18 m/s for 14.5): the terminal and the report
+    say that the model does not explain it, by how much against the record's noise."""
+    copy = copied(three, tmp_path / "wrong").parent
+    raw = yaml.safe_load((copy / "campaign.yaml").read_text())
+    raw["shots"][0]["impact_velocity"] = "18 m/s"
+    (copy / "campaign.yaml").write_text(yaml.safe_dump(raw, sort_keys=False))
+    code, out, err = run_cli("campaign", copy / "campaign.yaml", "--out", tmp_path / "c")
+    assert code == 0, err
+    warned = [ln for ln in out.splitlines() if ln.startswith("warning: shot1.csv: the learned")]
+    assert len(warned) == 1 and "times the record's noise" in warned[0]
+    s = json.loads((tmp_path / "c" / "summary.json").read_text())
+    assert s["shots"][0]["misfit_sentence"] and not any(
+        sh["misfit_sentence"] for sh in s["shots"][1:]
+    )
+    assert "Warning: shot1.csv" in (tmp_path / "c" / "report.html").read_text()

@@ -253,6 +253,11 @@ class _ShotTerm:
             self.lam[b.channel] = lam
         return moved
 
+    def misfit(self, theta) -> list[dict]:
+        """Each channel's misfit test at theta (calibration_statistics.misfit): the
+        residual in the signal's band against the record's noise there."""
+        return [stats.misfit(b) for b, _ in self.blocks(theta)]
+
     def meat(self, theta) -> np.ndarray:
         """sum over the channels of lambda^2 J' S J (S: the channel's AR noise model)."""
         out = 0.0
@@ -374,7 +379,9 @@ def learn(c: Campaign, cached: bool = True) -> Learned:
             if hit is not None:
                 est = _embedded(u, prior, seen, i + 1, hit["mean"], hit["cov"])
                 history.append(est)
-                fitted.append({"t": c.shots[i].t, "muzzle_force_N": hit["fitted"]})
+                fitted.append(
+                    {"t": c.shots[i].t, "muzzle_force_N": hit["fitted"], "misfit": hit["misfit"]}
+                )
                 noise += hit["noise"]
                 reused += 1
                 continue
@@ -384,6 +391,7 @@ def learn(c: Campaign, cached: bool = True) -> Learned:
         est = Estimate(i + 1, theta, cov)
         history.append(est)
         fitted.append(_fitted(term, theta))
+        fitted[-1]["misfit"] = term.misfit(theta)
         lam = [
             {"shot": term.label, "channel": n, "noise_weight": float(v)}
             for n, v in term.lam.items()
@@ -392,9 +400,9 @@ def learn(c: Campaign, cached: bool = True) -> Learned:
         evaluations += term.evaluations
         if key is not None:
             names = [u.names[j] for j in seen]
-            campaign_cache.store(
-                key, names, theta[seen], cov[np.ix_(seen, seen)], fitted[-1]["muzzle_force_N"], lam
-            )
+            F, misfit = fitted[-1]["muzzle_force_N"], fitted[-1]["misfit"]
+            cov_seen = cov[np.ix_(seen, seen)]
+            campaign_cache.store(key, names, theta[seen], cov_seen, F, lam, misfit)
     out = Learned(u, history, est, noise=noise, fitted=fitted, evaluations=evaluations)
     out.reused = reused
     out.elapsed_s = time.perf_counter() - t0

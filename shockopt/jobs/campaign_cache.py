@@ -71,20 +71,20 @@ def load(key: str, names: list[str]) -> dict | None:
         with np.load(path, allow_pickle=False) as d:
             if list(d["names"]) != names:
                 return None
-            noise = json.loads(str(d["noise"]))
-            return {"mean": d["mean"], "cov": d["cov"], "fitted": d["fitted"], "noise": noise}
+            noise, misfit = json.loads(str(d["noise"])), json.loads(str(d["misfit"]))
+            out = {"mean": d["mean"], "cov": d["cov"], "fitted": d["fitted"], "noise": noise}
+            return {**out, "misfit": misfit}
     except (OSError, KeyError, ValueError):
         return None
 
 
-def store(key: str, names, mean, cov, fitted, noise) -> None:
+def store(key: str, names, mean, cov, fitted, noise, misfit) -> None:
     folder = _folder()
     try:
         folder.mkdir(parents=True, exist_ok=True)
         tmp = folder / f".{key}.{os.getpid()}.npz"
-        np.savez(
-            tmp, names=np.array(names), mean=mean, cov=cov, fitted=fitted, noise=json.dumps(noise)
-        )
+        arrays = {"names": np.array(names), "mean": mean, "cov": cov, "fitted": fitted}
+        np.savez(tmp, **arrays, noise=json.dumps(noise), misfit=json.dumps(misfit))
         os.replace(tmp, folder / f"{key}.npz")
     except OSError:  # a read-only cache: the next run learns again
         pass

@@ -84,6 +84,8 @@ def summary(c, learned, judged, planned, elapsed: dict) -> dict:
                 "metrics": {k: v for k, v in metrics.items() if not isinstance(v, list | dict)},
                 "verdict": verdict.as_dict(),
                 "model_nrmse": _model_nrmse(shot, learned.fitted[i]),
+                "misfit": learned.fitted[i]["misfit"],
+                "misfit_sentence": misfit_sentence(shot.label, learned.fitted[i]["misfit"]),
             }
         )
     files = [str(c.path.parent / c.spec.part)] + [str(c.path.parent / s.file) for s in c.spec.shots]
@@ -113,6 +115,20 @@ def summary(c, learned, judged, planned, elapsed: dict) -> dict:
         "elapsed_s": elapsed,
         "provenance": stamp(c.problem.to_domain(), [str(c.path), *files]),
     }
+
+
+def misfit_sentence(label: str, tests: list[dict]) -> str | None:
+    """The warning for a shot the learned model does not explain (None when it does)."""
+    flagged = [m for m in tests if m["flagged"]]
+    if not flagged:
+        return None
+    worst = max(flagged, key=lambda m: m["ratio"])
+    return (
+        f"{label}: the learned model does not explain this shot: its {worst['channel']} "
+        f"residual is {worst['ratio']:.2g} times the record's noise in the signal's band: a "
+        "value not learned is off, or the shot's record or velocity is wrong; the plan "
+        "rests on the other shots as much as on it"
+    )
 
 
 def _shots_on(c, batch) -> int:
@@ -269,6 +285,10 @@ def next_figure(path: Path, s: dict) -> None:
         ax.legend(fontsize=8)
 
 
+def warnings(s: dict) -> list[str]:
+    return [sh["misfit_sentence"] for sh in s["shots"] if sh["misfit_sentence"]]
+
+
 def report_md(s: dict) -> str:
     def table(heads, rows):
         lines = ["| " + " | ".join(heads) + " |", "|" + "---|" * len(heads)]
@@ -296,6 +316,8 @@ Advice:
 
 {table(SHOT_HEADS, shot_rows(s))}
 
+{chr(10).join("**Warning: " + w + ".**" for w in warnings(s))}
+
 ![shots](shots.png)
 
 ## The machine
@@ -318,6 +340,7 @@ def report_html(folder: Path, s: dict) -> str:
         shot_rows=shot_rows(s),
         value_heads=VALUE_HEADS,
         value_rows=value_rows(s),
+        warnings=warnings(s),
         images={k: _img(folder / f"{k}.png") for k in ("next_shot", "shots", "machine")},
     )
 

@@ -10,27 +10,27 @@ pad_batches:
     pad_stiffness: 4.9e+08 N/m
 shots:
 - file: shot1.csv
-  impact_velocity: 14.3426 m/s
+  impact_velocity: 14.4026 m/s
   oil_temperature: 309.15 K
   pad_batch: B1
 - file: shot2.csv
-  impact_velocity: 13.5278 m/s
+  impact_velocity: 13.5478 m/s
   oil_temperature: 309.311 K
   pad_batch: B1
 - file: shot3.csv
-  impact_velocity: 13.7436 m/s
+  impact_velocity: 13.7836 m/s
   oil_temperature: 310.307 K
   pad_batch: B1
 - file: shot4.csv
-  impact_velocity: 14.7611 m/s
+  impact_velocity: 14.6259 m/s
   oil_temperature: 313.143 K
   pad_batch: B1
 - file: shot5.csv
-  impact_velocity: 14.5384 m/s
+  impact_velocity: 14.4413 m/s
   oil_temperature: 311.158 K
   pad_batch: B2
 - file: shot6.csv
-  impact_velocity: 14.8551 m/s
+  impact_velocity: 15.0707 m/s
   oil_temperature: 313.681 K
   pad_batch: B2
 next:
