@@ -94,8 +94,9 @@ def cmd_check(args) -> int:
     _print_adequacy(estimate(problem), "quasi-static: the target's peak at V0, before any solve")
     print("attainability (before any solve):")
     for c in checks:
-        print(f"  {c.name}: {'ok' if c.ok else 'FAILS'}: {c.detail}")
-        if not c.ok:
+        state = "WARNING" if c.warning else "ok" if c.ok else "FAILS"
+        print(f"  {c.name}: {state}: {c.detail}")
+        if not c.ok or c.warning:
             print(f"    to change: {c.fix}")
     if not all(c.ok for c in checks):
         print(f"unattainable: {problem.source}: see the failed checks above", file=sys.stderr)

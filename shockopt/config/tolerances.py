@@ -134,6 +134,23 @@ class OperatingChart(_Strict):
     impact_velocity: VelocityRange = VelocityRange()
 
 
+class Allocation(_Strict):
+    """``tolerances.allocate``: for each named input, the widest band that keeps the
+    part's yield (its one-sided 95 % lower confidence bound) at or above ``yield``, the
+    other inputs at their declared spreads (shockopt.jobs.allocation)."""
+
+    yield_: Annotated[Any, Field(alias="yield")] = 0.95
+    inputs: list[str] = Field(min_length=1)
+
+    @field_validator("yield_")
+    @classmethod
+    def _floor(cls, v):
+        v = to_si(v, "")
+        if not 0 < v < 1:
+            raise ValueError(f"must be between 0 and 100 %, got {v:g}")
+        return v
+
+
 class TolerancesSpec(_Strict):
     samples: Annotated[int, Strict(), Field(ge=1, le=1_000_000)] = 2000
     seed: Annotated[int, Strict(), Field(ge=0)] = 0
@@ -146,6 +163,7 @@ class TolerancesSpec(_Strict):
     inputs: dict[str, Spread] = Field(default_factory=dict)
     acceptance: Acceptance = Acceptance()
     operating_chart: OperatingChart | None = None
+    allocate: Allocation | None = None
 
     def draw(self, model, n: int | None = None, spread: bool = False) -> dict[str, np.ndarray]:
         """Every input's values (SI) for ``n`` samples (``samples`` by default) around the
@@ -194,6 +212,18 @@ class TolerancesSpec(_Strict):
         amp = values.get("gap_waviness", 0.0)
         error = (values.get("gap_offset", 0.0), amp, k, values.get("gap_waviness_phase", 0.0))
         return model, tuple(float(e) for e in error)
+
+    @model_validator(mode="after")
+    def _allocated_are_declared(self):
+        if self.allocate is not None:
+            for key in self.allocate.inputs:
+                if key not in self.inputs:
+                    raise ValueError(
+                        f"allocate.inputs: {key} has no declared spread in tolerances.inputs "
+                        f"(declared: {', '.join(sorted(self.inputs)) or 'none'}); the band is "
+                        "searched around the declared one"
+                    )
+        return self
 
     @field_validator("inputs")
     @classmethod

@@ -213,7 +213,9 @@ def _ar_spectrum(a: np.ndarray, s2: float, w: np.ndarray) -> np.ndarray:
     """The AR model's spectrum at the angular frequencies w [rad/sample] (periodogram
     units: |FFT|^2 / n)."""
     z = np.exp(-1j * np.outer(w, np.arange(len(a))))
-    return s2 / np.abs(z @ a) ** 2
+    # a root of A on the unit circle (a Whittle step's reflection coefficient at +-1): an
+    # infinite spectrum there, not a division by zero
+    return s2 / np.maximum(np.abs(z @ a) ** 2, 1e-300)
 
 
 def _lengthened(a: np.ndarray, k: float) -> np.ndarray:

@@ -11,7 +11,7 @@ import numpy as np
 
 from shockopt.config.campaign import INSPECTED_REL_STD
 from shockopt.jobs.campaign import Estimate, unknowns_of
-from shockopt.jobs.campaign_plan import (
+from shockopt.jobs.campaign_draws import (
     ADVICE_GRID,
     ADVICE_SAMPLES,
     P_TARGET,
@@ -50,63 +50,59 @@ def advise(c, learned, planned: dict) -> list[dict]:
     """The levers that reach P_TARGET, nearest first: each {lever, value, p_meet,
     impact_velocity_m_s, sentence}."""
     est: Estimate = learned.final
+    out = _temperature_levers(c, est) if c.next_temperature is not None else []
+    if "pad_stiffness" in unknowns_of(c).keys:
+        out += _pad_levers(c, est)
+    return out
+
+
+def _temperature_levers(c, est) -> list[dict]:
+    """The nearest cooler and the nearest warmer oil temperature that reach P_TARGET."""
     batch, T, seed = c.spec.next_batch, c.next_temperature, c.spec.seed
     out = []
-    if T is not None:
-        for sign, verb in ((-1, "cool"), (1, "warm")):
-            for step in TEMPERATURE_STEPS:
-                T2 = T + sign * step
-                if not TEMPERATURE_RANGE[0] <= T2 <= TEMPERATURE_RANGE[1]:
-                    break
-                if not _scan_meets(c, est, batch, T2):
-                    continue
-                r = _lever(c, est, batch, T2, seed)
-                if r["p_meet"] >= P_TARGET:
-                    out.append(
-                        {
-                            "lever": "oil_temperature",
-                            "value": T2,
-                            **r,
-                            "sentence": (
-                                f"{verb} the oil to {_celsius(T2)} (from {_celsius(T)}): "
-                                f"p_meet {r['p_meet']:.0%} at {r['impact_velocity_m_s']:.2f} m/s"
-                            ),
-                        }
-                    )
-                    break
+    for sign, verb in ((-1, "cool"), (1, "warm")):
+        for step in TEMPERATURE_STEPS:
+            T2 = T + sign * step
+            if not TEMPERATURE_RANGE[0] <= T2 <= TEMPERATURE_RANGE[1]:
+                break
+            if not _scan_meets(c, est, batch, T2):
+                continue
+            r = _lever(c, est, batch, T2, seed)
+            if r["p_meet"] >= P_TARGET:
+                v, p = r["impact_velocity_m_s"], r["p_meet"]
+                sentence = (
+                    f"{verb} the oil to {_celsius(T2)} (from {_celsius(T)}): p_meet {p:.0%} "
+                    f"at {v:.2f} m/s"
+                )
+                out.append({"lever": "oil_temperature", "value": T2, **r, "sentence": sentence})
+                break
+    return out
+
+
+def _pad_levers(c, est) -> list[dict]:
+    """The next batch's rate inspected (when known to worse than 1.5 inspections), and
+    each other batch mounted, when they reach P_TARGET."""
     u = unknowns_of(c)
-    if "pad_stiffness" in u.keys:
-        j = u.index("pad_stiffness", batch)
-        k, sd = float(est.mean[j]), float(est.std[j])
-        if sd > 1.5 * INSPECTED_REL_STD * k:
-            r = _lever(c, est, batch, T, seed, pad=k)
-            if r["p_meet"] >= P_TARGET:
-                out.append(
-                    {
-                        "lever": "inspect_pad_batch",
-                        "value": batch,
-                        **r,
-                        "sentence": (
-                            f"inspect pad batch {batch}'s spring rate (known to "
-                            f"+-{1.96 * sd / k:.0%} now): at about {k / 1e6:.0f} MN/m, "
-                            f"p_meet {r['p_meet']:.0%} at {r['impact_velocity_m_s']:.2f} m/s"
-                        ),
-                    }
-                )
-        for other in dict.fromkeys(b for b in u.batches if b not in (None, batch)):
-            jo = u.index("pad_stiffness", other)
-            ko = float(est.mean[jo])
-            r = _lever(c, est, other, T, seed)
-            if r["p_meet"] >= P_TARGET:
-                out.append(
-                    {
-                        "lever": "pad_batch",
-                        "value": other,
-                        **r,
-                        "sentence": (
-                            f"mount pads of batch {other} ({ko / 1e6:.0f} MN/m as learned): "
-                            f"p_meet {r['p_meet']:.0%} at {r['impact_velocity_m_s']:.2f} m/s"
-                        ),
-                    }
-                )
+    batch, T, seed = c.spec.next_batch, c.next_temperature, c.spec.seed
+    j = u.index("pad_stiffness", batch)
+    k, sd = float(est.mean[j]), float(est.std[j])
+    out = []
+    if sd > 1.5 * INSPECTED_REL_STD * k:
+        r = _lever(c, est, batch, T, seed, pad=k)
+        if r["p_meet"] >= P_TARGET:
+            sentence = (
+                f"inspect pad batch {batch}'s spring rate (known to +-{1.96 * sd / k:.0%} now): "
+                f"at about {k / 1e6:.0f} MN/m, p_meet {r['p_meet']:.0%} at "
+                f"{r['impact_velocity_m_s']:.2f} m/s"
+            )
+            out.append({"lever": "inspect_pad_batch", "value": batch, **r, "sentence": sentence})
+    for other in dict.fromkeys(b for b in u.batches if b not in (None, batch)):
+        ko = float(est.mean[u.index("pad_stiffness", other)])
+        r = _lever(c, est, other, T, seed)
+        if r["p_meet"] >= P_TARGET:
+            sentence = (
+                f"mount pads of batch {other} ({ko / 1e6:.0f} MN/m as learned): p_meet "
+                f"{r['p_meet']:.0%} at {r['impact_velocity_m_s']:.2f} m/s"
+            )
+            out.append({"lever": "pad_batch", "value": other, **r, "sentence": sentence})
     return out

@@ -1,6 +1,6 @@
 """Can the simulator reproduce the target at all?  Checked before IPOPT runs.
 
-Three necessary conditions, each with its numbers (model.md, eqs. 47-49):
+Necessary conditions, each with its numbers (model.md, eqs. 47-49):
 
 impulse   the cannon receives about m_C V_t + R, V_t = M V0 / (m_C + M) the
           common velocity and R the recoil impulse; the target's impulse must
@@ -15,6 +15,10 @@ stroke    the damper dissipates about E_d = M V0^2 / 2 - M V_f^2 / 2 - W_C - E_p
           work the target force does on the cannon, E_pad the pad damping's share); at
           most at the pressure limit's force p_max A_p, that takes a stroke of at least
           E_d / (p_max A_p), which must fit ``design.stroke_limit``;
+peak      (a warning, :mod:`shockopt.optimal.peak_bound`) the machine as modelled, its
+          column's compliance in series, its kinetic loss and its pad, with the gap
+          held at ``design.gap_min`` all along: the highest muzzle force it reaches by
+          the target's time to peak must reach the acceptance's peak band;
 gap       the tightest gap must hold the damper's share of the peak at the highest
           closing speed there is, V0: the chamber pressure of V0 through
           ``design.gap_min`` (the gap law, kinetic loss included) must reach the
@@ -41,6 +45,9 @@ class Check:
     ok: bool
     detail: str
     fix: str
+    #: a check that warns instead of refusing: the design still runs (its best part and
+    #: the advice are what the user needs), ``ok`` stays True
+    warning: bool = False
 
 
 def piston_area(m) -> float:
@@ -61,7 +68,10 @@ def check_target(problem: DesignProblem, params: dict | None = None) -> list[Che
     vals.update({k: getattr(m, k) for k in ("pad_stiffness", "pad_damping")})
     vals.update(params or {})
     checks = (check_impulse, check_rise, check_pressure, check_stroke, check_gap)
-    return [check(problem, vals) for check in checks]
+    out = [check(problem, vals) for check in checks]
+    if all(c.ok for c in out):  # the machine's own bound, by a simulation (peak_bound)
+        out.append(check_peak(problem, vals))
+    return out
 
 
 def check_impulse(problem: DesignProblem, vals: dict) -> Check:
@@ -193,4 +203,62 @@ def check_gap(problem: DesignProblem, vals: dict) -> Check:
         f"{p_tight * 1e-6:.4g} MPa at the impact velocity {V0:.4g} m/s; the damper's share of "
         f"the peak needs about {p_need * 1e-6:.4g} MPa",
         fix,
+    )
+
+
+def check_peak(problem: DesignProblem, vals: dict) -> Check:
+    """The machine as modelled bounds the peak (:mod:`shockopt.optimal.peak_bound`): a
+    warning when the bound misses the band the design aims at, with the machine values
+    that would close it."""
+    from shockopt.criteria import bounds_of
+    from shockopt.optimal.peak_bound import LEVERS, best_peak_error, latest_peak_delay, lever_value
+    from shockopt.simulation.simulate import SimulationError
+
+    bound = bounds_of(problem.acceptance).get("peak_error")
+    if bound is None:
+        return Check("peak", True, "no peak criterion", "")
+    band = bound * (1.0 - problem.design.margin)
+    delay = latest_peak_delay(problem)
+    changes = {k: vals[k] for k in ("impact_velocity", "pad_stiffness", "pad_damping") if k in vals}
+    try:
+        best = best_peak_error(problem, changes, delay)
+    except SimulationError as e:
+        return Check("peak", True, f"the bound simulation failed ({e}); not estimated", "")
+    when = (problem.curve.time_to_peak + delay) * 1e3
+    detail = (
+        f"with the gap held at design.gap_min the machine's muzzle force reaches at most "
+        f"{(1 + best) * 100:.1f} % of the target's peak (a peak error of {best * 100:+.1f} %) "
+        f"by {when:.3g} ms (its time to peak and the "
+        f"{delay * 1e3:.2g} ms the acceptance lets the peak come later); the design aims at "
+        f"+-{band * 100:.3g} %"
+    )
+    if best >= -band:
+        return Check("peak", True, detail, "")
+    fixes = []
+    for key, way, farthest, words, unit, f in LEVERS:
+        if key in ("oil_column", "bulk_modulus") and problem.model.bulk_modulus is None:
+            continue
+        today = float(getattr(problem.model, key))
+        v = lever_value(problem.with_model(**changes), key, way, farthest, band, delay)
+        if v is not None:
+            change = abs(v / today - 1.0)
+            now = f"model.{key} now {today * f:.4g} {unit}"
+            fixes.append((change, f"{words} {way} {v * f:.3g} {unit} ({now})"))
+    fixes.sort()
+    fix = (
+        "; or ".join(text for _, text in fixes)
+        if fixes
+        else ("no column, oil or pad within reach does: lower the target's peak or its rise")
+    )
+    limiting = (
+        f"the machine limits it ({fixes[0][1].split(' (')[0]} would do)"
+        if fixes
+        else "the machine limits it"
+    )
+    return Check(
+        "peak",
+        True,
+        f"NOT ATTAINABLE: best peak error about {best * 100:+.1f} %: {detail}; {limiting}",
+        fix,
+        warning=True,
     )

@@ -35,11 +35,40 @@ def summary(c, learned, judged, planned, elapsed: dict) -> dict:
     from shockopt.criteria import rules
     from shockopt.provenance import stamp
 
-    u, est = learned.unknowns, learned.final
-    prior = learned.history[0]
-    values = {}
-    for j, name in enumerate(u.names):
-        values[name] = {
+    dom = c.problem.to_domain()
+    values = _values(c, learned)
+    files = [str(c.path.parent / c.spec.part)] + [str(c.path.parent / s.file) for s in c.spec.shots]
+    corridor = dom.curve.corridor
+    shots = _shots(c, learned, judged)
+    return {
+        "campaign_file": str(c.path),
+        "problem": str(c.path.parent / c.spec.problem),
+        "part": c.spec.part,
+        "model": dom.model.describe_submodels(),
+        "acceptance": rules(dom.acceptance, None if corridor is None else corridor.describe()),
+        "fit": list(c.spec.fit),
+        "filter": c.spec.filter,
+        "shots": shots,
+        "met": sum(s["verdict"]["met"] for s in shots),
+        "machine": {
+            "values": values,
+            "pad_batches": _batches(c, learned, values),
+            "history": _history(learned),
+            "noise": learned.noise,
+            "method": (
+                "Laplace filter: each shot's MAP under the estimate so far; sandwich covariance"
+            ),
+        },
+        "next_shot": planned,
+        "elapsed_s": elapsed,
+        "provenance": stamp(dom, [str(c.path), *files]),
+    }
+
+
+def _values(c, learned) -> dict:
+    u, est, prior = learned.unknowns, learned.final, learned.history[0]
+    return {
+        name: {
             "key": u.keys[j],
             "pad_batch": u.batches[j],
             "value": float(est.mean[j]),
@@ -49,7 +78,13 @@ def summary(c, learned, judged, planned, elapsed: dict) -> dict:
             "prior": {"value": float(prior.mean[j]), "ci95": [float(x) for x in prior.ci95()[j]]},
             "shots": _shots_on(c, u.batches[j]),
         }
-    batches = {
+        for j, name in enumerate(u.names)
+    }
+
+
+def _batches(c, learned, values) -> dict:
+    u = learned.unknowns
+    return {
         b: {
             "pad_stiffness_N_m": values[n]["value"],
             "ci95": values[n]["ci95"],
@@ -61,20 +96,28 @@ def summary(c, learned, judged, planned, elapsed: dict) -> dict:
         for n, b in zip(u.names, u.batches, strict=True)
         if b is not None
     }
-    history = [
+
+
+def _history(learned) -> list[dict]:
+    names = learned.unknowns.names
+    return [
         {
             "after_shots": h.shots,
             "values": {
                 n: {"value": float(h.mean[j]), "ci95": [float(x) for x in h.ci95()[j]]}
-                for j, n in enumerate(u.names)
+                for j, n in enumerate(names)
             },
         }
         for h in learned.history
     ]
-    shots = []
+
+
+def _shots(c, learned, judged) -> list[dict]:
+    out = []
     for i, (shot, (metrics, verdict)) in enumerate(zip(c.shots, judged, strict=True)):
         s = c.spec.shots[i]
-        shots.append(
+        fitted = learned.fitted[i]
+        out.append(
             {
                 "label": shot.label,
                 "file": s.file,
@@ -83,38 +126,12 @@ def summary(c, learned, judged, planned, elapsed: dict) -> dict:
                 "pad_batch": c.spec.batch_of(i),
                 "metrics": {k: v for k, v in metrics.items() if not isinstance(v, list | dict)},
                 "verdict": verdict.as_dict(),
-                "model_nrmse": _model_nrmse(shot, learned.fitted[i]),
-                "misfit": learned.fitted[i]["misfit"],
-                "misfit_sentence": misfit_sentence(shot.label, learned.fitted[i]["misfit"]),
+                "model_nrmse": _model_nrmse(shot, fitted),
+                "misfit": fitted["misfit"],
+                "misfit_sentence": misfit_sentence(shot.label, fitted["misfit"]),
             }
         )
-    files = [str(c.path.parent / c.spec.part)] + [str(c.path.parent / s.file) for s in c.spec.shots]
-    corridor = c.problem.to_domain().curve.corridor
-    return {
-        "campaign_file": str(c.path),
-        "problem": str(c.path.parent / c.spec.problem),
-        "part": c.spec.part,
-        "model": c.problem.to_domain().model.describe_submodels(),
-        "acceptance": rules(
-            c.problem.to_domain().acceptance, None if corridor is None else corridor.describe()
-        ),
-        "fit": list(c.spec.fit),
-        "filter": c.spec.filter,
-        "shots": shots,
-        "met": sum(s["verdict"]["met"] for s in shots),
-        "machine": {
-            "values": values,
-            "pad_batches": batches,
-            "history": history,
-            "noise": learned.noise,
-            "method": (
-                "Laplace filter: each shot's MAP under the estimate so far; sandwich covariance"
-            ),
-        },
-        "next_shot": planned,
-        "elapsed_s": elapsed,
-        "provenance": stamp(c.problem.to_domain(), [str(c.path), *files]),
-    }
+    return out
 
 
 def misfit_sentence(label: str, tests: list[dict]) -> str | None:
