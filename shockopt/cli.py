@@ -396,6 +396,8 @@ def cmd_tolerance(args) -> int:
             f"{row['d_nrmse_per_step'] * 100:+.3f}, peak error "
             f"{row['d_peak_error_per_step'] * 100:+.3f} points of %"
         )
+    for rec in (summary["allocation"] or {}).values():
+        print(f"  allocation: {rec['sentence']}")
     print(f"wrote {out}/")
     return EXIT_OK
 

@@ -234,3 +234,94 @@ def test_an_srs_criterion_is_judged_on_every_sample(part):
         assert r.accepted(row) is met(acceptance, row)
     assert len({row["srs_worst_db"] for row in r.rows}) == len(r.rows)
     assert any("SRS" in rule for rule in r.criteria())
+
+
+def _allocating(tmp_path, inputs, samples=200, **changes):
+    import yaml
+
+    raw = yaml.safe_load((ROOT / "problems" / "tolerance.yaml").read_text())
+    raw["tolerances"].pop("operating_chart")
+    raw["tolerances"].update(samples=samples, allocate={"yield": "95 %", "inputs": inputs})
+    for key, value in changes.items():
+        raw["tolerances"]["inputs"][key] = value
+    path = tmp_path / "alloc.yaml"
+    path.write_text(yaml.safe_dump(raw))
+    return path
+
+
+def test_allocation_gives_the_band_of_the_yield_floor_on_common_samples(tmp_path, run_cli):
+    """The pad band that keeps the robust part's lower 95 % yield bound at 95 %: at it the
+    bound holds, one bisection step wider it does not (the same samples, only the pad's
+    deviation scaled), and the terminal says it as a purchase specification."""
+    from shockopt.jobs.allocation import RESOLUTION
+
+    path = _allocating(tmp_path, ["pad_stiffness"])
+    part = ROOT / "results" / "robust" / "design" / "profile.csv"
+    code, out, err = run_cli("tolerance", path, "--profile", part, "--out", tmp_path / "t")
+    assert code == 0, err
+    s = json.loads((tmp_path / "t" / "summary.json").read_text())
+    rec = s["allocation"]["pad_stiffness"]
+    assert rec["met"] and rec["yield_lower95"] >= 0.95
+    assert rec["rel_half_width"] == pytest.approx(rec["scale_of_declared"] * 0.10)
+    line = next(ln for ln in out.splitlines() if "allocation:" in ln)
+    assert f"pad spring rate within +-{rec['rel_half_width'] * 100:.3g} % of 500 MN/m" in line
+    # one step wider: the analysis at that band, as a user would run it, misses the floor
+    wider = (rec["scale_of_declared"] + RESOLUTION) * 0.10
+    path2 = _allocating(
+        tmp_path,
+        ["pad_stiffness"],
+        pad_stiffness={"distribution": "uniform", "rel_half_width": wider},
+    )
+    import yaml
+
+    raw = yaml.safe_load(path2.read_text())
+    raw["tolerances"].pop("allocate")
+    path2.write_text(yaml.safe_dump(raw))
+    code, _, err = run_cli("tolerance", path2, "--profile", part, "--out", tmp_path / "w")
+    s2 = json.loads((tmp_path / "w" / "summary.json").read_text())
+    from shockopt.jobs.allocation import lower_bound
+
+    assert lower_bound(s2["accepted"], s2["samples"]) < 0.95
+
+
+def test_allocating_an_undeclared_input_is_one_message(tmp_path, run_cli):
+    path = _allocating(tmp_path, ["bulk_modulus"])
+    code, _, err = run_cli("check", path)
+    assert code == 2 and "tolerances.allocate.inputs: bulk_modulus" in err, err
+    assert len(err.strip().splitlines()) == 1
+
+
+def test_the_lower_bound_is_clopper_pearsons():
+    """Against the exact binomial tail: P(X >= met | p = bound) = 5 %."""
+    from scipy.stats import binom
+
+    from shockopt.jobs.allocation import lower_bound
+
+    for met, n in ((190, 200), (2000, 2000), (1, 50)):
+        p = lower_bound(met, n)
+        assert binom.sf(met - 1, n, p) == pytest.approx(0.05, rel=1e-6)
+
+
+@pytest.mark.slow
+def test_the_allocated_pad_band_holds_at_2000_samples_and_a_half_wider_one_does_not(
+    tmp_path, run_cli
+):
+    """Issue 44's figures: the band for a 95 % yield under problems/tolerance.yaml on the
+    robust part; shockopt tolerance with it (2000 samples, a new seed) gives at least 94 %,
+    with a band 1.5 times as wide less than 95 %."""
+    import yaml
+
+    part = ROOT / "results" / "robust" / "design" / "profile.csv"
+    path = _allocating(tmp_path, ["pad_stiffness"], samples=2000)
+    code, _, err = run_cli("tolerance", path, "--profile", part, "--out", tmp_path / "a")
+    band = json.loads((tmp_path / "a" / "summary.json").read_text())["allocation"]["pad_stiffness"]
+    for factor, check in ((1.0, lambda y: y >= 0.94), (1.5, lambda y: y < 0.95)):
+        spread = {"distribution": "uniform", "rel_half_width": factor * band["rel_half_width"]}
+        p = _allocating(tmp_path, ["pad_stiffness"], samples=2000, pad_stiffness=spread)
+        raw = yaml.safe_load(p.read_text())
+        raw["tolerances"].pop("allocate")
+        raw["tolerances"]["seed"] = 7
+        p.write_text(yaml.safe_dump(raw))
+        code, _, err = run_cli("tolerance", p, "--profile", part, "--out", tmp_path / f"x{factor}")
+        y = json.loads((tmp_path / f"x{factor}" / "summary.json").read_text())["yield"]
+        assert check(y), (factor, y, band)

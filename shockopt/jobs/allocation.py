@@ -17,7 +17,6 @@ from __future__ import annotations
 import numpy as np
 
 from shockopt.config.tolerances import GAP_INPUTS
-from shockopt.quantities import BY_KEY as QUANTITIES  # noqa: F401  (report units)
 
 #: the widest band searched, times the declared one; the bisection's resolution in s
 MAX_SCALE, RESOLUTION = 8.0, 1 / 32
@@ -40,18 +39,21 @@ def scaled(values: dict, key: str, nominal: float, s: float) -> dict:
     return out
 
 
-def allocate(spec, model, evaluate, say=lambda text: None) -> dict:
+def allocate(spec, model, evaluate, say=lambda text: None, declared_met=None) -> dict:
     """``allocation`` of summary.json: per input, the band, its yield and lower bound.
 
     ``evaluate(values)`` runs every sample of ``values`` (the draw's dict of arrays) and
-    returns the number that meet; ``model`` the nominal values (a ModelSpec)."""
+    returns the number that meet; ``model`` the nominal values (a ModelSpec);
+    ``declared_met``: the analysis's own count at the declared spreads (s = 1), when run."""
     floor = spec.allocate.yield_
     values = spec.draw(model)
     n = spec.samples
     out = {}
     for key in spec.allocate.inputs:
         nominal = 0.0 if key in GAP_INPUTS else float(getattr(model, key))
-        cache = {}
+        cache = (
+            {} if declared_met is None else {1.0: (declared_met / n, lower_bound(declared_met, n))}
+        )
 
         def at(s, key=key, nominal=nominal, cache=cache):
             if s not in cache:

@@ -22,6 +22,8 @@ from shockopt.config.schema import Problem
 from shockopt.config.tolerances import TolerancesSpec
 from shockopt.criteria import judge, rules
 from shockopt.domain.problem import DesignProblem
+from shockopt.jobs.allocation import allocate
+from shockopt.jobs.allocation import sentence as allocation_sentence
 from shockopt.physics.shaft import Profile
 from shockopt.simulation.simulate import Gap
 from shockopt.simulation.srs import history_metrics
@@ -105,6 +107,7 @@ class ToleranceResult:
     chart: list = field(default_factory=list)  # :func:`best_velocity` per temperature
 
     machining: dict | None = None  # :func:`offset_limits`
+    allocation: dict | None = None  # shockopt.jobs.allocation.allocate
     part_file: str | None = None  # the part's CSV, when it came from one (provenance)
 
     def accepted(self, row: dict) -> bool:
@@ -173,12 +176,40 @@ def run_tolerance(
         )
         machining = client.submit(offset_limits, problem, part, spec, pure=False)
         chunks = map_chunks(client, _run_chunk, jobs, progress)
+        allocation = None
+        if spec.allocate is not None:  # on the same samples (common random numbers)
+            accepted = sum(acceptable(spec, r) for chunk in chunks for r in chunk)
+            run = (grammar, problem, part, spec, metrics)
+            allocation = allocate(
+                spec, grammar.model, _allocation_runs(client, run, keys, progress), say, accepted
+            )
         say("the sensitivities, the operating chart and the machining search")
         sens, rows_chart = sens.result(), [f.result() for f in temps]
         machining = machining.result()
     rows = [r for chunk in chunks for r in chunk]
     nominal = simulate_part(problem, part, balance=False, limits=False).metrics
-    return ToleranceResult(problem, spec, rows, nominal, keys, metrics, sens, rows_chart, machining)
+    return ToleranceResult(
+        problem, spec, rows, nominal, keys, metrics, sens, rows_chart, machining, allocation
+    )
+
+
+def _allocation_runs(client, run, keys, progress):
+    """evaluate(values) -> the number of the samples of ``values`` that meet, on the
+    analysis's cluster (the allocation's searches, shockopt.jobs.allocation)."""
+    from shockopt.jobs.executor import map_chunks
+
+    grammar, problem, part, spec, metrics = run
+
+    def evaluate(values) -> int:
+        items = [(i, {k: float(values[k][i]) for k in keys}) for i in range(spec.samples)]
+        jobs = [
+            (grammar, problem, part, spec, items[j : j + CHUNK], metrics)
+            for j in range(0, len(items), CHUNK)
+        ]
+        chunks = map_chunks(client, _run_chunk, jobs, progress)
+        return sum(acceptable(spec, r) for chunk in chunks for r in chunk)
+
+    return evaluate
 
 
 def failed_by(spec: TolerancesSpec, rows: list[dict]) -> dict[str, int]:
@@ -228,6 +259,13 @@ def tolerance_summary(r: ToleranceResult) -> dict:
         "operating_chart": r.chart,
         # the uniform gap offsets (each way) with which the nominal run is still accepted
         "machining": r.machining,
+        # per allocated input: the widest band that keeps the yield's lower 95 % bound at
+        # or above tolerances.allocate.yield (shockopt.jobs.allocation)
+        "allocation": None
+        if r.allocation is None
+        else {
+            k: {**rec, "sentence": allocation_sentence(k, rec)} for k, rec in r.allocation.items()
+        },
         "provenance": stamp(r.problem, [r.part_file] if r.part_file else []),
     }
 

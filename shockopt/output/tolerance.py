@@ -176,6 +176,7 @@ def tolerance_report(r, summary: dict) -> str:
                 f"{st['median'] * f:.3f} | {st['p95'] * f:.3f} |"
             )
     lines += _sensitivity_lines(r)
+    lines += _allocation_lines(summary)
     lines += chart_report(r)
     if r.chart:
         lines += ["", "![operating chart](operating_chart.png)"]
@@ -187,6 +188,32 @@ def tolerance_report(r, summary: dict) -> str:
         "",
     ]
     return "\n".join(lines)
+
+
+def _allocation_lines(summary: dict) -> list[str]:
+    """The tolerance allocation: each input's band, as a purchase specification."""
+    alloc = summary.get("allocation")
+    if not alloc:
+        return []
+    first = next(iter(alloc.values()))
+    lines = [
+        "",
+        "## Tolerance allocation",
+        "",
+        f"For a yield of at least {first['floor'] * 100:.3g} % (its lower 95 % confidence "
+        "bound over these samples), each input alone widened or narrowed, the others at "
+        "their declared spreads, the same samples throughout:",
+        "",
+        "| input | band, times the declared | yield [%] | lower 95 % bound [%] |",
+        "|---|---:|---:|---:|",
+    ]
+    for key, rec in alloc.items():
+        lines.append(
+            f"| {input_label(key)[0]} | {rec['scale_of_declared']:.3g} | "
+            f"{rec['yield'] * 100:.1f} | {rec['yield_lower95'] * 100:.1f} |"
+        )
+    lines += ["", *(f"- {rec['sentence']}" for rec in alloc.values())]
+    return lines
 
 
 def _sensitivity_lines(r) -> list[str]:
