@@ -74,6 +74,13 @@ LIMITS: tuple[Quantity, ...] = (
     _q("profile_coverage", "stroke on the machined profile", "mm", 1e3, ".4g"),
     _q("taper", "maximum taper |dh/ds|", "mm/mm", 1.0, ".4g"),
     _q("recut", "gap over the shot part's, smallest ratio (second cut)", "-", 1.0, ".4g"),
+    _q(
+        "column_stroke",
+        "maximum stroke, within the chosen column less its margin",
+        "mm",
+        1e3,
+        ".4g",
+    ),
 )
 BY_KEY = {q.key: q for q in (*METRICS, *LIMITS)}
 #: the report's first page: the key metrics of the target, the prediction and the run

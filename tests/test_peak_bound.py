@@ -88,3 +88,39 @@ def test_a_design_with_the_named_column_holds_the_peak_band(tmp_path, run_cli):
     code, _, err = run_cli("design", path, "--no-pdf", "--quiet", "--out", tmp_path / "d")
     s = json.loads((tmp_path / "d" / "summary.json").read_text())
     assert abs(s["verified"]["peak_error"]) <= pr.acceptance["peak_error"], s["verified"]
+
+
+@pytest.mark.slow
+def test_a_free_column_designs_a_part_and_a_column_that_meet(tmp_path, run_cli):
+    """machine.yaml with design.free.oil_column in 40-120 mm: exit 0 (the acceptance met),
+    the stroke within the chosen column less its margin, an independent simulation of the
+    part at that column agrees within 0.2 point, and the report gives the column."""
+    import json
+
+    import yaml
+
+    raw = yaml.safe_load((ROOT / "problems" / "machine.yaml").read_text())
+    raw.setdefault("design", {})["free"] = {"oil_column": {"min": "40 mm", "max": "120 mm"}}
+    path = tmp_path / "free.yaml"
+    path.write_text(yaml.safe_dump(raw))
+    code, _, err = run_cli("design", path, "--no-pdf", "--quiet", "--out", tmp_path / "d")
+    assert code == 0, err
+    s = json.loads((tmp_path / "d" / "summary.json").read_text())
+    L = s["free_parameters"]["oil_column_m"]
+    assert s["limits"]["column_stroke"]["ok"] and s["verified"]["max_stroke_m"] <= L - 0.01 + 1e-4
+    assert (
+        f"free parameter oil_column = {L * 1e3:.6g} mm"
+        in (tmp_path / "d" / "report.md").read_text()
+    )
+    raw["model"]["oil_column"] = L
+    raw["design"].pop("free")
+    raw["design"]["stroke_limit"] = L - 0.005  # the chamber of that column (the model's rule)
+    again = tmp_path / "chosen.yaml"
+    again.write_text(yaml.safe_dump(raw))
+    out = tmp_path / "sim"
+    code, _, err = run_cli(
+        "simulate", again, "--profile", tmp_path / "d" / "profile.csv", "--out", out
+    )
+    sim = json.loads((out / "summary.json").read_text())["match"]
+    assert abs(sim["nrmse"] - s["verified"]["nrmse"]) * 100 <= 0.2
+    assert abs(sim["peak_error"] - s["verified"]["peak_error"]) * 100 <= 0.2

@@ -64,6 +64,9 @@ class DesignSpec(_Strict):
     end_time: Literal["target", "free"] = "target"
     end_time_bounds: tuple[Q("s", gt=0), Q("s", gt=0)] | None = None
     free: dict[str, Any] = Field(default_factory=dict)
+    # with design.free.oil_column: the stroke the event may use is the column less this
+    # (the piston must not reach the chamber's end); the stroke limit as well
+    column_margin: Q("m", ge=0) = 0.01
     # free parameters set anew for every scenario (the impact velocity is set per shot on
     # the stand); the others in ``free`` are one value shared by all scenarios
     per_shot: list[Literal["impact_velocity"]] = Field(default_factory=list)

@@ -163,6 +163,12 @@ class Problem(_Strict):
                 f"design.stroke_limit ({self.design.stroke_limit * 1e3:g} mm): the piston "
                 "would reach the end of the chamber"
             )
+        free = self.design.free.get("oil_column")
+        if free is not None and free.min <= self.design.column_margin:
+            raise ValueError(
+                f"design.free.oil_column.min: {free.min * 1e3:g} mm leaves no stroke after "
+                f"design.column_margin ({self.design.column_margin * 1e3:g} mm)"
+            )
         shock = m.shock
         unused = {p.key for p in PARAMETERS if not p.used_by(shock)}
         uses = [("design.free", self.design.free)]

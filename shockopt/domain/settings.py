@@ -44,6 +44,7 @@ class DesignSettings:
     end_time: str
     end_time_bounds: tuple[float, float] | None
     free: dict[str, Bounds]
+    column_margin: float  # a free column's stroke: the column less this [m]
     per_shot: tuple[str, ...]
 
     def recut_gap(self, s):

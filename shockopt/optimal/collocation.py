@@ -148,7 +148,7 @@ class TimeCollocation(Transcription):
             tracked.append(out[f.tracked])
             fit += self.B[j] * dtau * ((out[f.tracked] - Ft[j]) / f.F_ref) ** 2
             reg += self.B[j] * dtau * (LN_RATE * U) ** 2  # (d ln h / d tau)^2
-            values = f.path_values(xj, hj * LN_RATE * U, T, out)
+            values = f.path_values(xj, hj * LN_RATE * U, T, out, p)
             paths.append(ca.vertcat(*[values[c.name] for c in PATH_CONSTRAINTS]))
             tapers += f.taper(hj * LN_RATE * U, T, V, taper_factor)
             recuts += f.recut(xj, hj)
@@ -211,7 +211,7 @@ class TimeCollocation(Transcription):
         x0 = self.model.initial_state(self.pfun(P))
         xN, hN = XN[: self.nx] * self.scales, ca.exp(XN[self.nx]) * H_SCALE
         F_DM_end = self.model.function("contact")(xN, hN, self.pfun(P))[2]
-        end_speed, *terminal = f.terminal(xN, damper_force=F_DM_end)
+        end_speed, *terminal = f.terminal(xN, damper_force=F_DM_end, p=self.pfun(P))
         rows = [  # this order is IPOPT's: it changes its path (pivoting), keep it
             ("collocation", ca.vec(eqs), 0.0, 0.0),
             ("continuity", ca.vec(ca.horzcat(Xk[:, 1:], XN) - x_end), 0.0, 0.0),

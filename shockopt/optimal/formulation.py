@@ -163,12 +163,24 @@ class Formulation:
         return (value - b.min) / (b.max - b.min)
 
     # ---------------------------------------------------------------- constraints
-    def path_values(self, x, dh_dtau, T, out: dict) -> dict:
+    def stroke_limit_of(self, p=None):
+        """The stroke the event may use: ``design.stroke_limit``, and with a free oil column
+        (``design.free.oil_column``, ``p`` the parameter vector) at most the column less
+        ``design.column_margin``: the shortest column a design may choose is the stroke it
+        uses plus the margin."""
+        d = self.problem.design
+        if p is None or "oil_column" not in self.free:
+            return d.stroke_limit
+        column = p[PARAM_NAMES.index(BY_KEY["oil_column"].symbol)]
+        return ca.fmin(d.stroke_limit, column - d.column_margin)
+
+    def path_values(self, x, dh_dtau, T, out: dict, p=None) -> dict:
         """The scaled value of every path constraint at one point of the grid
-        (``dh_dtau``: the gap's rate in normalized time t / T)."""
+        (``dh_dtau``: the gap's rate in normalized time t / T; ``p``: the parameter vector,
+        for a free column's stroke limit)."""
         pr, d = self.problem, self.problem.design
         return {
-            "stroke": stroke(x) / d.stroke_limit,
+            "stroke": stroke(x) / self.stroke_limit_of(p),
             "closing_speed": out["V"] / pr.model.impact_velocity,
             "pad_force": out["F_n"] / self.F_ref,
             "pressure": out["dp"] / d.pressure_limit,
@@ -217,7 +229,7 @@ class Formulation:
         return dh_dtau / (T * self.problem.design.gap_rate_limit)
 
     def terminal(
-        self, x_end, unloading: bool = True, damper_force=None
+        self, x_end, unloading: bool = True, damper_force=None, p=None
     ) -> list[tuple[str, object, float, float]]:
         """(name, scaled expression, lower, upper) at t = T; ``unloading``: the pad
         unloads after T (the time transcription, whose T is the target's end), and the
@@ -232,7 +244,7 @@ class Formulation:
         if d.final_cannon_velocity is not None:
             v1 = state(x_end, "v1") - d.final_cannon_velocity
             rows.append(("final cannon velocity", v1, 0.0, 0.0))
-        rows.append(("final stroke", stroke(x_end) / d.stroke_limit, -INF, 1.0))
+        rows.append(("final stroke", stroke(x_end) / self.stroke_limit_of(p), -INF, 1.0))
         # the pad unloads after T: the cannon is not slower than the moving block.  Without
         # it an event could end with the shock mass still faster than the cannon, and the
         # verified event went on into a second pulse (issue 10: a double exponential, 10.1 %

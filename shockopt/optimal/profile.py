@@ -192,7 +192,7 @@ class ProfileCollocation(Transcription):
             out = {"F_n": F_n, "F_DM": F_DM, "dp": dp, "V": V}
             eqs.append(ca.mtimes(Z, ca.DM(self.C[:, j])) / dtau - xdot * H / self.scales)
             fit += self.B[j] * dtau * ((out[f.tracked] - Ft[j]) * inv_F) ** 2
-            values = f.path_values(xj, 0.0, H, out)
+            values = f.path_values(xj, 0.0, H, out, p)
             paths.append(ca.vertcat(*[values[name] for name in PATHS]))
             strokes.append(stroke(xj))
         return ca.Function(
@@ -237,7 +237,7 @@ class ProfileCollocation(Transcription):
         # not V(T) = 0: see the module docstring; nor the pad unloading at the horizon's
         # end (1.2 x the target's duration, after it): it changed the nominal part that
         # robust.yaml's shooting starts from, and that took 53 SQP iterations instead of 14
-        _, *terminal = f.terminal(XN * self.scales, unloading=False)
+        _, *terminal = f.terminal(XN * self.scales, unloading=False, p=p)
         # the closing speed at the horizon's end, held (see _hold_creep) only when a
         # solution's event goes on creeping after the horizon
         V_end = closing_speed(XN * self.scales) / sc.problem.model.impact_velocity

@@ -531,7 +531,7 @@ def _event_integrator(tr: ProfileShooting, problem, grid: bool):
     table = ca.interpolant("target", "bspline", [tt], curve.force(tt))
     target = ca.if_else(tau <= curve.duration, table(tau), 0.0)  # 0 after its end
     fit = ((out[f.tracked] - target) / curve.peak) ** 2 / curve.duration
-    values = f.path_values(x, 0.0, H, out)
+    values = f.path_values(x, 0.0, H, out, p)
     if tr.aimed:  # the peak's upper bound, (1 + band) x the target's peak
         values["peak force"] = out[f.tracked] / ((1.0 + tr.aimed["peak_error"]) * curve.peak)
     g = ca.vertcat(*[values[name] for name in tr.paths])

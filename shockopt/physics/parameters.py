@@ -66,11 +66,12 @@ PARAMETERS = (
     # column (no bulk modulus: incompressible, the paper), the heating; which submodel
     # reads each: its Submodel.keys
     Parameter("kinetic_loss", "zeta", "kinetic loss coefficient zeta", "", "-", 1.0, prior=0.5),
-    Parameter("bulk_modulus", "beta0", "bulk modulus beta0", "Pa", "GPa", 1e-9, prior=0.3),
+    Parameter("bulk_modulus", "beta0", "bulk modulus beta0", "Pa", "GPa", 1e-9, True, prior=0.3),
     Parameter("bulk_modulus_slope", "k_beta", "modulus slope k", "", "-", 1.0),
-    # not freeable: the column's compliance only slows the rise, so a design frees it to
-    # its shortest (the stroke limit), and the 100-interval stage then stalls at that bound
-    Parameter("oil_column", "l_oil", "oil column at stroke 0", "m", "mm", 1e3),
+    # freeable (a new simulator's chamber insert): the column's compliance only slows the
+    # rise, so a design shortens it until the stroke the event uses, plus
+    # design.column_margin, fills it (formulation.stroke_limit_of)
+    Parameter("oil_column", "l_oil", "oil column at stroke 0", "m", "mm", 1e3, True),
     Parameter("oil_density", "rho0", "oil density rho0", "kg/m^3", "kg/m^3", 1.0, figures=True),
     Parameter(
         "oil_specific_heat",

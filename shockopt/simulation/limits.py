@@ -102,6 +102,9 @@ def check_limits(problem, sim, gap, p, ext: dict) -> dict:
     for name, (_, when) in ext.items():
         if name in rows:
             rows[name]["at_s"] = float(when)
+    if "oil_column" in d.free:  # the chosen column holds the stroke with its margin
+        column = float(unpack(p)["l_oil"]) - d.column_margin
+        rows["column_stroke"] = _row(value["stroke"], column, "max", tol)
     if gap.mode == "profile":
         s, h = gap.table[:, 0], gap.table[:, 1]
         rows["profile_coverage"] = _row(value["stroke"], s[-1], "max", tol)
