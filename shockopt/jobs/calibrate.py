@@ -57,6 +57,7 @@ class ShotModel:
     channels: list[str]
     function: ca.Function  # (values) -> (grid values, Jacobian)
     grid: np.ndarray
+    values_only: ca.Function | None = None  # (values) -> grid values, no sensitivities
 
     def evaluate(self, values: np.ndarray, offset: float = 0.0, filtered: bool = True):
         """(model channels at the shot's samples (n, c), their Jacobian in the values
@@ -116,7 +117,9 @@ def shot_model(problem, shot, fit: list[str]) -> ShotModel:
     keep[columns] = 0.0
     Y = graph(q0 * keep + ca.mtimes(ca.DM(E), v))
     fn = ca.Function("shot", [v], [Y, ca.jacobian(ca.vec(Y), v)])
-    return ShotModel(shot, pr, q0, scale, columns, channels, fn, dt * np.arange(samples))
+    grid = dt * np.arange(samples)
+    values_only = ca.Function("shot_values", [v], [Y])
+    return ShotModel(shot, pr, q0, scale, columns, channels, fn, grid, values_only)
 
 
 @dataclass

@@ -47,6 +47,9 @@ MAX_EVALUATIONS = 30
 #: an update stops when its next step would move every value by less than this share
 #: of its standard error
 STEP_SHARE = 0.02
+#: a step of at most this share of every standard error is the last one (see _map): the
+#: values move by a fraction of a per cent of themselves, where the model is linear
+FREEZE_SHARE = 1.0
 #: the noise weights are estimated again at the solution and the solve repeated when
 #: one of them moved by more than this factor
 REWEIGHT_FACTOR = 1.25
@@ -202,7 +205,10 @@ class _ShotTerm:
         shot = campaign.shots[i]
         self.shot, self.label = shot, shot.label
         self.model = shot_model(campaign.problem, shot, campaign.spec.fit)
-        self.model.function = _last_call(self.model.function)
+        # the model's runs: with the sensitivities (jacobian True) or without them, the last
+        # Jacobian kept (near the point: see _map's FREEZE_SHARE); the last run kept
+        self._full, self._last, self._J, self.jacobian = self.model.function, {}, None, True
+        self.model.function = self._call
         self.S = unknowns.of_shot(campaign.spec.fit, campaign.spec.batch_of(i))
         self.weights = {
             n: 1.0 / np.sqrt(len(v)) / max(np.max(np.abs(v)), 1e-30)
@@ -212,11 +218,31 @@ class _ShotTerm:
         self.lam = {n: _first_noise_weight(shot, n, w) for n, w in self.weights.items()}
         self.evaluations = 0
 
-    def rows(self, theta):
-        """(sqrt(lambda) r, sqrt(lambda) J) of the shot at theta (every channel)."""
+    def _call(self, values):
+        """The model at ``values``: (grid values, Jacobian); without ``jacobian`` a run
+        without sensitivities and the last Jacobian (the first run always has one)."""
+        key = np.asarray(values, float).tobytes()
+        hit = self._last.get(key)
+        if hit is not None and (hit[2] or not self.jacobian):
+            return hit[:2]
+        fresh = self.jacobian or self._J is None
+        if fresh:
+            Y, self._J = self._full(values)
+            self.evaluations += 1
+        else:
+            Y = self.model.values_only(values)
+        self._last = {key: (Y, self._J, fresh)}
+        return Y, self._J
+
+    def rows(self, theta, jacobian: bool = True):
+        """(sqrt(lambda) r, sqrt(lambda) J) of the shot at theta (every channel); without
+        ``jacobian`` J is the last one's (no sensitivities run)."""
         values = self.S @ theta
-        self.evaluations += 1
-        Y, dY, _ = self.model.evaluate(values, self.shot.spec.t_offset)
+        self.jacobian = jacobian
+        try:
+            Y, dY, _ = self.model.evaluate(values, self.shot.spec.t_offset)
+        finally:
+            self.jacobian = True
         rs, Js = [], []
         for c, name in enumerate(self.model.channels):
             w, sl = self.weights[name], np.sqrt(self.lam[name])
@@ -225,9 +251,14 @@ class _ShotTerm:
         return np.concatenate(rs), np.vstack(Js)
 
     def blocks(self, theta):
-        """Each channel's Block at theta (the raw residual, unweighed by lambda)."""
+        """Each channel's Block at theta (the raw residual, unweighed by lambda), with the
+        last Jacobian."""
         values = self.S @ theta
-        Y, dY, _ = self.model.evaluate(values, self.shot.spec.t_offset, filtered=False)
+        self.jacobian = False
+        try:
+            Y, dY, _ = self.model.evaluate(values, self.shot.spec.t_offset, filtered=False)
+        finally:
+            self.jacobian = True
         out = []
         for c, name in enumerate(self.model.channels):
             w = self.weights[name]
@@ -267,21 +298,6 @@ class _ShotTerm:
         return out
 
 
-def _last_call(f):
-    """f with its last call's result kept: the fit's rows and the noise models' raw
-    residuals at one point run the model once."""
-    last = {}
-
-    def call(values):
-        key = np.asarray(values, float).tobytes()
-        if key not in last:
-            last.clear()
-            last[key] = f(values)
-        return last[key]
-
-    return call
-
-
 def _first_noise_weight(shot, name: str, w: float) -> float:
     """1/S(0) of white noise of the raw record's own scatter (its second differences'
     median absolute deviation), before any model residual exists."""
@@ -296,16 +312,18 @@ def _map(terms, unknowns: Unknowns, mean, precision, start):
     (mean, precision), from ``start``, by bounded Gauss-Newton with a backtracking line
     search, in the typical sizes' units: (theta, H = J'J of the weighed rows at theta).
     It stops when a step would move every value by less than STEP_SHARE of its standard
-    error (the estimate then within that of the optimum), without running that step."""
+    error (the estimate then within that of the optimum), without running that step; and
+    after a step of at most FREEZE_SHARE of them, run without the sensitivities (the next
+    Gauss-Newton step would be of the order of its square), H from the Jacobian before it."""
     typ = unknowns.typical
     L = _chol(precision)  # precision = L L'
     lo, hi = unknowns.lo / typ, unknowns.hi / typ
 
-    def both(u):
+    def both(u, jacobian=True):
         theta = u * typ
         rs, Js = [L.T @ (theta - mean)], [L.T * typ[None, :]]
         for t in terms:
-            r, J = t.rows(theta)
+            r, J = t.rows(theta, jacobian)
             rs.append(r), Js.append(J * typ[None, :])
         r = np.concatenate(rs)
         return r, np.vstack(Js), float(r @ r)
@@ -317,15 +335,20 @@ def _map(terms, unknowns: Unknowns, mean, precision, start):
             A, g = J.T @ J, J.T @ r
             Ainv = np.linalg.pinv(A)
             step = np.clip(u - Ainv @ g, lo, hi) - u
-            if np.all(np.abs(step) <= STEP_SHARE * np.sqrt(np.maximum(np.diag(Ainv), 1e-300))):
+            sigma = np.sqrt(np.maximum(np.diag(Ainv), 1e-300))
+            if np.all(np.abs(step) <= STEP_SHARE * sigma):
                 break
+            last = bool(np.all(np.abs(step) <= FREEZE_SHARE * sigma))
             for alpha in (1.0, 0.5, 0.25, 0.125):
-                r2, J2, cost2 = both(u + alpha * step)
+                r2, J2, cost2 = both(u + alpha * step, jacobian=not last)
                 if cost2 < cost:
-                    u, r, J, cost = u + alpha * step, r2, J2, cost2
+                    u, r, cost = u + alpha * step, r2, cost2
+                    J = J if last else J2
                     break
             else:
                 break  # no decrease along the step: at the optimum to round-off
+            if last:
+                break
     except RuntimeError as e:  # CVODES failed on a shot
         raise FitError(" ".join(str(e).split())[:300]) from None
     Jt = J / typ[None, :]
@@ -425,7 +448,12 @@ def _embedded(u: Unknowns, prior: Estimate, seen, shots, mean, cov) -> Estimate:
 
 
 def _fitted(term: _ShotTerm, theta) -> dict:
-    Y, _, _ = term.model.evaluate(term.S @ theta, term.shot.spec.t_offset)
+    """The shot's muzzle force at theta (filtered as its record), without sensitivities."""
+    term.jacobian = False
+    try:
+        Y, _, _ = term.model.evaluate(term.S @ theta, term.shot.spec.t_offset)
+    finally:
+        term.jacobian = True
     c = term.model.channels.index("muzzle_force_N")
     return {"t": term.shot.t, "muzzle_force_N": Y[:, c]}
 
