@@ -15,11 +15,12 @@ from shockopt.jobs.campaign_draws import (
     ADVICE_GRID,
     ADVICE_SAMPLES,
     P_TARGET,
+    SCAN_POINTS,
     TEMPERATURE_STEPS,
     _met,
-    _run,
     best_velocity,
     conditions,
+    scan,
 )
 
 #: the oil temperatures the advice may name [K] (5-80 degC: a hall's oil conditioning)
@@ -31,10 +32,7 @@ def _scan_meets(c, est, batch, T) -> bool:
     before a lever's Monte Carlo)."""
     lo, hi = c.velocity_range
     pr = conditions(c, est, batch, T)
-    return any(
-        _met(pr, _run(pr.with_model(impact_velocity=float(v)), c.part))
-        for v in np.linspace(lo, hi, 21)
-    )
+    return any(_met(pr, m) for m in scan(c, pr, np.linspace(lo, hi, SCAN_POINTS)))
 
 
 def _lever(c, est, batch, T, seed, **kw) -> dict:

@@ -166,11 +166,22 @@ def conditions(c: Campaign, est: Estimate, batch: str, T: float | None, values=N
     return pr.with_model(**changes)
 
 
+def _scan_run(j: int) -> dict | None:
+    """The job's estimate at its j-th velocity."""
+    pr, c, grid = _JOB["pr"], _JOB["c"], _JOB["grid"]
+    return _run(pr.with_model(impact_velocity=float(grid[j])), c.part)
+
+
+def scan(c, pr, grid) -> list:
+    """The estimate's runs (metrics or None) at the velocities of ``grid``, on the cores."""
+    return _on_cores(_scan_run, {"c": c, "pr": pr, "grid": grid}, len(grid))
+
+
 def _window(c, pr, lo, hi) -> tuple[float, float, list]:
     """The estimate's scan: the velocities that meet (widened by a scan step), else
     a step and a half around the least-bad one; and the scan's rows."""
     grid = np.linspace(lo, hi, SCAN_POINTS)
-    runs = [_run(pr.with_model(impact_velocity=float(v)), c.part) for v in grid]
+    runs = scan(c, pr, grid)
     ok = [v for v, m in zip(grid, runs, strict=True) if _met(pr, m)]
     step = grid[1] - grid[0]
     if ok:
@@ -206,10 +217,11 @@ def _draw_row(i: int) -> np.ndarray:
     return row
 
 
-def _over_draws(job: dict, n: int) -> list[np.ndarray]:
-    """_draw_row for every draw: on the machine's cores (at most WORKERS) by forked
-    processes, which inherit the job; in order, the same whatever the number of
-    workers.  The command's supervisor kills their process group with it (Ctrl-C)."""
+def _on_cores(fn, job: dict, n: int, say: str | None = None) -> list:
+    """[fn(i) for i in range(n)] on the machine's cores (at most WORKERS) by forked
+    processes, which inherit ``job`` (fn reads it from _JOB); in order, the same whatever
+    the number of workers.  The command's supervisor kills their process group with it
+    (Ctrl-C)."""
     import multiprocessing as mp
     import os
 
@@ -218,13 +230,14 @@ def _over_draws(job: dict, n: int) -> list[np.ndarray]:
     workers = min(os.cpu_count() or 1, WORKERS, n)
     try:
         if workers < 2 or "fork" not in mp.get_all_start_methods():
-            return [_draw_row(i) for i in range(n)]
+            return [fn(i) for i in range(n)]
         with mp.get_context("fork").Pool(workers) as pool:
-            rows = []
-            for k, row in enumerate(pool.imap(_draw_row, range(n), chunksize=4)):
-                progress.say(f"campaign: planning, draw {k + 1}/{n}")
-                rows.append(row)
-            return rows
+            out = []
+            for k, row in enumerate(pool.imap(fn, range(n), chunksize=max(1, min(4, n // 8)))):
+                if say:
+                    progress.say(f"{say} {k + 1}/{n}")
+                out.append(row)
+            return out
     finally:
         _JOB.clear()
 
@@ -239,7 +252,7 @@ def probability_curve(c, pr, draws: _Draws, a: float, b: float, points: int):
     grid = np.linspace(a, b, points)
     keys = _judged_keys(pr)
     job = {"c": c, "pr": pr, "draws": draws, "grid": grid, "keys": keys}
-    M = np.array(_over_draws(job, draws.n))
+    M = np.array(_on_cores(_draw_row, job, draws.n, "campaign: planning, draw"))
     fine = np.arange(a, b + FINE_STEP / 2, FINE_STEP)
     share = np.zeros(len(fine))
     for i in range(draws.n):
@@ -279,21 +292,8 @@ def _direct_row(i: int) -> np.ndarray:
 
 def direct_probability(c, pr, draws: _Draws, v: float) -> float:
     """The share of draws that meet at the aimed velocity v, each run at v plus its error."""
-    import multiprocessing as mp
-    import os
-
-    _JOB.clear()
-    _JOB.update({"c": c, "pr": pr, "draws": draws, "v": v})
-    workers = min(os.cpu_count() or 1, WORKERS, draws.n)
-    try:
-        if workers < 2 or "fork" not in mp.get_all_start_methods():
-            met = [_direct_row(i) for i in range(draws.n)]
-        else:
-            with mp.get_context("fork").Pool(workers) as pool:
-                met = pool.map(_direct_row, range(draws.n), chunksize=4)
-    finally:
-        _JOB.clear()
-    return float(np.sum(met)) / draws.n
+    job = {"c": c, "pr": pr, "draws": draws, "v": v}
+    return float(np.sum(_on_cores(_direct_row, job, draws.n))) / draws.n
 
 
 def best_velocity(c, est, batch, T, n, points, seed, pad=None, values=None) -> dict:
