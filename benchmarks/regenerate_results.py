@@ -26,6 +26,7 @@ Runs, through the command line exactly as a user would (user runs without
   python benchmarks/example_campaign.py   (six shots of the synthetic hall, as planned)
   shockopt campaign results/campaign/shots/campaign.yaml --out results/campaign/plan
   python benchmarks/campaign_demo.py --seeds 0 1 2 --out results/campaign/demo.json --docs
+  chromium --headless --screenshot: results/campaign/report-page.png (the campaign's report)
 and renders the first page of results/reference/design/report.pdf to
 results/reference/report-page1.png (poppler's pdftoppm) for the README, whose
 results block it then writes from the summaries (benchmarks/readme_figures.py).
@@ -120,6 +121,20 @@ def campaign() -> None:
     run("campaign", "results/campaign/shots/campaign.yaml", "--out", out)
     demo = ["--seeds", "0", "1", "2", "--out", "results/campaign/demo.json", "--docs"]
     subprocess.run([sys.executable, "benchmarks/campaign_demo.py", *demo], check=True)
+    campaign_page()
+
+
+def campaign_page() -> None:
+    """The campaign's report as a reader sees it: Chromium's screenshot of report.html."""
+    browser = shutil.which("chromium") or shutil.which("chromium-browser")
+    if browser is None:
+        sys.exit("no chromium: install it to render results/campaign/report-page.png")
+    page = Path("results/campaign/plan/report.html").resolve()
+    shot = ["--headless", "--no-sandbox", "--disable-gpu", "--hide-scrollbars"]
+    out = Path("results/campaign/report-page.png").resolve()
+    size = "--window-size=900,2400"
+    cmd = [browser, *shot, size, f"--screenshot={out}", page.as_uri()]
+    subprocess.run(cmd, check=True, capture_output=True)  # its D-Bus complaints are noise
 
 
 #: in the order they build on each other (a later group reads an earlier one's results)

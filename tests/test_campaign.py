@@ -300,3 +300,25 @@ def test_a_shot_the_learned_model_cannot_explain_is_named(three, tmp_path, run_c
         sh["misfit_sentence"] for sh in s["shots"][1:]
     )
     assert "Warning: shot1.csv" in (tmp_path / "c" / "report.html").read_text()
+
+
+@pytest.mark.slow
+def test_the_learned_intervals_hold_on_filtered_coloured_records(tmp_path):
+    """One shot of batch B1, coloured noise (AR(1), phi 0.8) through CFC1000, 8 seeds: the
+    truth's Mahalanobis distances under the learned covariance sum like chi^2 with 3 x 8
+    degrees of freedom (below its 99.9 % point): the intervals are honest, not only on
+    white noise."""
+    from scipy.stats import chi2
+
+    total, dof = 0.0, 0
+    for seed in range(8):
+        h = replace(hall(1, phi=0.8), seed=seed)
+        c = load_campaign(fire(h, tmp_path / f"s{seed}", [14.6]))
+        learned = learn(c, cached=False)
+        u, est = learned.unknowns, learned.final
+        truth = {**h.truth, "pad_stiffness [B1]": h.batches["B1"]}
+        j = [u.names.index(n) for n in truth]
+        d = est.mean[j] - np.array(list(truth.values()))
+        total += float(d @ np.linalg.solve(est.cov[np.ix_(j, j)], d))
+        dof += len(j)
+    assert total <= chi2.ppf(0.999, dof), (total, dof)
