@@ -322,3 +322,23 @@ def test_the_learned_intervals_hold_on_filtered_coloured_records(tmp_path):
         total += float(d @ np.linalg.solve(est.cov[np.ix_(j, j)], d))
         dof += len(j)
     assert total <= chi2.ppf(0.999, dof), (total, dof)
+
+
+@pytest.mark.slow
+def test_the_last_lever_is_a_second_cut_for_the_learned_machine(three):
+    """When no velocity, oil temperature or batch reaches 80 %, the advice designs a
+    second cut of the part (design.recut_of) for the learned machine: its verified verdict
+    said, or, when the solve does not converge, its diagnosis (never a result).  On this
+    part the profile transcription's recut stalls (IPOPT's iterations run out): the
+    advice says so with the iterations."""
+    from shockopt.jobs.campaign_advice import recut_lever
+
+    c = load_campaign(three)
+    lever = recut_lever(c, learn(c).final)
+    assert lever["lever"] == "recut"
+    if "nrmse" in lever:
+        assert "a second cut of the part for the learned machine" in lever["sentence"]
+        assert ("MEETS" in lever["sentence"]) == lever["met"]
+    else:
+        assert not lever["met"] and "could not be designed" in lever["sentence"]
+        assert "iterations" in lever["sentence"], lever

@@ -104,3 +104,55 @@ def _pad_levers(c, est) -> list[dict]:
             )
             out.append({"lever": "pad_batch", "value": other, **r, "sentence": sentence})
     return out
+
+
+def recut_lever(c, est) -> dict:
+    """The last lever: a second cut of the part for the learned machine at the next
+    shot's conditions (``design.recut_of``, the profile transcription, the problem's
+    acceptance), designed and verified; its predicted verdict."""
+    import tempfile
+    from pathlib import Path
+
+    import yaml
+
+    from shockopt.config.schema import load_problem
+    from shockopt.config.textfiles import read_yaml_mapping
+    from shockopt.jobs.campaign import machine_values
+    from shockopt.jobs.design import design
+
+    batch, T = c.spec.next_batch, c.next_temperature
+    problem_path = (c.path.parent / c.spec.problem).resolve()
+    raw = read_yaml_mapping(problem_path, "name, model, ...")
+    model = {**(raw.get("model") or {}), **machine_values(c, est, batch)}
+    if T is not None:
+        model["oil_temperature"] = float(T)
+    target = raw.get("target")
+    if isinstance(target, dict) and "file" in target:
+        target["file"] = str((problem_path.parent / target["file"]).resolve())
+    part = str((c.path.parent / c.spec.part).resolve())
+    raw.update(model=model, name=f"{raw.get('name', 'campaign')}_recut")
+    raw["design"] = {**(raw.get("design") or {}), "recut_of": part}
+    raw["solver"] = {**(raw.get("solver") or {}), "transcription": "profile"}
+    with tempfile.TemporaryDirectory() as tmp:
+        path = Path(tmp) / "recut.yaml"
+        path.write_text(yaml.safe_dump(raw, sort_keys=False))
+        result = design(load_problem(path), baseline=False)
+    if result.verified is None:
+        why = result.message.split(";")[0][:200]
+        sentence = f"a second cut for the learned machine could not be designed ({why})"
+        return {"lever": "recut", "met": False, "sentence": sentence}
+    m = result.verified.metrics
+    verdict = "MEETS" if result.met else "does not meet (" + "; ".join(result.verdict.missed) + ")"
+    where = f" at {T - 273.15:.1f} degC" if T is not None else ""
+    return {
+        "lever": "recut",
+        "met": bool(result.met),
+        "nrmse": float(m["nrmse"]),
+        "peak_error": float(m["peak_error"]),
+        "sentence": (
+            f"a second cut of the part for the learned machine{where} (design.recut_of, "
+            f"designed now): verified nrmse {m['nrmse'] * 100:.2f} %, peak error "
+            f"{m['peak_error'] * 100:+.2f} % at {c.problem.model.impact_velocity:.3g} m/s: "
+            f"{verdict}"
+        ),
+    }

@@ -2,14 +2,16 @@
 probability of meeting (:mod:`shockopt.jobs.campaign_draws`), the probability there run
 directly, the estimate's predicted figures, and, when no velocity reaches P_TARGET, the
 advice (:mod:`shockopt.jobs.campaign_advice`): the oil cooled or warmed to a named
-temperature, the pad batch inspected or another batch mounted, each with its probability.
+temperature, the pad batch inspected or another batch mounted, each with its probability;
+when none of them does, a second cut of the part for the learned machine, designed and
+verified (its predicted verdict).
 """
 
 from __future__ import annotations
 
 from shockopt.config.campaign import Campaign
 from shockopt.jobs.campaign import learn
-from shockopt.jobs.campaign_advice import advise
+from shockopt.jobs.campaign_advice import advise, recut_lever
 from shockopt.jobs.campaign_draws import (
     GRID_POINTS,
     P_TARGET,
@@ -61,10 +63,13 @@ def plan(c: Campaign, learned=None) -> dict:
     if p < P_TARGET:
         out["levers"] = advise(c, learned, out)
         out["advice"] = [lv["sentence"] for lv in out["levers"]]
-        if not out["advice"]:
+        if not out["advice"]:  # the last lever: the part itself, cut again
+            recut = recut_lever(c, learned.final)
+            out["levers"] = [recut]
             out["advice"] = [
                 f"no velocity in {c.velocity_range[0]:g}-{c.velocity_range[1]:g} m/s reaches "
                 f"{P_TARGET:.0%} (best {p:.0%} at {v:.2f} m/s), and neither a cooler or warmer "
-                "oil nor another pad batch does: the part or the machine must change"
+                "oil nor another pad batch does",
+                recut["sentence"],
             ]
     return out
