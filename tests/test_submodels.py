@@ -123,8 +123,9 @@ def test_the_turbulent_drop_is_blasius_far_above_transition(Re_target):
 def test_the_turbulent_gap_is_the_laminar_law_below_transition(Re, n):
     """Below transition the blend adds its leading term r^8 / 8 of the laminar drop and
     no more, r = 0.3164 n Re^(3/4) / (32 (2n+1)) the ratio of Blasius' friction factor to
-    the laminar one (by hand here): under 3e-6 of it at Re 300, whatever the flow
-    index; the Reynolds number on 2 h with the wall viscosity K gamma_w^(n-1)."""
+    the laminar one (by hand here): at most its value at Re 300 and the largest flow index
+    1.5, 3.3e-6 of the laminar drop (r grows with n as n / (2n + 1)); the Reynolds number
+    on 2 h with the wall viscosity K gamma_w^(n-1)."""
     h = 1e-3
     p = _drops(1.0, h, n=n)[2]
     A_p = np.pi * (p["R_c"] ** 2 - p["r_rod"] ** 2)
@@ -140,7 +141,8 @@ def test_the_turbulent_gap_is_the_laminar_law_below_transition(Re, n):
     lam, turb, _ = _drops(q, h, n=n)
     r = 0.3164 * n * Re**0.75 / (32 * (2 * n + 1))
     assert (turb - lam) / lam == pytest.approx(r**8 / 8, rel=0.01, abs=1e-15)
-    assert (turb - lam) / lam < 3e-6
+    r_max = 0.3164 * 1.5 * 300**0.75 / (32 * (2 * 1.5 + 1))
+    assert (turb - lam) / lam <= 1.01 * r_max**8 / 8
 
 
 @settings(max_examples=60, deadline=None)
