@@ -342,3 +342,31 @@ def test_the_last_lever_is_a_second_cut_for_the_learned_machine(three):
     else:
         assert not lever["met"] and "could not be designed" in lever["sentence"]
         assert "iterations" in lever["sentence"], lever
+
+
+def test_ctrl_c_while_planning_on_both_cores_leaves_no_worker(three, tmp_path):
+    """Ctrl-C once the plan's draws run on forked workers: exit 130 within a second, no
+    folder, and no worker left behind."""
+    import select
+    import signal
+    import time
+
+    from test_interrupts import processes_mentioning, start
+
+    out = tmp_path / "c"
+    proc = start("campaign", three, "--out", out)
+    seen, deadline, buf = False, time.monotonic() + 120, ""
+    while not seen and time.monotonic() < deadline and proc.poll() is None:
+        ready, _, _ = select.select([proc.stderr], [], [], 1.0)
+        if ready:
+            line = proc.stderr.readline()
+            buf += line
+            seen = "planning, draw" in line
+    assert seen, buf
+    t0 = time.monotonic()
+    proc.send_signal(signal.SIGINT)
+    _, err = proc.communicate(timeout=10)
+    assert proc.returncode == 130 and time.monotonic() - t0 < 1.0, err
+    assert "Traceback" not in err and not out.exists()
+    time.sleep(0.5)
+    assert processes_mentioning(str(out)) == []
