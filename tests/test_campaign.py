@@ -303,16 +303,17 @@ def test_a_shot_the_learned_model_cannot_explain_is_named(three, tmp_path, run_c
 
 
 @pytest.mark.slow
-def test_the_learned_intervals_hold_on_filtered_coloured_records(tmp_path):
-    """One shot of batch B1, coloured noise (AR(1), phi 0.8) through CFC1000, 8 seeds: the
-    truth's Mahalanobis distances under the learned covariance sum like chi^2 with 3 x 8
-    degrees of freedom (below its 99.9 % point): the intervals are honest, not only on
-    white noise."""
+@pytest.mark.parametrize("phi, filt", [(0.8, "CFC1000"), (0.0, None)], ids=["coloured", "white"])
+def test_the_learned_intervals_hold_on_filtered_coloured_records(tmp_path, phi, filt):
+    """One shot of batch B1, coloured noise (AR(1), phi 0.8) through CFC1000, and white
+    noise unfiltered, 8 seeds each: the truth's Mahalanobis distances under the learned
+    covariance sum like chi^2 with 3 x 8 degrees of freedom (below its 99.9 % point): the
+    intervals are honest on filtered, coloured records and on plain CSV ones."""
     from scipy.stats import chi2
 
     total, dof = 0.0, 0
     for seed in range(8):
-        h = replace(hall(1, phi=0.8), seed=seed)
+        h = replace(hall(1, phi=phi, filter=filt), seed=seed)
         c = load_campaign(fire(h, tmp_path / f"s{seed}", [14.6]))
         learned = learn(c, cached=False)
         u, est = learned.unknowns, learned.final
