@@ -325,3 +325,20 @@ def test_the_allocated_pad_band_holds_at_2000_samples_and_a_half_wider_one_does_
         code, _, err = run_cli("tolerance", p, "--profile", part, "--out", tmp_path / f"x{factor}")
         y = json.loads((tmp_path / f"x{factor}" / "summary.json").read_text())["yield"]
         assert check(y), (factor, y, band)
+
+
+def test_the_machining_tolerance_is_allocated_by_the_same_mechanism(tmp_path, run_cli):
+    """tolerances.allocate: [gap_offset] (the pads bought to +-5 %): the shaft diameter's
+    band (twice the gap offset's) that keeps the lower 95 % yield bound at the floor,
+    said as a diameter tolerance."""
+    pads = {"distribution": "uniform", "rel_half_width": 0.05}
+    path = _allocating(tmp_path, ["gap_offset"], pad_stiffness=pads)
+    part = ROOT / "results" / "robust" / "design" / "profile.csv"
+    code, out, err = run_cli("tolerance", path, "--profile", part, "--out", tmp_path / "t")
+    assert code == 0, err
+    rec = json.loads((tmp_path / "t" / "summary.json").read_text())["allocation"]["gap_offset"]
+    assert rec["met"] and rec["yield_lower95"] >= 0.95, rec
+    assert rec["half_width"] == pytest.approx(1.96 * rec["scale_of_declared"] * 5e-6)
+    line = next(ln for ln in out.splitlines() if "allocation:" in ln)
+    band = f"+-{2 * rec['half_width'] * 1e6:.3g} um"
+    assert f"shaft diameter (the machining tolerance, a uniform gap error) within {band}" in line

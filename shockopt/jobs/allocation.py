@@ -120,7 +120,11 @@ def sentence(key: str, rec: dict) -> str:
     from shockopt.physics.parameters import BY_KEY
 
     p = BY_KEY.get(key)
-    names = {"pad_stiffness": "pad spring rate", "oil_temperature": "oil temperature"}
+    names = {
+        "pad_stiffness": "pad spring rate",
+        "oil_temperature": "oil temperature",
+        "gap_offset": "shaft diameter (the machining tolerance, a uniform gap error)",
+    }
     name = names.get(key, p.label if p else key.replace("_", " "))
     lo = f"yield {rec['yield'] * 100:.1f} %, lower 95 % bound {rec['yield_lower95'] * 100:.1f} %"
     if not rec["met"]:
@@ -138,7 +142,10 @@ def sentence(key: str, rec: dict) -> str:
     elif p is not None:
         nominal = f"{rec['nominal'] * p.factor:.4g} {p.display}"
         band = f"+-{rec['half_width'] * p.factor:.3g} {p.display}"
-    else:  # a machining error (SI metres)
+    elif key == "gap_offset":  # the machining's uniform gap error: the shaft's diameter
+        nominal = "the drawing"
+        band = f"+-{2 * rec['half_width'] * 1e6:.3g} um"
+    else:  # another machining error (SI metres)
         nominal = "the drawing"
         band = f"+-{rec['half_width'] * 1e6:.3g} um"
     normal = " (95 % of the shots; normal)" if rec["distribution"] == "normal" else ""
