@@ -148,6 +148,7 @@ def sentence(key: str, rec: dict) -> str:
     else:  # another machining error (SI metres)
         nominal = "the drawing"
         band = f"+-{rec['half_width'] * 1e6:.3g} um"
-    normal = " (95 % of the shots; normal)" if rec["distribution"] == "normal" else ""
+    of = "parts" if key in GAP_INPUTS else "shots"
+    normal = f" (95 % of the {of}; normal)" if rec["distribution"] == "normal" else ""
     more = " (at least: the search's widest band)" if rec["at_search_end"] else ""
     return f"{name} within {band}{normal} of {nominal}{more}: {lo}"
