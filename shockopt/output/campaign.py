@@ -5,6 +5,7 @@ shot's probability over the velocity range (next_shot.png)."""
 
 from __future__ import annotations
 
+import os
 from pathlib import Path
 
 import numpy as np
@@ -42,7 +43,7 @@ def summary(c, learned, judged, planned, elapsed: dict) -> dict:
     shots = _shots(c, learned, judged)
     return {
         "campaign_file": str(c.path),
-        "problem": str(c.path.parent / c.spec.problem),
+        "problem": os.path.normpath(c.path.parent / c.spec.problem),
         "part": c.spec.part,
         "model": dom.model.describe_submodels(),
         "acceptance": rules(dom.acceptance, None if corridor is None else corridor.describe()),
