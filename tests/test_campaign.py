@@ -284,6 +284,7 @@ def test_the_planner_meets_as_often_as_the_oracle_and_more_than_fixed_or_chart(t
     assert met["planner"] > max(met["fixed"], met["chart"]), met
 
 
+@pytest.mark.slow
 def test_a_shot_the_learned_model_cannot_explain_is_named(three, tmp_path, run_cli):
     """A shot logged with a wrong velocity (18 m/s for 14.5): the terminal and the report
     say that the model does not explain it, by how much against the record's noise."""

@@ -327,6 +327,7 @@ def test_the_allocated_pad_band_holds_at_2000_samples_and_a_half_wider_one_does_
         assert check(y), (factor, y, band)
 
 
+@pytest.mark.slow
 def test_the_machining_tolerance_is_allocated_by_the_same_mechanism(tmp_path, run_cli):
     """tolerances.allocate: [gap_offset] (the pads bought to +-5 %): the shaft diameter's
     band (twice the gap offset's) that keeps the lower 95 % yield bound at the floor,
