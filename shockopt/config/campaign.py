@@ -24,15 +24,14 @@ Every path is relative to the campaign file.  A shot's keys are the shots file's
 from __future__ import annotations
 
 from pathlib import Path
-from typing import Annotated, Any
+from typing import Annotated, ClassVar
 
-from pydantic import Field, ValidationError, field_validator, model_validator
+from pydantic import Field, ValidationError, model_validator
 
 from shockopt.config.fields import Q, Temperature
 from shockopt.config.fields import StrictModel as _Strict
-from shockopt.config.shots import FIT_BOUNDS, MAX_SHOTS, ShotSpec, _read_shot
+from shockopt.config.shots import FIT_BOUNDS, MAX_SHOTS, FitSpec, ShotSpec, _read_shot
 from shockopt.config.textfiles import InputFileError, read_yaml_mapping
-from shockopt.config.units import short, to_si
 
 #: what a campaign fits when its file names nothing: the values a test hall's shots
 #: move most (the oil's consistency, the pad's spring rate and damping)
@@ -51,15 +50,7 @@ class CampaignShot(ShotSpec):
 
 class PadBatch(_Strict):
     pad_stiffness: Q("N/m", gt=0)
-    rel_std: Any = INSPECTED_REL_STD
-
-    @field_validator("rel_std")
-    @classmethod
-    def _rel(cls, v):
-        v = to_si(v, "")
-        if not 0 < v < 1:
-            raise ValueError(f"must be between 0 and 100 %, got {short(v)}")
-        return v
+    rel_std: Q("", gt=0, lt=1) = INSPECTED_REL_STD  # a fraction or a percentage
 
 
 class VelocityRange(_Strict):
@@ -79,62 +70,19 @@ class NextShot(_Strict):
     impact_velocity: VelocityRange | None = None
 
 
-class CampaignSpec(_Strict):
-    problem: str
+class CampaignSpec(FitSpec):
+    FITTABLE: ClassVar[tuple[str, ...]] = tuple(k for k in FIT_BOUNDS if k != "impact_velocity")
+    FIT_REFUSED: ClassVar[str] = (
+        "cannot be learned in a campaign (each shot's impact velocity is measured)"
+    )
+
     part: str
     fit: list[str] = Field(default_factory=lambda: list(DEFAULT_FIT), min_length=1)
-    bounds: dict[str, tuple[Any, Any]] = Field(default_factory=dict)
-    filter: str | None = None
     pad_batches: dict[str, PadBatch] = Field(default_factory=dict)
     shots: list[CampaignShot] = Field(default_factory=list, max_length=MAX_SHOTS)
     next: NextShot = NextShot()
     plan_samples: Annotated[int, Field(ge=8, le=4096)] = 64
     seed: Annotated[int, Field(ge=0)] = 0
-
-    @field_validator("fit")
-    @classmethod
-    def _fit(cls, v):
-        allowed = [k for k in FIT_BOUNDS if k != "impact_velocity"]
-        for key in v:
-            if key not in allowed:
-                raise ValueError(
-                    f"{key}: cannot be learned in a campaign (each shot's impact velocity is "
-                    f"measured); allowed: {', '.join(allowed)}"
-                )
-        if len(set(v)) != len(v):
-            raise ValueError(f"each value once, got {v}")
-        return v
-
-    @field_validator("filter")
-    @classmethod
-    def _filter(cls, v):
-        from shockopt.physics.filters import CLASSES
-
-        if v is not None and v not in CLASSES:
-            raise ValueError(f"must be one of {', '.join(CLASSES)}, got {v!r}")
-        return v
-
-    @model_validator(mode="after")
-    def _bounds(self):
-        from shockopt.physics.parameters import BY_KEY
-
-        out = {}
-        for key, (lo, hi) in self.bounds.items():
-            if key not in self.fit:
-                raise ValueError(f"bounds.{key}: not in fit ({', '.join(self.fit)})")
-            unit = BY_KEY[key].si if key != "consistency" else ""
-            try:
-                lo, hi = to_si(lo, unit), to_si(hi, unit)
-            except ValueError as e:
-                raise ValueError(f"bounds.{key}: {e}") from None
-            if not lo < hi:
-                raise ValueError(f"bounds.{key}: need min < max, got {short(lo)}, {short(hi)}")
-            out[key] = (lo, hi)
-        object.__setattr__(self, "bounds", out)
-        return self
-
-    def bounds_of(self, key: str) -> tuple[float, float]:
-        return self.bounds.get(key, FIT_BOUNDS[key])
 
     def batch_of(self, i: int) -> str:
         return self.shots[i].pad_batch or UNNAMED_BATCH

@@ -28,7 +28,7 @@ the file, the channel and the row.
 from __future__ import annotations
 
 from pathlib import Path
-from typing import Annotated, Any
+from typing import Annotated, Any, ClassVar
 
 import numpy as np
 from pydantic import Field, ValidationError, field_validator, model_validator
@@ -81,22 +81,25 @@ class ShotSpec(_Strict):
         return v
 
 
-class ShotsSpec(_Strict):
+class FitSpec(_Strict):
+    """What the shots files of ``calibrate`` and ``campaign`` share: the problem, the
+    values to fit (``FITTABLE``, else ``FIT_REFUSED`` says why), their bounds (SI after
+    validation) and the records' filter."""
+
+    FITTABLE: ClassVar[tuple[str, ...]] = tuple(FIT_BOUNDS)
+    FIT_REFUSED: ClassVar[str] = "cannot be fitted"
+
     problem: str
     fit: list[str] = Field(min_length=1)
     bounds: dict[str, tuple[Any, Any]] = Field(default_factory=dict)
     filter: str | None = None
-    starts: Annotated[int, Field(ge=1, le=20)] = 3
-    fit_offset: bool = False  # fit each shot's trigger delay (t_offset) too
-    seed: Annotated[int, Field(ge=0)] = 0
-    shots: list[ShotSpec] = Field(min_length=1, max_length=MAX_SHOTS)
 
     @field_validator("fit")
     @classmethod
     def _fit(cls, v):
         for key in v:
-            if key not in FIT_BOUNDS:
-                raise ValueError(f"{key}: cannot be fitted; allowed: {', '.join(FIT_BOUNDS)}")
+            if key not in cls.FITTABLE:
+                raise ValueError(f"{key}: {cls.FIT_REFUSED}; allowed: {', '.join(cls.FITTABLE)}")
         if len(set(v)) != len(v):
             raise ValueError(f"each value once, got {v}")
         return v
@@ -131,6 +134,13 @@ class ShotsSpec(_Strict):
 
     def bounds_of(self, key: str) -> tuple[float, float]:
         return self.bounds.get(key, FIT_BOUNDS[key])
+
+
+class ShotsSpec(FitSpec):
+    starts: Annotated[int, Field(ge=1, le=20)] = 3
+    fit_offset: bool = False  # fit each shot's trigger delay (t_offset) too
+    seed: Annotated[int, Field(ge=0)] = 0
+    shots: list[ShotSpec] = Field(min_length=1, max_length=MAX_SHOTS)
 
 
 class Shot:

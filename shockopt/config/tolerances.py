@@ -139,16 +139,8 @@ class Allocation(_Strict):
     part's yield (its one-sided 95 % lower confidence bound) at or above ``yield``, the
     other inputs at their declared spreads (shockopt.jobs.allocation)."""
 
-    yield_: Annotated[Any, Field(alias="yield")] = 0.95
+    yield_: Annotated[Q("", gt=0, lt=1), Field(alias="yield")] = 0.95  # fraction or %
     inputs: list[str] = Field(min_length=1)
-
-    @field_validator("yield_")
-    @classmethod
-    def _floor(cls, v):
-        v = to_si(v, "")
-        if not 0 < v < 1:
-            raise ValueError(f"must be between 0 and 100 %, got {v:g}")
-        return v
 
 
 class TolerancesSpec(_Strict):

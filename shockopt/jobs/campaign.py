@@ -36,11 +36,10 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from shockopt import progress
-from shockopt.config.campaign import UNNAMED_BATCH, Campaign
+from shockopt.config.campaign import Campaign
 from shockopt.jobs import calibration_statistics as stats
 from shockopt.jobs.calibrate import shot_model
 from shockopt.physics.filters import cfc_filter
-from shockopt.physics.parameters import BY_KEY
 
 #: a Gauss-Newton solve of one update: steps at most
 MAX_EVALUATIONS = 30
@@ -467,10 +466,3 @@ def machine_values(c: Campaign, est: Estimate, batch: str) -> dict:
         if b is None or b == batch:
             out[key] = float(est.mean[j])
     return out
-
-
-def label(key: str) -> str:
-    return BY_KEY[key].label
-
-
-__all__ = ["FitError", "judge_shot", "learn", "machine_values", "unknowns_of", "UNNAMED_BATCH"]

@@ -152,7 +152,7 @@ def _badness(pr, m: dict | None) -> float:
     )
 
 
-def conditions(c: Campaign, est: Estimate, batch: str, T: float | None, values=None):
+def conditions(c: Campaign, est: Estimate, batch: str, T: float | None):
     """The domain problem of the estimate at the next shot's conditions."""
     from shockopt.jobs.campaign import machine_values
 
@@ -160,7 +160,7 @@ def conditions(c: Campaign, est: Estimate, batch: str, T: float | None, values=N
     tol = c.problem.tolerances
     if tol is not None:  # the Monte Carlo's integration tolerances (tolerances.rtol)
         pr = pr.with_simulation(rtol=tol.rtol, atol=tol.atol)
-    changes = machine_values(c, est, batch) if values is None else values
+    changes = machine_values(c, est, batch)
     if T is not None:
         changes["oil_temperature"] = T
     return pr.with_model(**changes)
@@ -296,11 +296,11 @@ def direct_probability(c, pr, draws: _Draws, v: float) -> float:
     return float(np.sum(_on_cores(_direct_row, job, draws.n))) / draws.n
 
 
-def best_velocity(c, est, batch, T, n, points, seed, pad=None, values=None) -> dict:
+def best_velocity(c, est, batch, T, n, points, seed, pad=None) -> dict:
     """The velocity of the highest probability at the conditions (T, batch), with the
     probability curve, the estimate's scan and the draws."""
     lo, hi = c.velocity_range
-    pr = conditions(c, est, batch, T, values)
+    pr = conditions(c, est, batch, T)
     if pad is not None:
         pr = pr.with_model(pad_stiffness=pad)
     a, b, scan = _window(c, pr, lo, hi)

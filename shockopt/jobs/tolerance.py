@@ -147,12 +147,9 @@ def run_tolerance(
     values = draw_samples(problem, spec)
     grammar, problem = problem, problem.to_domain().with_simulation(rtol=spec.rtol, atol=spec.atol)
     keys = list(values)
-    items = [(i, {k: float(values[k][i]) for k in keys}) for i in range(spec.samples)]
     metrics = METRICS + (("corridor_excursion",) if problem.curve.corridor else ())
-    jobs = [
-        (grammar, problem, part, spec, items[j : j + CHUNK], metrics)
-        for j in range(0, len(items), CHUNK)
-    ]
+    run = (grammar, problem, part, spec, metrics)
+    jobs = _sample_jobs(run, values, keys)
     chart = spec.operating_chart
     with dask_client(workers, scheduler) as client:
         # the sensitivities (about 30 runs) and the chart's temperatures as more tasks
@@ -179,7 +176,6 @@ def run_tolerance(
         allocation = None
         if spec.allocate is not None:  # on the same samples (common random numbers)
             accepted = sum(acceptable(spec, r) for chunk in chunks for r in chunk)
-            run = (grammar, problem, part, spec, metrics)
             allocation = allocate(
                 spec, grammar.model, _allocation_runs(client, run, keys, progress), say, accepted
             )
@@ -198,18 +194,24 @@ def _allocation_runs(client, run, keys, progress):
     analysis's cluster (the allocation's searches, shockopt.jobs.allocation)."""
     from shockopt.jobs.executor import map_chunks
 
-    grammar, problem, part, spec, metrics = run
+    spec = run[3]
 
     def evaluate(values) -> int:
-        items = [(i, {k: float(values[k][i]) for k in keys}) for i in range(spec.samples)]
-        jobs = [
-            (grammar, problem, part, spec, items[j : j + CHUNK], metrics)
-            for j in range(0, len(items), CHUNK)
-        ]
-        chunks = map_chunks(client, _run_chunk, jobs, progress)
+        chunks = map_chunks(client, _run_chunk, _sample_jobs(run, values, keys), progress)
         return sum(acceptable(spec, r) for chunk in chunks for r in chunk)
 
     return evaluate
+
+
+def _sample_jobs(run, values: dict, keys) -> list[tuple]:
+    """The chunks of samples of ``values`` (the draw's arrays) as _run_chunk's jobs;
+    ``run``: (grammar, problem, part, spec, metrics)."""
+    grammar, problem, part, spec, metrics = run
+    items = [(i, {k: float(values[k][i]) for k in keys}) for i in range(spec.samples)]
+    return [
+        (grammar, problem, part, spec, items[j : j + CHUNK], metrics)
+        for j in range(0, len(items), CHUNK)
+    ]
 
 
 def failed_by(spec: TolerancesSpec, rows: list[dict]) -> dict[str, int]:

@@ -239,7 +239,7 @@ def check_peak(problem: DesignProblem, vals: dict) -> Check:
         if key in ("oil_column", "bulk_modulus") and problem.model.bulk_modulus is None:
             continue
         today = float(getattr(problem.model, key))
-        v = lever_value(problem.with_model(**changes), key, way, farthest, band, delay)
+        v = lever_value(problem.with_model(**changes), key, farthest, band, delay)
         if v is not None:
             change = abs(v / today - 1.0)
             now = f"model.{key} now {today * f:.4g} {unit}"

@@ -74,7 +74,7 @@ def best_peak_error(problem: DesignProblem, changes: dict | None = None, delay=N
     return float(np.max(sim.F_n[by])) / problem.curve.peak - 1.0
 
 
-def lever_value(problem, key: str, way: str, farthest: float, band: float, delay: float):
+def lever_value(problem, key: str, farthest: float, band: float, delay: float):
     """The value of ``key`` at which the bound reaches -band (None: not within
     ``farthest`` times today's)."""
     today = float(getattr(problem.model, key))
