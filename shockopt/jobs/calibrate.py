@@ -179,7 +179,7 @@ def _residuals(models, spec, theta):
         fitted.append(Y)
         for c, name in enumerate(m.channels):
             meas = m.shot.channels[name]
-            w = np.sqrt(s.weight / len(meas)) / max(np.max(np.abs(meas)), 1e-30)
+            w = channel_weight(meas, s.weight)
             rs.append(w * (Y[:, c] - meas))
             block = np.zeros((len(meas), k + S * spec.fit_offset))
             block[:, :k] = w * dY[:, c, :]
@@ -187,6 +187,12 @@ def _residuals(models, spec, theta):
                 block[:, k + i] = w * dT[:, c]
             Js.append(block)
     return np.concatenate(rs), np.vstack(Js), fitted
+
+
+def channel_weight(meas: np.ndarray, weight: float = 1.0) -> float:
+    """A channel's residual weight: sqrt(weight / samples) / its measured peak, so that
+    its weighted sum of squares is its nrmse^2 (times the shot's ``weight``)."""
+    return float(np.sqrt(weight / len(meas)) / max(np.max(np.abs(meas)), 1e-30))
 
 
 def _starts(spec, x0: np.ndarray, lo: np.ndarray, hi: np.ndarray) -> list[np.ndarray]:
@@ -244,7 +250,7 @@ def _blocks(models, spec, values) -> list[Block]:
         Y, _, _ = m.evaluate(values[:k], offset, filtered=False)
         for c, name in enumerate(m.channels):
             meas, raw = m.shot.channels[name], m.shot.raw[name]
-            w = np.sqrt(s.weight / len(meas)) / max(np.max(np.abs(meas)), 1e-30)
+            w = channel_weight(meas, s.weight)
             rows = slice(row, row + len(meas))
             residual = w * (Y[:, c] - raw)
             out.append(

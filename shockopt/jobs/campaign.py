@@ -38,7 +38,7 @@ import numpy as np
 from shockopt import progress
 from shockopt.config.campaign import Campaign
 from shockopt.jobs import calibration_statistics as stats
-from shockopt.jobs.calibrate import shot_model
+from shockopt.jobs.calibrate import channel_weight, shot_model
 from shockopt.physics.filters import cfc_filter
 
 #: a Gauss-Newton solve of one update: steps at most
@@ -209,10 +209,10 @@ class _ShotTerm:
         self._full, self._last, self._J, self.jacobian = self.model.function, {}, None, True
         self.model.function = self._call
         self.S = unknowns.of_shot(campaign.spec.fit, campaign.spec.batch_of(i))
+        # the calibration's normalization; the noise weight lam then sets each channel's
+        # share (a shot's ``weight`` would cancel in lam: the campaign does not read it)
         self.weights = {
-            n: 1.0 / np.sqrt(len(v)) / max(np.max(np.abs(v)), 1e-30)
-            for n, v in shot.channels.items()
-            if n in self.model.channels
+            n: channel_weight(v) for n, v in shot.channels.items() if n in self.model.channels
         }
         self.lam = {n: _first_noise_weight(shot, n, w) for n, w in self.weights.items()}
         self.evaluations = 0
