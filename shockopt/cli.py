@@ -271,9 +271,29 @@ def _print_design(r, where: Path) -> int:
     _land_warning(ver.trajectory.summary.get("stroke_end_land"))
     model = r.problem.model.describe_submodels()
     _print_adequacy(ver.trajectory.summary.get("adequacy"), f"on the verified run, {model}")
-    allowed = r.status == "converged"
+    return _verdict_code(r)
+
+
+def _verdict_code(r) -> int:
+    """The limits' verdict, then the criteria's; a design that does not meet names the
+    two machine values whose 1 % helps the missed criterion most (the design's
+    sensitivities, summary.json ``what_would_help``), on stderr after the verdict."""
+    from shockopt.optimal.design_sensitivity import help_line
+
+    ver, allowed = r.verified, r.status == "converged"
     code = limits_verdict(ver.limit_violations, allowed, "not accepted, written to <out>-failed")
-    return code if code != EXIT_OK else criteria_verdict(r.verdict, bool(ver.limit_violations))
+    if code != EXIT_OK:
+        return code
+    code = criteria_verdict(r.verdict, bool(ver.limit_violations))
+    helps = r.summary().get("what_would_help") if code == EXIT_NOT_MET else None
+    if helps and helps["rows"]:
+        lines = "; ".join(help_line(row) for row in helps["rows"][:2])
+        print(
+            f"would help the {helps['criterion']} most (the design's sensitivities, linear): "
+            f"{lines}",
+            file=sys.stderr,
+        )
+    return code
 
 
 def criteria_verdict(verdict, limits_allowed: bool = False) -> int:

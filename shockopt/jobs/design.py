@@ -24,6 +24,7 @@ folder (a result that is not a design goes to ``<folder>-failed``) and
 
 from __future__ import annotations
 
+import functools
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -163,6 +164,18 @@ class DesignResult:
     @property
     def ok(self) -> bool:
         return self.status == "converged"
+
+    @functools.cached_property
+    def sensitivities(self) -> dict | None:
+        """How the optimal nrmse and peak error move per 1 % of each machine value the
+        design holds fixed (:func:`shockopt.optimal.design_sensitivity.design_sensitivities`,
+        from the solved NLP, not from re-designs); None for a design without one
+        collocation solution (the reverse method, scenarios, a failed solve)."""
+        if self.method != "optimal" or self.ocp is None or self.verified is None:
+            return None
+        from shockopt.optimal.design_sensitivity import design_sensitivities
+
+        return design_sensitivities(self.problem, self.ocp)
 
     @property
     def profile(self) -> Profile | None:

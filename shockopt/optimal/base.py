@@ -131,6 +131,9 @@ class OcpResult:
     mesh: np.ndarray | None = None  # the time transcription's interval bounds, t / T
     # where the solve stopped, for ``solve(..., warm=)`` (transcriptions that can go on)
     warm: dict | None = field(default=None, repr=False)
+    # the NLP it solved, as the design's sensitivities rebuild it (optimal/design_sensitivity):
+    # its mesh (None: equal intervals) and intervals, aim, row bounds, taper factor
+    nlp_state: dict | None = field(default=None, repr=False)
 
     # the candidate's verification as the policy and the reports read it (None: none)
     @property

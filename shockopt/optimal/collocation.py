@@ -432,6 +432,14 @@ class TimeCollocation(Transcription):
             params={name: float(f.bound(name, P[i])) for i, name in enumerate(f.free)},
             param_vector=pvec,
             warm=warm_state(sol, st),
+            nlp_state={
+                "mesh": self._own_mesh(),
+                "intervals": self.N,
+                "aim": self.aimed,
+                "lbg": self.lbg.copy(),
+                "ubg": self.ubg.copy(),
+                "taper_factor": self.taper_factor,
+            },
         )
 
 

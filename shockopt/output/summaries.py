@@ -140,6 +140,9 @@ def _optimal(r) -> dict:
         # points: {factors: {pressure | gap_rate | stroke | recoil_travel: x}, ended}
         **solve,
         "free_parameters": {free_key(k): v for k, v in res.params.items()},
+        # per machine value held fixed: the optimal nrmse's and peak error's change
+        # (fractions) per 1 % of it and per unit of its report unit (optimal/design_sensitivity)
+        **_sensitivities(r),
         "predicted": predicted_metrics(p, res),
         **_verified(r),
         "predicted_vs_verified_nrmse": predicted_vs_verified(p, res, r.verified),
@@ -156,6 +159,20 @@ def _optimal(r) -> dict:
         "max_constraint_violation": res.violations[0][1] if res.violations else 0.0,
         **_scenarios(r),
     }
+
+
+def _sensitivities(r) -> dict:
+    """design_sensitivities and what_would_help (ranked on the criterion the verified
+    part misses most), when the design has them."""
+    from shockopt.optimal.design_sensitivity import what_helps
+    from shockopt.output.record import acceptance_of
+
+    sens = r.sensitivities
+    if sens is None:
+        return {}
+    acc = acceptance_of(r.problem)
+    helps = what_helps(sens, r.verified.metrics, acc)
+    return {"design_sensitivities": sens, "what_would_help": helps}
 
 
 def _scenarios(r) -> dict:
