@@ -112,6 +112,19 @@ def test_a_free_column_designs_a_part_and_a_column_that_meet(tmp_path, run_cli):
         f"free parameter oil_column = {L * 1e3:.6g} mm"
         in (tmp_path / "d" / "report.md").read_text()
     )
+    # report.html's free-parameter table: the column, its bounds and which one is active
+    html = (tmp_path / "d" / "report.html").read_text()
+    table = html[html.index('id="free-parameters"') :]
+    row = table[table.index("<td>oil column at stroke 0</td>") :].split("</tr>")[0]
+    cells = re.findall(r"<td>([^<]*)</td>", row)
+    bound = s["free_parameter_bounds"]["oil_column"]["at"]
+    assert cells == [
+        "oil column at stroke 0",
+        f"{L * 1e3:.6g} mm",
+        "40 mm",
+        "120 mm",
+        bound or "none",
+    ]
     raw["model"]["oil_column"] = L
     raw["design"].pop("free")
     raw["design"]["stroke_limit"] = L - 0.005  # the chamber of that column (the model's rule)

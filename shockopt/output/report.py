@@ -8,7 +8,7 @@ from shockopt.config.transcription_kinds import kind_of
 from shockopt.domain.problem import DesignProblem
 from shockopt.optimal.backoff import describe
 from shockopt.optimal.transcriptions import transcription_class
-from shockopt.output.summaries import submodel_keys
+from shockopt.output.summaries import free_parameter_rows, submodel_keys
 from shockopt.physics.model import stroke
 from shockopt.physics.parameters import PARAMETERS, display
 from shockopt.quantities import BY_KEY as LIMIT_QUANTITIES
@@ -181,19 +181,13 @@ def active_constraints(problem, res) -> str:
         ("pad force at zero (about to lift off)", np.mean(res.F_n <= 1e-4 * problem.curve.peak)),
     ]
     lines = [f"- {name}: {frac * 100:.1f} % of the grid" for name, frac in items if frac > 0]
-    for name, b in d.free.items():
-        v = res.params[name]
-        tol = 1e-3 * (b.max - b.min)
-        where = "inside its bounds"
-        if v <= b.min + tol:
-            where = "at its lower bound"
-        elif v >= b.max - tol:
-            where = "at its upper bound"
+    for name, row in free_parameter_rows(problem, res.params).items():
+        where = f"at its {row['at']} bound" if row["at"] else "inside its bounds"
         if name in d.per_shot:
             where += " (the nominal scenario's; every shot's is in the scenario table)"
         lines.append(
-            f"- free parameter {name} = {display(name, v)}: {where} "
-            f"[{display(name, b.min)}, {display(name, b.max)}]"
+            f"- free parameter {name} = {display(name, row['value'])}: {where} "
+            f"[{display(name, row['min'])}, {display(name, row['max'])}]"
         )
     return "\n".join(lines) or "- none"
 
@@ -255,12 +249,19 @@ def report_for(r, summary: dict | None = None) -> str:
         "problem": describe_problem(p),
         "pad": pad_assumption(p),
         "transcription": transcription_text(p),
-        "free": [f"{k} = {display(k, v)}" for k, v in res.params.items()],
+        "free": [_free_line(k, row) for k, row in free_parameter_rows(p, res.params).items()],
         "mismatch": mismatch_analysis(p, sim.t, sim.F_n),
         "active": active_constraints(p, res),
         "rise": rise_limit_note(p, res.params, sim.t, sim.F_n),
     }
     return _render_report("report.md", s=summary, p=p, text=text)
+
+
+def _free_line(key: str, row: dict) -> str:
+    """'pad_stiffness = 494.8 MN/m in [100 MN/m, 3000 MN/m]: inside its bounds'."""
+    where = f"at its {row['at']} bound" if row["at"] else "inside its bounds"
+    bounds = f"[{display(key, row['min'])}, {display(key, row['max'])}]"
+    return f"{key} = {display(key, row['value'])} in {bounds}: {where}"
 
 
 def _render_report(template: str, /, **context) -> str:

@@ -140,6 +140,8 @@ def _optimal(r) -> dict:
         # points: {factors: {pressure | gap_rate | stroke | recoil_travel: x}, ended}
         **solve,
         "free_parameters": {free_key(k): v for k, v in res.params.items()},
+        # each with its bounds (SI) and which it is at (lower | upper | null)
+        "free_parameter_bounds": free_parameter_rows(p, res.params),
         # per machine value held fixed: the optimal nrmse's and peak error's change
         # (fractions) per 1 % of it and per unit of its report unit (optimal/design_sensitivity)
         **_sensitivities(r),
@@ -159,6 +161,17 @@ def _optimal(r) -> dict:
         "max_constraint_violation": res.violations[0][1] if res.violations else 0.0,
         **_scenarios(r),
     }
+
+
+def free_parameter_rows(problem, params: dict) -> dict:
+    """Per free parameter (``design.free``): its chosen value, its bounds (SI) and which
+    bound it is at (``lower`` | ``upper`` | None), within 1e-3 of the bounds' span."""
+    rows = {}
+    for name, b in problem.design.free.items():
+        v, tol = params[name], 1e-3 * (b.max - b.min)
+        at = "lower" if v <= b.min + tol else ("upper" if v >= b.max - tol else None)
+        rows[name] = {"value": v, "min": b.min, "max": b.max, "at": at}
+    return rows
 
 
 def _sensitivities(r) -> dict:
