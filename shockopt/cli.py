@@ -238,7 +238,13 @@ def _print_design(r, where: Path) -> int:
             print(f"fallback: {r.log.fallback}")
         if r.log.explored:
             print(f"another start: {r.log.explored}")
-        if r.log.aim:
+        if r.log.aim and not r.log.aim.solved:
+            a = r.log.aim
+            print(
+                f"not aimed at the acceptance: peak error {a.peak_before * 100:+.2f} % outside "
+                f"+-{a.band * 100:.3g} %: {a.ended}"
+            )
+        elif r.log.aim:
             a = r.log.aim
             after = "" if a.peak_after is None else f" -> {a.peak_after * 100:+.2f} %"
             kept = "kept" if a.kept else "not kept"

@@ -277,6 +277,39 @@ def test_the_machine_problem_designs_and_verifies_with_both_effects():
     assert abs(_resimulated_nrmse(problem, r) - v) < 2e-3
     a = r.verified.trajectory.summary["adequacy"]
     assert not any("kinetic pressure" in w or "time constant" in w for w in a["warnings"])
+    _the_unreachable_aim_is_not_solved(r)
+
+
+def _the_unreachable_aim_is_not_solved(r):
+    """machine.yaml's part is 18.6 % low against the aimed +-9 %, and the machine's peak
+    bound is -16.1 %: the aim is recognized before a solve (it ran 100 iterations, 4.2 s
+    of the 5.5 s solve, and failed).  The same part under a band the bound allows, or
+    with a pad the design may stiffen, is aimed: the rule does not cost a band that may
+    hold."""
+    from shockopt.optimal.passes import AcceptanceAim
+    from shockopt.optimal.policy import SolvePolicy
+    from shockopt.optimal.transcriptions import transcribe
+
+    aim = r.log.aim
+    assert aim is not None and not aim.solved and not aim.kept
+    assert "-16.1 %" in aim.ended and "gap at its minimum" in aim.ended
+    assert all(st.phase != "aimed" for st in r.log.stages)
+    pass_ = AcceptanceAim(SolvePolicy.of(r.problem.solver))
+
+    def reason(problem):
+        tr = transcribe(problem).on_mesh(r.ocp.mesh)
+        assert pass_.applies(tr, r.ocp)
+        return pass_.unreachable(tr, r.ocp)
+
+    assert reason(r.problem) is not None
+    from dataclasses import replace
+
+    from shockopt.domain.settings import Bounds
+
+    wide = replace(r.problem, acceptance={**r.problem.acceptance, "peak_error": 0.2})
+    assert reason(wide) is None  # the band less its margin, +-18 %: the bound reaches it
+    free = r.problem.with_design(free={"pad_stiffness": Bounds(5e8, 3e9)})
+    assert reason(free) is None  # a 3000 MN/m pad reaches the band
 
 
 @pytest.mark.slow

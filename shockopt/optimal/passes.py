@@ -142,11 +142,34 @@ class AcceptanceAim(_Pass):
             and nrmse <= bound
         )
 
+    def unreachable(self, tr: Transcription, res: OcpResult) -> str | None:
+        """Why the aimed band cannot hold, before a solve: a peak below the band that the
+        machine's own bound (:func:`~shockopt.optimal.peak_bound.highest_peak_error`, the
+        gap at its minimum, every free value at its most favourable bound) keeps below it
+        too.  machine.yaml: bound -16.1 % against -9 %; its aim ran 100 iterations, 4.2 s
+        of the design's 5.5 s of solve, and failed.  None: the band may hold."""
+        from shockopt.optimal.peak_bound import highest_peak_error
+
+        band = tr.formulation.aimed_bounds()["peak_error"]
+        if res.verified_peak_error >= -band:
+            return None
+        best = highest_peak_error(tr.formulation.problem)
+        if best is None or best >= -band:
+            return None
+        return (
+            f"the machine as modelled peaks at most {best * 100:+.1f} % with the "
+            "gap at its minimum (shockopt check's peak: line)"
+        )
+
     def run(self, run: Run, tr, res: OcpResult):
         log, name = run.log, run.step
         if not self.applies(tr, res):
             return tr, res
         bounds, before = self.aim_of(tr, res), res.verified_peak_error
+        why = self.unreachable(tr, res)
+        if why is not None:
+            log.aim = AimLog(bounds["peak_error"], before, None, False, why, solved=False)
+            return tr, res
         tra, band = tr.aiming(bounds), bounds["peak_error"] * 100
         at = At(
             f"{name}, the peak held within +-{band:.3g} % ({tra.N} intervals)",

@@ -90,3 +90,33 @@ def lever_value(problem, key: str, farthest: float, band: float, delay: float):
         mid = 0.5 * (inside + outside)
         inside, outside = (mid, outside) if reaches(mid) else (inside, mid)
     return inside
+
+
+#: the bound of each value a design may free at which the machine's peak is highest:
+#: the fastest impact, the stiffest and most damped pad, the stiffest and shortest column
+#: (monotone in the bound simulation; the moving mass is not, and is not in it)
+HIGHEST_PEAK_AT = {
+    "impact_velocity": "max",
+    "pad_stiffness": "max",
+    "pad_damping": "max",
+    "bulk_modulus": "max",
+    "oil_column": "min",
+    "land_length": "max",
+}
+
+
+def highest_peak_error(problem: DesignProblem) -> float | None:
+    """The bound simulation's peak error with every free value at the bound that raises
+    the peak most (:data:`HIGHEST_PEAK_AT`): no part of the design, whatever it chooses,
+    peaks higher by the latest time the acceptance lets it.  None when a free value's
+    direction is not known (the moving mass) or the simulation fails."""
+    from shockopt.simulation.simulate import SimulationError
+
+    free = problem.design.free
+    if any(k not in HIGHEST_PEAK_AT for k in free):
+        return None
+    changes = {k: b.max if HIGHEST_PEAK_AT[k] == "max" else b.min for k, b in free.items()}
+    try:
+        return best_peak_error(problem, changes)
+    except SimulationError:
+        return None

@@ -77,6 +77,7 @@ class AimLog:
     peak_after: float | None
     kept: bool
     ended: str
+    solved: bool = True  # False: recognized as unreachable before a solve (``ended`` why)
 
 
 @dataclass(frozen=True)
