@@ -238,20 +238,8 @@ def _print_design(r, where: Path) -> int:
             print(f"fallback: {r.log.fallback}")
         if r.log.explored:
             print(f"another start: {r.log.explored}")
-        if r.log.aim and not r.log.aim.solved:
-            a = r.log.aim
-            print(
-                f"not aimed at the acceptance: peak error {a.peak_before * 100:+.2f} % outside "
-                f"+-{a.band * 100:.3g} %: {a.ended}"
-            )
-        elif r.log.aim:
-            a = r.log.aim
-            after = "" if a.peak_after is None else f" -> {a.peak_after * 100:+.2f} %"
-            kept = "kept" if a.kept else "not kept"
-            print(
-                f"aimed at the acceptance: peak error {a.peak_before * 100:+.2f} %{after} "
-                f"(band +-{a.band * 100:.3g} %), {kept}: {a.ended}"
-            )
+        if r.log.aim:
+            _print_aim(r.log.aim)
         from shockopt.output.summaries import end_condition
 
         end = end_condition(r.problem, res, ver)
@@ -278,6 +266,22 @@ def _print_design(r, where: Path) -> int:
     model = r.problem.model.describe_submodels()
     _print_adequacy(ver.trajectory.summary.get("adequacy"), f"on the verified run, {model}")
     return _verdict_code(r)
+
+
+def _print_aim(a) -> None:
+    """How the acceptance aim ended (or why it was not solved)."""
+    if not a.solved:
+        print(
+            f"not aimed at the acceptance: peak error {a.peak_before * 100:+.2f} % outside "
+            f"+-{a.band * 100:.3g} %: {a.ended}"
+        )
+        return
+    after = "" if a.peak_after is None else f" -> {a.peak_after * 100:+.2f} %"
+    kept = "kept" if a.kept else "not kept"
+    print(
+        f"aimed at the acceptance: peak error {a.peak_before * 100:+.2f} %{after} "
+        f"(band +-{a.band * 100:.3g} %), {kept}: {a.ended}"
+    )
 
 
 def _verdict_code(r) -> int:

@@ -392,19 +392,21 @@ def _tight(backoff_passes: int) -> Problem:
 
 
 def test_a_part_above_a_path_limit_between_the_points_is_backed_off_until_it_holds():
-    """The collocation holds 150 MPa and 5 mm/ms at its points; its part, as machined
-    (linear between the points) and judged on the continuous run, goes above both
-    between them: at 40 intervals the gap rate by 29 % (the piston meets a chord at the
-    speed it had at its start, where the speed falls steeply).  Solved again with each
-    limit scaled, warm, the part holds both with no tolerance.  The first pass scales by
-    limit / verified value; the next ones on the secant through the passes (the gap rate
-    went 5.17 -> 5.04 -> 5.006 mm/ms over three proportional passes and stayed 0.12 %
-    above; on the secant it holds after three).  The fit moves by 0.06 point: the gap
-    rate backed off to 0.74 of its limit at the points."""
+    """The collocation holds 150 MPa and 5 mm/ms at its points; its part, as machined (linear
+    between the points) and judged on the continuous run, goes above both between them:
+    at 40 intervals the pressure by 0.14 % and the gap rate by 4 % (the piston meets a
+    chord at the speed it had at its start, where the speed falls steeply; 29 % with the
+    1 nm stations of before, whose last micrometre kept a step). Solved again with each
+    limit scaled, warm, the part holds both with no tolerance. The first pass scales by
+    limit / verified value; the next ones, where needed, on the secant through the passes
+    (the gap rate once went 5.17 -> 5.04 -> 5.006 mm/ms over three proportional passes
+    and stayed 0.12 % above; on the secant it held after three); here one pass holds
+    both. The fit moves by 0.008 point: the gap rate backed off to 0.96 of its limit at
+    the points (0.06 point and 0.74 with the 1 nm stations)."""
     plain, backed = design(_tight(0), baseline=False), design(_tight(3), baseline=False)
     rows = plain.verified.trajectory.summary["limits"]
     peak, rate = rows["chamber_pressure"]["value"], rows["gap_rate"]["value"]
-    assert plain.status == "limit_violated" and peak > 150e6 and rate > 1.25 * 5.0
+    assert plain.status == "limit_violated" and peak > 150e6 and rate > 1.03 * 5.0
     assert backed.status == "converged" and backed.verified.limit_violations == []
     assert backed.verified.trajectory.summary["limits"]["chamber_pressure"]["value"] <= 150e6
     assert backed.verified.trajectory.summary["limits"]["gap_rate"]["value"] <= 5.0

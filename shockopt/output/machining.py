@@ -14,8 +14,9 @@ from __future__ import annotations
 import numpy as np
 
 from shockopt.physics.model import shaft_diameter
+from shockopt.physics.shaft import SHOP
 
-STATION, SHOP = 1e-3, 1e-6  # [m]
+STATION = 1e-3  # [m]
 HEADER = ("station s [mm]", "gap h [mm]", "diameter d [mm]", "tolerance on d [mm]", "note")
 
 

@@ -2,8 +2,15 @@
 
 A designed gap history is turned into a part by :func:`machined_profile`:
 
-- the stroke starts at exactly 0 (the land entry) and rises strictly (points
-  closer than ``MIN_STEP`` are merged: the shaft cannot be machined finer);
+- the stroke starts at exactly 0 (the land entry) and rises strictly: points closer
+  than ``MIN_STEP``, the shop's precision, are merged into the first of them (the shaft
+  cannot be machined finer).  Where the stroke has all but stopped (the end of the
+  event, V -> 0) a designed h(t) may still move, which along the stroke is a step: at
+  1 nm stations a part kept tapers of 1900 mm/mm in its last micrometre, its verified run
+  crossed them at 28.9 mm/ms against a 5 mm/ms gap-rate limit, and the back-off held the
+  whole event's gap rate at 17 % of its limit (an untuned breech target with the taper
+  limit lifted: 10.54 % instead of 9.98 % at 1 um; the reference part's nrmse moved by
+  7e-9);
 - **completion rule**: beyond the deepest stroke the nominal event reaches, the
   shaft continues at the gap reached there, a cylindrical land, up to the
   stroke limit.  That part is not exercised by the nominal event; the report
@@ -20,7 +27,10 @@ import numpy as np
 
 from shockopt.physics.model import shaft_diameter
 
-MIN_STEP = 1e-9  # [m]: merge points closer than 1 nm (the stroke barely moves at first)
+#: the shop's precision [m]: the machining table's stations, gaps and diameters, and the
+#: closest stations a part keeps (``MIN_STEP``)
+SHOP = 1e-6
+MIN_STEP = SHOP
 
 
 @dataclass(frozen=True)
