@@ -117,20 +117,20 @@ def test_the_shipped_codesign_holds_the_gap_rate_limit():
 
 @pytest.mark.parametrize("step", [5e-6, 2e-5, 1e-4])
 def test_the_reverse_part_locks_on_its_land_at_every_output_step(step):
-    """The reverse method's part: the piston meets its 0.2 mm land at about 1.4 m/s and
-    the damper locks for about 2 us.  On 20 us samples that read 91 MPa, 'ok'; on the
-    continuous run it is 4.38 GPa (1 ns sub-samples of the lock: 4.381 GPa),
-    the same at every step to 1e-3 (the lock's peak is as exact as the stiff
-    integration through it: the runs differ by 4e-4), and the report names the land
-    that locks."""
+    """The reverse method's part: the piston meets its 0.46 mm land and the damper locks
+    for about 2 us.  On 20 us samples that read 266 MPa; on the continuous run it is
+    429 MPa, the same at every step to 1e-3 (the lock's peak is as exact as the stiff
+    integration through it: the runs differ by 3e-4), and the report names the land
+    that locks.  (With the 1 nm stations of before, the part's last micrometre kept a
+    steeper step into a 0.2 mm land: 4.38 GPa.)"""
     problem, gap = shipped("results/reference/reverse", "problems/reference.yaml")
     sim = simulate(with_step(problem, step), gap)
     rows = sim.summary["limits"]
-    assert rows["chamber_pressure"]["value"] == pytest.approx(4.3817e9, rel=1e-3)
+    assert rows["chamber_pressure"]["value"] == pytest.approx(429.25e6, rel=1e-3)
     assert not rows["chamber_pressure"]["ok"]
-    assert rows["gap_rate"]["value"] > 300.0  # m/s = mm/ms; 50.6 on 20 us samples
+    assert rows["gap_rate"]["value"] > 200.0  # m/s = mm/ms; 48.5 on 20 us samples
     land = sim.summary["stroke_end_land"]
-    assert land["locks"] and land["gap_m"] == pytest.approx(2e-4)
+    assert land["locks"] and land["gap_m"] == pytest.approx(4.637e-4, rel=1e-3)
     assert land["arrival_pressure_Pa"] > problem.design.pressure_limit
 
 

@@ -68,12 +68,15 @@ def test_heating_lowers_the_consistency_by_the_oils_walther_law():
 
 
 def test_heating_off_or_without_heat_is_the_unheated_model():
-    """Heating off is today's model: the shipped reference summary's verified nrmse to
-    1e-9; heating on with a heat capacity 1e9 times larger is the same run to 1e-6;
-    heating on as given is a different run (the consistency falls)."""
+    """Heating off is today's model: the shipped reference summary's verified nrmse, to
+    what profile.csv's 9 significant digits keep of the part (a station at s moves by up
+    to 5e-10 s, times the taper, at most 0.5 mm/mm, a gap error of up to 2.5e-8 of a 1 mm
+    gap, about 7e-8 in force at h^-(2n+1): measured 7.6e-9 of nrmse, so 5e-8); heating on
+    with a heat capacity 1e9 times larger is the same run to 1e-6; heating on as given
+    is a different run (the consistency falls)."""
     shipped = json.loads((ROOT / "results/reference/design/summary.json").read_text())
     _, off = _run()
-    assert off.metrics["nrmse"] == pytest.approx(shipped["verified"]["nrmse"], abs=1e-9)
+    assert off.metrics["nrmse"] == pytest.approx(shipped["verified"]["nrmse"], abs=5e-8)
     _, cold = _run(heating=True, oil_specific_heat=1.9e12)
     assert cold.metrics["nrmse"] == pytest.approx(off.metrics["nrmse"], rel=1e-6)
     _, hot = _run(heating=True)

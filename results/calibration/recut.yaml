@@ -8,16 +8,16 @@ description: machine with consistency, flow_index, pad_stiffness, pad_damping, k
 design:
   recut_of: ../reference/design/profile.csv
 model:
-  bulk_modulus: 1900565665.7033367
+  bulk_modulus: 1900574172.1270938
   bulk_modulus_slope: 7
-  consistency: 0.5815644771027338
-  flow_index: 0.882405034444168
-  kinetic_loss: 1.2002511099175304
+  consistency: 0.581028190658566
+  flow_index: 0.8824747813021449
+  kinetic_loss: 1.2002292619639785
   oil_column: 120 mm
   oil_density: 870 kg/m^3
   oil_specific_heat: 1.9 kJ/(kg*K)
-  pad_damping: 15051.043940434989
-  pad_stiffness: 560003174.3933637
+  pad_damping: 15050.23934576878
+  pad_stiffness: 560001340.4436108
 name: recut
 solver:
   transcription: profile

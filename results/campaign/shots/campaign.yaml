@@ -30,7 +30,7 @@ shots:
   oil_temperature: 311.158 K
   pad_batch: B2
 - file: shot6.csv
-  impact_velocity: 15.0707 m/s
+  impact_velocity: 15.1398 m/s
   oil_temperature: 313.681 K
   pad_batch: B2
 next:
