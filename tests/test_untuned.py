@@ -57,12 +57,12 @@ KNOWN = json.loads((BENCHMARKS / "untuned_best_known.json").read_text())
 END_RANK = "a better-fitting candidate that misses the end condition ranks behind"
 BEHIND = {
     "untuned_half_sine_1": f"{END_RANK} (10.84 %); without that rank still 0.38 over",
-    "untuned_half_sine_3": "not diagnosed",
+    "untuned_half_sine_3": "the back-off: 26.79 % before it, the gap rate at 0.37 after",
     "untuned_terminal_peak_sawtooth_1": "the back-off: 25.20 % before, 25.88 % after it",
-    "untuned_terminal_peak_sawtooth_2": "not diagnosed",
+    "untuned_terminal_peak_sawtooth_2": "the back-off: 28.80 % before, 29.32 % after it",
     "untuned_terminal_peak_sawtooth_3": f"{END_RANK} (24.78 %); without that rank 0.07 over",
-    "untuned_terminal_peak_sawtooth_4": "not diagnosed",
-    "untuned_trapezoid_3": "not diagnosed",
+    "untuned_terminal_peak_sawtooth_4": "the back-off: 24.11 % before, 25.39 % after it",
+    "untuned_trapezoid_3": "the back-off: 12.64 % before, 13.12 % after it",
 }
 #: the problems where no start of the plain Opti's held every limit: no best-known
 KNOWN_FILES = [f for f in FILES if KNOWN["problems"][f.stem]["best_nrmse"] is not None]
