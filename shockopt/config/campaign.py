@@ -26,12 +26,19 @@ from __future__ import annotations
 from pathlib import Path
 from typing import Annotated, ClassVar
 
-from pydantic import Field, ValidationError, model_validator
+from pydantic import Field, model_validator
 
 from shockopt.config.fields import Q, Temperature
 from shockopt.config.fields import StrictModel as _Strict
-from shockopt.config.shots import FIT_BOUNDS, MAX_SHOTS, FitSpec, ShotSpec, _read_shot
-from shockopt.config.textfiles import InputFileError, read_yaml_mapping
+from shockopt.config.shots import (
+    FIT_BOUNDS,
+    MAX_SHOTS,
+    FitSpec,
+    ShotSpec,
+    _read_shot,
+    read_fit_file,
+)
+from shockopt.config.textfiles import InputFileError
 
 #: what a campaign fits when its file names nothing: the values a test hall's shots
 #: move most (the oil's consistency, the pad's spring rate and damping)
@@ -136,25 +143,11 @@ def load_campaign(path: str | Path) -> Campaign:
     """A campaign file read: every shot and the part read and checked.  Bad input raises
     :class:`~shockopt.config.schema.ProblemError` naming the file, the key path or the
     channel and row, and what is allowed."""
-    from shockopt.config.schema import ProblemError, format_error, load_problem
+    from shockopt.config.schema import ProblemError
 
     path = Path(path)
-    raw = read_yaml_mapping(path, "problem, part, shots, next")
-    raw.pop("name", None)
-    try:
-        spec = CampaignSpec.model_validate(raw)
-    except ValidationError as e:
-        raise ProblemError(format_error(str(path), e)) from None
+    spec, problem = read_fit_file(path, CampaignSpec, "problem, part, shots, next")
     base = path.parent
-    problem_path = base / spec.problem
-    if not problem_path.is_file():
-        raise ProblemError(f"{path}: problem: no problem file at {problem_path}")
-    problem = load_problem(problem_path)
-    if "bulk_modulus" in spec.fit and problem.model.bulk_modulus is None:
-        raise ProblemError(
-            f"{path}: fit: bulk_modulus needs model.bulk_modulus in {spec.problem} (the "
-            "compressible column and its start)"
-        )
     _temperatures_need_an_oil(path, spec, problem)
     part = _read_part(path, base, spec, problem)
     shots = []

@@ -155,22 +155,19 @@ class Shot:
         return f"Shot({self.label}, {len(self.t)} samples, {', '.join(self.channels)})"
 
 
-def load_shots(path: str | Path):
-    """(spec, problem, shots) of a shots file, every shot read and checked.
-
-    Bad input raises :class:`~shockopt.config.schema.ProblemError` naming the file, the
-    key path or the channel and row, and what is allowed."""
+def read_fit_file(path: Path, spec_class, keys: str):
+    """(spec, problem) of a shots or campaign file (a :class:`FitSpec`): the file's
+    mapping validated as ``spec_class`` (``keys``: what a mapping there holds, for the
+    message), its problem file read, and a fitted bulk modulus checked against it."""
     from shockopt.config.schema import ProblemError, format_error, load_problem
 
-    path = Path(path)
-    raw = read_yaml_mapping(path, "problem, fit, shots")
+    raw = read_yaml_mapping(path, keys)
     raw.pop("name", None)
     try:
-        spec = ShotsSpec.model_validate(raw)
+        spec = spec_class.model_validate(raw)
     except ValidationError as e:
         raise ProblemError(format_error(str(path), e)) from None
-    base = path.parent
-    problem_path = base / spec.problem
+    problem_path = path.parent / spec.problem
     if not problem_path.is_file():
         raise ProblemError(f"{path}: problem: no problem file at {problem_path}")
     problem = load_problem(problem_path)
@@ -179,6 +176,19 @@ def load_shots(path: str | Path):
             f"{path}: fit: bulk_modulus needs model.bulk_modulus in {spec.problem} (the "
             "compressible column and its start)"
         )
+    return spec, problem
+
+
+def load_shots(path: str | Path):
+    """(spec, problem, shots) of a shots file, every shot read and checked.
+
+    Bad input raises :class:`~shockopt.config.schema.ProblemError` naming the file, the
+    key path or the channel and row, and what is allowed."""
+    from shockopt.config.schema import ProblemError
+
+    path = Path(path)
+    spec, problem = read_fit_file(path, ShotsSpec, "problem, fit, shots")
+    base = path.parent
     shots = []
     for i, s in enumerate(spec.shots):
         where = f"{path}: shots[{i}]"
