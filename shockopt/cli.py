@@ -289,13 +289,14 @@ def _verdict_code(r) -> int:
     two machine values whose 1 % helps the missed criterion most (the design's
     sensitivities, summary.json ``what_would_help``), on stderr after the verdict."""
     from shockopt.optimal.design_sensitivity import help_line
+    from shockopt.output.summaries import sensitivity_block
 
     ver, allowed = r.verified, r.status == "converged"
     code = limits_verdict(ver.limit_violations, allowed, "not accepted, written to <out>-failed")
     if code != EXIT_OK:
         return code
     code = criteria_verdict(r.verdict, bool(ver.limit_violations))
-    helps = r.summary().get("what_would_help") if code == EXIT_NOT_MET else None
+    helps = sensitivity_block(r).get("what_would_help") if code == EXIT_NOT_MET else None
     if helps and helps["rows"]:
         lines = "; ".join(help_line(row) for row in helps["rows"][:2])
         print(

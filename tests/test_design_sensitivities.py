@@ -117,7 +117,10 @@ def test_what_helps_ranks_the_missed_criterion_in_the_direction_that_helps():
         "a": {"nrmse_per_percent": 1e-5, "peak_error_per_percent": -2e-3},
         "b": {"nrmse_per_percent": -3e-4, "peak_error_per_percent": 1e-3},
     }
-    sens = {k: {**v, "value": 1.0, "unit": "-"} for k, v in sens.items()}
+    sens = {
+        k: {**v, "value": 1.0, "unit": "-", "nrmse_per_unit": 0.0, "peak_error_per_unit": 0.0}
+        for k, v in sens.items()
+    }
     # peak 18 % low, outside +-10 %: a lower 'a' raises it by 0.2 points per %, first
     low = what_helps(
         {"impact_velocity": sens["a"], "pad_stiffness": sens["b"]},

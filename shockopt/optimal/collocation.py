@@ -400,14 +400,23 @@ class TimeCollocation(Transcription):
         unique = np.concatenate([[True], np.diff(t) > 0])  # Radau: last point = next start
         return t[unique], Z[unique], P, T
 
+    def signals(self, w):
+        """The iterate w on the grid (without duplicates): (t, x, h, P, T, the parameter
+        vector, (F_n, F_DM, dp, F_res)), SI."""
+        t, Z, P, T = self._unpack(w)
+        x, h = Z[:, : self.nx] * self.scales, np.exp(Z[:, self.nx]) * H_SCALE
+        pvec = np.asarray(self.pfun(P)).ravel()
+        return t, x, h, P, T, pvec, signals_on(self.model, "contact", x, h, pvec)
+
+    def fit_of(self, w) -> float:
+        """The fit (nrmse^2, without the regularization) of the iterate w."""
+        return float(self.fit_fun(w, self.Ft, self.taper_factor))
+
     def _result(self, sol, st, elapsed) -> OcpResult:
         f = self.formulation
         w, g = np.asarray(sol["x"]).ravel(), np.asarray(sol["g"]).ravel()
-        t, Z, P, T = self._unpack(w)
-        x, h = Z[:, : self.nx] * self.scales, np.exp(Z[:, self.nx]) * H_SCALE
+        t, x, h, P, T, pvec, (F_n, F_DM, dp, F_res) = self.signals(w)
         U = w[self.sizes[0] + self.sizes[1] : self.sizes[0] + self.sizes[1] + self.N]
-        pvec = np.asarray(self.pfun(P)).ravel()
-        F_n, F_DM, dp, F_res = signals_on(self.model, "contact", x, h, pvec)
         viol = violations_by_name(
             self.g_names,
             self.lbg,
@@ -420,7 +429,7 @@ class TimeCollocation(Transcription):
         )
         return OcpResult(
             **solver_fields(sol, st, elapsed, viol),
-            fit_nrmse=float(np.sqrt(float(self.fit_fun(w, self.Ft, self.taper_factor)))),
+            fit_nrmse=float(np.sqrt(self.fit_of(w))),
             t=t,
             x=x,
             h=h,

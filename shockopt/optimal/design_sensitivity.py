@@ -38,7 +38,8 @@ import numpy as np
 import scipy.sparse as sp
 import scipy.sparse.linalg as spl
 
-from shockopt.optimal.base import signals_on
+from shockopt.optimal.collocation import TimeCollocation
+from shockopt.optimal.formulation import Formulation
 from shockopt.physics.parameters import BY_KEY, FREEABLE, apply_free
 
 #: the machine's values a design is differentiated by, when its model reads them: the
@@ -74,9 +75,6 @@ class _Rebuilt:
     limits as the back-off left them): its Lagrangian's gradient, rows, fit and peak."""
 
     def __init__(self, problem, state: dict):
-        from shockopt.optimal.collocation import TimeCollocation
-        from shockopt.optimal.formulation import Formulation
-
         solver = problem.with_solver(intervals=state["intervals"]).solver
         tr = TimeCollocation(Formulation.of(problem), solver, state["mesh"], state["aim"])
         tr.lbg, tr.ubg, tr.taper_factor = state["lbg"], state["ubg"], state["taper_factor"]
@@ -84,8 +82,9 @@ class _Rebuilt:
         self.p = np.append(tr.Ft, tr.taper_factor)
         x, p = tr.nlp["x"], tr.nlp["p"]
         self.lam = ca.MX.sym("lam", tr.g.shape[0])
-        L = tr.nlp["f"] + ca.dot(self.lam, tr.nlp["g"])
-        self._grad = ca.Function("grad_L", [x, p, self.lam], [ca.gradient(L, x), tr.nlp["g"]])
+        self._L = tr.nlp["f"] + ca.dot(self.lam, tr.nlp["g"])  # the Lagrangian
+        grad = [ca.gradient(self._L, x), tr.nlp["g"]]
+        self._grad = ca.Function("grad_L", [x, p, self.lam], grad)
 
     def gradient_and_rows(self, w, lam):
         gl, g = self._grad(w, self.p, lam)
@@ -95,8 +94,7 @@ class _Rebuilt:
         """The barrier KKT matrix at (w, lam, lam_x) (the module's docstring)."""
         tr = self.tr
         x, p = tr.nlp["x"], tr.nlp["p"]
-        L = tr.nlp["f"] + ca.dot(self.lam, tr.nlp["g"])
-        H = ca.Function("H", [x, p, self.lam], [ca.hessian(L, x)[0]])
+        H = ca.Function("H", [x, p, self.lam], [ca.hessian(self._L, x)[0]])
         J = ca.Function("J", [x, p], [ca.jacobian(tr.nlp["g"], x)])
         Hs, Js = H(w, self.p, lam).sparse(), J(w, self.p).sparse()
         g = self.gradient_and_rows(w, lam)[1]
@@ -111,28 +109,18 @@ class _Rebuilt:
         return sp.bmat([[top, sp.csr_matrix(Js).T], [sp.csr_matrix(Js), bottom]], format="csc")
 
     def fit(self, w) -> float:
-        return float(self.tr.fit_fun(w, self.tr.Ft, self.tr.taper_factor))
+        return self.tr.fit_of(w)
 
     def peak_error(self, w) -> float:
         """The tracked force's peak over the collocation points, against the target's."""
-        tr = self.tr
-        _, Z, P, _ = tr._unpack(w)
-        x = Z[:, : tr.nx] * tr.scales
-        h = np.exp(Z[:, tr.nx]) * _h_scale()
-        F_n, F_DM, *_ = signals_on(tr.model, "contact", x, h, np.asarray(tr.pfun(P)).ravel())
-        force = F_n if tr.formulation.tracked == "F_n" else F_DM
+        F_n, F_DM, *_ = self.tr.signals(w)[-1]
+        force = F_n if self.tr.formulation.tracked == "F_n" else F_DM
         return float(np.max(force)) / self.problem.curve.peak - 1.0
 
 
 def _along(metric, w, dw, eps: float = 1e-6) -> float:
     """The directional derivative of ``metric`` at w along dw (central difference)."""
     return (metric(w + eps * dw) - metric(w - eps * dw)) / (2.0 * eps)
-
-
-def _h_scale() -> float:
-    from shockopt.optimal.collocation import H_SCALE
-
-    return H_SCALE
 
 
 def design_sensitivities(problem, res) -> dict | None:
@@ -176,7 +164,8 @@ def what_helps(sensitivities: dict, verified: dict, acceptance: dict) -> dict:
     moves the criterion the verified part misses most against its bound: the peak error
     toward zero, or the nrmse down (with every criterion met: the nrmse, the fit's
     margin).  Each row: the value, ``change`` (higher | lower), the criterion's gain and
-    the peak error's and the nrmse's changes, in points per 1 %, in that direction."""
+    the peak error's and the nrmse's changes, in points per 1 % and per unit of the
+    value's report unit (``unit``), in that direction."""
     shares = {"nrmse": verified["nrmse"] / acceptance["nrmse"]} if "nrmse" in acceptance else {}
     if acceptance.get("peak_error"):
         shares["peak_error"] = abs(verified["peak_error"]) / acceptance["peak_error"]
@@ -199,6 +188,9 @@ def what_helps(sensitivities: dict, verified: dict, acceptance: dict) -> dict:
                 "gain_points_per_percent": float(gain),
                 "peak_error_points_per_percent": float(way * d_peak),
                 "nrmse_points_per_percent": float(way * d_nrmse),
+                "peak_error_points_per_unit": float(way * s["peak_error_per_unit"] * 100),
+                "nrmse_points_per_unit": float(way * s["nrmse_per_unit"] * 100),
+                "unit": s["unit"],
             }
         )
     rows.sort(key=lambda r: -r["gain_points_per_percent"])

@@ -144,7 +144,7 @@ def _optimal(r) -> dict:
         "free_parameter_bounds": free_parameter_rows(p, res.params),
         # per machine value held fixed: the optimal nrmse's and peak error's change
         # (fractions) per 1 % of it and per unit of its report unit (optimal/design_sensitivity)
-        **_sensitivities(r),
+        **sensitivity_block(r),
         "predicted": predicted_metrics(p, res),
         **_verified(r),
         "predicted_vs_verified_nrmse": predicted_vs_verified(p, res, r.verified),
@@ -174,7 +174,7 @@ def free_parameter_rows(problem, params: dict) -> dict:
     return rows
 
 
-def _sensitivities(r) -> dict:
+def sensitivity_block(r) -> dict:
     """design_sensitivities and what_would_help (ranked on the criterion the verified
     part misses most), when the design has them."""
     from shockopt.optimal.design_sensitivity import what_helps
