@@ -25,6 +25,7 @@ import numpy as np
 from shockopt.config.schema import reference_problem
 from shockopt.jobs.design import verify
 from shockopt.optimal.base import OcpResult
+from shockopt.optimal.collocation import collocation_coefficients
 from shockopt.optimal.strategy import duration_matched_gap, solve_optimal
 from shockopt.physics.model import closing_speed, model_function, stroke
 from shockopt.simulation.simulate import Gap, simulate
@@ -40,15 +41,7 @@ def opti_design(problem, limits: bool = True):
     model = model_function(m.shock, "contact")
     NX, SCALES, initial_state = m.shock.nx, m.shock.scales, m.shock.initial_state
     tau = np.array([0.0, *ca.collocation_points(DEG, "radau")])
-    C = np.zeros((DEG + 1, DEG + 1))  # C[r, j]: d/dtau of basis r at point j
-    B = np.zeros(DEG + 1)  # quadrature weights
-    for r in range(DEG + 1):
-        basis = np.poly1d([1.0])
-        for s in range(DEG + 1):
-            if s != r:
-                basis *= np.poly1d([1.0, -tau[s]]) / (tau[r] - tau[s])
-        C[r] = np.polyder(basis)(tau)
-        B[r] = np.polyint(basis)(1.0)
+    C, B = radau_matrices(tau)
     h0 = duration_matched_gap(problem)
     sim = simulate(problem, Gap.constant(h0))
     dt = D / N
@@ -90,10 +83,26 @@ def opti_design(problem, limits: bool = True):
     return elapsed, st["iter_count"], status, t_grid[:-1], x, h_grid
 
 
-def verified_nrmse(problem, t, x, h) -> float:
+def radau_matrices(tau):
+    """(C, B): C[r, j] the derivative of Lagrange basis r at point j, B[r] its quadrature
+    weight over the interval (the collocation's own, ``collocation_coefficients``, with
+    the interval start's column and weight, 0, in place)."""
+    Cp, _, Bp = collocation_coefficients(tau)
+    C = np.zeros((len(tau), len(tau)))
+    C[:, 1:] = Cp
+    return C, np.concatenate([[0.0], Bp])
+
+
+def verified(problem, t, x, h):
+    """The part machined from the gap history h(t) along x(t), simulated as shockopt
+    verifies its own (``jobs.design.verify``)."""
     e = np.zeros(0)
     res = OcpResult("converged", "", 0, 0.0, 0.0, 0.0, t, x, h, e, e, e, e, e, {}, e, [])
-    return verify(problem, res).metrics["nrmse"]
+    return verify(problem, res)
+
+
+def verified_nrmse(problem, t, x, h) -> float:
+    return verified(problem, t, x, h).metrics["nrmse"]
 
 
 def main():

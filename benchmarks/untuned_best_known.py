@@ -31,10 +31,10 @@ from pathlib import Path
 
 import casadi as ca
 import numpy as np
+from bench_opti_baseline import radau_matrices, verified
 
 from shockopt.config.schema import load_problem
-from shockopt.jobs.design import design, verify
-from shockopt.optimal.base import OcpResult
+from shockopt.jobs.design import design
 from shockopt.optimal.strategy import duration_matched_gap
 from shockopt.physics.model import closing_speed, model_function, stroke
 from shockopt.simulation.simulate import Gap, SimulationError, simulate
@@ -62,7 +62,7 @@ def opti_part(problem, h0: float, scale: dict | None = None):
     D, peak, p = curve.duration, curve.peak, m.param_vector()
     model, shock = model_function(m.shock, "contact"), m.shock
     tau = np.array([0.0, *ca.collocation_points(DEG, "radau")])
-    C, B = _radau(tau)
+    C, B = radau_matrices(tau)
     sim = simulate(problem, Gap.constant(h0))
     dt = D / N
     opti = ca.Opti()
@@ -105,20 +105,6 @@ def opti_part(problem, h0: float, scale: dict | None = None):
     return status, t_grid, x, np.exp(lnh) * 1e-3  # at X's columns: starts and points
 
 
-def _radau(tau):
-    """(C, B): C[r, j] the derivative of Lagrange basis r at point j, B the weights."""
-    n = len(tau)
-    C, B = np.zeros((n, n)), np.zeros(n)
-    for r in range(n):
-        basis = np.poly1d([1.0])
-        for s in range(n):
-            if s != r:
-                basis *= np.poly1d([1.0, -tau[s]]) / (tau[r] - tau[s])
-        C[r] = np.polyder(basis)(tau)
-        B[r] = np.polyint(basis)(1.0)
-    return C, B
-
-
 #: the verified limits (summary ``limits`` keys) each transcription limit answers for
 BACKED_OFF = {"gap_rate": ("gap_rate",), "pressure": ("chamber_pressure", "damper_force"),
               "stroke": ("stroke", "profile_coverage")}  # fmt: skip
@@ -127,9 +113,7 @@ BACKOFF_PASSES = 4
 
 def judged(problem, t, x, h):
     """(verified nrmse, the verified limits) of the part machined from h(t)."""
-    e = np.zeros(0)
-    res = OcpResult("converged", "", 0, 0.0, 0.0, 0.0, t, x, h, e, e, e, e, e, {}, e, [])
-    v = verify(problem, res)
+    v = verified(problem, t, x, h)
     return v.metrics["nrmse"], v.trajectory.summary["limits"]
 
 
