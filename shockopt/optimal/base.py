@@ -266,10 +266,11 @@ def signals_on(model, pad: str, x, h, pvec):
     return tuple(np.asarray(v).ravel() for v in (F_n, F_DM, dp, F_res))
 
 
-def solver_fields(sol, stats: dict, elapsed: float, violations: list) -> dict:
+def solver_fields(sol, stats: dict, elapsed: float, violations: list, tol: float = 1e-6) -> dict:
     """The OcpResult fields IPOPT decides: converged only when IPOPT succeeded and no
-    constraint is violated by more than 1e-6 (scaled)."""
-    ok = bool(stats.get("success")) and (not violations or violations[0][1] < 1e-6)
+    constraint is violated by more than ``tol`` (scaled; the shooting SQP's rows, from
+    CVODES at its rtol, their own tolerance)."""
+    ok = bool(stats.get("success")) and (not violations or violations[0][1] <= tol)
     inf_du = stats.get("iterations", {}).get("inf_du") or [None]
     trend = iteration_trend(stats)
     return_status = str(stats.get("return_status"))

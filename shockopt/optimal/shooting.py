@@ -85,10 +85,22 @@ ADJOINT_CHUNKS = 20
 # worst or mean: mapped (threads or not), robust.yaml's SQP took 105 iterations instead
 # of 21 (204 s instead of 51): CasADi then differentiates the map as a whole
 MAP_THREADS = 1
-# the adjoint (backward) sweep: its parameter quadratures (the gradient) out of the step
-# control and an absolute tolerance ADJOINT_ATOL x ATOL on its states make it 1.5x cheaper
-# at the same error against a tight-tolerance adjoint (fit 0.3 %, pressure aggregate 3 %)
-ADJOINT_ATOL = 100.0
+# The NLP's Jacobian by CVODES adjoints, one backward sweep per row of an event
+# (AD_WEIGHT 1: reverse mode).  Left to CasADi's choice, a robust design's rows (36 path
+# aggregates and 19 other rows over 51 variables) were taken forward: 43 directions of
+# forward sensitivities through every event, 3.5 s a Jacobian on robust.yaml against 0.98 s.
+# The adjoint's parameter quadratures (the gradient) stay in its error control, at the
+# forward's tolerances: out of it (and at 100 x ATOL on its states) the backward sweep
+# was 2x cheaper but its gradients 0.3-1.6 % off a tight-tolerance run's on the fits,
+# against 4e-5 in it (the forward sensitivities: 1e-5 on the fits, up to 3x on a path
+# aggregate far from its limit).  Not a yield design's: from the shipped start its SQP
+# took a step into the share's plateau in reverse mode and stopped there (a share of 0
+# after 31 iterations), against 0.891 in 44 in CasADi's mode (its rows forward, 19.8 s a
+# Jacobian against 4.0 s), with gradients as accurate in both (its objective's 2 % off a
+# tight run's in either, CVODES at RTOL): its path is that fragile, and the mode kept is
+# the one known to reach the share
+AD_WEIGHT = 1.0
+ADJOINT_OPTIONS = {"quad_err_con": True, "abstol": ATOL}
 # SQP with a BFGS Hessian and DAQP (a dual active-set QP solver CasADi ships).  IPOPT
 # with a limited-memory Hessian jumped far from the start (steps of 2 in ln h) and lost
 # the epigraph.  CasADi's own qrqp left the variable bounds by 1e-4 once the per-shot
@@ -101,7 +113,11 @@ SQP_OPTIONS = {
     "hessian_approximation": "limited-memory",
     "qpsol": "daqp",
     "qpsol_options": {"error_on_fail": True},
-    "tol_pr": 1e-7,  # the rows are scaled (limits 1)
+    # the rows are scaled (limits 1) and evaluated by CVODES at RTOL: a violation below it
+    # is the integrator's error.  At 1e-7 the SQP ended only when a step happened to land
+    # that close: robust.yaml's iterate wandered between 1e-5 and 3e-4 for its last 20-60
+    # iterations, and the iterations were 21, 44, 88 or 107 with the start or the machine
+    "tol_pr": RTOL,
     # the fits are nrmse^2 ~ 3e-3: at 1e-4 a 1 % change of the gap anywhere changes
     # them by < 1e-6 (0.05 %); below it the steps chase CVODES's gradient error
     "tol_du": 1e-4,
@@ -234,7 +250,7 @@ class ProfileShooting(Transcription):
         c, fits, rows = ca.MX.sym("c", n), [], []
         Ps, Pi = ca.MX.sym("Ps", len(self.shared)), ca.MX.sym("Pi", len(self.per_shot), S)
         margins, ps = [], [self._pfun[i](self._scaled(Ps, Pi[:, i])) for i in range(S)]
-        runs = self._runs(c, ps, start)
+        runs = self._runs(c, ps, start, mapped=False)  # (see AD_WEIGHT)
         for i, shift in enumerate(start):
             p, run, hp = ps[i], runs[i], f.scenarios[i].error
             js = [j for j in range(len(self.paths)) if (i, j) in active]
@@ -276,12 +292,14 @@ class ProfileShooting(Transcription):
         nlp = {"x": w, "f": J, "g": g}
         return nlp, names, lbg, ubg, ca.Function("fits", [v], [ca.vertcat(*fits) / scale])
 
-    def _runs(self, c, ps, shifts) -> list[dict]:
+    def _runs(self, c, ps, shifts, mapped=True) -> list[dict]:
         """Every scenario's event (the integrator's xf and qf) for the coefficients c, its
-        parameter vector ps[i] and KS shifts; a yield design's samples that share an
-        integrator (a target) in one call mapped over MAP_THREADS threads."""
+        parameter vector ps[i] and KS shifts; with ``mapped``, a yield design's samples
+        that share an integrator (a target) in one call mapped over MAP_THREADS threads.
+        Not in the NLP: a mapped call's reverse sweeps seed every event with every
+        event's rows (a yield design with 75 path rows: 9.8 s a Jacobian)."""
         groups: dict[int, list[int]] = {}
-        by_target = self.surrogate is not None  # (see MAP_THREADS)
+        by_target = mapped and self.surrogate is not None  # (see MAP_THREADS)
         for i in range(len(ps)):
             groups.setdefault(id(self._integrator(i, False)[0]) if by_target else i, []).append(i)
         out = [None] * len(ps)
@@ -422,6 +440,8 @@ class ProfileShooting(Transcription):
         report = IterationReport(nlp, "shared SQP").start("shared SQP", lbg, ubg)
         opts["iteration_callback"] = report  # each iteration as progress (optimal/iterations)
         t0 = time.perf_counter()
+        # (a yield design's NLP in CasADi's own mode: see AD_WEIGHT)
+        nlp = _reverse_mode(nlp) if self.surrogate is None else nlp
         solver = ca.nlpsol("shock_shooting", "sqpmethod", nlp, opts)
         try:
             sol = solver(x0=w0, lbx=lbx, ubx=ubx, lbg=lbg, ubg=ubg)
@@ -434,7 +454,8 @@ class ProfileShooting(Transcription):
         viol = violations_by_name(names, lbg, ubg, g, w, lbx, ubx, self.paths)
         w = np.clip(w, lbx, ubx)  # the QP may leave the bounds by ~1e-12
         Pi = w[n + Ps0.size : n + nP].reshape(Pi0.shape, order="F")
-        return solver_fields(sol, st, time.perf_counter() - t0, viol), (
+        fields = solver_fields(sol, st, time.perf_counter() - t0, viol, SQP_OPTIONS["tol_pr"])
+        return fields, (
             w[:n],
             w[n : n + Ps0.size],
             Pi,
@@ -500,6 +521,17 @@ class ProfileShooting(Transcription):
         )
 
 
+def _reverse_mode(nlp: dict) -> dict:
+    """The NLP with its objective and rows one call of a function whose derivatives are
+    taken in reverse mode (AD_WEIGHT): the SQP's Jacobian is then that function's own
+    (the nlpsol's generated functions do not take the mode from an NLP given as
+    expressions or as a function with the option)."""
+    rows = ca.Function("nlp_rows", [nlp["x"]], [nlp["f"], nlp["g"]], {"ad_weight": AD_WEIGHT})
+    w = ca.MX.sym("w", nlp["x"].shape[0])
+    f, g = rows(w)
+    return {"x": w, "f": f, "g": g}
+
+
 def _stopped_by(error: str, elapsed: float) -> dict:
     """The OcpResult fields of an SQP stopped by an error in a step: a QP its solver could
     not solve, or an event CVODES could not integrate (the solver keeps no statistics of
@@ -550,7 +582,7 @@ def _event_integrator(tr: ProfileShooting, problem, grid: bool):
         "steps_per_checkpoint": 1,
         "quad_err_con": True,
         "show_eval_warnings": False,
-        "augmented_options": {"quad_err_con": False, "abstol": ADJOINT_ATOL * ATOL},
+        "augmented_options": ADJOINT_OPTIONS,
     }
     out_t = (tr.grid_tau[1:] if grid else np.linspace(0, 1, ADJOINT_CHUNKS + 1)[1:]) * H
     if not grid:  # an output at the target's peak time: a criterion's row reads it
