@@ -39,6 +39,7 @@ def jacobian(name: str, mode: str, tight: bool, repeat: int) -> tuple[float, np.
     if tight:
         shooting.RTOL, shooting.ATOL = 1e-10, 1e-13
         shooting.ADJOINT_OPTIONS = {"quad_err_con": True, "abstol": 1e-13}
+        shooting.YIELD_ADJOINT_OPTIONS = shooting.ADJOINT_OPTIONS
     pr = load_problem(ROOT / "problems" / f"{name}.yaml").to_domain()
     f = Formulation.of(pr)
     tr = shooting.ProfileShooting(f, pr.solver)

@@ -96,6 +96,38 @@ def test_the_path_aggregate_bounds_the_maximum(shooting):
     assert np.all(ks <= top + np.log(1 / KS_TAU) / KS_RHO + 1e-3)
 
 
+def test_the_reverse_mode_jacobian_is_the_forward_one(monkeypatch):
+    """The SQP's NLP (``_reverse_mode``: its rows' Jacobian by one adjoint sweep per row of
+    an event) against the same NLP differentiated forward (CVODES' forward sensitivities,
+    one direction per variable), both at tight tolerances, on two scenarios with every
+    path and the peak band as rows: the same values and, row by row, the same Jacobian to
+    1e-5 of the row's largest entry."""
+    import shockopt.optimal.shooting as shooting_module
+
+    monkeypatch.setattr(shooting_module, "RTOL", 1e-10)
+    monkeypatch.setattr(shooting_module, "ATOL", 1e-13)
+    monkeypatch.setattr(shooting_module, "ADJOINT_OPTIONS", {"quad_err_con": True, "abstol": 1e-13})
+    pr = Problem(
+        solver={"transcription": "profile"},
+        scenarios={"grid": {"consistency": [0.9, 1.1]}},
+    ).to_domain()
+    tr = ProfileShooting(Formulation.of(pr), pr.solver)
+    c = tr.spline.fit(*TAPER, *tr.ln_bounds)
+    start = tr._start(np.array([]), c)
+    every = {(i, j) for i in range(2) for j in range(len(tr.paths))}
+    nlp = tr._nlp(start, every)[0]
+    w0 = np.concatenate([c, [1.0, 1.0]])  # (c, t, z)
+    out = {}
+    for mode, given in (("reverse", shooting_module._reverse_mode(nlp)), ("forward", nlp)):
+        w, g = given["x"], ca.vertcat(given["f"], given["g"])
+        J = ca.Function("J", [w], [g, ca.jacobian(g, w)], {"ad_weight": 0.0})
+        out[mode] = [np.asarray(v) for v in J(w0)]
+    (g_r, J_r), (g_f, J_f) = out["reverse"], out["forward"]
+    assert np.array_equal(g_r, g_f)
+    scale = np.maximum(np.abs(J_f).max(axis=1, keepdims=True), 1e-300)
+    assert np.all(np.abs(J_r - J_f) <= 1e-5 * scale)
+
+
 def test_worst_case_is_active_on_two_scenarios_and_beats_the_nominal_part():
     """Oil 10 % thinner and thicker: at the worst-case optimum both scenarios are at
     the bound (otherwise the epigraph is not working), the worst is lower than the

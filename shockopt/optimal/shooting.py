@@ -101,6 +101,10 @@ MAP_THREADS = 1
 # the one known to reach the share
 AD_WEIGHT = 1.0
 ADJOINT_OPTIONS = {"quad_err_con": True, "abstol": ATOL}
+# a yield design's adjoint gives only its objective's gradient (its rows are forward): there
+# the error control doubled the Jacobian (20.1 s against 10.9 s at the shipped part) for an
+# error that CVODES's forward rtol sets (2 % off a tight run's with it or without)
+YIELD_ADJOINT_OPTIONS = {"quad_err_con": False, "abstol": 100.0 * ATOL}
 # SQP with a BFGS Hessian and DAQP (a dual active-set QP solver CasADi ships).  IPOPT
 # with a limited-memory Hessian jumped far from the start (steps of 2 in ln h) and lost
 # the epigraph.  CasADi's own qrqp left the variable bounds by 1e-4 once the per-shot
@@ -582,7 +586,7 @@ def _event_integrator(tr: ProfileShooting, problem, grid: bool):
         "steps_per_checkpoint": 1,
         "quad_err_con": True,
         "show_eval_warnings": False,
-        "augmented_options": ADJOINT_OPTIONS,
+        "augmented_options": ADJOINT_OPTIONS if tr.surrogate is None else YIELD_ADJOINT_OPTIONS,
     }
     out_t = (tr.grid_tau[1:] if grid else np.linspace(0, 1, ADJOINT_CHUNKS + 1)[1:]) * H
     if not grid:  # an output at the target's peak time: a criterion's row reads it
