@@ -3,6 +3,8 @@
 from __future__ import annotations
 
 import json
+import subprocess
+import sys
 
 import casadi as ca
 import numpy as np
@@ -254,3 +256,38 @@ def test_a_band_no_part_can_hold_falls_back_to_the_part_without_it():
     labels = [s.label for s in r.log.stages]
     assert any(label.endswith("without the acceptance rows") for label in labels)
     assert not r.verdict.met
+
+
+@pytest.mark.slow
+def test_robust_yaml_takes_one_path_in_fresh_processes(tmp_path):
+    """Two runs of problems/robust.yaml, each `shockopt design` in its own fresh process,
+    side by side (about 80 s): the same iterations in every stage and the same part to
+    1e-6 relative (issue 42; docs/speed.md: from a start perturbed at round-off the path
+    does change, which this does not claim)."""
+    runs = [
+        subprocess.Popen(
+            [
+                sys.executable,
+                "-m",
+                "shockopt",
+                "design",
+                "problems/robust.yaml",
+                "--quiet",
+                "--no-pdf",
+                "--out",
+                str(tmp_path / f"run{i}"),
+            ],
+            stdout=subprocess.DEVNULL,
+            stderr=subprocess.DEVNULL,
+        )  # fmt: skip
+        for i in (1, 2)
+    ]
+    assert [p.wait(timeout=900) for p in runs] == [0, 0]
+    summaries = [json.loads((tmp_path / f"run{i}/summary.json").read_text()) for i in (1, 2)]
+    stages = [[(s["phase"], s["iterations"]) for s in d["stages"]] for d in summaries]
+    assert stages[0] == stages[1] and summaries[0]["iterations"] == summaries[1]["iterations"]
+    parts = [
+        np.genfromtxt(tmp_path / f"run{i}/profile.csv", delimiter=",", names=True) for i in (1, 2)
+    ]
+    assert np.array_equal(parts[0]["stroke_m"], parts[1]["stroke_m"])
+    assert np.allclose(parts[0]["gap_m"], parts[1]["gap_m"], rtol=1e-6, atol=0)
