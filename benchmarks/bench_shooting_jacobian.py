@@ -48,16 +48,7 @@ def jacobian(name: str, mode: str, tight: bool, repeat: int) -> tuple[float, np.
     c = tr.spline.fit(table[:, 0], table[:, 1], *tr.ln_bounds)
     S = len(f.scenarios)
     P = np.array([f.scaled(k, pr.model.impact_velocity) for k in f.free])
-    start = tr._start(P, c)
-    if tr.surrogate is not None:
-        tr.surrogate.set_bandwidths(tr._margins(c, [P] * S)[0])
-        tr.surrogate.weight = 1.0
-    active = {
-        (i, j)
-        for i, m in enumerate(start)
-        for j in range(len(tr.paths))
-        if m[j] > -shooting.PATH_MARGIN
-    }
+    start, active = tr.prepared(P, c)  # as the solve starts from that part
     nlp = tr._nlp(start, active, shooting.SQP_SCALE)[0]
     if mode == "reverse":
         nlp = shooting._reverse_mode(nlp)

@@ -170,6 +170,9 @@ class ProfileShooting(Transcription):
         # else a part shared by scenarios aims at the acceptance criteria in each: its peak
         # in the band less design.margin (the peak force a path, the force at the target's
         # peak time a row); the objective aims at the nrmse
+        # the NLP's Jacobian in reverse mode, its adjoint error-controlled; a yield
+        # design's in CasADi's own mode (see AD_WEIGHT)
+        self.reverse = self.surrogate is None
         aims = aim and several and self.surrogate is None
         self.aimed = formulation.aimed_bounds() if aims else None
         self.paths = PATHS + (("peak force",) if self.aimed else ())
@@ -340,6 +343,28 @@ class ProfileShooting(Transcription):
         force = out[1] if self.formulation.tracked == "F_n" else out[2]
         return [("peak at the target's peak time", 1.0 - force / low, -np.inf, 0.0)]
 
+    def prepared(self, P, c) -> tuple[list, set]:
+        """(start, active) of a solve from the coefficients c with the scaled free
+        parameters P: per scenario the path maxima - 1 (:meth:`_start`), and the
+        (scenario, path) pairs within PATH_MARGIN of their limits, which the NLP takes as
+        rows; a yield design's surrogate set to the start (its kernels' bandwidths and its
+        objective's weight)."""
+        S, start = len(self.formulation.scenarios), self._start(P, c)
+        if self.surrogate is not None:
+            self.surrogate.set_bandwidths(self._margins(c, [P] * S)[0])
+            self.surrogate.weight = 1.0
+            nlp, *_ = self._nlp(start, set(), 1.0)
+            grad = ca.Function("grad", [nlp["x"]], [ca.gradient(nlp["f"], nlp["x"])])
+            w0 = np.concatenate([c, P, [0.0]])
+            self.surrogate.set_weight(np.asarray(grad(w0)).ravel()[: self.spline.n])
+        active = {
+            (i, j)
+            for i, m in enumerate(start)
+            for j in range(len(self.paths))
+            if m[j] > -PATH_MARGIN
+        }
+        return start, active
+
     # ------------------------------------------------------------------ solve
     def solve(
         self,
@@ -359,20 +384,7 @@ class ProfileShooting(Transcription):
         f, S = self.formulation, len(self.formulation.scenarios)
         P = np.array([f.scaled(name, guess.params[name]) for name in f.free])
         c, t0, iters = self.spline.fit(*guess.profile, *self.ln_bounds), time.perf_counter(), 0
-        start = self._start(P, c)
-        if self.surrogate is not None:
-            self.surrogate.set_bandwidths(self._margins(c, [P] * S)[0])
-            self.surrogate.weight = 1.0
-            nlp, *_ = self._nlp(start, set(), 1.0)
-            grad = ca.Function("grad", [nlp["x"]], [ca.gradient(nlp["f"], nlp["x"])])
-            w0 = np.concatenate([c, P, [0.0]])
-            self.surrogate.set_weight(np.asarray(grad(w0)).ravel()[: self.spline.n])
-        active = {
-            (i, j)
-            for i, m in enumerate(start)
-            for j in range(len(self.paths))
-            if m[j] > -PATH_MARGIN
-        }
+        start, active = self.prepared(P, c)
         Ps = np.array([P[f.free.index(k)] for k in self.shared])
         Pi = np.tile([P[f.free.index(k)] for k in self.per_shot], (S, 1)).T
         for _ in range(len(self.paths) + 1):
@@ -444,8 +456,7 @@ class ProfileShooting(Transcription):
         report = IterationReport(nlp, "shared SQP").start("shared SQP", lbg, ubg)
         opts["iteration_callback"] = report  # each iteration as progress (optimal/iterations)
         t0 = time.perf_counter()
-        # (a yield design's NLP in CasADi's own mode: see AD_WEIGHT)
-        nlp = _reverse_mode(nlp) if self.surrogate is None else nlp
+        nlp = _reverse_mode(nlp) if self.reverse else nlp
         solver = ca.nlpsol("shock_shooting", "sqpmethod", nlp, opts)
         try:
             sol = solver(x0=w0, lbx=lbx, ubx=ubx, lbg=lbg, ubg=ubg)
@@ -586,7 +597,7 @@ def _event_integrator(tr: ProfileShooting, problem, grid: bool):
         "steps_per_checkpoint": 1,
         "quad_err_con": True,
         "show_eval_warnings": False,
-        "augmented_options": ADJOINT_OPTIONS if tr.surrogate is None else YIELD_ADJOINT_OPTIONS,
+        "augmented_options": ADJOINT_OPTIONS if tr.reverse else YIELD_ADJOINT_OPTIONS,
     }
     out_t = (tr.grid_tau[1:] if grid else np.linspace(0, 1, ADJOINT_CHUNKS + 1)[1:]) * H
     if not grid:  # an output at the target's peak time: a criterion's row reads it
